@@ -1,0 +1,256 @@
+//! The fixed PCA projection from raw spectra to the model space.
+//!
+//! The class models live in a d-dimensional PCA space (d ≈ 10 for Cuprite) rather than on the
+//! raw spectrum (hundreds of bands): the projection y = W (x − m) is learned on the ground and
+//! shipped as a model blob; on board it is one pass of d dot products. `Pca<RAW, D>` stores the
+//! mean `m` (`RAW` capacity) and the `dim` component rows of W (`D` capacity).
+
+use super::{prefix, ModelError};
+
+/// A linear projection y = W (x − m), W of size dim × raw_dim with rows the principal axes.
+///
+/// Built only through checked constructors; [`Pca::project`] is then total. Entries beyond
+/// `raw_dim` in inputs are ignored and entries beyond `dim` in outputs are written as zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pca<const RAW: usize, const D: usize> {
+    /// m; zero beyond `raw_dim`.
+    mean: [f32; RAW],
+    /// W, row j = j-th component; zero outside `dim × raw_dim`.
+    components: [[f32; RAW]; D],
+    /// Active input dimension.
+    raw_dim: u32,
+    /// Active output dimension.
+    dim: u32,
+}
+
+impl<const RAW: usize, const D: usize> Pca<RAW, D> {
+    /// Builds the projection from slices: `raw_dim = mean.len()`, `components_row_major` holds
+    /// the `dim` rows of W one after the other (length `dim * raw_dim`).
+    ///
+    /// # Errors
+    /// - [`ModelError::Empty`] if `raw_dim` or `dim` is zero;
+    /// - [`ModelError::DimensionTooLarge`] if `raw_dim > RAW`, `dim > D` or `dim > raw_dim`;
+    /// - [`ModelError::LengthMismatch`] if the components have the wrong length;
+    /// - [`ModelError::NonFinite`] for any NaN/∞ entry.
+    pub fn new(mean: &[f32], components_row_major: &[f32], dim: usize) -> Result<Self, ModelError> {
+        const {
+            assert!(
+                RAW > 0 && D > 0 && D <= RAW && RAW <= u32::MAX as usize,
+                "Pca needs 0 < D <= RAW"
+            )
+        };
+        let raw_dim = mean.len();
+        Self::check_sizes(raw_dim, dim)?;
+        if dim.checked_mul(raw_dim) != Some(components_row_major.len()) {
+            return Err(ModelError::LengthMismatch);
+        }
+        let mut m = [0.0f32; RAW];
+        for (dst, &src) in m.iter_mut().zip(mean) {
+            *dst = src;
+        }
+        let mut w = [[0.0f32; RAW]; D];
+        for (row, chunk) in w.iter_mut().zip(components_row_major.chunks_exact(raw_dim)) {
+            for (dst, &src) in row.iter_mut().zip(chunk) {
+                *dst = src;
+            }
+        }
+        Self::build(m, w, raw_dim, dim)
+    }
+
+    /// Builds the projection from fixed-size arrays with explicit active sizes; only the
+    /// leading `raw_dim` entries of `mean` and the leading `dim × raw_dim` block of
+    /// `components` are read (the rest is stored as zero). Used by the codec.
+    ///
+    /// # Errors
+    /// As for [`Pca::new`], except that there are no lengths to mismatch.
+    pub fn from_arrays(
+        mean: &[f32; RAW],
+        components: &[[f32; RAW]; D],
+        raw_dim: usize,
+        dim: usize,
+    ) -> Result<Self, ModelError> {
+        const {
+            assert!(
+                RAW > 0 && D > 0 && D <= RAW && RAW <= u32::MAX as usize,
+                "Pca needs 0 < D <= RAW"
+            )
+        };
+        Self::check_sizes(raw_dim, dim)?;
+        let mut m = [0.0f32; RAW];
+        for (dst, &src) in m.iter_mut().zip(mean).take(raw_dim) {
+            *dst = src;
+        }
+        let mut w = [[0.0f32; RAW]; D];
+        for (dst_row, src_row) in w.iter_mut().zip(components).take(dim) {
+            for (dst, &src) in dst_row.iter_mut().zip(src_row).take(raw_dim) {
+                *dst = src;
+            }
+        }
+        Self::build(m, w, raw_dim, dim)
+    }
+
+    fn check_sizes(raw_dim: usize, dim: usize) -> Result<(), ModelError> {
+        if raw_dim == 0 || dim == 0 {
+            return Err(ModelError::Empty);
+        }
+        if raw_dim > RAW || dim > D || dim > raw_dim {
+            return Err(ModelError::DimensionTooLarge);
+        }
+        Ok(())
+    }
+
+    fn build(
+        mean: [f32; RAW],
+        components: [[f32; RAW]; D],
+        raw_dim: usize,
+        dim: usize,
+    ) -> Result<Self, ModelError> {
+        let finite = mean.iter().all(|x| x.is_finite())
+            && components.iter().flatten().all(|x| x.is_finite());
+        if !finite {
+            return Err(ModelError::NonFinite);
+        }
+        Ok(Self {
+            mean,
+            components,
+            raw_dim: raw_dim as u32,
+            dim: dim as u32,
+        })
+    }
+
+    /// Active input (raw spectrum) dimension.
+    pub fn raw_dim(&self) -> usize {
+        self.raw_dim as usize
+    }
+
+    /// Active output (model space) dimension.
+    pub fn dim(&self) -> usize {
+        self.dim as usize
+    }
+
+    /// The mean m, first `raw_dim` entries.
+    pub fn mean(&self) -> &[f32] {
+        prefix(&self.mean, self.raw_dim())
+    }
+
+    /// The full component storage; only the leading `dim × raw_dim` block is meaningful.
+    pub fn components(&self) -> &[[f32; RAW]; D] {
+        &self.components
+    }
+
+    /// y = W (x − m) over the active sizes; `out[dim..]` is set to zero and `x[raw_dim..]` is
+    /// ignored. O(dim · raw_dim). NaN in `x` propagates into `out`.
+    pub fn project(&self, x: &[f32; RAW], out: &mut [f32; D]) {
+        self.project_prefix(x, out);
+    }
+
+    /// The projection over `x[..raw_dim]`; callers pass at least `raw_dim` entries.
+    fn project_prefix(&self, x: &[f32], out: &mut [f32; D]) {
+        let raw_dim = self.raw_dim();
+        *out = [0.0; D];
+        for (o, row) in out.iter_mut().zip(&self.components).take(self.dim()) {
+            // Centre inside the loop: no RAW-sized scratch on the stack, and no cancellation
+            // from expanding W x − W m.
+            *o = row
+                .iter()
+                .zip(x)
+                .zip(&self.mean)
+                .take(raw_dim)
+                .map(|((&w, &xi), &mi)| w * (xi - mi))
+                .sum();
+        }
+    }
+
+    /// [`Pca::project`] for data from outside: `x` must have length exactly `raw_dim` and be
+    /// finite, and the projection must be finite (huge inputs can overflow).
+    ///
+    /// # Errors
+    /// [`ModelError::LengthMismatch`] or [`ModelError::NonFinite`].
+    pub fn project_checked(&self, x: &[f32]) -> Result<[f32; D], ModelError> {
+        if x.len() != self.raw_dim() {
+            return Err(ModelError::LengthMismatch);
+        }
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFinite);
+        }
+        let mut out = [0.0f32; D];
+        self.project_prefix(x, &mut out);
+        if !out.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFinite);
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projects_onto_components() {
+        // raw_dim 3, dim 2: W = [[1, 0, 0], [0, 0.6, 0.8]], m = (1, 1, 1).
+        let p: Pca<4, 2> = Pca::new(&[1.0, 1.0, 1.0], &[1.0, 0.0, 0.0, 0.0, 0.6, 0.8], 2).unwrap();
+        let mut out = [9.0; 2];
+        p.project(&[3.0, 2.0, 3.0, 1e30], &mut out);
+        assert_eq!(out[0], 2.0);
+        assert!((out[1] - (0.6 + 1.6)).abs() < 1e-6);
+        assert_eq!(p.project_checked(&[3.0, 2.0, 3.0]).unwrap(), out);
+        assert_eq!(p.raw_dim(), 3);
+        assert_eq!(p.dim(), 2);
+        assert_eq!(p.mean(), &[1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn dim_one_pads_output() {
+        let p: Pca<3, 3> = Pca::new(&[0.0, 0.0], &[1.0, 1.0], 1).unwrap();
+        let mut out = [9.0; 3];
+        p.project(&[1.0, 2.0, 5.0], &mut out);
+        assert_eq!(out, [3.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        type P = Pca<3, 2>;
+        assert_eq!(P::new(&[], &[], 0), Err(ModelError::Empty));
+        assert_eq!(P::new(&[0.0], &[], 0), Err(ModelError::Empty));
+        assert_eq!(
+            P::new(&[0.0; 4], &[0.0; 4], 1),
+            Err(ModelError::DimensionTooLarge)
+        );
+        assert_eq!(
+            P::new(&[0.0; 3], &[0.0; 9], 3),
+            Err(ModelError::DimensionTooLarge)
+        );
+        assert_eq!(
+            P::new(&[0.0], &[0.0; 2], 2),
+            Err(ModelError::DimensionTooLarge)
+        );
+        assert_eq!(
+            P::new(&[0.0; 2], &[0.0; 3], 1),
+            Err(ModelError::LengthMismatch)
+        );
+        assert_eq!(
+            P::new(&[0.0, f32::NAN], &[0.0; 2], 1),
+            Err(ModelError::NonFinite)
+        );
+        let p = P::new(&[0.0; 2], &[1.0, 0.0], 1).unwrap();
+        assert_eq!(p.project_checked(&[1.0]), Err(ModelError::LengthMismatch));
+        assert_eq!(
+            p.project_checked(&[1.0, f32::NAN]),
+            Err(ModelError::NonFinite)
+        );
+        let big = P::new(&[0.0; 2], &[1e30, 1e30], 1).unwrap();
+        assert_eq!(
+            big.project_checked(&[1e30, 1e30]),
+            Err(ModelError::NonFinite)
+        );
+    }
+
+    #[test]
+    fn from_arrays_matches_new() {
+        let a: Pca<3, 2> = Pca::new(&[1.0, 2.0], &[1.0, 0.0], 1).unwrap();
+        let b = Pca::from_arrays(&[1.0, 2.0, 7.0], &[[1.0, 0.0, 7.0], [7.0; 3]], 2, 1).unwrap();
+        assert_eq!(a, b);
+    }
+}

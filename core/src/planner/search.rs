@@ -1,0 +1,392 @@
+//! The search loop both planners share.
+//!
+//! One simulation (TreeSearch of Algorithm 1, unrolled into a loop so the stack use is fixed):
+//!
+//! 1. sample s from the root belief;
+//! 2. at a node: stop if the depth budget is spent or s is terminal; otherwise select an action
+//!    (UCB1 over the node's edges, trying a new action when action widening allows);
+//! 3. (s', r) ~ G(s, a); the [`Branching`] rule picks the child of (node, a) for this
+//!    transition, creating children and depositing s' in their particle beliefs;
+//! 4. if the child is new (or the arena is full) the simulation ends with a rollout from s';
+//!    otherwise s is drawn from the child's weighted particles and the descent continues;
+//! 5. back up: returns G = r + γ·G along the path, and each edge's Q is updated by the branching
+//!    rule (a running mean for POMCPOW, R̄ + γ Σᵢ p̄ᵢ V(childᵢ) for SHM).
+//!
+//! Algorithm 1 recurses into *every* branch ỹᵢ with P > ε at each step. That makes the work of a
+//! simulation exponential in depth. Here a simulation descends into one branch drawn with
+//! probability P(ỹᵢ | o_exp, s', a), while the backup keeps the paper's weighted sum over all
+//! branches (see [`super::shm`]); this is the same estimator in expectation and keeps the work of
+//! a simulation linear in depth, which is what lets the per-step work have a declared bound.
+
+use super::arena::{EdgeId, Full, NodeId, Tree};
+use super::budget::{Budget, StopReason, Ticks};
+use super::config::{widening_limit, ConfigError, SearchConfig};
+use crate::belief::ParticleBelief;
+use crate::problem::{Action, ConstInit, Problem, MAX_ACTIONS, MAX_INFERRED};
+use crate::rng::{below, uniform01};
+use rand_core::RngCore;
+
+/// Deepest path the search records (the depth budget is clamped to it).
+pub const MAX_SEARCH_DEPTH: usize = 128;
+
+/// How a planner turns an (action, observation) step into a child node: the one place where the
+/// SHM planner and POMCPOW differ.
+pub trait Branching<P: Problem> {
+    /// What each node remembers for this rule (the observation for POMCPOW, nothing for SHM).
+    type Payload: ConstInit;
+
+    /// Picks (creating if needed) the child of `edge` for the transition to `s_next`, and
+    /// deposits `s_next` into the children's beliefs. Returns the child and whether it is new.
+    #[allow(clippy::too_many_arguments)]
+    fn branch<R: RngCore, const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &mut Tree<P::State, Self::Payload, N, E, PT>,
+        problem: &P,
+        cfg: &SearchConfig,
+        edge: EdgeId,
+        s_next: &P::State,
+        a: Action,
+        rng: &mut R,
+    ) -> Result<(NodeId, bool), Full>;
+
+    /// Recomputes Q(b, a) of `edge` after a backup that carried return `g` through it.
+    fn update_q<const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &mut Tree<P::State, Self::Payload, N, E, PT>,
+        edge: EdgeId,
+        g: f32,
+        gamma: f32,
+    );
+}
+
+/// What a planning step decided and what it cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    /// The action to execute: argmax_a Q(b, a) at the root.
+    pub action: Action,
+    /// Its Q value (0 when no simulation ran).
+    pub q: f32,
+    /// Statistics of the search.
+    pub stats: SearchStats,
+}
+
+/// Counters of one planning step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SearchStats {
+    /// Simulations run.
+    pub simulations: u32,
+    /// Generative steps taken (tree plus rollouts): the unit of per-step work.
+    pub transitions: u32,
+    /// Nodes in the tree at the end.
+    pub nodes: u32,
+    /// Edges in the tree at the end.
+    pub edges: u32,
+    /// Particles deposited in the tree.
+    pub particles: u32,
+    /// Deepest tree depth a simulation reached.
+    pub max_depth: u16,
+    /// Times a pool was full and the search fell back to a rollout (or skipped a deposit).
+    pub arena_full: u32,
+    /// Sensing edges visited at least once.
+    pub sensing_edges: u32,
+    /// Children under those sensing edges (mean branches = this / `sensing_edges`).
+    pub sensing_children: u32,
+    /// Why the search stopped.
+    pub stop: StopReason,
+}
+
+/// Why a planning step was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum PlanError {
+    /// The search configuration is invalid.
+    Config(ConfigError),
+    /// The belief is empty.
+    EmptyBelief,
+    /// The scenario declares more actions or inferred properties than the planner supports,
+    /// or none.
+    BadProblem,
+    /// The arena cannot even hold the root.
+    NoRoom,
+}
+
+impl core::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Config(e) => write!(f, "bad search configuration: {e}"),
+            Self::EmptyBelief => f.write_str("belief is empty"),
+            Self::BadProblem => f.write_str("scenario action or property count out of range"),
+            Self::NoRoom => f.write_str("arena cannot hold the root node"),
+        }
+    }
+}
+
+impl core::error::Error for PlanError {}
+
+#[derive(Clone, Copy)]
+struct PathStep {
+    node: NodeId,
+    edge: EdgeId,
+    reward: f32,
+}
+
+/// Runs one planning step from `belief` and returns the best root action.
+///
+/// `tree` is the caller's storage; it is cleared first. The work is bounded by `budget`
+/// (see [`super::budget`]).
+#[allow(clippy::too_many_arguments)]
+pub fn plan<P, B, R, T, const BN: usize, const N: usize, const E: usize, const PT: usize>(
+    problem: &P,
+    branching: &B,
+    tree: &mut Tree<P::State, B::Payload, N, E, PT>,
+    belief: &ParticleBelief<P::State, BN>,
+    cfg: &SearchConfig,
+    budget: &Budget,
+    rng: &mut R,
+    ticks: &mut T,
+) -> Result<Decision, PlanError>
+where
+    P: Problem,
+    B: Branching<P>,
+    R: RngCore,
+    T: Ticks,
+{
+    cfg.validate().map_err(PlanError::Config)?;
+    let na = problem.num_actions();
+    if na == 0 || na > MAX_ACTIONS {
+        return Err(PlanError::BadProblem);
+    }
+    if belief.is_empty() {
+        return Err(PlanError::EmptyBelief);
+    }
+    tree.clear(budget.max_nodes);
+    let root = tree.add_node(0, B::Payload::INIT).map_err(|_| PlanError::NoRoom)?;
+    let gamma = problem.discount();
+    let max_depth = usize::from(budget.max_depth).min(MAX_SEARCH_DEPTH);
+    let mut stats = SearchStats::default();
+    let mut path = [PathStep { node: root, edge: EdgeId(0), reward: 0.0 }; MAX_SEARCH_DEPTH];
+
+    let mut all_terminal = true;
+    for _ in 0..budget.max_simulations {
+        if let Some(deadline) = budget.deadline {
+            if ticks.now() >= deadline {
+                stats.stop = StopReason::Deadline;
+                break;
+            }
+        }
+        let Some(mut s) = belief.sample(rng) else {
+            return Err(PlanError::EmptyBelief);
+        };
+        if problem.is_terminal(&s) {
+            stats.simulations += 1;
+            continue;
+        }
+        all_terminal = false;
+        let mut node = root;
+        let mut len = 0usize;
+        let mut leaf_node: Option<NodeId> = None;
+        let mut leaf_value = 0.0f32;
+        loop {
+            if len >= max_depth || problem.is_terminal(&s) {
+                leaf_node = Some(node);
+                break;
+            }
+            let Some(edge) = select_action(tree, problem, cfg, node, &s, rng, &mut stats) else {
+                // No edge could be stored: finish with a rollout from here.
+                leaf_value = rollout(problem, &s, max_depth - len, rng, &mut stats);
+                leaf_node = Some(node);
+                break;
+            };
+            let a = tree.edge(edge).action;
+            let step = problem.step(&s, a, rng);
+            stats.transitions += 1;
+            if let Some(p) = path.get_mut(len) {
+                *p = PathStep { node, edge, reward: step.reward };
+            }
+            len += 1;
+            match branching.branch(tree, problem, cfg, edge, &step.state, a, rng) {
+                Ok((child, is_new)) => {
+                    if is_new {
+                        leaf_value = rollout(problem, &step.state, max_depth - len, rng, &mut stats);
+                        leaf_node = Some(child);
+                        break;
+                    }
+                    s = tree.sample_particle(child, uniform01(rng)).unwrap_or(step.state);
+                    node = child;
+                }
+                Err(_) => {
+                    stats.arena_full += 1;
+                    leaf_value = rollout(problem, &step.state, max_depth - len, rng, &mut stats);
+                    break;
+                }
+            }
+        }
+        stats.max_depth = stats.max_depth.max(len as u16);
+        // Backup.
+        let mut g = leaf_value;
+        if let Some(leaf) = leaf_node {
+            if let Some(n) = tree.node_mut(leaf) {
+                n.visits += 1;
+                n.value_sum += g;
+            }
+        }
+        for p in path.iter().take(len).rev() {
+            g = p.reward + gamma * g;
+            if let Some(e) = tree.edge_mut(p.edge) {
+                e.visits += 1;
+                e.reward_sum += p.reward;
+            }
+            if let Some(n) = tree.node_mut(p.node) {
+                n.visits += 1;
+                n.value_sum += g;
+            }
+            branching.update_q(tree, p.edge, g, gamma);
+        }
+        stats.simulations += 1;
+    }
+    if all_terminal && stats.simulations > 0 {
+        stats.stop = StopReason::Terminal;
+    }
+
+    stats.nodes = tree.nodes_used();
+    stats.edges = tree.edges_used();
+    stats.particles = tree.particles_used();
+    for i in 0..tree.edges_used() {
+        let e = tree.edge(EdgeId(i));
+        if e.visits > 0 && problem.is_sensing(e.action) {
+            stats.sensing_edges += 1;
+            stats.sensing_children += u32::from(e.num_children);
+        }
+    }
+
+    let best = tree
+        .edges_of(root)
+        .filter(|(_, e)| e.visits > 0)
+        .fold(None::<(Action, f32, u32)>, |acc, (_, e)| match acc {
+            Some((_, q, v)) if q > e.q || (q == e.q && v >= e.visits) => acc,
+            _ => Some((e.action, e.q, e.visits)),
+        });
+    let (action, q) = match best {
+        Some((a, q, _)) => (a, q),
+        None => {
+            // No simulation reached an action (zero budget or terminal root): fall back to the
+            // rollout policy, which always returns a legal action.
+            let s = belief.sample(rng).ok_or(PlanError::EmptyBelief)?;
+            let a = problem.rollout_action(&s, rng);
+            (if usize::from(a) < na { a } else { 0 }, 0.0)
+        }
+    };
+    Ok(Decision { action, q, stats })
+}
+
+/// UCB1 with action progressive widening. Returns `None` only when a new edge was needed and
+/// the edge pool is full and the node has no edge at all.
+fn select_action<P, X, R, const N: usize, const E: usize, const PT: usize>(
+    tree: &mut Tree<P::State, X, N, E, PT>,
+    problem: &P,
+    cfg: &SearchConfig,
+    node: NodeId,
+    s: &P::State,
+    rng: &mut R,
+    stats: &mut SearchStats,
+) -> Option<EdgeId>
+where
+    P: Problem,
+    X: ConstInit,
+    R: RngCore,
+{
+    let na = problem.num_actions().min(MAX_ACTIONS);
+    let n = tree.node(node);
+    let allowed = widening_limit(cfg.k_a, cfg.alpha_a, n.visits.saturating_add(1)).min(na as u32);
+    let all_mask: u32 = if na >= 32 { u32::MAX } else { (1u32 << na) - 1 };
+    let untried = all_mask & !n.tried;
+    if u32::from(n.num_edges) < allowed && untried != 0 {
+        // Prefer the rollout policy's action (domain knowledge), else a random untried one.
+        let pref = problem.rollout_action(s, rng);
+        let a = if usize::from(pref) < na && untried & (1u32 << pref) != 0 {
+            pref
+        } else {
+            let k = below(rng, untried.count_ones() as usize);
+            nth_set_bit(untried, k)
+        };
+        match tree.add_edge(node, a) {
+            Ok(e) => return Some(e),
+            Err(_) => stats.arena_full += 1,
+        }
+    }
+    let parent_visits = tree.node(node).visits.max(1) as f32;
+    let log_n = libm::logf(parent_visits);
+    let mut best: Option<(EdgeId, f32)> = None;
+    for (id, e) in tree.edges_of(node) {
+        let score = if e.visits == 0 {
+            f32::INFINITY
+        } else {
+            e.q + cfg.ucb_c * libm::sqrtf(log_n / e.visits as f32)
+        };
+        match best {
+            Some((_, b)) if b >= score => {}
+            _ => best = Some((id, score)),
+        }
+    }
+    best.map(|(id, _)| id)
+}
+
+fn nth_set_bit(mask: u32, k: usize) -> Action {
+    let mut m = mask;
+    for _ in 0..k {
+        m &= m.wrapping_sub(1);
+    }
+    m.trailing_zeros().min(31) as Action
+}
+
+/// Rollout value from `s` for at most `steps` steps with the scenario's rollout policy.
+pub fn rollout<P: Problem, R: RngCore>(
+    problem: &P,
+    s: &P::State,
+    steps: usize,
+    rng: &mut R,
+    stats: &mut SearchStats,
+) -> f32 {
+    let gamma = problem.discount();
+    let na = problem.num_actions();
+    let mut s = *s;
+    let mut g = 0.0f32;
+    let mut disc = 1.0f32;
+    for _ in 0..steps {
+        if problem.is_terminal(&s) {
+            break;
+        }
+        let mut a = problem.rollout_action(&s, rng);
+        if usize::from(a) >= na {
+            a = 0;
+        }
+        let step = problem.step(&s, a, rng);
+        stats.transitions += 1;
+        g += disc * step.reward;
+        disc *= gamma;
+        s = step.state;
+    }
+    g
+}
+
+/// Sanitised branch probabilities for `a` at `s_next`: writes P(ỹ | o_exp, s', a) to `out` and
+/// returns how many entries are meaningful. Non-finite or negative entries become 0; an all-zero
+/// vector becomes a single certain branch 0.
+pub(crate) fn clean_probs(out: &mut [f32; MAX_INFERRED], k: usize) -> usize {
+    let k = k.clamp(1, MAX_INFERRED);
+    let mut total = 0.0;
+    for p in out.iter_mut().take(k) {
+        if !p.is_finite() || *p < 0.0 {
+            *p = 0.0;
+        }
+        total += *p;
+    }
+    if total > 0.0 {
+        for p in out.iter_mut().take(k) {
+            *p /= total;
+        }
+    } else {
+        out[0] = 1.0;
+    }
+    k
+}

@@ -1,0 +1,152 @@
+//! The contract between a scenario and the planners.
+//!
+//! A scenario (standard RockSample, extended RockSample, Cuprite) implements [`Problem`]: a
+//! generative model with a fixed-size action set, an observation model with a likelihood, and the
+//! SHM pieces the planner needs to branch on inferred properties ỹ instead of raw observations:
+//! an expected observation for a sampled state, the posterior P(ỹ | o_exp, s', a) and the prior
+//! P(ỹ | s', a). Both planners and the particle belief use only this trait, so a scenario is
+//! planned by the SHM planner and by POMCPOW without any change.
+//!
+//! Every method must be total: no panics for any state the scenario itself produced and any
+//! action index below [`Problem::num_actions`]. Data from outside (real observations) goes
+//! through [`Problem::validate_observation`] first.
+
+use rand_core::RngCore;
+
+/// An index into a scenario's fixed action set (`0..num_actions`).
+pub type Action = u8;
+
+/// Largest action set any scenario may declare; the planners keep a 32-bit mask of tried actions.
+pub const MAX_ACTIONS: usize = 32;
+
+/// Largest inferred-property set |Ỹ| any scenario may declare (branches per sensing node).
+pub const MAX_INFERRED: usize = 8;
+
+/// A value usable in `const` initialisers, so that planner storage can live in a `static`
+/// without running code at start-up (and without `unsafe`).
+pub trait ConstInit: Copy {
+    /// The placeholder value stored in unused slots.
+    const INIT: Self;
+}
+
+impl ConstInit for () {
+    const INIT: Self = ();
+}
+
+impl<const N: usize> ConstInit for [f32; N] {
+    const INIT: Self = [0.0; N];
+}
+
+impl ConstInit for u8 {
+    const INIT: Self = 0;
+}
+
+/// The result of one generative step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step<S> {
+    /// The next state s'.
+    pub state: S,
+    /// The immediate reward R(s, a).
+    pub reward: f32,
+}
+
+/// Why an observation from outside was refused. The belief is left untouched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ObservationError {
+    /// A component is NaN or infinite.
+    NonFinite,
+    /// A component is larger in magnitude than the scenario's declared sensor range.
+    OutOfRange,
+    /// A component is subnormal (a sign of a corrupted or underflowed sensor word).
+    Subnormal,
+    /// The observation has the wrong number of components.
+    WrongLength,
+    /// The action index does not exist in this scenario.
+    NoSuchAction,
+    /// The action does not observe, but a non-null observation was supplied.
+    UnexpectedObservation,
+}
+
+impl core::fmt::Display for ObservationError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let s = match self {
+            Self::NonFinite => "observation has a NaN or infinite component",
+            Self::OutOfRange => "observation component outside the sensor range",
+            Self::Subnormal => "observation component is subnormal",
+            Self::WrongLength => "observation has the wrong length",
+            Self::NoSuchAction => "no such action",
+            Self::UnexpectedObservation => "a non-sensing action received an observation",
+        };
+        f.write_str(s)
+    }
+}
+
+impl core::error::Error for ObservationError {}
+
+/// A POMDP scenario as the planners see it.
+pub trait Problem {
+    /// A full state s = (y, s_r): hidden physical properties and the rest.
+    type State: ConstInit + PartialEq + core::fmt::Debug;
+    /// A raw observation (a fixed-size vector, or a small enum for discrete sensors).
+    type Obs: ConstInit + PartialEq;
+
+    /// Number of actions; always ≤ [`MAX_ACTIONS`].
+    fn num_actions(&self) -> usize;
+
+    /// Discount factor γ in `[0, 1)`.
+    fn discount(&self) -> f32;
+
+    /// Whether `s` is terminal (no further reward).
+    fn is_terminal(&self, s: &Self::State) -> bool;
+
+    /// Samples s' ~ T(s, a, ·) and returns it with R(s, a).
+    fn step<R: RngCore>(&self, s: &Self::State, a: Action, rng: &mut R) -> Step<Self::State>;
+
+    /// Whether `a` returns an informative observation (a sensing action).
+    fn is_sensing(&self, a: Action) -> bool;
+
+    /// The observation every non-sensing action returns.
+    fn null_observation(&self) -> Self::Obs {
+        Self::Obs::INIT
+    }
+
+    /// Samples o ~ P(o | s', a).
+    fn sample_observation<R: RngCore>(&self, s_next: &Self::State, a: Action, rng: &mut R)
+        -> Self::Obs;
+
+    /// log P(o | s', a); `-inf` when impossible. Finite for every validated `o`.
+    fn observation_log_likelihood(&self, o: &Self::Obs, s_next: &Self::State, a: Action) -> f32;
+
+    /// Checks an observation that came from outside (a sensor, an uplink) before any belief
+    /// update uses it.
+    fn validate_observation(&self, o: &Self::Obs, a: Action) -> Result<(), ObservationError>;
+
+    /// Number of inferred properties |Ỹ| that action `a` can produce (1 for non-sensing actions);
+    /// always ≤ [`MAX_INFERRED`].
+    fn num_inferred(&self, a: Action) -> usize;
+
+    /// ComputeExpectedObs(s') of Algorithm 1: the characteristic observation of `s_next` under `a`.
+    fn expected_observation(&self, s_next: &Self::State, a: Action) -> Self::Obs;
+
+    /// P(ỹ | o, s', a) for every ỹ, normalised, written to `out[..num_inferred(a)]`.
+    fn inferred_posterior(
+        &self,
+        o: &Self::Obs,
+        s_next: &Self::State,
+        a: Action,
+        out: &mut [f32; MAX_INFERRED],
+    );
+
+    /// P(ỹ | s', a): the probability that sensing with `a` in `s_next` leads to inferring `y_tilde`.
+    /// UpdateBelief of Algorithm 1 weights a child's particles by it.
+    fn inferred_prior(&self, s_next: &Self::State, a: Action, y_tilde: usize) -> f32;
+
+    /// The rollout policy at the frontier of the tree. The default is uniformly random; a scenario
+    /// may supply domain knowledge (as POMCP's preferred actions did) and must document whether it
+    /// looks at hidden state.
+    fn rollout_action<R: RngCore>(&self, s: &Self::State, rng: &mut R) -> Action {
+        let _ = s;
+        crate::rng::below(rng, self.num_actions()) as Action
+    }
+}

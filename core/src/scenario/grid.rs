@@ -1,0 +1,188 @@
+//! Grid geometry shared by the RockSample-style scenarios: positions, moves, rock layouts.
+
+use rand_core::RngCore;
+
+/// Largest grid side any scenario accepts (positions are `u8`).
+pub const MAX_SIDE: u8 = 64;
+
+/// Largest number of rocks on a map (rock qualities are bits of a `u32`; 5 + 16 actions ≤ 32).
+pub const MAX_ROCKS: usize = 16;
+
+/// A cell (x, y), 0-indexed, x to the east, y to the north.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Cell {
+    /// Column, east-positive.
+    pub x: u8,
+    /// Row, north-positive.
+    pub y: u8,
+}
+
+impl Cell {
+    /// A cell.
+    pub const fn new(x: u8, y: u8) -> Self {
+        Self { x, y }
+    }
+
+    /// Euclidean distance to `other`.
+    pub fn distance(&self, other: &Cell) -> f32 {
+        let dx = f32::from(self.x) - f32::from(other.x);
+        let dy = f32::from(self.y) - f32::from(other.y);
+        libm::sqrtf(dx * dx + dy * dy)
+    }
+
+    /// Manhattan distance to `other`.
+    pub fn manhattan(&self, other: &Cell) -> u32 {
+        u32::from(self.x.abs_diff(other.x)) + u32::from(self.y.abs_diff(other.y))
+    }
+}
+
+/// The four moves, in action order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Move {
+    /// y + 1.
+    North,
+    /// y − 1.
+    South,
+    /// x + 1 (off the east edge is the exit).
+    East,
+    /// x − 1.
+    West,
+}
+
+/// Where a move leads on a `width × height` grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MoveOutcome {
+    /// A new cell inside the grid.
+    To(Cell),
+    /// Stepping off the east edge: the exit.
+    Exit,
+    /// Blocked by the north, south or west edge: the rover stays.
+    Blocked,
+}
+
+/// Applies a move.
+pub fn apply_move(c: Cell, m: Move, width: u8, height: u8) -> MoveOutcome {
+    match m {
+        Move::North if c.y + 1 < height => MoveOutcome::To(Cell::new(c.x, c.y + 1)),
+        Move::South if c.y > 0 => MoveOutcome::To(Cell::new(c.x, c.y - 1)),
+        Move::East if c.x + 1 < width => MoveOutcome::To(Cell::new(c.x + 1, c.y)),
+        Move::East => MoveOutcome::Exit,
+        Move::West if c.x > 0 => MoveOutcome::To(Cell::new(c.x - 1, c.y)),
+        _ => MoveOutcome::Blocked,
+    }
+}
+
+/// A rock layout: up to [`MAX_ROCKS`] distinct cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RockLayout {
+    cells: [Cell; MAX_ROCKS],
+    len: u8,
+}
+
+/// A layout or map description was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum LayoutError {
+    /// More rocks than [`MAX_ROCKS`] or more than the grid has cells.
+    TooManyRocks,
+    /// A grid side of zero or above [`MAX_SIDE`].
+    BadSize,
+    /// A rock or the start lies outside the grid.
+    OutOfGrid,
+    /// Two rocks share a cell.
+    Duplicate,
+}
+
+impl core::fmt::Display for LayoutError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Self::TooManyRocks => "too many rocks",
+            Self::BadSize => "grid size out of range",
+            Self::OutOfGrid => "cell outside the grid",
+            Self::Duplicate => "two rocks share a cell",
+        })
+    }
+}
+
+impl core::error::Error for LayoutError {}
+
+impl RockLayout {
+    /// A layout without rocks.
+    pub const EMPTY: Self = Self { cells: [Cell::new(0, 0); MAX_ROCKS], len: 0 };
+
+    /// A validated layout on a `width × height` grid.
+    pub fn new(cells: &[Cell], width: u8, height: u8) -> Result<Self, LayoutError> {
+        if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
+            return Err(LayoutError::BadSize);
+        }
+        if cells.len() > MAX_ROCKS {
+            return Err(LayoutError::TooManyRocks);
+        }
+        let mut out = [Cell::default(); MAX_ROCKS];
+        for (i, c) in cells.iter().enumerate() {
+            if c.x >= width || c.y >= height {
+                return Err(LayoutError::OutOfGrid);
+            }
+            if cells[..i].contains(c) {
+                return Err(LayoutError::Duplicate);
+            }
+            out[i] = *c;
+        }
+        Ok(Self { cells: out, len: cells.len() as u8 })
+    }
+
+    /// `k` distinct cells drawn uniformly on the grid, avoiding `avoid`.
+    pub fn random<R: RngCore>(
+        k: usize,
+        width: u8,
+        height: u8,
+        avoid: Cell,
+        rng: &mut R,
+    ) -> Result<Self, LayoutError> {
+        if width == 0 || height == 0 || width > MAX_SIDE || height > MAX_SIDE {
+            return Err(LayoutError::BadSize);
+        }
+        let cells_total = usize::from(width) * usize::from(height);
+        if k > MAX_ROCKS || k + 1 > cells_total {
+            return Err(LayoutError::TooManyRocks);
+        }
+        let mut out = [Cell::default(); MAX_ROCKS];
+        let mut n = 0usize;
+        while n < k {
+            let x = crate::rng::below(rng, usize::from(width)) as u8;
+            let y = crate::rng::below(rng, usize::from(height)) as u8;
+            let c = Cell::new(x, y);
+            if c != avoid && !out[..n].contains(&c) {
+                out[n] = c;
+                n += 1;
+            }
+        }
+        Ok(Self { cells: out, len: k as u8 })
+    }
+
+    /// The rock cells.
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells[..usize::from(self.len).min(MAX_ROCKS)]
+    }
+
+    /// Number of rocks.
+    pub fn len(&self) -> usize {
+        usize::from(self.len)
+    }
+
+    /// Whether there are no rocks.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The rock at `c`, if any.
+    pub fn rock_at(&self, c: Cell) -> Option<usize> {
+        self.cells().iter().position(|r| *r == c)
+    }
+
+    /// Cell of rock `i`.
+    pub fn cell(&self, i: usize) -> Option<Cell> {
+        self.cells().get(i).copied()
+    }
+}

@@ -1,0 +1,401 @@
+//! Standard RockSample(n, k) (Smith & Simmons 2004), the benchmark the search is validated on.
+//!
+//! * Actions: `0` North, `1` South, `2` East, `3` West, `4` Sample, `5 + i` Check rock i.
+//! * Rewards: sampling a good rock +10 (the rock then turns bad), a bad rock −10, leaving the
+//!   grid to the east +10 and the episode ends. Every other action yields 0, including a move
+//!   blocked by the north, south or west edge (the rover stays) and Sample on a cell without a
+//!   rock (a no-op).
+//! * Check i returns `GOOD` or `BAD`, correct with probability η(d) = ½(1 + 2^(−d/20)), d the
+//!   Euclidean distance to rock i. γ = 0.95. Rock qualities are independent fair coins.
+//!
+//! The check outcome is itself the inferred property: Ỹ = {good, bad}, P(ỹ | s', a) = η or 1 − η,
+//! and the expected observation carries no further signature, so P(ỹ | o_exp, s', a) =
+//! P(ỹ | s', a) and the SHM planner applies directly.
+//!
+//! Rollout policy: move east with probability ½, otherwise a uniformly random move; never sample
+//! or check. It looks only at the rover position (fully observable), never at rock qualities,
+//! so leaf values are honest lower bounds of the kind POMCP's preferred actions gave.
+
+use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
+use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use crate::rng::{below, bernoulli};
+use rand_core::RngCore;
+
+/// Observation of a non-check action.
+pub const NONE: u8 = 0;
+/// Check outcome: good.
+pub const GOOD: u8 = 1;
+/// Check outcome: bad.
+pub const BAD: u8 = 2;
+
+/// First check action index.
+pub const CHECK_BASE: u8 = 5;
+/// The Sample action.
+pub const SAMPLE: u8 = 4;
+
+/// A RockSample state: rover cell, rock qualities (bit i set = rock i good), exited flag.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct RsState {
+    /// The rover.
+    pub rover: Cell,
+    /// Rock qualities, bit i = rock i is good.
+    pub rocks: u32,
+    /// The rover has left the grid (terminal).
+    pub exited: bool,
+}
+
+impl ConstInit for RsState {
+    const INIT: Self = Self { rover: Cell::new(0, 0), rocks: 0, exited: false };
+}
+
+impl RsState {
+    /// Whether rock `i` is good.
+    pub fn is_good(&self, i: usize) -> bool {
+        i < 32 && self.rocks & (1 << i) != 0
+    }
+}
+
+/// A RockSample instance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RockSample {
+    size: u8,
+    start: Cell,
+    layout: RockLayout,
+    half_efficiency: f32,
+}
+
+/// Discount factor.
+pub const GAMMA: f32 = 0.95;
+
+impl RockSample {
+    /// A validated instance on an n × n grid.
+    pub fn new(size: u8, start: Cell, rocks: &[Cell]) -> Result<Self, LayoutError> {
+        let layout = RockLayout::new(rocks, size, size)?;
+        if start.x >= size || start.y >= size {
+            return Err(LayoutError::OutOfGrid);
+        }
+        Ok(Self { size, start, layout, half_efficiency: 20.0 })
+    }
+
+    /// RS(7, 8) with its canonical layout.
+    pub fn rs_7_8() -> Self {
+        const R: [Cell; 8] = [
+            Cell::new(2, 0),
+            Cell::new(0, 1),
+            Cell::new(3, 1),
+            Cell::new(6, 3),
+            Cell::new(2, 4),
+            Cell::new(3, 4),
+            Cell::new(5, 5),
+            Cell::new(1, 6),
+        ];
+        Self::from_const(7, Cell::new(0, 3), &R)
+    }
+
+    /// RS(11, 11) with its canonical layout.
+    pub fn rs_11_11() -> Self {
+        const R: [Cell; 11] = [
+            Cell::new(0, 3),
+            Cell::new(0, 7),
+            Cell::new(1, 8),
+            Cell::new(2, 4),
+            Cell::new(3, 3),
+            Cell::new(3, 8),
+            Cell::new(4, 3),
+            Cell::new(5, 8),
+            Cell::new(6, 1),
+            Cell::new(9, 3),
+            Cell::new(9, 9),
+        ];
+        Self::from_const(11, Cell::new(0, 5), &R)
+    }
+
+    /// RS(15, 15): 15 rocks at a layout drawn from `seed`, start (0, 7).
+    pub fn rs_15_15(seed: u64) -> Self {
+        let mut rng = crate::rng::rng_from_seed(seed);
+        let start = Cell::new(0, 7);
+        match RockLayout::random(15, 15, 15, start, &mut rng) {
+            Ok(layout) => Self { size: 15, start, layout, half_efficiency: 20.0 },
+            Err(_) => Self::rs_7_8(),
+        }
+    }
+
+    fn from_const(size: u8, start: Cell, rocks: &[Cell]) -> Self {
+        match Self::new(size, start, rocks) {
+            Ok(p) => p,
+            // The canonical layouts are valid; this arm is never taken.
+            Err(_) => Self {
+                size,
+                start,
+                layout: RockLayout::EMPTY,
+                half_efficiency: 20.0,
+            },
+        }
+    }
+
+    /// Grid side n.
+    pub fn size(&self) -> u8 {
+        self.size
+    }
+
+    /// Start cell.
+    pub fn start(&self) -> Cell {
+        self.start
+    }
+
+    /// The rock layout.
+    pub fn layout(&self) -> &RockLayout {
+        &self.layout
+    }
+
+    /// Number of rocks k.
+    pub fn num_rocks(&self) -> usize {
+        self.layout.len()
+    }
+
+    /// The start state with the given rock qualities.
+    pub fn initial_state(&self, rocks: u32) -> RsState {
+        RsState { rover: self.start, rocks: rocks & self.rock_mask(), exited: false }
+    }
+
+    /// A start state with uniformly random qualities (a draw from the initial belief).
+    pub fn sample_initial<R: RngCore>(&self, rng: &mut R) -> RsState {
+        self.initial_state(rng.next_u32())
+    }
+
+    fn rock_mask(&self) -> u32 {
+        let k = self.num_rocks().min(31);
+        (1u32 << k) - 1
+    }
+
+    /// Check accuracy η(d) = ½(1 + 2^(−d/d₀)), d₀ = 20.
+    pub fn check_accuracy(&self, rover: Cell, rock: usize) -> f32 {
+        match self.layout.cell(rock) {
+            Some(c) => 0.5 * (1.0 + libm::exp2f(-rover.distance(&c) / self.half_efficiency)),
+            None => 0.5,
+        }
+    }
+
+    fn check_rock(&self, a: Action) -> Option<usize> {
+        let i = usize::from(a.checked_sub(CHECK_BASE)?);
+        (i < self.num_rocks()).then_some(i)
+    }
+}
+
+impl Problem for RockSample {
+    type State = RsState;
+    type Obs = u8;
+
+    fn num_actions(&self) -> usize {
+        usize::from(CHECK_BASE) + self.num_rocks().min(MAX_ROCKS)
+    }
+
+    fn discount(&self) -> f32 {
+        GAMMA
+    }
+
+    fn is_terminal(&self, s: &RsState) -> bool {
+        s.exited
+    }
+
+    fn step<R: RngCore>(&self, s: &RsState, a: Action, _rng: &mut R) -> Step<RsState> {
+        let mut next = *s;
+        if s.exited {
+            return Step { state: next, reward: 0.0 };
+        }
+        let mv = match a {
+            0 => Some(Move::North),
+            1 => Some(Move::South),
+            2 => Some(Move::East),
+            3 => Some(Move::West),
+            _ => None,
+        };
+        let reward = if let Some(m) = mv {
+            match apply_move(s.rover, m, self.size, self.size) {
+                MoveOutcome::To(c) => {
+                    next.rover = c;
+                    0.0
+                }
+                MoveOutcome::Exit => {
+                    next.exited = true;
+                    10.0
+                }
+                MoveOutcome::Blocked => 0.0,
+            }
+        } else if a == SAMPLE {
+            match self.layout.rock_at(s.rover) {
+                Some(i) if s.is_good(i) => {
+                    next.rocks &= !(1u32 << i);
+                    10.0
+                }
+                Some(_) => -10.0,
+                None => 0.0,
+            }
+        } else {
+            0.0
+        };
+        Step { state: next, reward }
+    }
+
+    fn is_sensing(&self, a: Action) -> bool {
+        self.check_rock(a).is_some()
+    }
+
+    fn sample_observation<R: RngCore>(&self, s: &RsState, a: Action, rng: &mut R) -> u8 {
+        let Some(i) = self.check_rock(a) else {
+            return NONE;
+        };
+        let truth = s.is_good(i);
+        let correct = bernoulli(rng, self.check_accuracy(s.rover, i));
+        if truth == correct {
+            GOOD
+        } else {
+            BAD
+        }
+    }
+
+    fn observation_log_likelihood(&self, o: &u8, s: &RsState, a: Action) -> f32 {
+        let Some(i) = self.check_rock(a) else {
+            return if *o == NONE { 0.0 } else { f32::NEG_INFINITY };
+        };
+        let eta = self.check_accuracy(s.rover, i);
+        let says_good = match *o {
+            GOOD => true,
+            BAD => false,
+            _ => return f32::NEG_INFINITY,
+        };
+        let p = if says_good == s.is_good(i) { eta } else { 1.0 - eta };
+        if p > 0.0 {
+            libm::logf(p)
+        } else {
+            f32::NEG_INFINITY
+        }
+    }
+
+    fn validate_observation(&self, o: &u8, a: Action) -> Result<(), ObservationError> {
+        if usize::from(a) >= self.num_actions() {
+            return Err(ObservationError::NoSuchAction);
+        }
+        match (self.is_sensing(a), *o) {
+            (true, GOOD | BAD) | (false, NONE) => Ok(()),
+            (false, _) => Err(ObservationError::UnexpectedObservation),
+            (true, _) => Err(ObservationError::OutOfRange),
+        }
+    }
+
+    fn num_inferred(&self, a: Action) -> usize {
+        if self.is_sensing(a) {
+            2
+        } else {
+            1
+        }
+    }
+
+    fn expected_observation(&self, s: &RsState, a: Action) -> u8 {
+        match self.check_rock(a) {
+            Some(i) if s.is_good(i) => GOOD,
+            Some(_) => BAD,
+            None => NONE,
+        }
+    }
+
+    fn inferred_posterior(&self, _o: &u8, s: &RsState, a: Action, out: &mut [f32; MAX_INFERRED]) {
+        out[0] = self.inferred_prior(s, a, 0);
+        out[1] = self.inferred_prior(s, a, 1);
+    }
+
+    fn inferred_prior(&self, s: &RsState, a: Action, y_tilde: usize) -> f32 {
+        let Some(i) = self.check_rock(a) else {
+            return if y_tilde == 0 { 1.0 } else { 0.0 };
+        };
+        let eta = self.check_accuracy(s.rover, i);
+        // ỹ = 0 is "good", ỹ = 1 is "bad".
+        let p_good = if s.is_good(i) { eta } else { 1.0 - eta };
+        match y_tilde {
+            0 => p_good,
+            1 => 1.0 - p_good,
+            _ => 0.0,
+        }
+    }
+
+    fn rollout_action<R: RngCore>(&self, _s: &RsState, rng: &mut R) -> Action {
+        if bernoulli(rng, 0.5) {
+            2
+        } else {
+            below(rng, 4) as Action
+        }
+    }
+}
+
+/// Maps an observation to the inferred-property index used by the SHM tree (good 0, bad 1).
+pub fn inferred_of(o: u8) -> Option<usize> {
+    match o {
+        GOOD => Some(0),
+        BAD => Some(1),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+
+    #[test]
+    fn canonical_layouts_are_valid() {
+        assert_eq!(RockSample::rs_7_8().num_rocks(), 8);
+        assert_eq!(RockSample::rs_11_11().num_rocks(), 11);
+        let p = RockSample::rs_15_15(1);
+        assert_eq!(p.num_rocks(), 15);
+        assert_eq!(p.num_actions(), 20);
+        assert!(!p.layout().cells().contains(&p.start()));
+    }
+
+    #[test]
+    fn rewards_follow_the_rules() {
+        let p = RockSample::rs_7_8();
+        let mut rng = rng_from_seed(0);
+        // Rock 1 is at (0, 1); start is (0, 3). Walk south twice and sample.
+        let mut s = p.initial_state(0b10);
+        s = p.step(&s, 1, &mut rng).state;
+        s = p.step(&s, 1, &mut rng).state;
+        assert_eq!(s.rover, Cell::new(0, 1));
+        let r = p.step(&s, SAMPLE, &mut rng);
+        assert_eq!(r.reward, 10.0);
+        assert!(!r.state.is_good(1));
+        assert_eq!(p.step(&r.state, SAMPLE, &mut rng).reward, -10.0);
+        // Exit east.
+        let mut e = p.initial_state(0);
+        e.rover = Cell::new(6, 3);
+        let out = p.step(&e, 2, &mut rng);
+        assert!(out.state.exited && out.reward == 10.0);
+        assert!(p.is_terminal(&out.state));
+        // Blocked west edge.
+        let w = p.step(&p.initial_state(0), 3, &mut rng);
+        assert_eq!(w.state.rover, Cell::new(0, 3));
+    }
+
+    #[test]
+    fn check_accuracy_and_branch_probabilities() {
+        let p = RockSample::rs_7_8();
+        let at = Cell::new(2, 0);
+        assert!((p.check_accuracy(at, 0) - 1.0).abs() < 1e-6);
+        let s = RsState { rover: Cell::new(0, 3), rocks: 1, exited: false };
+        let mut out = [0.0; MAX_INFERRED];
+        p.inferred_posterior(&GOOD, &s, CHECK_BASE, &mut out);
+        assert!((out[0] + out[1] - 1.0).abs() < 1e-6);
+        assert!(out[0] > 0.5);
+        let ll_g = p.observation_log_likelihood(&GOOD, &s, CHECK_BASE);
+        assert!((libm::expf(ll_g) - out[0]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn observations_are_validated() {
+        let p = RockSample::rs_7_8();
+        assert_eq!(p.validate_observation(&GOOD, 5), Ok(()));
+        assert_eq!(p.validate_observation(&GOOD, 0), Err(ObservationError::UnexpectedObservation));
+        assert_eq!(p.validate_observation(&7, 5), Err(ObservationError::OutOfRange));
+        assert_eq!(p.validate_observation(&GOOD, 99), Err(ObservationError::NoSuchAction));
+    }
+}

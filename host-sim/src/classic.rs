@@ -1,0 +1,233 @@
+//! `shm-sim rocksample-classic`: standard RockSample, to validate the search against published
+//! numbers (POMCP 20.71 on RS(7,8), 20.01 on RS(11,11), 15.32 on RS(15,15)).
+//!
+//! ## `--instances FILE.json`
+//! A JSON array of maps to replay instead of random rock qualities:
+//! ```json
+//! [{"size": 7, "start": [0, 3], "rocks": [[2, 0], [0, 1]], "good": [true, false]}]
+//! ```
+//! `size` is the grid side n, `start` and `rocks` are 0-indexed (x, y) cells (x east, y north),
+//! and `good[i]` is the true quality of rock i. Trial i replays map i mod (number of maps).
+
+use crate::episode::{run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind, Workspace};
+use crate::stats::{max, mean_ci, median, MeanCi};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use shm_core::planner::{Budget, SearchConfig};
+use shm_core::scenario::grid::Cell;
+use shm_core::scenario::rocksample::RockSample;
+use std::path::PathBuf;
+
+/// The canonical instances.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum Instance {
+    /// RS(7, 8).
+    #[value(name = "7x8")]
+    Rs7x8,
+    /// RS(11, 11).
+    #[value(name = "11x11")]
+    Rs11x11,
+    /// RS(15, 15), layout from seed 15.
+    #[value(name = "15x15")]
+    Rs15x15,
+}
+
+/// Arguments of `rocksample-classic`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ClassicArgs {
+    /// Instance.
+    #[arg(long, value_enum, default_value = "7x8")]
+    pub instance: Instance,
+    /// Episodes.
+    #[arg(long, default_value_t = 200)]
+    pub trials: usize,
+    /// Simulations per planning step; several values give a sweep.
+    #[arg(long, value_delimiter = ',', default_value = "1000")]
+    pub sims: Vec<u32>,
+    /// Planner.
+    #[arg(long, value_enum, default_value = "shm")]
+    pub planner: PlannerKind,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Search horizon.
+    #[arg(long, default_value_t = 60)]
+    pub depth: u16,
+    /// Particles in the execution belief.
+    #[arg(long, default_value_t = 1000)]
+    pub particles: usize,
+    /// UCB1 exploration constant.
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c)]
+    pub ucb_c: f32,
+    /// Episode step limit.
+    #[arg(long, default_value_t = 200)]
+    pub max_steps: usize,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Replay maps from a JSON file (format in the module docs).
+    #[arg(long)]
+    pub instances: Option<PathBuf>,
+    /// Also write the summary as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// A map to replay.
+#[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
+pub struct MapSpec {
+    /// Grid side.
+    pub size: u8,
+    /// Start cell (x, y).
+    pub start: (u8, u8),
+    /// Rock cells (x, y).
+    pub rocks: Vec<(u8, u8)>,
+    /// True quality of each rock.
+    pub good: Vec<bool>,
+}
+
+/// One line of the summary.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ClassicSummary {
+    /// Instance name.
+    pub instance: String,
+    /// Planner.
+    pub planner: PlannerKind,
+    /// Simulations per step.
+    pub sims: u32,
+    /// Episodes.
+    pub trials: usize,
+    /// Discounted return.
+    pub discounted_return: MeanCi,
+    /// Mean steps per episode.
+    pub mean_steps: f64,
+    /// Median planning time per step, ms.
+    pub median_step_ms: f64,
+    /// Largest planning time per step, ms.
+    pub max_step_ms: f64,
+    /// Simulations per second of planning time.
+    pub sims_per_second: f64,
+    /// Run seed.
+    pub seed: u64,
+    /// Per-episode discounted returns, in trial order.
+    pub returns: Vec<f64>,
+}
+
+fn load_maps(path: &PathBuf) -> Result<Vec<(RockSample, u32)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let specs: Vec<MapSpec> =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if specs.is_empty() {
+        return Err(format!("{}: no maps", path.display()));
+    }
+    specs
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            if m.good.len() != m.rocks.len() {
+                return Err(format!("map {i}: {} rocks but {} qualities", m.rocks.len(), m.good.len()));
+            }
+            let rocks: Vec<Cell> = m.rocks.iter().map(|&(x, y)| Cell::new(x, y)).collect();
+            let p = RockSample::new(m.size, Cell::new(m.start.0, m.start.1), &rocks)
+                .map_err(|e| format!("map {i}: {e}"))?;
+            let bits = m.good.iter().enumerate().fold(0u32, |b, (j, g)| b | (u32::from(*g) << j));
+            Ok((p, bits))
+        })
+        .collect()
+}
+
+/// Runs the command; prints the table and returns the summaries.
+pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
+    let maps = match &args.instances {
+        Some(p) => Some(load_maps(p)?),
+        None => None,
+    };
+    let problem = match args.instance {
+        Instance::Rs7x8 => RockSample::rs_7_8(),
+        Instance::Rs11x11 => RockSample::rs_11_11(),
+        Instance::Rs15x15 => RockSample::rs_15_15(15),
+    };
+    let name = match (&args.instances, args.instance) {
+        (Some(p), _) => p.display().to_string(),
+        (None, Instance::Rs7x8) => "RS(7,8)".into(),
+        (None, Instance::Rs11x11) => "RS(11,11)".into(),
+        (None, Instance::Rs15x15) => "RS(15,15)".into(),
+    };
+    let pool = crate::episode::pool(args.threads);
+    let mut out = Vec::new();
+    println!(
+        "{:<12} {:<8} {:>7} {:>16} {:>7} {:>10} {:>10} {:>12}",
+        "instance", "planner", "sims", "disc. return", "steps", "med ms", "max ms", "sims/s"
+    );
+    for &sims in &args.sims {
+        let cfg = EpisodeConfig {
+            planner: args.planner,
+            search: SearchConfig { ucb_c: args.ucb_c, ..SearchConfig::DEFAULT },
+            budget: Budget::new(sims, args.depth),
+            particles: args.particles,
+            max_steps: args.max_steps,
+        };
+        let bar = ProgressBar::new(args.trials as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_message(format!("{name} {} {sims} sims", args.planner));
+        let results: Vec<EpisodeResult> = pool.install(|| {
+            (0..args.trials)
+                .into_par_iter()
+                .map_init(Workspace::<RockSample>::new, |ws, i| {
+                    let seeds = trial_seeds(args.seed, i as u64);
+                    let (p, truth) = match &maps {
+                        Some(m) => {
+                            let (p, bits) = &m[i % m.len()];
+                            (*p, p.initial_state(*bits))
+                        }
+                        None => {
+                            let mut r = shm_core::rng::rng_from_seed(seeds.0 ^ 0x5EED);
+                            (problem, problem.sample_initial(&mut r))
+                        }
+                    };
+                    let r = run_episode(&p, ws, &cfg, truth, seeds, |g| p.sample_initial(g), |_| {});
+                    bar.inc(1);
+                    r
+                })
+                .collect()
+        });
+        bar.finish_and_clear();
+        let returns: Vec<f64> = results.iter().map(|r| r.discounted_return).collect();
+        let times: Vec<f64> = results.iter().flat_map(|r| r.step_seconds.iter().copied()).collect();
+        let total_time: f64 = times.iter().sum();
+        let total_sims: u64 = results.iter().map(|r| r.simulations).sum();
+        let s = ClassicSummary {
+            instance: name.clone(),
+            planner: args.planner,
+            sims,
+            trials: args.trials,
+            discounted_return: mean_ci(&returns),
+            mean_steps: results.iter().map(|r| r.steps as f64).sum::<f64>() / results.len().max(1) as f64,
+            median_step_ms: median(&times) * 1e3,
+            max_step_ms: max(&times) * 1e3,
+            sims_per_second: if total_time > 0.0 { total_sims as f64 / total_time } else { 0.0 },
+            seed: args.seed,
+            returns,
+        };
+        println!(
+            "{:<12} {:<8} {:>7} {:>16} {:>7.1} {:>10.3} {:>10.3} {:>12.0}",
+            s.instance,
+            s.planner.to_string(),
+            s.sims,
+            s.discounted_return.to_string(),
+            s.mean_steps,
+            s.median_step_ms,
+            s.max_step_ms,
+            s.sims_per_second
+        );
+        out.push(s);
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
+        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,266 @@
+//! Runs complete episodes of any scenario with any planner, on heap-allocated planner storage.
+//!
+//! Randomness is split into independent streams per trial (the world's transitions and
+//! observations, and the agent's planning and filtering), each derived from the run seed and the
+//! trial index, so a trial's trajectory does not depend on which thread ran it or in what order.
+
+use shm_core::belief::{ParticleBelief, UpdateEvent};
+use shm_core::planner::{
+    plan, Budget, ContinuousBranching, NoTicks, PomcpowTree, SearchConfig, SearchStats,
+    ShmBranching, ShmTree,
+};
+use shm_core::problem::{Action, Problem};
+use shm_core::rng::{below, rng_from_seed, stream_seed, Rng};
+use std::time::Instant;
+
+/// Node capacity of the host trees.
+pub const HOST_NODES: usize = 1 << 17;
+/// Edge capacity of the host trees.
+pub const HOST_EDGES: usize = 1 << 18;
+/// Particle capacity of the host trees.
+pub const HOST_TREE_PARTICLES: usize = 1 << 19;
+/// Particle capacity of the host belief.
+pub const HOST_BELIEF: usize = 4096;
+
+/// Which planner chooses the actions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum PlannerKind {
+    /// The SHM planner (Algorithm 1): branches on inferred properties.
+    Shm,
+    /// The POMCPOW baseline: branches on raw observations with progressive widening.
+    Pomcpow,
+    /// Uniformly random actions.
+    Random,
+}
+
+impl std::fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Shm => "SHM",
+            Self::Pomcpow => "POMCPOW",
+            Self::Random => "random",
+        })
+    }
+}
+
+/// Planner storage reused across the episodes a worker runs.
+pub struct Workspace<P: Problem> {
+    shm: Box<ShmTree<P::State, HOST_NODES, HOST_EDGES, HOST_TREE_PARTICLES>>,
+    pom: Box<PomcpowTree<P::State, P::Obs, HOST_NODES, HOST_EDGES, HOST_TREE_PARTICLES>>,
+    /// The execution belief.
+    pub belief: Box<ParticleBelief<P::State, HOST_BELIEF>>,
+}
+
+impl<P: Problem> Workspace<P> {
+    /// Fresh storage (about 70 MB; run on a thread with a large stack, see `pool`).
+    pub fn new() -> Self {
+        Self {
+            shm: Box::new(ShmTree::new()),
+            pom: Box::new(PomcpowTree::new()),
+            belief: Box::new(ParticleBelief::new()),
+        }
+    }
+}
+
+impl<P: Problem> Default for Workspace<P> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Settings of an episode.
+#[derive(Clone, Copy, Debug)]
+pub struct EpisodeConfig {
+    /// Planner.
+    pub planner: PlannerKind,
+    /// Search parameters.
+    pub search: SearchConfig,
+    /// Per-step budget.
+    pub budget: Budget,
+    /// Particles in the execution belief.
+    pub particles: usize,
+    /// Episode length limit.
+    pub max_steps: usize,
+}
+
+/// One executed step, as an observer sees it.
+pub struct StepView<'a, P: Problem> {
+    /// Step index.
+    pub t: usize,
+    /// The action executed.
+    pub action: Action,
+    /// The observation received.
+    pub obs: &'a P::Obs,
+    /// The true state after the step.
+    pub state: &'a P::State,
+    /// The belief before the update.
+    pub before: &'a ParticleBelief<P::State, HOST_BELIEF>,
+    /// The belief after the update.
+    pub after: &'a ParticleBelief<P::State, HOST_BELIEF>,
+    /// Reward received.
+    pub reward: f32,
+}
+
+/// What an episode produced.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct EpisodeResult {
+    /// Σ γᵗ rₜ.
+    pub discounted_return: f64,
+    /// Σ rₜ.
+    pub total_reward: f64,
+    /// Steps executed.
+    pub steps: usize,
+    /// Planning time of each step, seconds.
+    pub step_seconds: Vec<f64>,
+    /// Simulations run, summed over steps.
+    pub simulations: u64,
+    /// Mean branches per visited sensing edge, over the steps that had one.
+    pub branches_per_sensing_node: f64,
+    /// Mean of the deepest tree depth per step.
+    pub mean_depth: f64,
+    /// Steps whose belief update found the observation impossible under every particle.
+    pub deprivations: usize,
+    /// Times a tree pool was full.
+    pub arena_full: u64,
+    /// Actions executed.
+    pub actions: Vec<u8>,
+    /// Whether the episode reached a terminal state.
+    pub terminated: bool,
+}
+
+/// Seeds for trial `index` of a run with seed `seed`: (world, agent).
+pub fn trial_seeds(seed: u64, index: u64) -> (u64, u64) {
+    let base = stream_seed(seed, index);
+    (stream_seed(base, 1), stream_seed(base, 2))
+}
+
+/// Runs one episode from `truth`, with the belief initialised by `prior`.
+pub fn run_episode<P, F, O>(
+    problem: &P,
+    ws: &mut Workspace<P>,
+    cfg: &EpisodeConfig,
+    truth: P::State,
+    seeds: (u64, u64),
+    mut prior: F,
+    mut observe: O,
+) -> EpisodeResult
+where
+    P: Problem,
+    F: FnMut(&mut Rng) -> P::State,
+    O: FnMut(&StepView<'_, P>),
+{
+    let mut world = rng_from_seed(seeds.0);
+    let mut agent = rng_from_seed(seeds.1);
+    let mut res = EpisodeResult::default();
+    if ws.belief.fill_with(cfg.particles.clamp(1, HOST_BELIEF), &mut agent, &mut prior).is_err() {
+        return res;
+    }
+    let mut state = truth;
+    let gamma = f64::from(problem.discount());
+    let mut disc = 1.0f64;
+    let (mut branch_sum, mut branch_steps, mut depth_sum) = (0.0f64, 0usize, 0.0f64);
+    let mut before = ws.belief.clone();
+    for t in 0..cfg.max_steps {
+        if problem.is_terminal(&state) {
+            res.terminated = true;
+            break;
+        }
+        let start = Instant::now();
+        let (action, stats) = match cfg.planner {
+            PlannerKind::Shm => plan_with(
+                problem,
+                &ShmBranching,
+                &mut *ws.shm,
+                &ws.belief,
+                cfg,
+                &mut agent,
+            ),
+            PlannerKind::Pomcpow => plan_with(
+                problem,
+                &ContinuousBranching,
+                &mut *ws.pom,
+                &ws.belief,
+                cfg,
+                &mut agent,
+            ),
+            PlannerKind::Random => {
+                (below(&mut agent, problem.num_actions()) as Action, SearchStats::default())
+            }
+        };
+        res.step_seconds.push(start.elapsed().as_secs_f64());
+        res.simulations += u64::from(stats.simulations);
+        res.arena_full += u64::from(stats.arena_full);
+        depth_sum += f64::from(stats.max_depth);
+        if stats.sensing_edges > 0 {
+            branch_sum += f64::from(stats.sensing_children) / f64::from(stats.sensing_edges);
+            branch_steps += 1;
+        }
+        let step = problem.step(&state, action, &mut world);
+        res.discounted_return += disc * f64::from(step.reward);
+        res.total_reward += f64::from(step.reward);
+        disc *= gamma;
+        let obs = if problem.is_sensing(action) {
+            problem.sample_observation(&step.state, action, &mut world)
+        } else {
+            problem.null_observation()
+        };
+        before.clone_from(&ws.belief);
+        match ws.belief.update(problem, action, &obs, &mut agent) {
+            Ok(UpdateEvent::Deprived) => res.deprivations += 1,
+            Ok(UpdateEvent::Normal) => {}
+            Err(_) => res.deprivations += 1,
+        }
+        state = step.state;
+        res.actions.push(action);
+        res.steps = t + 1;
+        observe(&StepView {
+            t,
+            action,
+            obs: &obs,
+            state: &state,
+            before: &before,
+            after: &ws.belief,
+            reward: step.reward,
+        });
+    }
+    if problem.is_terminal(&state) {
+        res.terminated = true;
+    }
+    res.branches_per_sensing_node =
+        if branch_steps > 0 { branch_sum / branch_steps as f64 } else { 0.0 };
+    res.mean_depth = if res.steps > 0 { depth_sum / res.steps as f64 } else { 0.0 };
+    res
+}
+
+fn plan_with<P, B, const N: usize, const E: usize, const PT: usize>(
+    problem: &P,
+    branching: &B,
+    tree: &mut shm_core::planner::arena::Tree<P::State, B::Payload, N, E, PT>,
+    belief: &ParticleBelief<P::State, HOST_BELIEF>,
+    cfg: &EpisodeConfig,
+    rng: &mut Rng,
+) -> (Action, SearchStats)
+where
+    P: Problem,
+    B: shm_core::planner::search::Branching<P>,
+{
+    match plan(problem, branching, tree, belief, &cfg.search, &cfg.budget, rng, &mut NoTicks) {
+        Ok(d) => (d.action, d.stats),
+        Err(_) => (0, SearchStats::default()),
+    }
+}
+
+/// A rayon pool whose threads have stacks large enough to build the planner storage.
+pub fn pool(threads: Option<usize>) -> rayon::ThreadPool {
+    let mut b = rayon::ThreadPoolBuilder::new().stack_size(512 << 20);
+    if let Some(n) = threads {
+        b = b.num_threads(n);
+    }
+    match b.build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("cannot build thread pool: {e}");
+            std::process::exit(2)
+        }
+    }
+}
