@@ -300,6 +300,10 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
             return Ok(UpdateEvent::Normal);
         }
         let ev = self.reweight(problem, o, a);
+        let len = self.len;
+        for s in self.states.iter_mut().take(len) {
+            problem.observe_into_state(s, a, o);
+        }
         self.resample(rng);
         Ok(ev)
     }

@@ -142,6 +142,20 @@ pub trait Problem {
     /// UpdateBelief of Algorithm 1 weights a child's particles by it.
     fn inferred_prior(&self, s_next: &Self::State, a: Action, y_tilde: usize) -> f32;
 
+    /// Folds an observation into the fully observable part of a state (the rover's record of
+    /// what it has sensed), for scenarios whose rollout policy uses that record, as POMCP's
+    /// preferred actions used the history. Called on every particle by the belief update, and on
+    /// the particles POMCPOW deposits under an observation node. The default does nothing.
+    fn observe_into_state(&self, s: &mut Self::State, a: Action, o: &Self::Obs) {
+        let _ = (s, a, o);
+    }
+
+    /// The same for an inferred property ỹ: called on the particles the SHM planner deposits
+    /// under the branch (a, ỹ). The default does nothing.
+    fn infer_into_state(&self, s: &mut Self::State, a: Action, y_tilde: usize) {
+        let _ = (s, a, y_tilde);
+    }
+
     /// The rollout policy at the frontier of the tree. The default is uniformly random; a scenario
     /// may supply domain knowledge (as POMCP's preferred actions did) and must document whether it
     /// looks at hidden state.

@@ -43,7 +43,7 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         s_next: &P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool), Full> {
+    ) -> Result<(NodeId, bool, P::State), Full> {
         let e = *tree.edge(edge);
         let sensing = problem.is_sensing(a);
         let limit = if sensing { widening_limit(cfg.k_o, cfg.alpha_o, e.visits + 1) } else { 1 };
@@ -83,17 +83,17 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         if let Some(n) = tree.node_mut(child) {
             n.branch_weight += 1.0;
         }
-        let log_w = if sensing {
-            match tree.payload(child) {
-                Some(o) => problem.observation_log_likelihood(o, s_next, a),
-                None => 0.0,
+        let mut deposited = *s_next;
+        let log_w = match (sensing, tree.payload(child)) {
+            (true, Some(o)) => {
+                problem.observe_into_state(&mut deposited, a, o);
+                problem.observation_log_likelihood(o, s_next, a)
             }
-        } else {
-            0.0
+            _ => 0.0,
         };
         // A full particle pool only stops the child's belief from growing.
-        let _ = tree.add_particle(child, *s_next, log_w, cfg.max_node_particles);
-        Ok((child, is_new))
+        let _ = tree.add_particle(child, deposited, log_w, cfg.max_node_particles);
+        Ok((child, is_new, deposited))
     }
 
     fn update_q<const N: usize, const E: usize, const PT: usize>(

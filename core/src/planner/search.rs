@@ -36,7 +36,9 @@ pub trait Branching<P: Problem> {
     type Payload: ConstInit;
 
     /// Picks (creating if needed) the child of `edge` for the transition to `s_next`, and
-    /// deposits `s_next` into the children's beliefs. Returns the child and whether it is new.
+    /// deposits `s_next` into the children's beliefs. Returns the child, whether it is new, and
+    /// the state as deposited in it (with the observation folded in, see
+    /// [`Problem::observe_into_state`]), from which a rollout starts.
     #[allow(clippy::too_many_arguments)]
     fn branch<R: RngCore, const N: usize, const E: usize, const PT: usize>(
         &self,
@@ -47,7 +49,7 @@ pub trait Branching<P: Problem> {
         s_next: &P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool), Full>;
+    ) -> Result<(NodeId, bool, P::State), Full>;
 
     /// Recomputes Q(b, a) of `edge` after a backup that carried return `g` through it.
     fn update_q<const N: usize, const E: usize, const PT: usize>(
@@ -205,13 +207,13 @@ where
             }
             len += 1;
             match branching.branch(tree, problem, cfg, edge, &step.state, a, rng) {
-                Ok((child, is_new)) => {
+                Ok((child, is_new, deposited)) => {
                     if is_new {
-                        leaf_value = rollout(problem, &step.state, max_depth - len, rng, &mut stats);
+                        leaf_value = rollout(problem, &deposited, max_depth - len, rng, &mut stats);
                         leaf_node = Some(child);
                         break;
                     }
-                    s = tree.sample_particle(child, uniform01(rng)).unwrap_or(step.state);
+                    s = tree.sample_particle(child, uniform01(rng)).unwrap_or(deposited);
                     node = child;
                 }
                 Err(_) => {

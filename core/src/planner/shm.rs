@@ -43,7 +43,7 @@ impl<P: Problem> Branching<P> for ShmBranching {
         s_next: &P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool), Full> {
+    ) -> Result<(NodeId, bool, P::State), Full> {
         let mut p = [0.0f32; MAX_INFERRED];
         let k = if problem.is_sensing(a) {
             let o_exp = problem.expected_observation(s_next, a);
@@ -72,8 +72,8 @@ impl<P: Problem> Branching<P> for ShmBranching {
         }
         let u = uniform01(rng) * total;
         let mut acc = 0.0f32;
-        let mut chosen: Option<(NodeId, bool)> = None;
-        let mut last_kept: Option<(NodeId, bool)> = None;
+        let mut chosen: Option<(NodeId, bool, P::State)> = None;
+        let mut last_kept: Option<(NodeId, bool, P::State)> = None;
         for i in 0..k {
             if !keep[i] {
                 continue;
@@ -101,16 +101,22 @@ impl<P: Problem> Branching<P> for ShmBranching {
             if let Some(n) = tree.node_mut(child) {
                 n.branch_weight += pi;
             }
-            let w = if problem.is_sensing(a) { problem.inferred_prior(s_next, a, i) } else { 1.0 };
+            let mut deposited = *s_next;
+            let w = if problem.is_sensing(a) {
+                problem.infer_into_state(&mut deposited, a, i);
+                problem.inferred_prior(s_next, a, i)
+            } else {
+                1.0
+            };
             if w > 0.0 && w.is_finite() {
                 // A full particle pool only stops the child's belief from growing.
-                let _ = tree.add_particle(child, *s_next, libm::logf(w), cfg.max_node_particles);
+                let _ = tree.add_particle(child, deposited, libm::logf(w), cfg.max_node_particles);
             }
             acc += p[i];
             if chosen.is_none() && u < acc {
-                chosen = Some((child, is_new));
+                chosen = Some((child, is_new, deposited));
             }
-            last_kept = Some((child, is_new));
+            last_kept = Some((child, is_new, deposited));
         }
         chosen.or(last_kept).ok_or(Full::Nodes)
     }

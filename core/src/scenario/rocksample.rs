@@ -12,9 +12,19 @@
 //! and the expected observation carries no further signature, so P(ỹ | o_exp, s', a) =
 //! P(ỹ | s', a) and the SHM planner applies directly.
 //!
-//! Rollout policy: move east with probability ½, otherwise a uniformly random move; never sample
-//! or check. It looks only at the rover position (fully observable), never at rock qualities,
-//! so leaf values are honest lower bounds of the kind POMCP's preferred actions gave.
+//! ## The rover's record, and the rollout policy
+//! The state also carries what the rover *knows*: for each rock, the log-odds that it is good
+//! given every check made so far (quantised to 1/8 nat, saturating), or "sampled". It is a
+//! function of the action–observation history, so it is fully observable and identical in every
+//! particle; the belief update and both planners fold observations into it
+//! ([`Problem::observe_into_state`], [`Problem::infer_into_state`]). A check at distance 0 is
+//! exact, so its outcome is folded in by the transition itself.
+//!
+//! The rollout policy is POMCP's "preferred actions" idea on that record, never on the hidden
+//! qualities: sample the rock under the rover if its log-odds are positive; check it if it is
+//! still unknown; otherwise walk (Manhattan) to the nearest rock not believed bad; when none is
+//! left, walk east to the exit. One action in four is a uniformly random move, for diversity.
+//! The tree also tries the policy's action first among untried actions.
 
 use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
 use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
@@ -33,7 +43,8 @@ pub const CHECK_BASE: u8 = 5;
 /// The Sample action.
 pub const SAMPLE: u8 = 4;
 
-/// A RockSample state: rover cell, rock qualities (bit i set = rock i good), exited flag.
+/// A RockSample state: rover cell, rock qualities (bit i set = rock i good), exited flag, and the
+/// rover's record of the evidence about each rock.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct RsState {
@@ -43,16 +54,40 @@ pub struct RsState {
     pub rocks: u32,
     /// The rover has left the grid (terminal).
     pub exited: bool,
+    /// Log-odds that rock i is good from the checks so far, in units of 1/8 nat;
+    /// [`SAMPLED`] once the rover has sampled it.
+    pub evidence: [i8; MAX_ROCKS],
 }
 
+/// Evidence value of a rock the rover has sampled (it is bad from then on).
+pub const SAMPLED: i8 = i8::MIN;
+
+/// Evidence units per nat.
+const EVIDENCE_SCALE: f32 = 8.0;
+
 impl ConstInit for RsState {
-    const INIT: Self = Self { rover: Cell::new(0, 0), rocks: 0, exited: false };
+    const INIT: Self =
+        Self { rover: Cell::new(0, 0), rocks: 0, exited: false, evidence: [0; MAX_ROCKS] };
 }
 
 impl RsState {
     /// Whether rock `i` is good.
     pub fn is_good(&self, i: usize) -> bool {
         i < 32 && self.rocks & (1 << i) != 0
+    }
+
+    /// The rover's evidence about rock `i`.
+    pub fn evidence(&self, i: usize) -> i8 {
+        self.evidence.get(i).copied().unwrap_or(0)
+    }
+
+    fn add_evidence(&mut self, i: usize, nats: f32) {
+        if let Some(e) = self.evidence.get_mut(i) {
+            if *e != SAMPLED {
+                let v = f32::from(*e) + libm::roundf(nats * EVIDENCE_SCALE);
+                *e = v.clamp(-127.0, 127.0) as i8;
+            }
+        }
     }
 }
 
@@ -156,7 +191,7 @@ impl RockSample {
 
     /// The start state with the given rock qualities.
     pub fn initial_state(&self, rocks: u32) -> RsState {
-        RsState { rover: self.start, rocks: rocks & self.rock_mask(), exited: false }
+        RsState { rover: self.start, rocks: rocks & self.rock_mask(), ..RsState::INIT }
     }
 
     /// A start state with uniformly random qualities (a draw from the initial belief).
@@ -225,14 +260,27 @@ impl Problem for RockSample {
             }
         } else if a == SAMPLE {
             match self.layout.rock_at(s.rover) {
-                Some(i) if s.is_good(i) => {
-                    next.rocks &= !(1u32 << i);
-                    10.0
+                Some(i) => {
+                    if let Some(e) = next.evidence.get_mut(i) {
+                        *e = SAMPLED;
+                    }
+                    if s.is_good(i) {
+                        next.rocks &= !(1u32 << i);
+                        10.0
+                    } else {
+                        -10.0
+                    }
                 }
-                Some(_) => -10.0,
                 None => 0.0,
             }
         } else {
+            if let Some(i) = self.check_rock(a) {
+                if self.layout.cell(i) == Some(s.rover) {
+                    // An exact check: its only possible outcome is the truth.
+                    let o = if s.is_good(i) { GOOD } else { BAD };
+                    self.observe_into_state(&mut next, a, &o);
+                }
+            }
             0.0
         };
         Step { state: next, reward }
@@ -319,11 +367,48 @@ impl Problem for RockSample {
         }
     }
 
-    fn rollout_action<R: RngCore>(&self, _s: &RsState, rng: &mut R) -> Action {
-        if bernoulli(rng, 0.5) {
-            2
-        } else {
-            below(rng, 4) as Action
+    fn observe_into_state(&self, s: &mut RsState, a: Action, o: &u8) {
+        if let (Some(_), Some(y)) = (self.check_rock(a), inferred_of(*o)) {
+            self.infer_into_state(s, a, y);
+        }
+    }
+
+    fn infer_into_state(&self, s: &mut RsState, a: Action, y_tilde: usize) {
+        let Some(i) = self.check_rock(a) else {
+            return;
+        };
+        let eta = self.check_accuracy(s.rover, i).clamp(0.5, 1.0 - 1e-6);
+        let llr = libm::logf(eta / (1.0 - eta));
+        s.add_evidence(i, if y_tilde == 0 { llr } else { -llr });
+    }
+
+    fn rollout_action<R: RngCore>(&self, s: &RsState, rng: &mut R) -> Action {
+        if below(rng, 4) == 0 {
+            return below(rng, 4) as Action;
+        }
+        if let Some(i) = self.layout.rock_at(s.rover) {
+            let e = s.evidence(i);
+            if e > 0 {
+                return SAMPLE;
+            }
+            if e == 0 {
+                return CHECK_BASE + i as u8;
+            }
+        }
+        let target = self
+            .layout
+            .cells()
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| s.evidence(*i) >= 0)
+            .min_by_key(|(i, c)| (s.rover.manhattan(c), *i))
+            .map(|(_, c)| *c);
+        match target {
+            Some(c) if c.x > s.rover.x => 2,
+            Some(c) if c.x < s.rover.x => 3,
+            Some(c) if c.y > s.rover.y => 0,
+            Some(c) if c.y < s.rover.y => 1,
+            _ => 2,
         }
     }
 }
