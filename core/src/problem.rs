@@ -22,6 +22,15 @@ pub const MAX_ACTIONS: usize = 32;
 /// Largest inferred-property set |Ỹ| any scenario may declare (branches per sensing node).
 pub const MAX_INFERRED: usize = 8;
 
+/// The mask with the first `n` actions set (n ≤ [`MAX_ACTIONS`]).
+pub fn all_actions(n: usize) -> u32 {
+    if n >= MAX_ACTIONS {
+        u32::MAX
+    } else {
+        (1u32 << n) - 1
+    }
+}
+
 /// A value usable in `const` initialisers, so that planner storage can live in a `static`
 /// without running code at start-up (and without `unsafe`).
 pub trait ConstInit: Copy {
@@ -141,6 +150,15 @@ pub trait Problem {
     /// P(ỹ | s', a): the probability that sensing with `a` in `s_next` leads to inferring `y_tilde`.
     /// UpdateBelief of Algorithm 1 weights a child's particles by it.
     fn inferred_prior(&self, s_next: &Self::State, a: Action, y_tilde: usize) -> f32;
+
+    /// The actions that make sense in `s`, as a bit mask over `0..num_actions()` (bit a set =
+    /// action a allowed). It may depend only on the fully observable part of the state, so that
+    /// every particle of a belief agrees. The planners never try other actions; an empty mask
+    /// is treated as "all actions". The default allows every action.
+    fn legal_actions(&self, s: &Self::State) -> u32 {
+        let _ = s;
+        all_actions(self.num_actions())
+    }
 
     /// Folds an observation into the fully observable part of a state (the rover's record of
     /// what it has sensed), for scenarios whose rollout policy uses that record, as POMCP's

@@ -68,6 +68,9 @@ pub struct ClassicArgs {
     /// Replay maps from a JSON file (format in the module docs).
     #[arg(long)]
     pub instances: Option<PathBuf>,
+    /// Print the action sequence of the first few trials.
+    #[arg(long)]
+    pub trace: bool,
     /// Also write the summary as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -195,6 +198,12 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                 .collect()
         });
         bar.finish_and_clear();
+        if args.trace {
+            for (i, r) in results.iter().take(5).enumerate() {
+                let names: Vec<String> = r.actions.iter().map(|&a| action_name(a)).collect();
+                println!("trial {i}: return {:.2}: {}", r.discounted_return, names.join(" "));
+            }
+        }
         let returns: Vec<f64> = results.iter().map(|r| r.discounted_return).collect();
         let times: Vec<f64> = results.iter().flat_map(|r| r.step_seconds.iter().copied()).collect();
         let total_time: f64 = times.iter().sum();
@@ -230,4 +239,16 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
         std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     Ok(out)
+}
+
+/// A short name for a RockSample action (N, S, E, W, X for sample, Ci for check i).
+pub fn action_name(a: u8) -> String {
+    match a {
+        0 => "N".into(),
+        1 => "S".into(),
+        2 => "E".into(),
+        3 => "W".into(),
+        4 => "X".into(),
+        _ => format!("C{}", a - 5),
+    }
 }

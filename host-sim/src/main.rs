@@ -39,6 +39,7 @@ fn main() {
                 ucb_c: shm_core::planner::SearchConfig::DEFAULT.ucb_c,
                 max_steps: 200,
                 threads: None,
+                trace: false,
                 instances: None,
                 json: None,
             };

@@ -22,7 +22,7 @@ use super::arena::{EdgeId, Full, NodeId, Tree};
 use super::budget::{Budget, StopReason, Ticks};
 use super::config::{widening_limit, ConfigError, SearchConfig};
 use crate::belief::ParticleBelief;
-use crate::problem::{Action, ConstInit, Problem, MAX_ACTIONS, MAX_INFERRED};
+use crate::problem::{all_actions, Action, ConstInit, Problem, MAX_ACTIONS, MAX_INFERRED};
 use crate::rng::{below, uniform01};
 use rand_core::RngCore;
 
@@ -300,8 +300,13 @@ where
     let na = problem.num_actions().min(MAX_ACTIONS);
     let n = tree.node(node);
     let allowed = widening_limit(cfg.k_a, cfg.alpha_a, n.visits.saturating_add(1)).min(na as u32);
-    let all_mask: u32 = if na >= 32 { u32::MAX } else { (1u32 << na) - 1 };
-    let untried = all_mask & !n.tried;
+    let all_mask = all_actions(na);
+    let legal = match problem.legal_actions(s) & all_mask {
+        0 => all_mask,
+        m => m,
+    };
+    let allowed = allowed.min(legal.count_ones());
+    let untried = legal & !n.tried;
     if u32::from(n.num_edges) < allowed && untried != 0 {
         // Prefer the rollout policy's action (domain knowledge), else a random untried one.
         let pref = problem.rollout_action(s, rng);

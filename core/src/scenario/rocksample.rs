@@ -367,6 +367,30 @@ impl Problem for RockSample {
         }
     }
 
+    fn legal_actions(&self, s: &RsState) -> u32 {
+        let mut m = 1u32 << 2; // East is always possible (it may exit).
+        if s.rover.y + 1 < self.size {
+            m |= 1 << 0;
+        }
+        if s.rover.y > 0 {
+            m |= 1 << 1;
+        }
+        if s.rover.x > 0 {
+            m |= 1 << 3;
+        }
+        if let Some(i) = self.layout.rock_at(s.rover) {
+            if s.evidence(i) != SAMPLED {
+                m |= 1 << SAMPLE;
+            }
+        }
+        for i in 0..self.num_rocks() {
+            if s.evidence(i) != SAMPLED {
+                m |= 1 << (usize::from(CHECK_BASE) + i);
+            }
+        }
+        m
+    }
+
     fn observe_into_state(&self, s: &mut RsState, a: Action, o: &u8) {
         if let (Some(_), Some(y)) = (self.check_rock(a), inferred_of(*o)) {
             self.infer_into_state(s, a, y);
