@@ -77,12 +77,20 @@ impl<S: ConstInit, const N: usize> Default for ParticleBelief<S, N> {
 }
 
 impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
-    const CHECK: () = assert!(N > 0 && N < (u32::MAX as usize), "belief capacity out of range");
+    const CHECK: () = assert!(
+        N > 0 && N < (u32::MAX as usize),
+        "belief capacity out of range"
+    );
 
     /// An empty belief; usable in a `static` initialiser.
     pub const fn new() -> Self {
         let () = Self::CHECK;
-        Self { states: [S::INIT; N], weights: [0.0; N], len: 0, uniform: true }
+        Self {
+            states: [S::INIT; N],
+            weights: [0.0; N],
+            len: 0,
+            uniform: true,
+        }
     }
 
     /// Capacity `N`.
@@ -224,10 +232,18 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         // Log-space with the max trick: 50-dimensional likelihoods underflow f32 otherwise.
         let mut max_lw = f32::NEG_INFINITY;
         let mut log_w = [0.0f32; N];
-        for ((lw, s), w) in log_w.iter_mut().zip(self.states.iter()).zip(self.weights.iter()).take(len)
+        for ((lw, s), w) in log_w
+            .iter_mut()
+            .zip(self.states.iter())
+            .zip(self.weights.iter())
+            .take(len)
         {
             let ll = problem.observation_log_likelihood(o, s, a);
-            let v = if *w > 0.0 && ll.is_finite() { libm::logf(*w) + ll } else { f32::NEG_INFINITY };
+            let v = if *w > 0.0 && ll.is_finite() {
+                libm::logf(*w) + ll
+            } else {
+                f32::NEG_INFINITY
+            };
             *lw = v;
             if v > max_lw {
                 max_lw = v;

@@ -121,8 +121,12 @@ pub trait Problem {
     }
 
     /// Samples o ~ P(o | s', a).
-    fn sample_observation<R: RngCore>(&self, s_next: &Self::State, a: Action, rng: &mut R)
-        -> Self::Obs;
+    fn sample_observation<R: RngCore>(
+        &self,
+        s_next: &Self::State,
+        a: Action,
+        rng: &mut R,
+    ) -> Self::Obs;
 
     /// log P(o | s', a); `-inf` when impossible. Finite for every validated `o`.
     fn observation_log_likelihood(&self, o: &Self::Obs, s_next: &Self::State, a: Action) -> f32;

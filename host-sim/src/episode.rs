@@ -45,7 +45,7 @@ impl std::fmt::Display for PlannerKind {
 
 /// Planner storage reused across the episodes a worker runs.
 pub struct Workspace<P: Problem> {
-    shm: Box<ShmTree<P::State, HOST_NODES, HOST_EDGES, HOST_TREE_PARTICLES>>,
+    shm: Box<ShmTree<P::State, HOST_NODES, HOST_EDGES>>,
     pom: Box<PomcpowTree<P::State, P::Obs, HOST_NODES, HOST_EDGES, HOST_TREE_PARTICLES>>,
     /// The execution belief.
     pub belief: Box<ParticleBelief<P::State, HOST_BELIEF>>,
@@ -152,7 +152,11 @@ where
     let mut world = rng_from_seed(seeds.0);
     let mut agent = rng_from_seed(seeds.1);
     let mut res = EpisodeResult::default();
-    if ws.belief.fill_with(cfg.particles.clamp(1, HOST_BELIEF), &mut agent, &mut prior).is_err() {
+    if ws
+        .belief
+        .fill_with(cfg.particles.clamp(1, HOST_BELIEF), &mut agent, &mut prior)
+        .is_err()
+    {
         return res;
     }
     let mut state = truth;
@@ -183,9 +187,10 @@ where
                 cfg,
                 &mut agent,
             ),
-            PlannerKind::Random => {
-                (below(&mut agent, problem.num_actions()) as Action, SearchStats::default())
-            }
+            PlannerKind::Random => (
+                below(&mut agent, problem.num_actions()) as Action,
+                SearchStats::default(),
+            ),
         };
         res.step_seconds.push(start.elapsed().as_secs_f64());
         res.simulations += u64::from(stats.simulations);
@@ -226,9 +231,16 @@ where
     if problem.is_terminal(&state) {
         res.terminated = true;
     }
-    res.branches_per_sensing_node =
-        if branch_steps > 0 { branch_sum / branch_steps as f64 } else { 0.0 };
-    res.mean_depth = if res.steps > 0 { depth_sum / res.steps as f64 } else { 0.0 };
+    res.branches_per_sensing_node = if branch_steps > 0 {
+        branch_sum / branch_steps as f64
+    } else {
+        0.0
+    };
+    res.mean_depth = if res.steps > 0 {
+        depth_sum / res.steps as f64
+    } else {
+        0.0
+    };
     res
 }
 
@@ -244,7 +256,16 @@ where
     P: Problem,
     B: shm_core::planner::search::Branching<P>,
 {
-    match plan(problem, branching, tree, belief, &cfg.search, &cfg.budget, rng, &mut NoTicks) {
+    match plan(
+        problem,
+        branching,
+        tree,
+        belief,
+        &cfg.search,
+        &cfg.budget,
+        rng,
+        &mut NoTicks,
+    ) {
         Ok(d) => (d.action, d.stats),
         Err(_) => (0, SearchStats::default()),
     }

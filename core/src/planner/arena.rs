@@ -151,16 +151,26 @@ pub struct Tree<S, X, const NODES: usize, const EDGES: usize, const PARTICLES: u
     node_limit: u32,
 }
 
-impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const PARTICLES: usize>
-    Default for Tree<S, X, NODES, EDGES, PARTICLES>
+impl<
+        S: ConstInit,
+        X: ConstInit,
+        const NODES: usize,
+        const EDGES: usize,
+        const PARTICLES: usize,
+    > Default for Tree<S, X, NODES, EDGES, PARTICLES>
 {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const PARTICLES: usize>
-    Tree<S, X, NODES, EDGES, PARTICLES>
+impl<
+        S: ConstInit,
+        X: ConstInit,
+        const NODES: usize,
+        const EDGES: usize,
+        const PARTICLES: usize,
+    > Tree<S, X, NODES, EDGES, PARTICLES>
 {
     const CHECK: () = {
         assert!(NODES >= 1 && NODES < NIL as usize, "NODES out of range");
@@ -175,7 +185,11 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
             nodes: [Node::EMPTY; NODES],
             payload: [X::INIT; NODES],
             edges: [Edge::EMPTY; EDGES],
-            particles: [Particle { state: S::INIT, w: 0.0, next: NIL }; PARTICLES],
+            particles: [Particle {
+                state: S::INIT,
+                w: 0.0,
+                next: NIL,
+            }; PARTICLES],
             num_nodes: 0,
             num_edges: 0,
             num_particles: 0,
@@ -212,9 +226,10 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
         if id >= self.node_limit {
             return Err(Full::Nodes);
         }
-        let (Some(n), Some(p)) =
-            (self.nodes.get_mut(id as usize), self.payload.get_mut(id as usize))
-        else {
+        let (Some(n), Some(p)) = (
+            self.nodes.get_mut(id as usize),
+            self.payload.get_mut(id as usize),
+        ) else {
             return Err(Full::Nodes);
         };
         *n = Node { key, ..Node::EMPTY };
@@ -274,7 +289,11 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
         n.num_edges = n.num_edges.saturating_add(1);
         n.tried |= 1u32.checked_shl(u32::from(a)).unwrap_or(0);
         if let Some(e) = self.edges.get_mut(id as usize) {
-            *e = Edge { action: a, next, ..Edge::EMPTY };
+            *e = Edge {
+                action: a,
+                next,
+                ..Edge::EMPTY
+            };
         }
         self.num_edges += 1;
         Ok(EdgeId(id))
@@ -282,7 +301,10 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
 
     /// Iterates over a node's edges.
     pub fn edges_of(&self, node: NodeId) -> EdgeIter<'_> {
-        EdgeIter { edges: &self.edges[..self.num_edges as usize], cur: self.node(node).first_edge }
+        EdgeIter {
+            edges: &self.edges[..self.num_edges as usize],
+            cur: self.node(node).first_edge,
+        }
     }
 
     /// Links `child` as a child of `edge`.
@@ -299,12 +321,17 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
 
     /// Iterates over an edge's children.
     pub fn children_of(&self, edge: EdgeId) -> ChildIter<'_> {
-        ChildIter { nodes: &self.nodes[..self.num_nodes as usize], cur: self.edge(edge).first_child }
+        ChildIter {
+            nodes: &self.nodes[..self.num_nodes as usize],
+            cur: self.edge(edge).first_child,
+        }
     }
 
     /// The child of `edge` with branch key `key`, if any.
     pub fn find_child(&self, edge: EdgeId, key: u16) -> Option<NodeId> {
-        self.children_of(edge).find(|(_, n)| n.key == key).map(|(id, _)| id)
+        self.children_of(edge)
+            .find(|(_, n)| n.key == key)
+            .map(|(id, _)| id)
     }
 
     /// Deposits a particle with log-weight `log_w` in a node's belief, unless the node already
@@ -315,9 +342,18 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
     /// `exp`: the first deposit is the state that generated the node's observation and is a
     /// typical member, so later weights rarely leave f32 range; a weight that would overflow is
     /// clamped to [`MAX_REL_WEIGHT`] (it still dominates), one that underflows becomes 0.
-    pub fn add_particle(&mut self, node: NodeId, state: S, log_w: f32, cap: u32) -> Result<(), Full> {
+    pub fn add_particle(
+        &mut self,
+        node: NodeId,
+        state: S,
+        log_w: f32,
+        cap: u32,
+    ) -> Result<(), Full> {
         let id = self.num_particles;
-        let Some(n) = self.nodes.get_mut(node.0 as usize).filter(|_| node.0 < self.num_nodes)
+        let Some(n) = self
+            .nodes
+            .get_mut(node.0 as usize)
+            .filter(|_| node.0 < self.num_nodes)
         else {
             return Err(Full::Nodes);
         };
@@ -347,7 +383,8 @@ impl<S: ConstInit, X: ConstInit, const NODES: usize, const EDGES: usize, const P
     /// `None` when the node holds no particle.
     pub fn sample_particle(&self, node: NodeId, u: f32) -> Option<S> {
         let n = self.node(node);
-        if n.num_particles == 0 || n.weight_sum.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater)
+        if n.num_particles == 0
+            || n.weight_sum.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater)
         {
             return None;
         }

@@ -25,7 +25,12 @@ pub struct Budget {
 impl Budget {
     /// A budget with `sims` simulations, horizon `depth`, and as many nodes as the arena holds.
     pub const fn new(sims: u32, depth: u16) -> Self {
-        Self { max_simulations: sims, max_depth: depth, max_nodes: u32::MAX, deadline: None }
+        Self {
+            max_simulations: sims,
+            max_depth: depth,
+            max_nodes: u32::MAX,
+            deadline: None,
+        }
     }
 }
 

@@ -27,7 +27,7 @@ impl SearchConfig {
     /// (every action is available from the first visit, as in POMCP/UCB1 over a small discrete
     /// action set), observation widening k_o = 4, α_o = 1/4 (the values Sunberg and
     /// Kochenderfer used for continuous observations), ε = 10⁻⁴ (the paper's RockSample value),
-    /// and at most 64 particles per tree node.
+    /// and at most 256 particles per POMCPOW observation node.
     pub const DEFAULT: Self = Self {
         ucb_c: 10.0,
         k_a: 32.0,
@@ -35,12 +35,19 @@ impl SearchConfig {
         k_o: 4.0,
         alpha_o: 0.25,
         epsilon: 1e-4,
-        max_node_particles: 64,
+        max_node_particles: 256,
     };
 
     /// Checks that every field is finite and in range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let finite = [self.ucb_c, self.k_a, self.alpha_a, self.k_o, self.alpha_o, self.epsilon];
+        let finite = [
+            self.ucb_c,
+            self.k_a,
+            self.alpha_a,
+            self.k_o,
+            self.alpha_o,
+            self.epsilon,
+        ];
         if finite.iter().any(|v| !v.is_finite()) {
             return Err(ConfigError::NonFinite);
         }

@@ -46,7 +46,11 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
     ) -> Result<(NodeId, bool, P::State), Full> {
         let e = *tree.edge(edge);
         let sensing = problem.is_sensing(a);
-        let limit = if sensing { widening_limit(cfg.k_o, cfg.alpha_o, e.visits + 1) } else { 1 };
+        let limit = if sensing {
+            widening_limit(cfg.k_o, cfg.alpha_o, e.visits + 1)
+        } else {
+            1
+        };
         let (child, is_new) = if u32::from(e.num_children) < limit {
             let o = if sensing {
                 problem.sample_observation(s_next, a, rng)
@@ -94,6 +98,17 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         // A full particle pool only stops the child's belief from growing.
         let _ = tree.add_particle(child, deposited, log_w, cfg.max_node_particles);
         Ok((child, is_new, deposited))
+    }
+
+    fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, P::Obs, N, E, PT>,
+        child: NodeId,
+        deposited: P::State,
+        rng: &mut R,
+    ) -> P::State {
+        // POMCPOW: s' is drawn from the observation node's likelihood-weighted belief.
+        tree.sample_particle(child, uniform01(rng)).unwrap_or(deposited)
     }
 
     fn update_q<const N: usize, const E: usize, const PT: usize>(

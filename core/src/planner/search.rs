@@ -8,7 +8,8 @@
 //! 3. (s', r) ~ G(s, a); the [`Branching`] rule picks the child of (node, a) for this
 //!    transition, creating children and depositing s' in their particle beliefs;
 //! 4. if the child is new (or the arena is full) the simulation ends with a rollout from s';
-//!    otherwise s is drawn from the child's weighted particles and the descent continues;
+//!    otherwise the descent continues from the state the branching rule gives (the transitioned
+//!    state for SHM, a draw from the child's weighted particles for POMCPOW);
 //! 5. back up: returns G = r + γ·G along the path, and each edge's Q is updated by the branching
 //!    rule (a running mean for POMCPOW, R̄ + γ Σᵢ p̄ᵢ V(childᵢ) for SHM).
 //!
@@ -23,7 +24,7 @@ use super::budget::{Budget, StopReason, Ticks};
 use super::config::{widening_limit, ConfigError, SearchConfig};
 use crate::belief::ParticleBelief;
 use crate::problem::{all_actions, Action, ConstInit, Problem, MAX_ACTIONS, MAX_INFERRED};
-use crate::rng::{below, uniform01};
+use crate::rng::below;
 use rand_core::RngCore;
 
 /// Deepest path the search records (the depth budget is clamped to it).
@@ -50,6 +51,16 @@ pub trait Branching<P: Problem> {
         a: Action,
         rng: &mut R,
     ) -> Result<(NodeId, bool, P::State), Full>;
+
+    /// The state the descent continues from at an existing `child`, given the state `deposited`
+    /// that the transition brought there.
+    fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, Self::Payload, N, E, PT>,
+        child: NodeId,
+        deposited: P::State,
+        rng: &mut R,
+    ) -> P::State;
 
     /// Recomputes Q(b, a) of `edge` after a backup that carried return `g` through it.
     fn update_q<const N: usize, const E: usize, const PT: usize>(
@@ -162,11 +173,17 @@ where
         return Err(PlanError::EmptyBelief);
     }
     tree.clear(budget.max_nodes);
-    let root = tree.add_node(0, B::Payload::INIT).map_err(|_| PlanError::NoRoom)?;
+    let root = tree
+        .add_node(0, B::Payload::INIT)
+        .map_err(|_| PlanError::NoRoom)?;
     let gamma = problem.discount();
     let max_depth = usize::from(budget.max_depth).min(MAX_SEARCH_DEPTH);
     let mut stats = SearchStats::default();
-    let mut path = [PathStep { node: root, edge: EdgeId(0), reward: 0.0 }; MAX_SEARCH_DEPTH];
+    let mut path = [PathStep {
+        node: root,
+        edge: EdgeId(0),
+        reward: 0.0,
+    }; MAX_SEARCH_DEPTH];
 
     let mut all_terminal = true;
     for _ in 0..budget.max_simulations {
@@ -203,7 +220,11 @@ where
             let step = problem.step(&s, a, rng);
             stats.transitions += 1;
             if let Some(p) = path.get_mut(len) {
-                *p = PathStep { node, edge, reward: step.reward };
+                *p = PathStep {
+                    node,
+                    edge,
+                    reward: step.reward,
+                };
             }
             len += 1;
             match branching.branch(tree, problem, cfg, edge, &step.state, a, rng) {
@@ -213,7 +234,7 @@ where
                         leaf_node = Some(child);
                         break;
                     }
-                    s = tree.sample_particle(child, uniform01(rng)).unwrap_or(deposited);
+                    s = branching.next_state(tree, child, deposited, rng);
                     node = child;
                 }
                 Err(_) => {
@@ -261,13 +282,13 @@ where
         }
     }
 
-    let best = tree
-        .edges_of(root)
-        .filter(|(_, e)| e.visits > 0)
-        .fold(None::<(Action, f32, u32)>, |acc, (_, e)| match acc {
+    let best = tree.edges_of(root).filter(|(_, e)| e.visits > 0).fold(
+        None::<(Action, f32, u32)>,
+        |acc, (_, e)| match acc {
             Some((_, q, v)) if q > e.q || (q == e.q && v >= e.visits) => acc,
             _ => Some((e.action, e.q, e.visits)),
-        });
+        },
+    );
     let (action, q) = match best {
         Some((a, q, _)) => (a, q),
         None => {

@@ -4,11 +4,23 @@
 //! 1. o_exp = ComputeExpectedObs(s') (the scenario's characteristic observation);
 //! 2. pᵢ = P(ỹᵢ | o_exp, s', a) ∝ P_θ(o_exp | ỹᵢ, s', a) · P(ỹᵢ | s', a), from the scenario;
 //! 3. the branch set is {ỹᵢ : pᵢ > ε} (the most probable ỹ if ε removes them all), renormalised;
-//! 4. every child (a, ỹᵢ) in the set is created if missing and receives s' with weight
-//!    P(ỹᵢ | s', a): this is UpdateBelief, b_child(s') ∝ P(ỹᵢ | s', a) · b'(s'), built up one
-//!    simulation at a time in the child's particle list;
-//! 5. the child accumulates pᵢ in its branch weight, and the simulation descends into one child
-//!    drawn with probability pᵢ.
+//! 4. every child (a, ỹᵢ) in the set is created if missing and accumulates pᵢ in its branch
+//!    weight;
+//! 5. the simulation descends into one child drawn with probability pᵢ, **continuing with s'**
+//!    (with ỹᵢ folded into its observable record, [`Problem::infer_into_state`]).
+//!
+//! ## The child's belief
+//! UpdateBelief reweights the predicted belief by the inferred-property likelihood. Here the
+//! child's belief is represented implicitly, as in POMCP, by the states that reach it: s' ~ b'
+//! reaches child i with probability pᵢ(s'), so the states arriving there are distributed as
+//! b_child(s') ∝ pᵢ(s') · b'(s'), the paper's branch weight times the predicted belief. For
+//! scenarios whose sensor output *is* the inferred property (standard RockSample) pᵢ(s') =
+//! P(ỹᵢ | s', a) and this is exactly UpdateBelief. Drawing s from a stored, capped particle list
+//! instead (as POMCPOW must, because its continuous observations need likelihood weights) was
+//! measured to lose about 1.6 return on RS(7,8) at 5000 simulations (18.75 against 20.34, 60
+//! episodes): a node's first few dozen deposits are a poor, reused stand-in for its belief,
+//! while continuing draws a fresh root state every simulation. It also means the SHM tree needs
+//! no particle pool at all: [`ShmTree`] has none.
 //!
 //! The backup is the paper's Q(b, a) = R̄(b, a) + γ Σᵢ p̄ᵢ · V(b_child,i), where p̄ᵢ is the
 //! branch weight averaged over the simulations through (b, a) (over children visited at least
@@ -24,8 +36,8 @@ use crate::problem::{Action, Problem, MAX_INFERRED};
 use crate::rng::uniform01;
 use rand_core::RngCore;
 
-/// The arena the SHM planner uses: no per-node payload.
-pub type ShmTree<S, const N: usize, const E: usize, const PT: usize> = Tree<S, (), N, E, PT>;
+/// The arena the SHM planner uses: no per-node payload and no particle pool.
+pub type ShmTree<S, const N: usize, const E: usize> = Tree<S, (), N, E, 0>;
 
 /// The SHM branching rule (Algorithm 1). Stateless: the threshold ε is in [`SearchConfig`].
 #[derive(Clone, Copy, Debug, Default)]
@@ -102,15 +114,8 @@ impl<P: Problem> Branching<P> for ShmBranching {
                 n.branch_weight += pi;
             }
             let mut deposited = *s_next;
-            let w = if problem.is_sensing(a) {
+            if problem.is_sensing(a) {
                 problem.infer_into_state(&mut deposited, a, i);
-                problem.inferred_prior(s_next, a, i)
-            } else {
-                1.0
-            };
-            if w > 0.0 && w.is_finite() {
-                // A full particle pool only stops the child's belief from growing.
-                let _ = tree.add_particle(child, deposited, libm::logf(w), cfg.max_node_particles);
             }
             acc += p[i];
             if chosen.is_none() && u < acc {
@@ -119,6 +124,16 @@ impl<P: Problem> Branching<P> for ShmBranching {
             last_kept = Some((child, is_new, deposited));
         }
         chosen.or(last_kept).ok_or(Full::Nodes)
+    }
+
+    fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(
+        &self,
+        _tree: &Tree<P::State, (), N, E, PT>,
+        _child: NodeId,
+        deposited: P::State,
+        _rng: &mut R,
+    ) -> P::State {
+        deposited
     }
 
     fn update_q<const N: usize, const E: usize, const PT: usize>(

@@ -109,7 +109,10 @@ impl core::error::Error for LayoutError {}
 
 impl RockLayout {
     /// A layout without rocks.
-    pub const EMPTY: Self = Self { cells: [Cell::new(0, 0); MAX_ROCKS], len: 0 };
+    pub const EMPTY: Self = Self {
+        cells: [Cell::new(0, 0); MAX_ROCKS],
+        len: 0,
+    };
 
     /// A validated layout on a `width × height` grid.
     pub fn new(cells: &[Cell], width: u8, height: u8) -> Result<Self, LayoutError> {
@@ -129,7 +132,10 @@ impl RockLayout {
             }
             out[i] = *c;
         }
-        Ok(Self { cells: out, len: cells.len() as u8 })
+        Ok(Self {
+            cells: out,
+            len: cells.len() as u8,
+        })
     }
 
     /// `k` distinct cells drawn uniformly on the grid, avoiding `avoid`.
@@ -158,7 +164,10 @@ impl RockLayout {
                 n += 1;
             }
         }
-        Ok(Self { cells: out, len: k as u8 })
+        Ok(Self {
+            cells: out,
+            len: k as u8,
+        })
     }
 
     /// The rock cells.

@@ -2,7 +2,12 @@
 //!
 //! * [`rocksample`]: standard RockSample (Smith & Simmons 2004), to check the search against
 //!   published numbers; its discrete check outcome is the inferred property.
+//! * [`cuprite`]: Cuprite geologic exploration with a trained hyperspectral observation model.
+//! * [`ext_rocksample`]: the paper's extended RockSample with 5–50-dimensional multi-modal
+//!   observations and the inferred property ỹ ∈ {good, bad, uncertain}.
 //! * [`grid`]: the grid geometry the RockSample variants share.
 
+pub mod cuprite;
+pub mod ext_rocksample;
 pub mod grid;
 pub mod rocksample;

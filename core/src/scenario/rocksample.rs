@@ -66,8 +66,12 @@ pub const SAMPLED: i8 = i8::MIN;
 const EVIDENCE_SCALE: f32 = 8.0;
 
 impl ConstInit for RsState {
-    const INIT: Self =
-        Self { rover: Cell::new(0, 0), rocks: 0, exited: false, evidence: [0; MAX_ROCKS] };
+    const INIT: Self = Self {
+        rover: Cell::new(0, 0),
+        rocks: 0,
+        exited: false,
+        evidence: [0; MAX_ROCKS],
+    };
 }
 
 impl RsState {
@@ -110,7 +114,12 @@ impl RockSample {
         if start.x >= size || start.y >= size {
             return Err(LayoutError::OutOfGrid);
         }
-        Ok(Self { size, start, layout, half_efficiency: 20.0 })
+        Ok(Self {
+            size,
+            start,
+            layout,
+            half_efficiency: 20.0,
+        })
     }
 
     /// RS(7, 8) with its canonical layout.
@@ -151,7 +160,12 @@ impl RockSample {
         let mut rng = crate::rng::rng_from_seed(seed);
         let start = Cell::new(0, 7);
         match RockLayout::random(15, 15, 15, start, &mut rng) {
-            Ok(layout) => Self { size: 15, start, layout, half_efficiency: 20.0 },
+            Ok(layout) => Self {
+                size: 15,
+                start,
+                layout,
+                half_efficiency: 20.0,
+            },
             Err(_) => Self::rs_7_8(),
         }
     }
@@ -191,7 +205,11 @@ impl RockSample {
 
     /// The start state with the given rock qualities.
     pub fn initial_state(&self, rocks: u32) -> RsState {
-        RsState { rover: self.start, rocks: rocks & self.rock_mask(), ..RsState::INIT }
+        RsState {
+            rover: self.start,
+            rocks: rocks & self.rock_mask(),
+            ..RsState::INIT
+        }
     }
 
     /// A start state with uniformly random qualities (a draw from the initial belief).
@@ -237,7 +255,10 @@ impl Problem for RockSample {
     fn step<R: RngCore>(&self, s: &RsState, a: Action, _rng: &mut R) -> Step<RsState> {
         let mut next = *s;
         if s.exited {
-            return Step { state: next, reward: 0.0 };
+            return Step {
+                state: next,
+                reward: 0.0,
+            };
         }
         let mv = match a {
             0 => Some(Move::North),
@@ -283,7 +304,10 @@ impl Problem for RockSample {
             }
             0.0
         };
-        Step { state: next, reward }
+        Step {
+            state: next,
+            reward,
+        }
     }
 
     fn is_sensing(&self, a: Action) -> bool {
@@ -313,7 +337,11 @@ impl Problem for RockSample {
             BAD => false,
             _ => return f32::NEG_INFINITY,
         };
-        let p = if says_good == s.is_good(i) { eta } else { 1.0 - eta };
+        let p = if says_good == s.is_good(i) {
+            eta
+        } else {
+            1.0 - eta
+        };
         if p > 0.0 {
             libm::logf(p)
         } else {
@@ -490,7 +518,11 @@ mod tests {
         let p = RockSample::rs_7_8();
         let at = Cell::new(2, 0);
         assert!((p.check_accuracy(at, 0) - 1.0).abs() < 1e-6);
-        let s = RsState { rover: Cell::new(0, 3), rocks: 1, exited: false };
+        let s = RsState {
+            rover: Cell::new(0, 3),
+            rocks: 1,
+            exited: false,
+        };
         let mut out = [0.0; MAX_INFERRED];
         p.inferred_posterior(&GOOD, &s, CHECK_BASE, &mut out);
         assert!((out[0] + out[1] - 1.0).abs() < 1e-6);
@@ -503,8 +535,17 @@ mod tests {
     fn observations_are_validated() {
         let p = RockSample::rs_7_8();
         assert_eq!(p.validate_observation(&GOOD, 5), Ok(()));
-        assert_eq!(p.validate_observation(&GOOD, 0), Err(ObservationError::UnexpectedObservation));
-        assert_eq!(p.validate_observation(&7, 5), Err(ObservationError::OutOfRange));
-        assert_eq!(p.validate_observation(&GOOD, 99), Err(ObservationError::NoSuchAction));
+        assert_eq!(
+            p.validate_observation(&GOOD, 0),
+            Err(ObservationError::UnexpectedObservation)
+        );
+        assert_eq!(
+            p.validate_observation(&7, 5),
+            Err(ObservationError::OutOfRange)
+        );
+        assert_eq!(
+            p.validate_observation(&GOOD, 99),
+            Err(ObservationError::NoSuchAction)
+        );
     }
 }

@@ -1,0 +1,957 @@
+//! Cuprite geologic exploration: a rover maps chlorite on a 10 × 10 km grid of 100 m cells from
+//! hyperspectral reflectance, with an observation model learned from USGS library spectra.
+//!
+//! ## The problem
+//! * **Grid**: [`GRID`] × [`GRID`] cells of 100 m; x grows to the east, y to the north. The rover
+//!   starts at the north-west corner [`START`] = (0, 9) and must reach the south-east corner
+//!   [`GOAL`] = (9, 0).
+//! * **Rocks**: [`NUM_ROCKS`] rocks at distinct cells drawn from a seed (never on the start or
+//!   the goal). Each rock's mineral is one of the five classes of [`CLASS_NAMES`] with
+//!   P(chlorite) = 0.2 and the other four sharing 0.8 equally (so the prior is uniform over the
+//!   five classes). Minerals never change.
+//! * **Actions**: `0` North, `1` South, `2` East, `3` West, `4 + i` sense rock i (from wherever
+//!   the rover is: the quality of the spectrum falls with the distance, see below). A move off
+//!   the grid is blocked (the rover stays).
+//! * **Budget**: every action takes one step; the mission has [`BUDGET`] = 2 × Manhattan(start,
+//!   goal) = 36 steps. The *budget shield* ([`Cuprite::shield`]) makes the goal reachable from
+//!   every state: an action after which the remaining steps would not cover the Manhattan
+//!   distance to the goal is replaced by a move towards the goal (south first, then east). So
+//!   every policy, however random, reaches the goal within the budget. A sensing action that the
+//!   shield replaces senses nothing (the state records it in [`CupriteState::forced`] and the
+//!   observation is the null vector).
+//!
+//! ## Rewards
+//! A per-step penalty [`CupriteRewards::step`] on every action, a terminal reward
+//! [`CupriteRewards::goal`] on reaching the goal, and a *detection* reward for sensing chlorite:
+//!
+//! R(s, sense i) = R_det · w(yᵢ) · max(0, κ(ℓ) − κ(ℓ*ᵢ)),  w(chlorite) = 1, w(other) = w₀
+//!
+//! where ℓ is the distance level of this measurement, ℓ*ᵢ the best (smallest) level at which rock
+//! i was sensed before (stored in the state), and κ(ℓ) ∈ [0, 1] the *information quality* of a
+//! level: the mutual information between the chlorite indicator and the classified label at that
+//! level under the prior, divided by the prior entropy H(0.2) (computed from the confusion table
+//! of the model, made non-increasing in ℓ). So a rock pays once for the information a
+//! measurement carries about it, more when sensed from closer, and re-sensing pays only the
+//! improvement. w₀ = [`CupriteRewards::other`] < 1 values learning that a rock is *not* chlorite
+//! less than finding chlorite. The reward depends on the hidden mineral, as RockSample's Sample does: that is
+//! what gives information its value in a state-based reward. The planner therefore senses from
+//! afar to learn which rocks are likely chlorite, then detours to confirm those up close, which
+//! is the adaptive behaviour the study measures. The study's metric is not this reward but the
+//! information gain computed from the belief.
+//!
+//! ## Observation model P_θ(o | y, s')
+//! A spectrum is a vector in the (whitened) PCA space of the trained model, `dim ≤` [`OBS_DIM`].
+//! Class y has the trained low-rank Gaussian N(μ_y, Σ_y), Σ_y = diag(d_y) + U_y U_yᵀ. Sensing
+//! rock i from the rover's cell adds isotropic distance noise:
+//!
+//! o ~ N(μ_y, Σ_y + δ(ℓ) I),  δ(ℓ) = η · ℓ²,  ℓ = min(round(‖rover − rockᵢ‖₂ / 1 cell), L − 1)
+//!
+//! with η ([`CupriteModel::noise_per_cell2`]) stored in the model blob and L = [`NUM_LEVELS`]
+//! levels (distances 0 … 13 cells; the grid diagonal is 12.7). Noise standard deviation growing
+//! linearly with range is what a passive spectrometer with a fixed aperture sees as its footprint
+//! mixes in more of the surroundings and the signal-to-noise ratio falls. The L × 5 inflated
+//! Gaussians are built once at construction, so a likelihood in the hot path is one O(d·r)
+//! Woodbury evaluation.
+//!
+//! ## Inferred properties (SHM branching)
+//! Ỹ = the five classes. P(ỹ | s', a) is the confusion table of the model: the probability that
+//! the maximum-likelihood classifier (uniform class prior) labels a spectrum of class y sensed at
+//! level ℓ as ỹ, estimated offline by Monte Carlo and stored in the blob (a table lookup here).
+//! The expected observation o_exp of a state is the class mean μ_y, so
+//! P(ỹ | o_exp, s', a) ∝ N(μ_y; μ_ỹ, Σ_ỹ + δ(ℓ) I) · P(ỹ | y, ℓ) depends only on (ℓ, y) and is
+//! tabulated at construction. The target of the study is y ∈ {chlorite, not chlorite}; the
+//! planner branches on the five ỹ with the paper's ε = 10⁻⁶ ([`EPSILON`]).
+//!
+//! ## Rollout policy
+//! Looks only at the fully observable part of the state (rover, step count, the best level each
+//! rock was sensed at), never at minerals: sense a rock at the current or a neighbouring cell
+//! that was not yet sensed that closely; otherwise move towards the nearest rock not yet sensed
+//! within one cell (half the time) or make a random move; the shield brings it home.
+
+use serde::{Deserialize, Serialize};
+
+use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
+use crate::codec::{self, BlobKind, ClassModelWire, CodecError};
+use crate::math::binary_entropy;
+use crate::model::{ClassConditional, LowRankGaussian, ModelError, Pca};
+use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use crate::rng::{below, bernoulli};
+use rand_core::RngCore;
+
+/// Number of mineral classes |Y| = |Ỹ|.
+pub const NUM_CLASSES: usize = 5;
+/// The classes in index order.
+pub const CLASS_NAMES: [&str; NUM_CLASSES] =
+    ["chlorite", "montmorillonite", "almandine", "clinochlore", "hypersthene"];
+/// Index of chlorite, the target class.
+pub const CHLORITE: usize = 0;
+/// Capacity of the model space (PCA output dimension).
+pub const OBS_DIM: usize = 8;
+/// Capacity of the rank of the class covariance factors.
+pub const RANK: usize = 4;
+/// Capacity of the raw spectrum (AVIRIS channels).
+pub const RAW_BANDS: usize = 224;
+/// Number of distance levels (0 … 13 cells).
+pub const NUM_LEVELS: usize = 14;
+/// Grid side.
+pub const GRID: u8 = 10;
+/// Number of rocks.
+pub const NUM_ROCKS: usize = 10;
+/// Start cell (north-west corner).
+pub const START: Cell = Cell::new(0, GRID - 1);
+/// Goal cell (south-east corner).
+pub const GOAL: Cell = Cell::new(GRID - 1, 0);
+/// Step budget: twice the start–goal Manhattan distance.
+pub const BUDGET: u8 = 2 * (2 * (GRID - 1));
+/// First sensing action.
+pub const SENSE_BASE: u8 = 4;
+/// The paper's SHM branching threshold for this scenario.
+pub const EPSILON: f32 = 1e-6;
+/// Largest magnitude of an observation component accepted from outside.
+pub const OBS_RANGE: f32 = 1.0e4;
+/// Marker of "never sensed" in [`CupriteState::best`].
+pub const NEVER: u8 = u8::MAX;
+/// Discount factor.
+pub const GAMMA: f32 = 0.98;
+/// Prior probability of each class (P(chlorite) = 0.2, the other four share 0.8).
+pub const PRIOR: [f32; NUM_CLASSES] = [0.2; NUM_CLASSES];
+
+/// The class model type of this scenario.
+pub type ClassModel = ClassConditional<NUM_CLASSES, 1, OBS_DIM, RANK>;
+/// The PCA type of this scenario.
+pub type CupritePca = Pca<RAW_BANDS, OBS_DIM>;
+/// A confusion (or posterior) table of one level: `t[y][ỹ]`.
+pub type LevelTable = [[f32; NUM_CLASSES]; NUM_CLASSES];
+/// An observation: a spectrum in model space (entries beyond the model dimension are zero).
+pub type Spectrum = [f32; OBS_DIM];
+
+/// The wire form of a trained Cuprite model ([`BlobKind::Scenario`] frame): the PCA and class
+/// Gaussians, the distance-noise coefficient η and the per-level confusion tables.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CupriteModelWire {
+    /// The PCA from raw spectra and one low-rank Gaussian per class.
+    pub model: ClassModelWire<NUM_CLASSES, RAW_BANDS, OBS_DIM, RANK>,
+    /// η of the distance noise δ(ℓ) = η ℓ².
+    pub noise_per_cell2: f32,
+    /// P(ỹ | y, ℓ) for ℓ = 0 … L − 1, each row a probability vector.
+    pub confusion: heapless::Vec<LevelTable, NUM_LEVELS>,
+}
+
+/// A validated trained model: what `shm-sim train` writes and the scenario loads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CupriteModel {
+    pca: CupritePca,
+    classes: ClassModel,
+    noise_per_cell2: f32,
+    confusion: [LevelTable; NUM_LEVELS],
+}
+
+impl CupriteModel {
+    /// Builds and validates a model.
+    ///
+    /// # Errors
+    /// [`ModelError::LengthMismatch`] unless there are exactly [`NUM_CLASSES`] classes and
+    /// [`NUM_LEVELS`] tables; [`ModelError::DimensionMismatch`] if the class dimension differs
+    /// from the PCA's; [`ModelError::InvalidScale`] for a negative or non-finite η;
+    /// [`ModelError::BadProbabilities`] for a confusion row that is not a probability vector.
+    pub fn new(
+        pca: CupritePca,
+        classes: ClassModel,
+        noise_per_cell2: f32,
+        confusion: &[LevelTable],
+    ) -> Result<Self, ModelError> {
+        if classes.num_classes() != NUM_CLASSES || confusion.len() != NUM_LEVELS {
+            return Err(ModelError::LengthMismatch);
+        }
+        if classes.dim() != pca.dim() {
+            return Err(ModelError::DimensionMismatch);
+        }
+        if !(noise_per_cell2.is_finite() && noise_per_cell2 >= 0.0) {
+            return Err(ModelError::InvalidScale);
+        }
+        let mut tables = [[[0.0f32; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS];
+        for (dst, src) in tables.iter_mut().zip(confusion) {
+            for row in src {
+                crate::model::check_probabilities(row)?;
+            }
+            *dst = *src;
+        }
+        Ok(Self { pca, classes, noise_per_cell2, confusion: tables })
+    }
+
+    /// Decodes and validates a [`BlobKind::Scenario`] frame written by `shm-sim train`.
+    /// Allocation-free; the frame is checked completely first (see [`crate::codec`]).
+    ///
+    /// # Errors
+    /// The frame errors of [`codec::decode`], and [`CodecError::Invalid`] for a well-formed but
+    /// invalid model.
+    pub fn from_blob(buf: &[u8]) -> Result<Self, CodecError> {
+        let wire: CupriteModelWire = codec::decode(BlobKind::Scenario, buf)?;
+        Self::from_wire(&wire)
+    }
+
+    /// Rebuilds the model from its wire form through the checked constructors.
+    ///
+    /// # Errors
+    /// As for [`CupriteModel::from_blob`] after the frame.
+    pub fn from_wire(wire: &CupriteModelWire) -> Result<Self, CodecError> {
+        let (pca, classes) = wire.model.into_models()?;
+        Ok(Self::new(pca, classes, wire.noise_per_cell2, &wire.confusion)?)
+    }
+
+    /// The wire form.
+    pub fn to_wire(&self) -> CupriteModelWire {
+        let mut confusion = heapless::Vec::new();
+        for t in &self.confusion {
+            // NUM_LEVELS tables into a vector of capacity NUM_LEVELS: never full.
+            if confusion.push(*t).is_err() {
+                break;
+            }
+        }
+        CupriteModelWire {
+            model: ClassModelWire::from_models(&self.pca, &self.classes),
+            noise_per_cell2: self.noise_per_cell2,
+            confusion,
+        }
+    }
+
+    /// Encodes the model as a [`BlobKind::Scenario`] frame into `buf`; returns its length.
+    ///
+    /// # Errors
+    /// As for [`codec::encode`].
+    pub fn encode(&self, buf: &mut [u8]) -> Result<usize, CodecError> {
+        codec::encode(BlobKind::Scenario, &self.to_wire(), buf)
+    }
+
+    /// The projection from raw spectra to the model space.
+    pub fn pca(&self) -> &CupritePca {
+        &self.pca
+    }
+
+    /// The class Gaussians (without distance noise).
+    pub fn classes(&self) -> &ClassModel {
+        &self.classes
+    }
+
+    /// η of δ(ℓ) = η ℓ².
+    pub fn noise_per_cell2(&self) -> f32 {
+        self.noise_per_cell2
+    }
+
+    /// δ(ℓ) = η ℓ², the variance added to every model-space dimension at level ℓ.
+    pub fn noise_variance(&self, level: usize) -> f32 {
+        let l = level as f32;
+        self.noise_per_cell2 * l * l
+    }
+
+    /// P(ỹ | y, ℓ) of level `level` (the last level beyond the range).
+    pub fn confusion(&self, level: usize) -> &LevelTable {
+        let l = level.min(NUM_LEVELS - 1);
+        &self.confusion[l]
+    }
+}
+
+/// The distance level of a measurement from `rover` of a rock at `rock`.
+pub fn distance_level(rover: Cell, rock: Cell) -> usize {
+    let d = rover.distance(&rock);
+    (libm::roundf(d) as usize).min(NUM_LEVELS - 1)
+}
+
+/// A Cuprite state: the rover, the step count, the minerals and what was sensed how closely.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CupriteState {
+    /// The rover's cell.
+    pub rover: Cell,
+    /// Steps taken.
+    pub t: u8,
+    /// Mineral class of rock i in bits 3i … 3i + 2.
+    pub minerals: u32,
+    /// Smallest distance level at which each rock was sensed ([`NEVER`] if not yet).
+    pub best: [u8; NUM_ROCKS],
+    /// The last action was replaced by the budget shield (a forced sensing action sensed nothing).
+    pub forced: bool,
+    /// The rover reached the goal (terminal).
+    pub done: bool,
+}
+
+impl ConstInit for CupriteState {
+    const INIT: Self = Self {
+        rover: START,
+        t: 0,
+        minerals: 0,
+        best: [NEVER; NUM_ROCKS],
+        forced: false,
+        done: false,
+    };
+}
+
+impl CupriteState {
+    /// The mineral class of rock `i` (0 for an index out of range).
+    pub fn mineral(&self, i: usize) -> usize {
+        if i >= NUM_ROCKS {
+            return 0;
+        }
+        ((self.minerals >> (3 * i)) & 7) as usize
+    }
+
+    /// Whether rock `i` is chlorite.
+    pub fn is_chlorite(&self, i: usize) -> bool {
+        i < NUM_ROCKS && self.mineral(i) == CHLORITE
+    }
+
+    /// Packs mineral classes (each `< NUM_CLASSES`, clamped) into the `minerals` word.
+    pub fn pack(minerals: &[usize; NUM_ROCKS]) -> u32 {
+        minerals
+            .iter()
+            .enumerate()
+            .fold(0u32, |w, (i, &m)| w | ((m.min(NUM_CLASSES - 1) as u32) << (3 * i)))
+    }
+}
+
+/// Reward parameters (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CupriteRewards {
+    /// Terminal reward on reaching the goal.
+    pub goal: f32,
+    /// Reward of every action (a penalty: negative).
+    pub step: f32,
+    /// R_det: reward for the full information quality on a chlorite rock.
+    pub detection: f32,
+    /// Weight w of a non-chlorite rock's information relative to a chlorite rock's (0 ≤ w ≤ 1).
+    pub other: f32,
+}
+
+impl CupriteRewards {
+    /// The defaults: goal +10, step −0.1, detection +10, non-chlorite weight 0.25.
+    pub const DEFAULT: Self = Self { goal: 10.0, step: -0.1, detection: 10.0, other: 0.25 };
+}
+
+impl Default for CupriteRewards {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Why a scenario could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum CupriteError {
+    /// The model could not be inflated with the distance noise.
+    Model(ModelError),
+    /// The rock layout is invalid (or covers the start or the goal).
+    Layout(LayoutError),
+}
+
+impl core::fmt::Display for CupriteError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Model(e) => write!(f, "cuprite model: {e}"),
+            Self::Layout(e) => write!(f, "cuprite layout: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for CupriteError {}
+
+/// A Cuprite instance: the layout, the per-level observation models and the SHM tables.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cuprite {
+    layout: RockLayout,
+    dim: usize,
+    rewards: CupriteRewards,
+    /// N(μ_y, Σ_y + δ(ℓ) I) for every level and class.
+    level_models: [[LowRankGaussian<OBS_DIM, RANK>; NUM_CLASSES]; NUM_LEVELS],
+    /// P(ỹ | y, ℓ).
+    confusion: [LevelTable; NUM_LEVELS],
+    /// P(ỹ | o_exp = μ_y, y, ℓ).
+    posterior: [LevelTable; NUM_LEVELS],
+    /// κ(ℓ), non-increasing, κ at [`NEVER`] is 0.
+    quality: [f32; NUM_LEVELS],
+}
+
+impl Cuprite {
+    /// An instance with rocks at distinct cells drawn from `layout_seed` (never the start or the
+    /// goal) and the default rewards.
+    ///
+    /// # Errors
+    /// [`CupriteError::Model`] if the distance noise cannot be added to a class model.
+    pub fn new(model: &CupriteModel, layout_seed: u64) -> Result<Self, CupriteError> {
+        let mut rng = crate::rng::rng_from_seed(layout_seed);
+        let mut cells = [Cell::new(0, 0); NUM_ROCKS];
+        let mut n = 0usize;
+        while n < NUM_ROCKS {
+            let c = Cell::new(
+                below(&mut rng, usize::from(GRID)) as u8,
+                below(&mut rng, usize::from(GRID)) as u8,
+            );
+            if c != START && c != GOAL && !cells[..n].contains(&c) {
+                cells[n] = c;
+                n += 1;
+            }
+        }
+        Self::with_layout(model, &cells, CupriteRewards::DEFAULT)
+    }
+
+    /// An instance with the given rock cells (exactly [`NUM_ROCKS`], distinct, not the start or
+    /// goal) and rewards.
+    ///
+    /// # Errors
+    /// [`CupriteError::Layout`] for a bad layout; [`CupriteError::Model`] as for [`Cuprite::new`].
+    pub fn with_layout(
+        model: &CupriteModel,
+        rocks: &[Cell],
+        rewards: CupriteRewards,
+    ) -> Result<Self, CupriteError> {
+        if rocks.len() != NUM_ROCKS {
+            return Err(CupriteError::Layout(LayoutError::TooManyRocks));
+        }
+        if rocks.contains(&START) || rocks.contains(&GOAL) {
+            return Err(CupriteError::Layout(LayoutError::Duplicate));
+        }
+        let layout = RockLayout::new(rocks, GRID, GRID).map_err(CupriteError::Layout)?;
+        let base = model.classes();
+        let Some(first) = base.class(0).and_then(|m| m.component(0)).copied() else {
+            return Err(CupriteError::Model(ModelError::Empty));
+        };
+        let mut level_models = [[first; NUM_CLASSES]; NUM_LEVELS];
+        for (l, row) in level_models.iter_mut().enumerate() {
+            let delta = model.noise_variance(l);
+            for (k, g) in row.iter_mut().enumerate() {
+                let c = base.class(k).and_then(|m| m.component(0)).ok_or(ModelError::Empty);
+                let c = c.map_err(CupriteError::Model)?;
+                *g = c.with_added_diagonal(delta).map_err(CupriteError::Model)?;
+            }
+        }
+        let mut posterior = [[[0.0f32; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS];
+        for (l, table) in posterior.iter_mut().enumerate() {
+            for (y, row) in table.iter_mut().enumerate() {
+                let mut mu = [0.0f32; OBS_DIM];
+                for (m, &v) in mu.iter_mut().zip(level_models[l][y].mean()) {
+                    *m = v;
+                }
+                let mut logits = [0.0f32; NUM_CLASSES];
+                for (k, lg) in logits.iter_mut().enumerate() {
+                    let p = model.confusion(l)[y][k];
+                    let lp = if p > 0.0 { libm::logf(p) } else { f32::NEG_INFINITY };
+                    *lg = level_models[l][k].log_density(&mu) + lp;
+                }
+                if crate::math::softmax_in_place(&mut logits).is_err() {
+                    logits = [0.0; NUM_CLASSES];
+                    logits[y] = 1.0;
+                }
+                *row = logits;
+            }
+        }
+        let mut quality = [0.0f32; NUM_LEVELS];
+        let h0 = binary_entropy(PRIOR[CHLORITE]);
+        let mut running = 1.0f32;
+        for (l, q) in quality.iter_mut().enumerate() {
+            let mi = label_information(model.confusion(l));
+            let k = if h0 > 0.0 { (mi / h0).clamp(0.0, 1.0) } else { 0.0 };
+            running = running.min(k);
+            *q = running;
+        }
+        Ok(Self {
+            layout,
+            dim: model.classes().dim(),
+            rewards,
+            level_models,
+            confusion: model.confusion,
+            posterior,
+            quality,
+        })
+    }
+
+    /// The rock layout.
+    pub fn layout(&self) -> &RockLayout {
+        &self.layout
+    }
+
+    /// Cell of rock `i` (the start cell for an index out of range).
+    pub fn rock(&self, i: usize) -> Cell {
+        self.layout.cell(i).unwrap_or(START)
+    }
+
+    /// Model-space dimension of the observations.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The same instance with other rewards.
+    pub fn with_rewards(mut self, rewards: CupriteRewards) -> Self {
+        self.rewards = rewards;
+        self
+    }
+
+    /// The rewards.
+    pub fn rewards(&self) -> &CupriteRewards {
+        &self.rewards
+    }
+
+    /// κ(ℓ), the information quality of a measurement at level ℓ (0 for [`NEVER`]).
+    pub fn quality(&self, level: usize) -> f32 {
+        self.quality.get(level).copied().unwrap_or(0.0)
+    }
+
+    /// P(ỹ | y, ℓ).
+    pub fn confusion(&self, level: usize) -> &LevelTable {
+        &self.confusion[level.min(NUM_LEVELS - 1)]
+    }
+
+    /// P(ỹ | o_exp = μ_y, y, ℓ), the SHM branch weights.
+    pub fn branch_table(&self, level: usize) -> &LevelTable {
+        &self.posterior[level.min(NUM_LEVELS - 1)]
+    }
+
+    /// The observation model N(μ_y, Σ_y + δ(ℓ) I) of class `y` at level ℓ.
+    pub fn level_model(&self, level: usize, y: usize) -> &LowRankGaussian<OBS_DIM, RANK> {
+        &self.level_models[level.min(NUM_LEVELS - 1)][y.min(NUM_CLASSES - 1)]
+    }
+
+    /// The start state with the given minerals.
+    pub fn initial_state(&self, minerals: &[usize; NUM_ROCKS]) -> CupriteState {
+        CupriteState { minerals: CupriteState::pack(minerals), ..CupriteState::INIT }
+    }
+
+    /// A start state with minerals drawn from the prior (P(chlorite) = 0.2, the rest uniform).
+    pub fn sample_initial<R: RngCore>(&self, rng: &mut R) -> CupriteState {
+        let mut m = [0usize; NUM_ROCKS];
+        for x in m.iter_mut() {
+            *x = crate::model::sample_categorical(rng, &PRIOR);
+        }
+        self.initial_state(&m)
+    }
+
+    /// The rock sensed by action `a`, if it is a sensing action.
+    pub fn sensed_rock(&self, a: Action) -> Option<usize> {
+        let i = usize::from(a.checked_sub(SENSE_BASE)?);
+        (i < NUM_ROCKS).then_some(i)
+    }
+
+    /// The distance level of sensing rock `i` from `rover`.
+    pub fn level(&self, rover: Cell, i: usize) -> usize {
+        distance_level(rover, self.rock(i))
+    }
+
+    /// Steps left after `s`.
+    pub fn remaining(&self, s: &CupriteState) -> u32 {
+        u32::from(BUDGET.saturating_sub(s.t))
+    }
+
+    /// Where a move leads (a move off the grid is blocked).
+    pub fn moved(&self, c: Cell, a: Action) -> Cell {
+        let m = match a {
+            0 => Move::North,
+            1 => Move::South,
+            2 => Move::East,
+            3 => Move::West,
+            _ => return c,
+        };
+        match apply_move(c, m, GRID, GRID) {
+            MoveOutcome::To(n) => n,
+            MoveOutcome::Exit | MoveOutcome::Blocked => c,
+        }
+    }
+
+    /// The move towards the goal: south while north of it, then east.
+    pub fn homeward(c: Cell) -> Action {
+        if c.y > GOAL.y {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// The budget shield: `a` if the goal stays reachable after it, otherwise the homeward move.
+    pub fn shield(&self, s: &CupriteState, a: Action) -> Action {
+        let next = self.moved(s.rover, a);
+        let left = self.remaining(s).saturating_sub(1);
+        if next.manhattan(&GOAL) > left {
+            Self::homeward(s.rover)
+        } else {
+            a
+        }
+    }
+
+    /// Whether action `a` in state `s` would sense (a sensing action the shield leaves alone).
+    pub fn senses(&self, s: &CupriteState, a: Action) -> bool {
+        self.sensed_rock(a).is_some() && self.shield(s, a) == a
+    }
+
+    /// The sensing that produced `s_next` through `a`: rock and level, or `None`.
+    fn sensing(&self, s_next: &CupriteState, a: Action) -> Option<(usize, usize)> {
+        if s_next.forced {
+            return None;
+        }
+        let i = self.sensed_rock(a)?;
+        Some((i, self.level(s_next.rover, i)))
+    }
+}
+
+/// I(chlorite; label) under the prior, in nats, from one confusion table.
+fn label_information(t: &LevelTable) -> f32 {
+    let h0 = binary_entropy(PRIOR[CHLORITE]);
+    let mut cond = 0.0f32;
+    for k in 0..NUM_CLASSES {
+        let pk: f32 = (0..NUM_CLASSES).map(|y| PRIOR[y] * t[y][k]).sum();
+        if pk > 0.0 {
+            let pc = PRIOR[CHLORITE] * t[CHLORITE][k] / pk;
+            cond += pk * binary_entropy(pc);
+        }
+    }
+    (h0 - cond).max(0.0)
+}
+
+impl Problem for Cuprite {
+    type State = CupriteState;
+    type Obs = Spectrum;
+
+    fn num_actions(&self) -> usize {
+        usize::from(SENSE_BASE) + NUM_ROCKS
+    }
+
+    fn discount(&self) -> f32 {
+        GAMMA
+    }
+
+    fn is_terminal(&self, s: &CupriteState) -> bool {
+        s.done || s.t >= BUDGET
+    }
+
+    fn step<R: RngCore>(&self, s: &CupriteState, a: Action, _rng: &mut R) -> Step<CupriteState> {
+        let mut next = *s;
+        if self.is_terminal(s) {
+            return Step { state: next, reward: 0.0 };
+        }
+        let act = self.shield(s, a);
+        next.forced = act != a;
+        next.t = s.t.saturating_add(1);
+        let mut reward = self.rewards.step;
+        if let Some(i) = self.sensed_rock(act) {
+            let l = self.level(s.rover, i);
+            let prev = s.best[i];
+            let w = if s.is_chlorite(i) { 1.0 } else { self.rewards.other };
+            let gain = self.quality(l) - self.quality(usize::from(prev));
+            reward += w * self.rewards.detection * gain.max(0.0);
+            next.best[i] = prev.min(l as u8);
+        } else {
+            next.rover = self.moved(s.rover, act);
+        }
+        if next.rover == GOAL {
+            next.done = true;
+            reward += self.rewards.goal;
+        }
+        Step { state: next, reward }
+    }
+
+    fn is_sensing(&self, a: Action) -> bool {
+        self.sensed_rock(a).is_some()
+    }
+
+    fn sample_observation<R: RngCore>(&self, s: &CupriteState, a: Action, rng: &mut R) -> Spectrum {
+        let mut o = [0.0f32; OBS_DIM];
+        if let Some((i, l)) = self.sensing(s, a) {
+            self.level_model(l, s.mineral(i)).sample(rng, &mut o);
+        }
+        o
+    }
+
+    fn observation_log_likelihood(&self, o: &Spectrum, s: &CupriteState, a: Action) -> f32 {
+        match self.sensing(s, a) {
+            Some((i, l)) => {
+                let ll = self.level_model(l, s.mineral(i)).log_density(o);
+                if ll.is_nan() {
+                    f32::NEG_INFINITY
+                } else {
+                    ll
+                }
+            }
+            None if o.iter().all(|&x| x == 0.0) => 0.0,
+            None => f32::NEG_INFINITY,
+        }
+    }
+
+    fn validate_observation(&self, o: &Spectrum, a: Action) -> Result<(), ObservationError> {
+        if usize::from(a) >= self.num_actions() {
+            return Err(ObservationError::NoSuchAction);
+        }
+        for &x in o {
+            if !x.is_finite() {
+                return Err(ObservationError::NonFinite);
+            }
+            if x != 0.0 && x.is_subnormal() {
+                return Err(ObservationError::Subnormal);
+            }
+            if x.abs() > OBS_RANGE {
+                return Err(ObservationError::OutOfRange);
+            }
+        }
+        if o.iter().skip(self.dim).any(|&x| x != 0.0) {
+            return Err(ObservationError::WrongLength);
+        }
+        if !self.is_sensing(a) && o.iter().any(|&x| x != 0.0) {
+            return Err(ObservationError::UnexpectedObservation);
+        }
+        Ok(())
+    }
+
+    fn num_inferred(&self, a: Action) -> usize {
+        if self.is_sensing(a) {
+            NUM_CLASSES
+        } else {
+            1
+        }
+    }
+
+    fn expected_observation(&self, s: &CupriteState, a: Action) -> Spectrum {
+        let mut o = [0.0f32; OBS_DIM];
+        if let Some((i, l)) = self.sensing(s, a) {
+            for (x, &m) in o.iter_mut().zip(self.level_model(l, s.mineral(i)).mean()) {
+                *x = m;
+            }
+        }
+        o
+    }
+
+    fn inferred_posterior(
+        &self,
+        _o: &Spectrum,
+        s: &CupriteState,
+        a: Action,
+        out: &mut [f32; MAX_INFERRED],
+    ) {
+        *out = [0.0; MAX_INFERRED];
+        match self.sensing(s, a) {
+            Some((i, l)) => {
+                let row = &self.branch_table(l)[s.mineral(i)];
+                for (o, &p) in out.iter_mut().zip(row) {
+                    *o = p;
+                }
+            }
+            None => out[0] = 1.0,
+        }
+    }
+
+    fn inferred_prior(&self, s: &CupriteState, a: Action, y_tilde: usize) -> f32 {
+        match self.sensing(s, a) {
+            Some((i, l)) => self.confusion(l)[s.mineral(i)].get(y_tilde).copied().unwrap_or(0.0),
+            None => {
+                if y_tilde == 0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    fn rollout_action<R: RngCore>(&self, s: &CupriteState, rng: &mut R) -> Action {
+        // Sense a rock here or next door that has not been sensed that closely.
+        let mut nearest: Option<(usize, u32)> = None;
+        for i in 0..NUM_ROCKS {
+            let l = self.level(s.rover, i);
+            if l <= 1 && usize::from(s.best[i]) > l {
+                return SENSE_BASE + i as u8;
+            }
+            if s.best[i] > 1 {
+                let d = s.rover.manhattan(&self.rock(i));
+                if nearest.is_none_or(|(_, b)| d < b) {
+                    nearest = Some((i, d));
+                }
+            }
+        }
+        if let (Some((i, _)), true) = (nearest, bernoulli(rng, 0.5)) {
+            let r = self.rock(i);
+            let dx = i32::from(r.x) - i32::from(s.rover.x);
+            let dy = i32::from(r.y) - i32::from(s.rover.y);
+            return if dx.abs() >= dy.abs() {
+                if dx > 0 {
+                    2
+                } else {
+                    3
+                }
+            } else if dy > 0 {
+                0
+            } else {
+                1
+            };
+        }
+        below(rng, 4) as Action
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+
+    /// A synthetic model: five classes at distance 4 along the axes of a 3-d space, unit
+    /// variance, η = 0.5, confusion decaying from 0.98 on the diagonal to uniform.
+    fn synthetic_model() -> CupriteModel {
+        let pca = CupritePca::new(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], 3)
+            .unwrap();
+        let means: [[f32; 3]; 5] =
+            [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 4.0], [4.0, 4.0, 4.0]];
+        let gs: [LowRankGaussian<OBS_DIM, RANK>; 5] = core::array::from_fn(|k| {
+            LowRankGaussian::new(&means[k], &[1.0; 3], &[0.5, 0.5, 0.5], 1).unwrap()
+        });
+        let classes = ClassModel::from_gaussians(&gs).unwrap();
+        let mut conf = [[[0.0; 5]; 5]; NUM_LEVELS];
+        for (l, t) in conf.iter_mut().enumerate() {
+            let diag = 0.2 + 0.78 * libm::expf(-(l as f32) / 3.0);
+            for (y, row) in t.iter_mut().enumerate() {
+                for (k, p) in row.iter_mut().enumerate() {
+                    *p = if k == y { diag } else { (1.0 - diag) / 4.0 };
+                }
+            }
+        }
+        CupriteModel::new(pca, classes, 0.5, &conf).unwrap()
+    }
+
+    #[test]
+    fn blob_roundtrip_and_validation() {
+        let m = synthetic_model();
+        let mut buf = [0u8; 16384];
+        let n = m.encode(&mut buf).unwrap();
+        assert_eq!(CupriteModel::from_blob(&buf[..n]).unwrap(), m);
+        buf[20] ^= 1;
+        assert_eq!(CupriteModel::from_blob(&buf[..n]), Err(CodecError::BadChecksum));
+        let mut w = m.to_wire();
+        w.confusion[3][1][1] += 0.5;
+        assert!(matches!(CupriteModel::from_wire(&w), Err(CodecError::Invalid(_))));
+        let mut w = m.to_wire();
+        w.noise_per_cell2 = f32::NAN;
+        assert!(matches!(CupriteModel::from_wire(&w), Err(CodecError::Invalid(_))));
+    }
+
+    #[test]
+    fn distributions_are_proper() {
+        let p = Cuprite::new(&synthetic_model(), 7).unwrap();
+        assert_eq!(p.layout().len(), NUM_ROCKS);
+        assert!(!p.layout().cells().contains(&START) && !p.layout().cells().contains(&GOAL));
+        let mut prev = 1.0;
+        for l in 0..NUM_LEVELS {
+            for y in 0..NUM_CLASSES {
+                let c: f32 = p.confusion(l)[y].iter().sum();
+                let b: f32 = p.branch_table(l)[y].iter().sum();
+                assert!((c - 1.0).abs() < 1e-4 && (b - 1.0).abs() < 1e-4);
+                assert!(p.branch_table(l)[y].iter().all(|x| x.is_finite() && *x >= 0.0));
+            }
+            let q = p.quality(l);
+            assert!((0.0..=1.0).contains(&q) && q <= prev);
+            prev = q;
+        }
+        assert_eq!(p.quality(usize::from(NEVER)), 0.0);
+        let mut rng = rng_from_seed(1);
+        let s = p.sample_initial(&mut rng);
+        for a in 0..p.num_actions() as u8 {
+            let mut out = [0.0; MAX_INFERRED];
+            p.inferred_posterior(&[0.0; OBS_DIM], &s, a, &mut out);
+            let sum: f32 = out.iter().sum();
+            assert!((sum - 1.0).abs() < 1e-4);
+            let prior: f32 = (0..p.num_inferred(a)).map(|k| p.inferred_prior(&s, a, k)).sum();
+            assert!((prior - 1.0).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn sensing_at_the_rock_collapses_branches() {
+        let p = Cuprite::new(&synthetic_model(), 3).unwrap();
+        let mut s = p.initial_state(&[1; NUM_ROCKS]);
+        let a = SENSE_BASE + 2;
+        s.rover = p.rock(2);
+        let mut out = [0.0; MAX_INFERRED];
+        p.inferred_posterior(&[0.0; OBS_DIM], &s, a, &mut out);
+        assert!(out[1] > 0.999, "{out:?}");
+        let far = out.iter().filter(|&&x| x > 1e-3).count();
+        assert_eq!(far, 1);
+        // From the far corner the branches spread out.
+        s.rover = if p.rock(2).x < 5 { Cell::new(9, 9) } else { Cell::new(0, 0) };
+        if s.rover == GOAL || s.rover == START {
+            s.rover = Cell::new(5, 5);
+        }
+        p.inferred_posterior(&[0.0; OBS_DIM], &s, a, &mut out);
+        assert!(out.iter().filter(|&&x| x > EPSILON).count() > 1, "{out:?}");
+    }
+
+    #[test]
+    fn likelihood_is_finite_and_peaks_at_the_truth() {
+        let p = Cuprite::new(&synthetic_model(), 5).unwrap();
+        let mut rng = rng_from_seed(2);
+        let truth = p.initial_state(&[0, 1, 2, 3, 4, 0, 1, 2, 3, 4]);
+        for i in 0..NUM_ROCKS {
+            let a = SENSE_BASE + i as u8;
+            let mut s = truth;
+            s.rover = p.rock(i);
+            let o = p.sample_observation(&s, a, &mut rng);
+            assert_eq!(p.validate_observation(&o, a), Ok(()));
+            let ll = p.observation_log_likelihood(&o, &s, a);
+            assert!(ll.is_finite());
+            let e = p.expected_observation(&s, a);
+            let lt = p.observation_log_likelihood(&e, &s, a);
+            assert!(lt >= ll);
+        }
+        let nan = [f32::NAN; OBS_DIM];
+        assert_eq!(p.validate_observation(&nan, SENSE_BASE), Err(ObservationError::NonFinite));
+        let mut o = [0.0; OBS_DIM];
+        o[0] = 1.0;
+        assert_eq!(p.validate_observation(&o, 0), Err(ObservationError::UnexpectedObservation));
+        o[0] = 1e9;
+        assert_eq!(p.validate_observation(&o, SENSE_BASE), Err(ObservationError::OutOfRange));
+        let mut o = [0.0; OBS_DIM];
+        o[5] = 1.0;
+        assert_eq!(p.validate_observation(&o, SENSE_BASE), Err(ObservationError::WrongLength));
+        assert_eq!(p.validate_observation(&[0.0; OBS_DIM], 99), Err(ObservationError::NoSuchAction));
+    }
+
+    #[test]
+    fn every_policy_reaches_the_goal_within_budget() {
+        let p = Cuprite::new(&synthetic_model(), 11).unwrap();
+        for seed in 0..200 {
+            let mut rng = rng_from_seed(seed);
+            let mut s = p.sample_initial(&mut rng);
+            let mut total = 0.0;
+            while !p.is_terminal(&s) {
+                let a = below(&mut rng, p.num_actions()) as Action;
+                let st = p.step(&s, a, &mut rng);
+                total += st.reward;
+                s = st.state;
+            }
+            assert!(s.done && s.rover == GOAL && s.t <= BUDGET, "{s:?}");
+            assert!(total.is_finite());
+        }
+    }
+
+    #[test]
+    fn detection_reward_pays_once_per_quality() {
+        let p = Cuprite::new(&synthetic_model(), 13).unwrap();
+        let mut rng = rng_from_seed(0);
+        let mut s = p.initial_state(&[0; NUM_ROCKS]);
+        s.rover = p.rock(0);
+        let a = SENSE_BASE;
+        let r1 = p.step(&s, a, &mut rng);
+        assert!((r1.reward - (p.rewards().step + p.rewards().detection * p.quality(0))).abs() < 1e-5);
+        assert_eq!(r1.state.best[0], 0);
+        let r2 = p.step(&r1.state, a, &mut rng);
+        assert!((r2.reward - p.rewards().step).abs() < 1e-6);
+        let mut n = p.initial_state(&[1; NUM_ROCKS]);
+        n.rover = p.rock(0);
+        let other = p.rewards().step + p.rewards().other * p.rewards().detection * p.quality(0);
+        assert!((p.step(&n, a, &mut rng).reward - other).abs() < 1e-5);
+    }
+
+    #[test]
+    fn forced_sensing_senses_nothing() {
+        let p = Cuprite::new(&synthetic_model(), 17).unwrap();
+        let mut rng = rng_from_seed(0);
+        let mut s = p.initial_state(&[0; NUM_ROCKS]);
+        s.t = BUDGET - START.manhattan(&GOAL) as u8;
+        let st = p.step(&s, SENSE_BASE, &mut rng).state;
+        assert!(st.forced);
+        assert_eq!(st.rover, Cell::new(0, GRID - 2));
+        assert_eq!(p.sample_observation(&st, SENSE_BASE, &mut rng), [0.0; OBS_DIM]);
+        assert_eq!(p.observation_log_likelihood(&[0.0; OBS_DIM], &st, SENSE_BASE), 0.0);
+        assert_eq!(p.inferred_prior(&st, SENSE_BASE, 0), 1.0);
+    }
+}

@@ -1,0 +1,189 @@
+//! The same seeds on the host, on Cortex-M4F (QEMU mps2-an386) and on RV32IMAC (QEMU virt) give
+//! the same actions and the same belief digests, step by step.
+//!
+//! The host side runs `fw_example::configs::run_by_name`, the very episode loop, digest and trace
+//! formatting the firmware runs; the firmware side is `cargo run --release -p fw-example
+//! --target <triple> --bin fw-<config>`, i.e. through the QEMU runners of `.cargo/config.toml`.
+//! Every INIT, STEP and EPISODE line must match exactly once the firmware's ` instr=N` field is
+//! removed. The firmware traces are kept in `<target dir>/fw-traces/<triple>/fw-<config>.txt`
+//! for `memory-budget --traces`.
+//!
+//! Without QEMU the firmware half is skipped with a message, except under CI (`CI=true`) or with
+//! `FW_REQUIRE_QEMU=1`, where a missing QEMU fails. `FW_CONFIGS=rs78,ext78` restricts the
+//! configurations.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::{Mutex, OnceLock};
+
+const TARGETS: [(&str, &str); 2] = [
+    ("thumbv7em-none-eabihf", "qemu-system-arm"),
+    ("riscv32imac-unknown-none-elf", "qemu-system-riscv32"),
+];
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"))
+}
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+fn have(prog: &str) -> bool {
+    Command::new(prog).arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
+}
+
+fn require_qemu() -> bool {
+    std::env::var("FW_REQUIRE_QEMU").is_ok_and(|v| v == "1")
+        || std::env::var("CI").is_ok_and(|v| v == "true")
+}
+
+fn selected(cfg: &str) -> bool {
+    match std::env::var("FW_CONFIGS") {
+        Ok(list) => list.split(',').any(|c| c.trim() == cfg),
+        Err(_) => true,
+    }
+}
+
+/// Builds every firmware binary for `triple` once per test process.
+fn build(triple: &str) -> Result<(), String> {
+    static BUILT: OnceLock<Mutex<Vec<(String, Result<(), String>)>>> = OnceLock::new();
+    let cell = BUILT.get_or_init(|| Mutex::new(Vec::new()));
+    let mut done = cell.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, r)) = done.iter().find(|(t, _)| t == triple) {
+        return r.clone();
+    }
+    let out = Command::new(cargo())
+        .current_dir(workspace())
+        .args(["build", "--release", "-p", "fw-example", "--bins", "--target", triple])
+        .output();
+    let r = match out {
+        Ok(o) if o.status.success() => Ok(()),
+        Ok(o) => Err(format!("firmware build for {triple} failed:\n{}", String::from_utf8_lossy(&o.stderr))),
+        Err(e) => Err(format!("cannot run cargo: {e}")),
+    };
+    done.push((triple.to_string(), r.clone()));
+    r
+}
+
+fn host_trace(cfg: &'static str) -> Vec<String> {
+    let h = std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let mut lines = Vec::new();
+            let ok = fw_example::configs::run_by_name(cfg, 20, &mut |l| lines.push(l.as_str().to_string()));
+            (ok, lines)
+        })
+        .expect("spawn host run");
+    let (ok, lines) = h.join().expect("host run panicked");
+    assert_eq!(ok, Some(true), "host run of {cfg} failed or unknown configuration");
+    lines
+}
+
+fn comparable(text: &str) -> Vec<String> {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("INIT ") || l.starts_with("STEP ") || l.starts_with("EPISODE "))
+        .map(|l| match l.find(" instr=") {
+            Some(i) => {
+                let rest = &l[i + 7..];
+                let end = rest.find(' ').map(|j| i + 7 + j).unwrap_or(l.len());
+                format!("{}{}", &l[..i], &l[end..])
+            }
+            None => l.to_string(),
+        })
+        .collect()
+}
+
+fn firmware_trace(triple: &str, cfg: &str) -> Result<String, String> {
+    build(triple)?;
+    let bin = format!("fw-{cfg}");
+    let out = Command::new(cargo())
+        .current_dir(workspace())
+        .args(["run", "--release", "-q", "-p", "fw-example", "--target", triple, "--bin", &bin])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let dir = target_dir().join("fw-traces").join(triple);
+    let _ = std::fs::create_dir_all(&dir);
+    let _ = std::fs::write(dir.join(format!("{bin}.txt")), &text);
+    if !out.status.success() {
+        return Err(format!(
+            "{bin} on {triple} exited with {}; stderr:\n{}\nlast output:\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr),
+            text.lines().rev().take(5).collect::<Vec<_>>().join("\n")
+        ));
+    }
+    if !text.lines().any(|l| l.starts_with("RESULT ") && l.contains(" ok=1")) {
+        return Err(format!("{bin} on {triple} did not report RESULT ok=1"));
+    }
+    Ok(text)
+}
+
+fn check(cfg: &'static str) {
+    if !selected(cfg) {
+        eprintln!("cross_target {cfg}: not in FW_CONFIGS, skipped");
+        return;
+    }
+    let host = host_trace(cfg);
+    let steps = host.iter().filter(|l| l.starts_with("STEP ")).count();
+    let episodes = host.iter().filter(|l| l.starts_with("EPISODE ")).count();
+    assert_eq!(episodes, 20, "{cfg}: expected 20 episodes on the host");
+    assert!(steps >= 20, "{cfg}: too few steps");
+    let missing: Vec<&str> = TARGETS.iter().filter(|(_, q)| !have(q)).map(|(_, q)| *q).collect();
+    if !missing.is_empty() {
+        let msg = format!(
+            "cross_target {cfg}: SKIPPED the firmware half: {missing:?} not found \
+             (apt-get install -y --no-install-recommends qemu-system-arm qemu-system-misc)"
+        );
+        assert!(!require_qemu(), "{msg} (required under CI / FW_REQUIRE_QEMU=1)");
+        eprintln!("{msg}");
+        return;
+    }
+    // Both targets in parallel: each QEMU is single-threaded.
+    let results: Vec<(&str, Result<String, String>)> = std::thread::scope(|s| {
+        let hs: Vec<_> = TARGETS
+            .iter()
+            .map(|(t, _)| (*t, s.spawn(move || firmware_trace(t, cfg))))
+            .collect();
+        hs.into_iter()
+            .map(|(t, h)| (t, h.join().unwrap_or_else(|_| Err("runner thread panicked".into()))))
+            .collect()
+    });
+    for (triple, r) in results {
+        let text = r.unwrap_or_else(|e| panic!("{e}"));
+        let fw = comparable(&text);
+        for (i, (h, f)) in host.iter().zip(fw.iter()).enumerate() {
+            assert_eq!(h, f, "{cfg}: host and {triple} differ at trace line {i}");
+        }
+        assert_eq!(host.len(), fw.len(), "{cfg}: host and {triple} traces differ in length");
+        eprintln!("cross_target {cfg}: host == {triple} over {episodes} episodes, {steps} steps");
+    }
+}
+
+#[test]
+fn rs78_identical_on_host_cortex_m4f_and_riscv() {
+    check("rs78");
+}
+
+#[test]
+fn ext78_identical_on_host_cortex_m4f_and_riscv() {
+    check("ext78");
+}
+
+#[test]
+fn ext1515_identical_on_host_cortex_m4f_and_riscv() {
+    check("ext1515");
+}
+
+#[test]
+fn instr_field_is_stripped() {
+    let t = "STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0 instr=12345\nEPISODE cfg=x\nFW x\n";
+    assert_eq!(comparable(t), vec!["STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0", "EPISODE cfg=x"]);
+}
