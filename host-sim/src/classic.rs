@@ -9,7 +9,9 @@
 //! `size` is the grid side n, `start` and `rocks` are 0-indexed (x, y) cells (x east, y north),
 //! and `good[i]` is the true quality of rock i. Trial i replays map i mod (number of maps).
 
-use crate::episode::{run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind, Workspace};
+use crate::episode::{
+    run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind, Workspace,
+};
 use crate::stats::{max, mean_ci, median, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -128,12 +130,20 @@ fn load_maps(path: &PathBuf) -> Result<Vec<(RockSample, u32)>, String> {
         .enumerate()
         .map(|(i, m)| {
             if m.good.len() != m.rocks.len() {
-                return Err(format!("map {i}: {} rocks but {} qualities", m.rocks.len(), m.good.len()));
+                return Err(format!(
+                    "map {i}: {} rocks but {} qualities",
+                    m.rocks.len(),
+                    m.good.len()
+                ));
             }
             let rocks: Vec<Cell> = m.rocks.iter().map(|&(x, y)| Cell::new(x, y)).collect();
             let p = RockSample::new(m.size, Cell::new(m.start.0, m.start.1), &rocks)
                 .map_err(|e| format!("map {i}: {e}"))?;
-            let bits = m.good.iter().enumerate().fold(0u32, |b, (j, g)| b | (u32::from(*g) << j));
+            let bits = m
+                .good
+                .iter()
+                .enumerate()
+                .fold(0u32, |b, (j, g)| b | (u32::from(*g) << j));
             Ok((p, bits))
         })
         .collect()
@@ -165,7 +175,10 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
     for &sims in &args.sims {
         let cfg = EpisodeConfig {
             planner: args.planner,
-            search: SearchConfig { ucb_c: args.ucb_c, ..SearchConfig::DEFAULT },
+            search: SearchConfig {
+                ucb_c: args.ucb_c,
+                ..SearchConfig::DEFAULT
+            },
             budget: Budget::new(sims, args.depth),
             particles: args.particles,
             max_steps: args.max_steps,
@@ -191,7 +204,8 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                             (problem, problem.sample_initial(&mut r))
                         }
                     };
-                    let r = run_episode(&p, ws, &cfg, truth, seeds, |g| p.sample_initial(g), |_| {});
+                    let r =
+                        run_episode(&p, ws, &cfg, truth, seeds, |g| p.sample_initial(g), |_| {});
                     bar.inc(1);
                     r
                 })
@@ -201,11 +215,18 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
         if args.trace {
             for (i, r) in results.iter().take(5).enumerate() {
                 let names: Vec<String> = r.actions.iter().map(|&a| action_name(a)).collect();
-                println!("trial {i}: return {:.2}: {}", r.discounted_return, names.join(" "));
+                println!(
+                    "trial {i}: return {:.2}: {}",
+                    r.discounted_return,
+                    names.join(" ")
+                );
             }
         }
         let returns: Vec<f64> = results.iter().map(|r| r.discounted_return).collect();
-        let times: Vec<f64> = results.iter().flat_map(|r| r.step_seconds.iter().copied()).collect();
+        let times: Vec<f64> = results
+            .iter()
+            .flat_map(|r| r.step_seconds.iter().copied())
+            .collect();
         let total_time: f64 = times.iter().sum();
         let total_sims: u64 = results.iter().map(|r| r.simulations).sum();
         let s = ClassicSummary {
@@ -214,10 +235,15 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             sims,
             trials: args.trials,
             discounted_return: mean_ci(&returns),
-            mean_steps: results.iter().map(|r| r.steps as f64).sum::<f64>() / results.len().max(1) as f64,
+            mean_steps: results.iter().map(|r| r.steps as f64).sum::<f64>()
+                / results.len().max(1) as f64,
             median_step_ms: median(&times) * 1e3,
             max_step_ms: max(&times) * 1e3,
-            sims_per_second: if total_time > 0.0 { total_sims as f64 / total_time } else { 0.0 },
+            sims_per_second: if total_time > 0.0 {
+                total_sims as f64 / total_time
+            } else {
+                0.0
+            },
             seed: args.seed,
             returns,
         };

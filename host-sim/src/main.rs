@@ -7,7 +7,9 @@
 use clap::{Parser, Subcommand};
 
 mod classic;
+mod cuprite;
 mod episode;
+mod rocksample_study;
 mod stats;
 
 #[derive(Parser, Debug)]
@@ -21,12 +23,30 @@ struct Cli {
 enum Command {
     /// Standard RockSample (Smith & Simmons 2004): validates the search.
     RocksampleClassic(classic::ClassicArgs),
+    /// Fit the Cuprite observation model (PCA + low-rank class Gaussians) and write its blob.
+    Train(cuprite::train::TrainArgs),
+    /// LDA on the Cuprite pixels: held-out 5 x 5 confusion matrix and accuracy.
+    Lda(cuprite::lda::LdaArgs),
+    /// The Cuprite exploration study (Table II): SHM against Random, Greedy, pSPIEL and oracles.
+    Cuprite(cuprite::study::StudyArgs),
+    /// Extended RockSample (Table I): SHM against continuous POMCPOW from 5D to 50D.
+    Rocksample(rocksample_study::StudyArgs),
+    /// Merge `rocksample --shard` raw files into the unsharded outputs.
+    RocksampleMerge(rocksample_study::MergeArgs),
+    /// Draw the extended RockSample SVG (time/step and reward against dimension) from raw files.
+    RocksamplePlot(rocksample_study::PlotArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::RocksampleClassic(a)) => classic::run(&a).map(|_| ()),
+        Some(Command::Train(a)) => cuprite::train::run(&a, &cuprite::command_line()).map(|_| ()),
+        Some(Command::Lda(a)) => cuprite::lda::run(&a, &cuprite::command_line()).map(|_| ()),
+        Some(Command::Cuprite(a)) => cuprite::study::run(&a),
+        Some(Command::Rocksample(a)) => rocksample_study::run(&a),
+        Some(Command::RocksampleMerge(a)) => rocksample_study::merge(&a),
+        Some(Command::RocksamplePlot(a)) => rocksample_study::plot_cmd(&a),
         None => {
             let a = classic::ClassicArgs {
                 instance: classic::Instance::Rs7x8,

@@ -24,7 +24,11 @@ impl std::fmt::Display for MeanCi {
 pub fn mean_ci(xs: &[f64]) -> MeanCi {
     let n = xs.len();
     if n == 0 {
-        return MeanCi { mean: 0.0, ci95: 0.0, n };
+        return MeanCi {
+            mean: 0.0,
+            ci95: 0.0,
+            n,
+        };
     }
     let mean = xs.iter().sum::<f64>() / n as f64;
     if n < 2 {
@@ -32,11 +36,17 @@ pub fn mean_ci(xs: &[f64]) -> MeanCi {
     }
     let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
     let t = t_quantile(0.975, (n - 1) as f64);
-    MeanCi { mean, ci95: t * (var / n as f64).sqrt(), n }
+    MeanCi {
+        mean,
+        ci95: t * (var / n as f64).sqrt(),
+        n,
+    }
 }
 
 fn t_quantile(p: f64, dof: f64) -> f64 {
-    StudentsT::new(0.0, 1.0, dof).map(|d| d.inverse_cdf(p)).unwrap_or(1.96)
+    StudentsT::new(0.0, 1.0, dof)
+        .map(|d| d.inverse_cdf(p))
+        .unwrap_or(1.96)
 }
 
 /// Two-sided p-value of a paired t-test of `a` against `b` (1 when undefined).

@@ -15,9 +15,9 @@ use shm_core::scenario::rocksample::{RockSample, RsState};
 const N: usize = 8192;
 
 /// One episode; `planner = None` is the random policy. Returns (discounted return, actions).
-fn episode<B: Branching<RockSample>>(
+fn episode<B: Branching<RockSample>, const PT: usize>(
     planner: Option<&B>,
-    tree: &mut Tree<RsState, B::Payload, N, N, N>,
+    tree: &mut Tree<RsState, B::Payload, N, N, PT>,
     seed: u64,
     sims: u32,
 ) -> (f32, Vec<Action>) {

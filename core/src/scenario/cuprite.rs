@@ -81,8 +81,13 @@ use rand_core::RngCore;
 /// Number of mineral classes |Y| = |Ỹ|.
 pub const NUM_CLASSES: usize = 5;
 /// The classes in index order.
-pub const CLASS_NAMES: [&str; NUM_CLASSES] =
-    ["chlorite", "montmorillonite", "almandine", "clinochlore", "hypersthene"];
+pub const CLASS_NAMES: [&str; NUM_CLASSES] = [
+    "chlorite",
+    "montmorillonite",
+    "almandine",
+    "clinochlore",
+    "hypersthene",
+];
 /// Index of chlorite, the target class.
 pub const CHLORITE: usize = 0;
 /// Capacity of the model space (PCA output dimension).
@@ -176,7 +181,12 @@ impl CupriteModel {
             }
             *dst = *src;
         }
-        Ok(Self { pca, classes, noise_per_cell2, confusion: tables })
+        Ok(Self {
+            pca,
+            classes,
+            noise_per_cell2,
+            confusion: tables,
+        })
     }
 
     /// Decodes and validates a [`BlobKind::Scenario`] frame written by `shm-sim train`.
@@ -196,7 +206,12 @@ impl CupriteModel {
     /// As for [`CupriteModel::from_blob`] after the frame.
     pub fn from_wire(wire: &CupriteModelWire) -> Result<Self, CodecError> {
         let (pca, classes) = wire.model.into_models()?;
-        Ok(Self::new(pca, classes, wire.noise_per_cell2, &wire.confusion)?)
+        Ok(Self::new(
+            pca,
+            classes,
+            wire.noise_per_cell2,
+            &wire.confusion,
+        )?)
     }
 
     /// The wire form.
@@ -301,10 +316,9 @@ impl CupriteState {
 
     /// Packs mineral classes (each `< NUM_CLASSES`, clamped) into the `minerals` word.
     pub fn pack(minerals: &[usize; NUM_ROCKS]) -> u32 {
-        minerals
-            .iter()
-            .enumerate()
-            .fold(0u32, |w, (i, &m)| w | ((m.min(NUM_CLASSES - 1) as u32) << (3 * i)))
+        minerals.iter().enumerate().fold(0u32, |w, (i, &m)| {
+            w | ((m.min(NUM_CLASSES - 1) as u32) << (3 * i))
+        })
     }
 }
 
@@ -323,7 +337,12 @@ pub struct CupriteRewards {
 
 impl CupriteRewards {
     /// The defaults: goal +10, step −0.1, detection +10, non-chlorite weight 0.25.
-    pub const DEFAULT: Self = Self { goal: 10.0, step: -0.1, detection: 10.0, other: 0.25 };
+    pub const DEFAULT: Self = Self {
+        goal: 10.0,
+        step: -0.1,
+        detection: 10.0,
+        other: 0.25,
+    };
 }
 
 impl Default for CupriteRewards {
@@ -417,7 +436,10 @@ impl Cuprite {
         for (l, row) in level_models.iter_mut().enumerate() {
             let delta = model.noise_variance(l);
             for (k, g) in row.iter_mut().enumerate() {
-                let c = base.class(k).and_then(|m| m.component(0)).ok_or(ModelError::Empty);
+                let c = base
+                    .class(k)
+                    .and_then(|m| m.component(0))
+                    .ok_or(ModelError::Empty);
                 let c = c.map_err(CupriteError::Model)?;
                 *g = c.with_added_diagonal(delta).map_err(CupriteError::Model)?;
             }
@@ -432,7 +454,11 @@ impl Cuprite {
                 let mut logits = [0.0f32; NUM_CLASSES];
                 for (k, lg) in logits.iter_mut().enumerate() {
                     let p = model.confusion(l)[y][k];
-                    let lp = if p > 0.0 { libm::logf(p) } else { f32::NEG_INFINITY };
+                    let lp = if p > 0.0 {
+                        libm::logf(p)
+                    } else {
+                        f32::NEG_INFINITY
+                    };
                     *lg = level_models[l][k].log_density(&mu) + lp;
                 }
                 if crate::math::softmax_in_place(&mut logits).is_err() {
@@ -447,7 +473,11 @@ impl Cuprite {
         let mut running = 1.0f32;
         for (l, q) in quality.iter_mut().enumerate() {
             let mi = label_information(model.confusion(l));
-            let k = if h0 > 0.0 { (mi / h0).clamp(0.0, 1.0) } else { 0.0 };
+            let k = if h0 > 0.0 {
+                (mi / h0).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             running = running.min(k);
             *q = running;
         }
@@ -510,7 +540,10 @@ impl Cuprite {
 
     /// The start state with the given minerals.
     pub fn initial_state(&self, minerals: &[usize; NUM_ROCKS]) -> CupriteState {
-        CupriteState { minerals: CupriteState::pack(minerals), ..CupriteState::INIT }
+        CupriteState {
+            minerals: CupriteState::pack(minerals),
+            ..CupriteState::INIT
+        }
     }
 
     /// A start state with minerals drawn from the prior (P(chlorite) = 0.2, the rest uniform).
@@ -592,10 +625,10 @@ impl Cuprite {
 fn label_information(t: &LevelTable) -> f32 {
     let h0 = binary_entropy(PRIOR[CHLORITE]);
     let mut cond = 0.0f32;
-    for k in 0..NUM_CLASSES {
-        let pk: f32 = (0..NUM_CLASSES).map(|y| PRIOR[y] * t[y][k]).sum();
+    for (k, &chl) in t[CHLORITE].iter().enumerate() {
+        let pk: f32 = t.iter().zip(PRIOR).map(|(row, py)| py * row[k]).sum();
         if pk > 0.0 {
-            let pc = PRIOR[CHLORITE] * t[CHLORITE][k] / pk;
+            let pc = PRIOR[CHLORITE] * chl / pk;
             cond += pk * binary_entropy(pc);
         }
     }
@@ -621,7 +654,10 @@ impl Problem for Cuprite {
     fn step<R: RngCore>(&self, s: &CupriteState, a: Action, _rng: &mut R) -> Step<CupriteState> {
         let mut next = *s;
         if self.is_terminal(s) {
-            return Step { state: next, reward: 0.0 };
+            return Step {
+                state: next,
+                reward: 0.0,
+            };
         }
         let act = self.shield(s, a);
         next.forced = act != a;
@@ -630,7 +666,11 @@ impl Problem for Cuprite {
         if let Some(i) = self.sensed_rock(act) {
             let l = self.level(s.rover, i);
             let prev = s.best[i];
-            let w = if s.is_chlorite(i) { 1.0 } else { self.rewards.other };
+            let w = if s.is_chlorite(i) {
+                1.0
+            } else {
+                self.rewards.other
+            };
             let gain = self.quality(l) - self.quality(usize::from(prev));
             reward += w * self.rewards.detection * gain.max(0.0);
             next.best[i] = prev.min(l as u8);
@@ -641,7 +681,10 @@ impl Problem for Cuprite {
             next.done = true;
             reward += self.rewards.goal;
         }
-        Step { state: next, reward }
+        Step {
+            state: next,
+            reward,
+        }
     }
 
     fn is_sensing(&self, a: Action) -> bool {
@@ -734,7 +777,10 @@ impl Problem for Cuprite {
 
     fn inferred_prior(&self, s: &CupriteState, a: Action, y_tilde: usize) -> f32 {
         match self.sensing(s, a) {
-            Some((i, l)) => self.confusion(l)[s.mineral(i)].get(y_tilde).copied().unwrap_or(0.0),
+            Some((i, l)) => self.confusion(l)[s.mineral(i)]
+                .get(y_tilde)
+                .copied()
+                .unwrap_or(0.0),
             None => {
                 if y_tilde == 0 {
                     1.0
@@ -789,10 +835,15 @@ mod tests {
     /// A synthetic model: five classes at distance 4 along the axes of a 3-d space, unit
     /// variance, η = 0.5, confusion decaying from 0.98 on the diagonal to uniform.
     fn synthetic_model() -> CupriteModel {
-        let pca = CupritePca::new(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], 3)
-            .unwrap();
-        let means: [[f32; 3]; 5] =
-            [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 4.0], [4.0, 4.0, 4.0]];
+        let pca =
+            CupritePca::new(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], 3).unwrap();
+        let means: [[f32; 3]; 5] = [
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [0.0, 4.0, 0.0],
+            [0.0, 0.0, 4.0],
+            [4.0, 4.0, 4.0],
+        ];
         let gs: [LowRankGaussian<OBS_DIM, RANK>; 5] = core::array::from_fn(|k| {
             LowRankGaussian::new(&means[k], &[1.0; 3], &[0.5, 0.5, 0.5], 1).unwrap()
         });
@@ -816,13 +867,22 @@ mod tests {
         let n = m.encode(&mut buf).unwrap();
         assert_eq!(CupriteModel::from_blob(&buf[..n]).unwrap(), m);
         buf[20] ^= 1;
-        assert_eq!(CupriteModel::from_blob(&buf[..n]), Err(CodecError::BadChecksum));
+        assert_eq!(
+            CupriteModel::from_blob(&buf[..n]),
+            Err(CodecError::BadChecksum)
+        );
         let mut w = m.to_wire();
         w.confusion[3][1][1] += 0.5;
-        assert!(matches!(CupriteModel::from_wire(&w), Err(CodecError::Invalid(_))));
+        assert!(matches!(
+            CupriteModel::from_wire(&w),
+            Err(CodecError::Invalid(_))
+        ));
         let mut w = m.to_wire();
         w.noise_per_cell2 = f32::NAN;
-        assert!(matches!(CupriteModel::from_wire(&w), Err(CodecError::Invalid(_))));
+        assert!(matches!(
+            CupriteModel::from_wire(&w),
+            Err(CodecError::Invalid(_))
+        ));
     }
 
     #[test]
@@ -836,7 +896,9 @@ mod tests {
                 let c: f32 = p.confusion(l)[y].iter().sum();
                 let b: f32 = p.branch_table(l)[y].iter().sum();
                 assert!((c - 1.0).abs() < 1e-4 && (b - 1.0).abs() < 1e-4);
-                assert!(p.branch_table(l)[y].iter().all(|x| x.is_finite() && *x >= 0.0));
+                assert!(p.branch_table(l)[y]
+                    .iter()
+                    .all(|x| x.is_finite() && *x >= 0.0));
             }
             let q = p.quality(l);
             assert!((0.0..=1.0).contains(&q) && q <= prev);
@@ -850,7 +912,9 @@ mod tests {
             p.inferred_posterior(&[0.0; OBS_DIM], &s, a, &mut out);
             let sum: f32 = out.iter().sum();
             assert!((sum - 1.0).abs() < 1e-4);
-            let prior: f32 = (0..p.num_inferred(a)).map(|k| p.inferred_prior(&s, a, k)).sum();
+            let prior: f32 = (0..p.num_inferred(a))
+                .map(|k| p.inferred_prior(&s, a, k))
+                .sum();
             assert!((prior - 1.0).abs() < 1e-4);
         }
     }
@@ -867,7 +931,11 @@ mod tests {
         let far = out.iter().filter(|&&x| x > 1e-3).count();
         assert_eq!(far, 1);
         // From the far corner the branches spread out.
-        s.rover = if p.rock(2).x < 5 { Cell::new(9, 9) } else { Cell::new(0, 0) };
+        s.rover = if p.rock(2).x < 5 {
+            Cell::new(9, 9)
+        } else {
+            Cell::new(0, 0)
+        };
         if s.rover == GOAL || s.rover == START {
             s.rover = Cell::new(5, 5);
         }
@@ -893,16 +961,31 @@ mod tests {
             assert!(lt >= ll);
         }
         let nan = [f32::NAN; OBS_DIM];
-        assert_eq!(p.validate_observation(&nan, SENSE_BASE), Err(ObservationError::NonFinite));
+        assert_eq!(
+            p.validate_observation(&nan, SENSE_BASE),
+            Err(ObservationError::NonFinite)
+        );
         let mut o = [0.0; OBS_DIM];
         o[0] = 1.0;
-        assert_eq!(p.validate_observation(&o, 0), Err(ObservationError::UnexpectedObservation));
+        assert_eq!(
+            p.validate_observation(&o, 0),
+            Err(ObservationError::UnexpectedObservation)
+        );
         o[0] = 1e9;
-        assert_eq!(p.validate_observation(&o, SENSE_BASE), Err(ObservationError::OutOfRange));
+        assert_eq!(
+            p.validate_observation(&o, SENSE_BASE),
+            Err(ObservationError::OutOfRange)
+        );
         let mut o = [0.0; OBS_DIM];
         o[5] = 1.0;
-        assert_eq!(p.validate_observation(&o, SENSE_BASE), Err(ObservationError::WrongLength));
-        assert_eq!(p.validate_observation(&[0.0; OBS_DIM], 99), Err(ObservationError::NoSuchAction));
+        assert_eq!(
+            p.validate_observation(&o, SENSE_BASE),
+            Err(ObservationError::WrongLength)
+        );
+        assert_eq!(
+            p.validate_observation(&[0.0; OBS_DIM], 99),
+            Err(ObservationError::NoSuchAction)
+        );
     }
 
     #[test]
@@ -931,7 +1014,9 @@ mod tests {
         s.rover = p.rock(0);
         let a = SENSE_BASE;
         let r1 = p.step(&s, a, &mut rng);
-        assert!((r1.reward - (p.rewards().step + p.rewards().detection * p.quality(0))).abs() < 1e-5);
+        assert!(
+            (r1.reward - (p.rewards().step + p.rewards().detection * p.quality(0))).abs() < 1e-5
+        );
         assert_eq!(r1.state.best[0], 0);
         let r2 = p.step(&r1.state, a, &mut rng);
         assert!((r2.reward - p.rewards().step).abs() < 1e-6);
@@ -950,8 +1035,14 @@ mod tests {
         let st = p.step(&s, SENSE_BASE, &mut rng).state;
         assert!(st.forced);
         assert_eq!(st.rover, Cell::new(0, GRID - 2));
-        assert_eq!(p.sample_observation(&st, SENSE_BASE, &mut rng), [0.0; OBS_DIM]);
-        assert_eq!(p.observation_log_likelihood(&[0.0; OBS_DIM], &st, SENSE_BASE), 0.0);
+        assert_eq!(
+            p.sample_observation(&st, SENSE_BASE, &mut rng),
+            [0.0; OBS_DIM]
+        );
+        assert_eq!(
+            p.observation_log_likelihood(&[0.0; OBS_DIM], &st, SENSE_BASE),
+            0.0
+        );
         assert_eq!(p.inferred_prior(&st, SENSE_BASE, 0), 1.0);
     }
 }

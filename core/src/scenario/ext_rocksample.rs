@@ -980,17 +980,24 @@ impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
         if below(rng, ROLLOUT_RANDOM) == 0 {
             return below(rng, 4) as Action;
         }
-        // The unsampled rocks believed good, and the nearest of them (ties: lowest index).
+        // The unsampled rocks believed good (a branch-free pass), then the nearest of them
+        // (ties: lowest index). Most rollout steps find none and head for the exit.
+        let mut wanted = 0u32;
+        for (i, &e) in s.evidence.iter().enumerate() {
+            wanted |= u32::from(e > 0) << i;
+        }
+        wanted &= !s.sampled & self.rock_mask();
         let mut target: Option<(u32, Cell)> = None;
-        for (i, (c, &e)) in self.layout.cells().iter().zip(&s.evidence).enumerate() {
-            if e > 0 && !s.is_sampled(i) {
-                if *c == s.rover {
-                    return SAMPLE;
-                }
-                let d = s.rover.manhattan(c);
-                if target.is_none_or(|(best, _)| d < best) {
-                    target = Some((d, *c));
-                }
+        while wanted != 0 {
+            let i = wanted.trailing_zeros() as usize;
+            wanted &= wanted - 1;
+            let Some(c) = self.layout.cell(i) else { break };
+            if c == s.rover {
+                return SAMPLE;
+            }
+            let d = s.rover.manhattan(&c);
+            if target.is_none_or(|(best, _)| d < best) {
+                target = Some((d, c));
             }
         }
         match target.map(|(_, c)| c) {

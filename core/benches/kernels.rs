@@ -1,0 +1,66 @@
+//! Benchmarks of the core kernels: one SHM planning step on RS(7,8) at 1000 simulations, and the
+//! low-rank Gaussian log-density at d = 50, r = 5.
+//!
+//! `cargo bench -p shm-core --bench kernels`
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use shm_core::belief::ParticleBelief;
+use shm_core::model::gaussian::LowRankGaussian;
+use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
+use shm_core::rng::{rng_from_seed, standard_normal};
+use shm_core::scenario::rocksample::{RockSample, RsState};
+use std::hint::black_box;
+
+fn planning_step(c: &mut Criterion) {
+    let p = RockSample::rs_7_8();
+    let mut rng = rng_from_seed(1);
+    let mut belief: Box<ParticleBelief<RsState, 1000>> = Box::default();
+    belief.fill_with(1000, &mut rng, |r| p.sample_initial(r)).unwrap();
+    let mut tree: Box<ShmTree<RsState, 16384, 32768>> = Box::default();
+    let budget = Budget::new(1000, 60);
+    let mut seed = 0u64;
+    c.bench_function("shm_plan_step_rs78_1000sims", |b| {
+        b.iter_batched(
+            || {
+                seed += 1;
+                rng_from_seed(seed)
+            },
+            |mut r| {
+                let d = plan(
+                    &p,
+                    &ShmBranching,
+                    &mut *tree,
+                    &*belief,
+                    &SearchConfig::DEFAULT,
+                    &budget,
+                    &mut r,
+                    &mut NoTicks,
+                )
+                .unwrap();
+                black_box(d.action)
+            },
+            BatchSize::SmallInput,
+        )
+    });
+}
+
+fn log_density(c: &mut Criterion) {
+    const D: usize = 50;
+    const R: usize = 5;
+    let mut rng = rng_from_seed(2);
+    let mean: Vec<f32> = (0..D).map(|_| standard_normal(&mut rng)).collect();
+    let diag: Vec<f32> = (0..D).map(|i| 0.5 + (i % 7) as f32 * 0.1).collect();
+    let factor: Vec<f32> = (0..D * R).map(|_| 0.3 * standard_normal(&mut rng)).collect();
+    let g: LowRankGaussian<D, R> = LowRankGaussian::new(&mean, &diag, &factor, R).unwrap();
+    let mut x = [0.0f32; D];
+    for v in x.iter_mut() {
+        *v = standard_normal(&mut rng);
+    }
+    c.bench_function("lowrank_log_density_d50_r5", |b| {
+        b.iter(|| black_box(g.log_density(black_box(&x))))
+    });
+}
+
+criterion_group!(benches, planning_step, log_density);
+criterion_main!(benches);

@@ -1,0 +1,248 @@
+//! The firmware configurations: scenario, planner capacities, budget, seeds.
+//!
+//! Each configuration is a module with the same items, so that a firmware binary, the host test
+//! and the memory-budget tool name one set of types and constants:
+//!
+//! * `NAME`: the name in traces, in `memory-budget/budget.toml` and in the binary `fw-NAME`;
+//! * `Tree`, `Belief`: the planner resources (the firmware keeps them in `static`s);
+//! * `MISSION`: search parameters, per-step budget, particles, episode length;
+//! * `SEED`, `EPISODES`: the fixed seeds (episode `i` uses [`episode_seeds`]`(SEED, i)`);
+//! * `problem()` and `episode()`: the scenario and one episode through [`run_episode`].
+//!
+//! The capacities are chosen so that no pool runs out at the configured budget (the traces print
+//! `full=` and the cross-target test checks it stays 0) and the RAM budget holds.
+#![forbid(unsafe_code)]
+
+use crate::line::Line;
+use crate::mission::{episode_seeds, run_episode, EpisodeSummary, Event, Mission, MissionError};
+use shm_core::planner::{Budget, NoTicks, SearchConfig, Ticks};
+
+/// Every configuration's name, in the order the tools list them.
+pub const ALL: &[&str] = &[rs78::NAME, ext78::NAME, ext1515::NAME];
+
+/// Runs `episodes` episodes of configuration `name` with planner storage on the stack (a host
+/// convenience: the tree is large, so call it from a thread with a few MiB of stack) and hands
+/// every trace line, without instruction counts, to `emit`. `None` for an unknown name;
+/// otherwise whether every episode ran without error.
+pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Option<bool> {
+    let mut ticks = NoTicks;
+    match name {
+        rs78::NAME => {
+            let mut tree = rs78::Tree::new();
+            let mut belief = rs78::Belief::new();
+            let p = rs78::problem();
+            let run = |ep: u64, t: &mut NoTicks, f: &mut dyn FnMut(&Event)| {
+                rs78::episode(&p, &mut tree, &mut belief, ep, t, f)
+            };
+            Some(crate::trace::run_episodes(name, episodes, &mut ticks, false, run, emit).0)
+        }
+        ext78::NAME => {
+            let mut tree = ext78::Tree::new();
+            let mut belief = ext78::Belief::new();
+            let p = ext78::problem()?;
+            let run = |ep: u64, t: &mut NoTicks, f: &mut dyn FnMut(&Event)| {
+                ext78::episode(&p, &mut tree, &mut belief, ep, t, f)
+            };
+            Some(crate::trace::run_episodes(name, episodes, &mut ticks, false, run, emit).0)
+        }
+        ext1515::NAME => {
+            let mut tree = ext1515::Tree::new();
+            let mut belief = ext1515::Belief::new();
+            let p = ext1515::problem()?;
+            let run = |ep: u64, t: &mut NoTicks, f: &mut dyn FnMut(&Event)| {
+                ext1515::episode(&p, &mut tree, &mut belief, ep, t, f)
+            };
+            Some(crate::trace::run_episodes(name, episodes, &mut ticks, false, run, emit).0)
+        }
+        _ => None,
+    }
+}
+
+/// `size_of` of a configuration's resources on the target this is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sizes {
+    /// The tree.
+    pub tree: usize,
+    /// The execution belief.
+    pub belief: usize,
+    /// One scenario state.
+    pub state: usize,
+    /// Tree capacities (nodes, edges) and belief capacity.
+    pub capacities: [usize; 3],
+}
+
+/// [`Sizes`] of configuration `name`.
+pub fn sizes(name: &str) -> Option<Sizes> {
+    macro_rules! sizes_of {
+        ($m:ident) => {
+            Sizes {
+                tree: core::mem::size_of::<$m::Tree>(),
+                belief: core::mem::size_of::<$m::Belief>(),
+                state: core::mem::size_of::<$m::State>(),
+                capacities: [$m::NODES, $m::EDGES, $m::BELIEF],
+            }
+        };
+    }
+    match name {
+        rs78::NAME => Some(sizes_of!(rs78)),
+        ext78::NAME => Some(sizes_of!(ext78)),
+        ext1515::NAME => Some(sizes_of!(ext1515)),
+        _ => None,
+    }
+}
+
+/// Classic RockSample(7, 8) (Smith & Simmons): the end-to-end reference configuration.
+pub mod rs78 {
+    use super::*;
+    use shm_core::belief::ParticleBelief;
+    use shm_core::planner::ShmTree;
+    use shm_core::scenario::rocksample::{RockSample, RsState};
+
+    /// Configuration name.
+    pub const NAME: &str = "rs78";
+    /// Tree node capacity (about twice the simulations are used; a full pool makes the search
+    /// roll out instead, reported as `full=` in the trace).
+    pub const NODES: usize = 1280;
+    /// Tree edge capacity (≥ simulations + 1: a simulation adds at most one edge).
+    pub const EDGES: usize = 512;
+    /// Execution belief capacity.
+    pub const BELIEF: usize = 256;
+    /// The scenario state.
+    pub type State = RsState;
+    /// The SHM tree.
+    pub type Tree = ShmTree<State, NODES, EDGES>;
+    /// The execution belief.
+    pub type Belief = ParticleBelief<State, BELIEF>;
+    /// Episode settings.
+    pub const MISSION: Mission = Mission {
+        search: SearchConfig::DEFAULT,
+        budget: Budget { max_simulations: 500, max_depth: 40, max_nodes: NODES as u32, deadline: None },
+        particles: BELIEF,
+        max_steps: 80,
+    };
+    /// Run seed.
+    pub const SEED: u64 = 0x5348_4D5F_5253_3738; // "SHM_RS78"
+    /// Episodes per firmware run.
+    pub const EPISODES: u64 = 20;
+
+    /// The scenario.
+    pub fn problem() -> RockSample {
+        RockSample::rs_7_8()
+    }
+
+    /// Episode `index`: truth and prior are uniform over the rock qualities.
+    pub fn episode<T: Ticks, F: FnMut(&Event)>(
+        p: &RockSample,
+        tree: &mut Tree,
+        belief: &mut Belief,
+        index: u64,
+        ticks: &mut T,
+        on_event: F,
+    ) -> Result<EpisodeSummary, MissionError> {
+        run_episode(
+            p,
+            tree,
+            belief,
+            &MISSION,
+            episode_seeds(SEED, index),
+            |w| p.sample_initial(w),
+            |r| p.sample_initial(r),
+            ticks,
+            on_event,
+        )
+    }
+}
+
+/// Generates an extended-RockSample configuration module.
+macro_rules! ext_config {
+    (
+        $(#[$doc:meta])* $m:ident, $name:literal, map = $map:ident, dim = $d:literal,
+        nodes = $n:literal, edges = $e:literal, belief = $b:literal,
+        sims = $sims:literal, depth = $depth:literal, max_steps = $steps:literal, seed = $seed:literal
+    ) => {
+        $(#[$doc])*
+        pub mod $m {
+            use super::*;
+            use shm_core::belief::ParticleBelief;
+            use shm_core::planner::ShmTree;
+            use shm_core::scenario::ext_rocksample::{ExtRockSample, ExtRsState, MapId, SensorParams};
+
+            /// Configuration name.
+            pub const NAME: &str = $name;
+            /// Observation dimension D.
+            pub const DIM: usize = $d;
+            /// Tree node capacity (about twice the simulations are used; a full pool makes the
+            /// search roll out instead, reported as `full=` in the trace).
+            pub const NODES: usize = $n;
+            /// Tree edge capacity (≥ simulations + 1: a simulation adds at most one edge).
+            pub const EDGES: usize = $e;
+            /// Execution belief capacity.
+            pub const BELIEF: usize = $b;
+            /// The scenario.
+            pub type Scenario = ExtRockSample<DIM>;
+            /// The scenario state.
+            pub type State = ExtRsState;
+            /// The SHM tree.
+            pub type Tree = ShmTree<State, NODES, EDGES>;
+            /// The execution belief.
+            pub type Belief = ParticleBelief<State, BELIEF>;
+            /// Episode settings.
+            pub const MISSION: Mission = Mission {
+                search: SearchConfig::DEFAULT,
+                budget: Budget {
+                    max_simulations: $sims,
+                    max_depth: $depth,
+                    max_nodes: NODES as u32,
+                    deadline: None,
+                },
+                particles: BELIEF,
+                max_steps: $steps,
+            };
+            /// Run seed.
+            pub const SEED: u64 = $seed;
+            /// Episodes per firmware run.
+            pub const EPISODES: u64 = 20;
+
+            /// The scenario (`None` only if the map constants were invalid).
+            pub fn problem() -> Option<Scenario> {
+                ExtRockSample::map(MapId::$map, SensorParams::DEFAULT).ok()
+            }
+
+            /// Episode `index`: truth and prior uniform over the rock qualities.
+            pub fn episode<T: Ticks, F: FnMut(&Event)>(
+                p: &Scenario,
+                tree: &mut Tree,
+                belief: &mut Belief,
+                index: u64,
+                ticks: &mut T,
+                on_event: F,
+            ) -> Result<EpisodeSummary, MissionError> {
+                run_episode(
+                    p,
+                    tree,
+                    belief,
+                    &MISSION,
+                    episode_seeds(SEED, index),
+                    |w| p.sample_initial(w),
+                    |r| p.sample_initial(r),
+                    ticks,
+                    on_event,
+                )
+            }
+        }
+    };
+}
+
+ext_config!(
+    /// Extended RockSample 7×7, 8 rocks, D = 10: the main firmware configuration (≤ 128 KiB).
+    ext78, "ext78", map = M7x7, dim = 10,
+    nodes = 1536, edges = 512, belief = 256,
+    sims = 500, depth = 40, max_steps = 80, seed = 0x5348_4D5F_4558_3738
+);
+
+ext_config!(
+    /// Extended RockSample 15×15, 15 rocks, D = 50 (≤ 256 KiB).
+    ext1515, "ext1515", map = M15x15, dim = 50,
+    nodes = 1536, edges = 512, belief = 512,
+    sims = 500, depth = 60, max_steps = 120, seed = 0x5348_4D5F_4558_3135
+);

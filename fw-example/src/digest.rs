@@ -1,0 +1,137 @@
+//! A deterministic digest of a particle belief.
+//!
+//! The bytes are, in order: the particle count as `u32` little-endian, then for every particle
+//! its state in postcard encoding followed by its weight as the IEEE-754 bit pattern, `u32`
+//! little-endian. Postcard fixes the byte order and the integer encoding (varints), so the byte
+//! string, and hence its CRC-32 (the IEEE polynomial of [`shm_core::codec::crc32`]), is the same
+//! on every target whenever the belief is bit-identical.
+#![forbid(unsafe_code)]
+
+use postcard::ser_flavors::Flavor;
+use serde::Serialize;
+use shm_core::belief::ParticleBelief;
+
+const TABLE: [u32; 256] = table();
+
+const fn table() -> [u32; 256] {
+    let mut t = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            k += 1;
+        }
+        t[i] = c;
+        i += 1;
+    }
+    t
+}
+
+/// A streaming CRC-32 (IEEE 802.3), equal to [`shm_core::codec::crc32`] over the concatenation of
+/// everything fed in.
+#[derive(Clone, Copy, Debug)]
+pub struct Crc32(u32);
+
+impl Default for Crc32 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Crc32 {
+    /// An empty digest.
+    pub const fn new() -> Self {
+        Self(0xFFFF_FFFF)
+    }
+
+    /// Feeds one byte.
+    #[inline]
+    pub fn push(&mut self, b: u8) {
+        // Masked to 0..=255: always inside the table.
+        self.0 = TABLE[((self.0 ^ u32::from(b)) & 0xFF) as usize] ^ (self.0 >> 8);
+    }
+
+    /// Feeds bytes.
+    pub fn extend(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.push(b);
+        }
+    }
+
+    /// The CRC of everything fed so far.
+    pub const fn finish(&self) -> u32 {
+        self.0 ^ 0xFFFF_FFFF
+    }
+}
+
+/// A postcard flavor that feeds the serialised bytes straight into a [`Crc32`]: no buffer.
+struct CrcFlavor<'a>(&'a mut Crc32);
+
+impl Flavor for CrcFlavor<'_> {
+    type Output = ();
+
+    fn try_push(&mut self, data: u8) -> postcard::Result<()> {
+        self.0.push(data);
+        Ok(())
+    }
+
+    fn try_extend(&mut self, data: &[u8]) -> postcard::Result<()> {
+        self.0.extend(data);
+        Ok(())
+    }
+
+    fn finalize(self) -> postcard::Result<()> {
+        Ok(())
+    }
+}
+
+/// Feeds the postcard encoding of `value` into `crc`. Returns `false` if serde refused the value
+/// (never for the plain-data scenario states).
+pub fn feed_postcard<T: Serialize + ?Sized>(crc: &mut Crc32, value: &T) -> bool {
+    postcard::serialize_with_flavor::<T, _, ()>(value, CrcFlavor(crc)).is_ok()
+}
+
+/// CRC-32 of the belief's canonical bytes (see the module documentation).
+pub fn belief_digest<S: Serialize + shm_core::problem::ConstInit, const N: usize>(belief: &ParticleBelief<S, N>) -> u32 {
+    let mut crc = Crc32::new();
+    crc.extend(&(belief.len() as u32).to_le_bytes());
+    for (s, w) in belief.iter() {
+        if !feed_postcard(&mut crc, s) {
+            // Mark a refused state so the digest still differs from any normal one.
+            crc.extend(&[0xFF; 4]);
+        }
+        crc.extend(&w.to_bits().to_le_bytes());
+    }
+    crc.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streaming_crc_matches_the_codec_crc() {
+        let data: [u8; 300] = core::array::from_fn(|i| (i * 7 + 3) as u8);
+        let mut c = Crc32::new();
+        c.extend(&data[..100]);
+        c.extend(&data[100..]);
+        assert_eq!(c.finish(), shm_core::codec::crc32(&data));
+        let mut d = Crc32::new();
+        d.extend(b"123456789");
+        assert_eq!(d.finish(), 0xCBF4_3926);
+    }
+
+    #[test]
+    fn digest_sees_states_and_weights() {
+        let mut b: ParticleBelief<u8, 4> = ParticleBelief::new();
+        assert!(b.set_weighted(&[1, 2], &[1.0, 1.0]).is_ok());
+        let d0 = belief_digest(&b);
+        assert!(b.set_weighted(&[1, 2], &[1.0, 3.0]).is_ok());
+        let d1 = belief_digest(&b);
+        assert!(b.set_weighted(&[1, 3], &[1.0, 3.0]).is_ok());
+        let d2 = belief_digest(&b);
+        assert!(d0 != d1 && d1 != d2 && d0 != d2);
+    }
+}

@@ -1,0 +1,115 @@
+//! Firmware runtime glue (firmware targets only): output and exit through semihosting, the
+//! instruction counter, stack painting and the panic handler.
+//!
+//! ## Counting instructions, exactly and deterministically
+//! QEMU runs with `-icount shift=0` (see `.cargo/config.toml`): the virtual clock advances exactly
+//! 1 ns per executed guest instruction, and devices and counters read that clock.
+//! * RISC-V: `minstret` (64-bit through `minstreth`), which QEMU derives from the icount clock;
+//!   exact to the instruction. Without `-icount` QEMU returns the host's TSC here.
+//! * Cortex-M4F: QEMU does not model the DWT cycle counter, so SysTick, clocked from the
+//!   25 MHz `mps2-an386` system clock, counts the virtual clock in 40 ns = 40-instruction ticks;
+//!   wraps of its 24-bit counter are counted in the SysTick exception. Deterministic, with a
+//!   quantum of 40 instructions (at most 40 per measurement).
+#![deny(unsafe_code)]
+
+pub mod counter;
+pub mod stack;
+
+#[cfg(feature = "defmt")]
+mod defmt_sink;
+
+use crate::line::Line;
+
+/// Writes a line and a newline to the semihosting console.
+#[cfg(not(feature = "defmt"))]
+pub fn emit(line: &Line) {
+    use semihosting::io::Write;
+    if let Ok(mut out) = semihosting::io::stdout() {
+        let _ = out.write_all(line.as_bytes());
+        let _ = out.write_all(b"\n");
+    }
+}
+
+/// Logs a line through defmt (the decoded output equals the text trace).
+#[cfg(feature = "defmt")]
+pub fn emit(line: &Line) {
+    defmt::println!("{=str}", line.as_str());
+}
+
+/// Ends the QEMU run: exit status 0 on success, 1 on failure (SYS_EXIT_EXTENDED).
+pub fn exit(ok: bool) -> ! {
+    semihosting::process::exit(if ok { 0 } else { 1 })
+}
+
+#[cfg(not(feature = "no-panic-check"))]
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    let mut l = Line::new();
+    l.str("PANIC");
+    if let Some(loc) = info.location() {
+        l.key("at").str(loc.file()).byte(b':').u64(u64::from(loc.line()));
+    }
+    emit(&l);
+    semihosting::process::exit(101)
+}
+
+#[cfg(feature = "no-panic-check")]
+#[allow(unsafe_code)]
+mod no_panic {
+    // Never defined anywhere: if any panic path survives optimisation, the reference to this
+    // symbol survives with it and the link fails with
+    // "undefined symbol: shm_fw_panic_path_survived_optimisation".
+    unsafe extern "C" {
+        safe fn shm_fw_panic_path_survived_optimisation() -> !;
+    }
+
+    #[panic_handler]
+    fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
+        shm_fw_panic_path_survived_optimisation()
+    }
+}
+
+/// The target triple, printed in the trace header.
+#[cfg(target_arch = "arm")]
+pub const TARGET: &str = "thumbv7em-none-eabihf";
+/// The target triple, printed in the trace header.
+#[cfg(target_arch = "riscv32")]
+pub const TARGET: &str = "riscv32imac-unknown-none-elf";
+
+/// Sizes of a configuration's planner resources, printed in the trace header.
+#[derive(Clone, Copy, Debug)]
+pub struct Resources {
+    /// `size_of` of the tree.
+    pub tree: usize,
+    /// `size_of` of the belief.
+    pub belief: usize,
+}
+
+/// Runs `episodes` episodes through `episode`, printing the trace (with the instruction count of
+/// every planning step), then the stack high-water mark, and returns whether every episode ran
+/// without error.
+pub fn run<T, E>(cfg: &str, episodes: u64, res: Resources, counter: &mut T, episode: E) -> bool
+where
+    T: shm_core::planner::Ticks,
+    E: FnMut(
+        u64,
+        &mut T,
+        &mut dyn FnMut(&crate::mission::Event),
+    ) -> Result<crate::mission::EpisodeSummary, crate::mission::MissionError>,
+{
+    let mut l = Line::new();
+    l.str("FW").key("cfg").str(cfg).key("target").str(TARGET);
+    l.key("counter").str(counter::METHOD).key("episodes").u64(episodes);
+    l.key("tree_bytes").u64(res.tree as u64).key("belief_bytes").u64(res.belief as u64);
+    emit(&l);
+    let (ok, worst) =
+        crate::trace::run_episodes(cfg, episodes, counter, true, episode, &mut |l: &Line| emit(l));
+    let (used, region) = stack::high_water();
+    l.clear();
+    l.str("STACK").key("cfg").str(cfg).key("used").u64(used as u64).key("region").u64(region as u64);
+    emit(&l);
+    l.clear();
+    l.str("RESULT").key("cfg").str(cfg).key("ok").u64(u64::from(ok)).key("worst_instr").u64(worst);
+    emit(&l);
+    ok
+}

@@ -1,0 +1,97 @@
+//! The trace lines, formatted identically by the firmware and by the host test.
+//!
+//! ```text
+//! INIT cfg=rs78 ep=0 digest=0x1234abcd
+//! STEP cfg=rs78 ep=0 t=0 a=5 r=0 digest=0x89abcdef sims=500 nodes=812 edges=901 parts=1290 depth=9 full=0 [instr=1234560]
+//! EPISODE cfg=rs78 ep=0 steps=23 ret=12345 ret_bits=0x4145851f total=20000 terminated=1 deprived=0 plan_failed=0
+//! ```
+//!
+//! Rewards and returns print in thousandths (`r`, `ret`, `total`) and, for the return, as the
+//! exact f32 bit pattern. Only the firmware appends ` instr=N` (the planning step's instruction
+//! count); everything else must match between targets.
+#![forbid(unsafe_code)]
+
+use crate::line::Line;
+use crate::mission::{EpisodeSummary, Event, MissionError};
+use shm_core::planner::Ticks;
+
+/// Formats an [`Event`] (without the instruction count).
+pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
+    line.clear();
+    match ev {
+        Event::Start { digest } => {
+            line.str("INIT").key("cfg").str(cfg).key("ep").u64(ep).key("digest").hex32(*digest);
+        }
+        Event::Step(r) => {
+            line.str("STEP").key("cfg").str(cfg).key("ep").u64(ep).key("t").u64(u64::from(r.t));
+            line.key("a").u64(u64::from(r.action)).key("r").milli(r.reward);
+            line.key("digest").hex32(r.digest);
+            let s = &r.stats;
+            line.key("sims").u64(u64::from(s.simulations)).key("nodes").u64(u64::from(s.nodes));
+            line.key("edges").u64(u64::from(s.edges)).key("parts").u64(u64::from(s.particles));
+            line.key("depth").u64(u64::from(s.max_depth)).key("full").u64(u64::from(s.arena_full));
+            if r.plan_failed {
+                line.str(" plan_failed");
+            }
+            if r.deprived {
+                line.str(" deprived");
+            }
+        }
+    }
+}
+
+/// Formats an episode summary.
+pub fn summary_line(line: &mut Line, cfg: &str, ep: u64, s: &EpisodeSummary) {
+    line.clear();
+    line.str("EPISODE").key("cfg").str(cfg).key("ep").u64(ep).key("steps").u64(u64::from(s.steps));
+    line.key("ret").milli(s.discounted_return).key("ret_bits").hex32(s.discounted_return.to_bits());
+    line.key("total").milli(s.total_reward).key("terminated").u64(u64::from(s.terminated));
+    line.key("deprived").u64(u64::from(s.deprivations));
+    line.key("plan_failed").u64(u64::from(s.plan_failures));
+}
+
+/// Runs `episodes` episodes through `episode` and hands every trace line to `emit`; with
+/// `with_instr` the STEP lines end with ` instr=N` (the planning step's ticks). Returns whether
+/// every episode ran without error, and the largest per-step tick count.
+pub fn run_episodes<T, E>(
+    cfg: &str,
+    episodes: u64,
+    counter: &mut T,
+    with_instr: bool,
+    mut episode: E,
+    emit: &mut dyn FnMut(&Line),
+) -> (bool, u64)
+where
+    T: Ticks,
+    E: FnMut(u64, &mut T, &mut dyn FnMut(&Event)) -> Result<EpisodeSummary, MissionError>,
+{
+    let mut l = Line::new();
+    let mut ok = true;
+    let mut worst = 0u64;
+    for ep in 0..episodes {
+        let mut on_event = |ev: &Event| {
+            event_line(&mut l, cfg, ep, ev);
+            if let Event::Step(r) = ev {
+                if with_instr {
+                    l.key("instr").u64(r.plan_ticks);
+                }
+                worst = worst.max(r.plan_ticks);
+            }
+            emit(&l);
+        };
+        match episode(ep, counter, &mut on_event) {
+            Ok(s) => {
+                summary_line(&mut l, cfg, ep, &s);
+                emit(&l);
+                ok &= s.plan_failures == 0;
+            }
+            Err(_) => {
+                l.clear();
+                l.str("ERROR").key("cfg").str(cfg).key("ep").u64(ep).str(" episode did not start");
+                emit(&l);
+                ok = false;
+            }
+        }
+    }
+    (ok, worst)
+}

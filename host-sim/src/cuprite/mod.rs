@@ -1,0 +1,45 @@
+//! The Cuprite study: data, pixel synthesis, model training, LDA, baselines and Table II.
+//!
+//! * [`data`]: the shipped USGS library subset, the band mask and the pixel model.
+//! * [`train`]: `shm-sim train`, PCA + diag-plus-low-rank class Gaussians + confusion tables,
+//!   written as the model blob `data/cuprite/model.bin`.
+//! * [`lda`]: `shm-sim lda`, the LDA confusion matrix on held-out pixels.
+//! * [`baselines`]: Random, Greedy and pSPIEL (and their oracle variants) with ML-collapsed
+//!   belief updates.
+//! * [`study`]: `shm-sim cuprite`, 100 seeded trials per planner, Table II, the path figure.
+//! * [`svg`]: the figures.
+
+pub mod baselines;
+pub mod data;
+pub mod lda;
+pub mod study;
+pub mod svg;
+pub mod train;
+
+use shm_core::scenario::cuprite::CupriteModel;
+use std::path::{Path, PathBuf};
+
+/// The default results directory: `results/cuprite` of the workspace.
+pub fn default_results_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("results")
+        .join("cuprite")
+}
+
+/// Loads and validates the model blob at `path` (default `data/cuprite/model.bin`).
+pub fn load_model(path: Option<&Path>) -> Result<CupriteModel, String> {
+    let p = path.map_or_else(
+        || data::default_data_dir().join("model.bin"),
+        Path::to_path_buf,
+    );
+    let bytes =
+        std::fs::read(&p).map_err(|e| format!("{}: {e} (run `shm-sim train`)", p.display()))?;
+    CupriteModel::from_blob(&bytes).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// The command line as typed, for the reports.
+pub fn command_line() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    format!("shm-sim {}", args.join(" "))
+}

@@ -1,0 +1,639 @@
+//! `shm-sim cuprite`: the Cuprite exploration study (the paper's Table II).
+//!
+//! Every trial draws an instance from its world seed (rock layout and minerals from the prior)
+//! and runs every planner on it: SHM (Algorithm 1 on the flight core, starting from the uniform
+//! prior p(chlorite) = 0.2, replanning after every step), Random, Greedy and pSPIEL with the
+//! uniform prior, and Greedy and pSPIEL planning on the true mineral map (oracles). The metric is
+//! the realised information gain Σ over sensing steps of H(pᵢ(chlorite)) before − after, in
+//! nats, from each planner's own belief (SHM: its particle belief, updated with the full
+//! spectral likelihood; baselines: their ML-collapsed belief, see [`super::baselines`]).
+//! A *chlorite detection* is a chlorite rock whose final belief has p(chlorite) > 0.5; a false
+//! detection is a non-chlorite rock above 0.5.
+//!
+//! Trials run in parallel; each uses only its own seeds ([`crate::episode::trial_seeds`]), so the
+//! table does not depend on the number of threads.
+
+use super::baselines::{self, Baseline};
+use super::svg::{self, PathTrace};
+use crate::episode::{
+    pool, trial_seeds, EpisodeConfig, PlannerKind, HOST_BELIEF, HOST_EDGES, HOST_NODES,
+};
+use crate::stats::{mean_ci, median, MeanCi};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use shm_core::belief::ParticleBelief;
+use shm_core::math::binary_entropy;
+use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
+use shm_core::problem::Problem;
+use shm_core::rng::{below, rng_from_seed, stream_seed, uniform01, Rng};
+use shm_core::scenario::cuprite::{
+    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_ROCKS,
+    PRIOR,
+};
+use shm_core::scenario::grid::Cell;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `cuprite`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct StudyArgs {
+    /// Trials per planner.
+    #[arg(long, default_value_t = 100)]
+    pub trials: usize,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A quick run: 10 trials and 300 simulations per step.
+    #[arg(long)]
+    pub quick: bool,
+    /// SHM simulations per planning step.
+    #[arg(long, default_value_t = 1000)]
+    pub sims: u32,
+    /// SHM search horizon.
+    #[arg(long, default_value_t = 36)]
+    pub depth: u16,
+    /// SHM particles in the execution belief.
+    #[arg(long, default_value_t = 2000)]
+    pub particles: usize,
+    /// UCB1 exploration constant.
+    #[arg(long, default_value_t = 5.0)]
+    pub ucb_c: f32,
+    /// Weight of a non-chlorite rock's information in the SHM reward (see the scenario docs).
+    #[arg(long, default_value_t = shm_core::scenario::cuprite::CupriteRewards::DEFAULT.other)]
+    pub other_weight: f32,
+    /// Greedy detour weight λ (nats per detour step).
+    #[arg(long, default_value_t = 0.1)]
+    pub lambda: f64,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Model blob (default data/cuprite/model.bin).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Output directory (default results/cuprite).
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+    /// Trial drawn in the path figure.
+    #[arg(long, default_value_t = 0)]
+    pub figure_trial: usize,
+}
+
+/// The planners of the table, in row order.
+pub const PLANNERS: [(&str, Option<Baseline>, bool); 6] = [
+    ("Greedy", Some(Baseline::Greedy), false),
+    ("Random", Some(Baseline::Random), false),
+    ("pSPIEL", Some(Baseline::Pspiel), false),
+    ("SHM-POMDP", None, false),
+    ("Greedy (oracle)", Some(Baseline::Greedy), true),
+    ("pSPIEL (oracle)", Some(Baseline::Pspiel), true),
+];
+
+/// One planner on one trial.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TrialResult {
+    /// Planner name.
+    pub planner: String,
+    /// Trial index.
+    pub trial: usize,
+    /// Realised information gain, nats.
+    pub ig: f64,
+    /// Cells traversed.
+    pub path_length: usize,
+    /// Sensing actions that sensed.
+    pub senses: usize,
+    /// Chlorite rocks on the map.
+    pub chlorite_present: usize,
+    /// Chlorite rocks with final p(chlorite) > 0.5.
+    pub detections: usize,
+    /// Non-chlorite rocks with final p(chlorite) > 0.5.
+    pub false_detections: usize,
+    /// Reached the goal within the budget.
+    pub reached_goal: bool,
+    /// Steps taken.
+    pub steps: usize,
+    /// Planning time per step, ms (SHM only).
+    pub step_ms: Vec<f64>,
+    #[serde(skip)]
+    cells: Vec<Cell>,
+    #[serde(skip)]
+    sense_cells: Vec<Cell>,
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    /// Planner name.
+    pub planner: String,
+    /// Realised IG.
+    pub ig: MeanCi,
+    /// Path length.
+    pub path_length: MeanCi,
+    /// Sensing actions.
+    pub senses: MeanCi,
+    /// Chlorite detections.
+    pub detections: MeanCi,
+    /// False detections.
+    pub false_detections: MeanCi,
+    /// Mean chlorite rocks present.
+    pub chlorite_present: f64,
+    /// Fraction of trials that reached the goal within budget.
+    pub reached_goal: f64,
+}
+
+/// The study output.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Summary {
+    /// Command line.
+    pub command: String,
+    /// Machine description.
+    pub machine: String,
+    /// Trials.
+    pub trials: usize,
+    /// Seed.
+    pub seed: u64,
+    /// SHM budget.
+    pub sims: u32,
+    /// SHM horizon.
+    pub depth: u16,
+    /// SHM particles.
+    pub particles: usize,
+    /// Rows.
+    pub rows: Vec<Row>,
+    /// Median SHM planning step, ms.
+    pub shm_median_step_ms: f64,
+    /// SHM IG / best non-oracle baseline IG.
+    pub ratio_to_best_baseline: f64,
+    /// SHM IG / best oracle IG.
+    pub ratio_to_best_oracle: f64,
+    /// Per-trial results.
+    pub per_trial: Vec<TrialResult>,
+}
+
+fn instance(
+    model: &CupriteModel,
+    world_seed: u64,
+    other: f32,
+) -> Result<(Cuprite, CupriteState), String> {
+    let mut r = rng_from_seed(stream_seed(world_seed, 99));
+    let layout_seed = rand_core::RngCore::next_u64(&mut r);
+    let p = Cuprite::new(model, layout_seed).map_err(|e| e.to_string())?;
+    let p = p.with_rewards(CupriteRewards {
+        other,
+        ..CupriteRewards::DEFAULT
+    });
+    let truth = p.sample_initial(&mut r);
+    Ok((p, truth))
+}
+
+fn count_detections(truth: &CupriteState, pchl: &[f64]) -> (usize, usize, usize) {
+    let mut present = 0;
+    let mut det = 0;
+    let mut fals = 0;
+    for (i, &p) in pchl.iter().enumerate().take(NUM_ROCKS) {
+        let c = truth.is_chlorite(i);
+        present += usize::from(c);
+        det += usize::from(c && p > 0.5);
+        fals += usize::from(!c && p > 0.5);
+    }
+    (present, det, fals)
+}
+
+/// Storage of the SHM planner for one worker.
+pub struct ShmWorkspace {
+    tree: Box<ShmTree<CupriteState, HOST_NODES, HOST_EDGES>>,
+    belief: Box<ParticleBelief<CupriteState, HOST_BELIEF>>,
+}
+
+impl ShmWorkspace {
+    /// Fresh storage (run on a thread with a large stack, see [`crate::episode::pool`]).
+    pub fn new() -> Self {
+        Self {
+            tree: Box::new(ShmTree::new()),
+            belief: Box::new(ParticleBelief::new()),
+        }
+    }
+}
+
+/// Refills `belief` with `n` particles whose minerals follow the per-rock marginals `marg`
+/// exactly up to 1/n (systematic allocation per rock, shuffled independently per rock), and
+/// whose observable part is `s`.
+fn factored_particles(
+    belief: &mut ParticleBelief<CupriteState, HOST_BELIEF>,
+    s: &CupriteState,
+    marg: &[[f64; NUM_CLASSES]; NUM_ROCKS],
+    n: usize,
+    rng: &mut Rng,
+) {
+    let n = n.clamp(1, HOST_BELIEF);
+    let mut labels = vec![[0usize; NUM_ROCKS]; n];
+    for (i, m) in marg.iter().enumerate() {
+        let mut col = Vec::with_capacity(n);
+        let u = f64::from(uniform01(rng));
+        let mut acc = 0.0;
+        let mut k = 0usize;
+        for j in 0..n {
+            let target = (j as f64 + u) / n as f64;
+            while k + 1 < NUM_CLASSES && acc + m[k] <= target {
+                acc += m[k];
+                k += 1;
+            }
+            col.push(k);
+        }
+        for j in (1..n).rev() {
+            col.swap(j, below(rng, j + 1));
+        }
+        for (l, c) in labels.iter_mut().zip(col) {
+            l[i] = c;
+        }
+    }
+    let states: Vec<CupriteState> = labels
+        .iter()
+        .map(|l| CupriteState {
+            minerals: CupriteState::pack(l),
+            ..*s
+        })
+        .collect();
+    let weights = vec![1.0f32; n];
+    // Cannot fail: n ≤ capacity, weights positive.
+    let _ = belief.set_weighted(&states, &weights);
+}
+
+/// One SHM episode. The belief is a particle set planned from by Algorithm 1; after each real
+/// step it is updated with the full spectral likelihood. Because the posterior over the rocks
+/// factorises exactly (independent prior, per-rock observations), the update is done on the
+/// per-rock marginals and the particle set is redrawn from their product: a plain bootstrap
+/// filter over the 5¹⁰ joint states loses all diversity after four or five confident
+/// measurements (each keeps ~1/5 of the particles), which would leave unsensed rocks with a
+/// spuriously certain belief.
+fn shm_trial(
+    p: &Cuprite,
+    truth: CupriteState,
+    ws: &mut ShmWorkspace,
+    cfg: &EpisodeConfig,
+    seeds: (u64, u64),
+    trial: usize,
+) -> TrialResult {
+    let mut world = rng_from_seed(seeds.0);
+    let mut agent = rng_from_seed(seeds.1);
+    let mut marg = [PRIOR.map(f64::from); NUM_ROCKS];
+    let mut s = truth;
+    factored_particles(&mut ws.belief, &s, &marg, cfg.particles, &mut agent);
+    let pchl = |b: &ParticleBelief<CupriteState, HOST_BELIEF>, i: usize| {
+        f64::from(b.expectation(|x| if x.is_chlorite(i) { 1.0 } else { 0.0 }))
+    };
+    let mut out = TrialResult {
+        planner: "SHM-POMDP".into(),
+        trial,
+        ig: 0.0,
+        path_length: 0,
+        senses: 0,
+        chlorite_present: 0,
+        detections: 0,
+        false_detections: 0,
+        reached_goal: false,
+        steps: 0,
+        step_ms: Vec::new(),
+        cells: vec![s.rover],
+        sense_cells: Vec::new(),
+    };
+    while !p.is_terminal(&s) && out.steps <= usize::from(BUDGET) {
+        let t0 = Instant::now();
+        let a = match plan(
+            p,
+            &ShmBranching,
+            &mut *ws.tree,
+            &ws.belief,
+            &cfg.search,
+            &cfg.budget,
+            &mut agent,
+            &mut NoTicks,
+        ) {
+            Ok(d) => d.action,
+            Err(_) => Cuprite::homeward(s.rover),
+        };
+        out.step_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+        let senses = p.senses(&s, a);
+        let st = p.step(&s, a, &mut world);
+        if let (true, Some(i)) = (senses, p.sensed_rock(a)) {
+            let o = p.sample_observation(&st.state, a, &mut world);
+            let before = f64::from(binary_entropy(pchl(&ws.belief, i) as f32));
+            let l = p.level(st.state.rover, i);
+            let ll: Vec<f64> = (0..NUM_CLASSES)
+                .map(|k| f64::from(p.level_model(l, k).log_density(&o)))
+                .collect();
+            let mx = ll.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if mx.is_finite() {
+                let mut z = 0.0;
+                for (m, l) in marg[i].iter_mut().zip(&ll) {
+                    *m *= (l - mx).exp();
+                    z += *m;
+                }
+                marg[i].iter_mut().for_each(|m| *m /= z);
+            }
+            factored_particles(&mut ws.belief, &st.state, &marg, cfg.particles, &mut agent);
+            out.ig += before - f64::from(binary_entropy(pchl(&ws.belief, i) as f32));
+            out.senses += 1;
+            out.sense_cells.push(st.state.rover);
+        } else {
+            ws.belief.predict(p, a, &mut agent);
+        }
+        if st.state.rover != s.rover {
+            out.cells.push(st.state.rover);
+        }
+        s = st.state;
+        out.steps += 1;
+    }
+    let finals: Vec<f64> = (0..NUM_ROCKS).map(|i| pchl(&ws.belief, i)).collect();
+    let (present, det, fals) = count_detections(&truth, &finals);
+    out.chlorite_present = present;
+    out.detections = det;
+    out.false_detections = fals;
+    out.path_length = out.cells.len() - 1;
+    out.reached_goal = s.done && s.t <= BUDGET;
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn baseline_trial(
+    p: &Cuprite,
+    truth: CupriteState,
+    name: &str,
+    kind: Baseline,
+    oracle: bool,
+    lambda: f64,
+    seeds: (u64, u64),
+    trial: usize,
+) -> TrialResult {
+    let mut world = rng_from_seed(seeds.0);
+    let mut agent = rng_from_seed(seeds.1);
+    let r = baselines::run(p, kind, oracle, truth, lambda, &mut world, &mut agent);
+    let (present, det, fals) = count_detections(&truth, &r.final_chlorite);
+    let fin = r.final_state.unwrap_or(truth);
+    TrialResult {
+        planner: name.into(),
+        trial,
+        ig: r.ig,
+        path_length: r.cells.len() - 1,
+        senses: r.senses,
+        chlorite_present: present,
+        detections: det,
+        false_detections: fals,
+        reached_goal: fin.done && fin.t <= BUDGET,
+        steps: usize::from(fin.t),
+        step_ms: Vec::new(),
+        cells: r.cells,
+        sense_cells: r.sense_cells,
+    }
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!(
+        "{cpu}, {threads} hardware threads, {}",
+        std::env::consts::OS
+    )
+}
+
+/// Runs the study.
+pub fn run(args: &StudyArgs) -> Result<(), String> {
+    let (trials, sims) = if args.quick {
+        (args.trials.min(10), args.sims.min(300))
+    } else {
+        (args.trials, args.sims)
+    };
+    let model = super::load_model(args.model.as_deref())?;
+    let cfg = EpisodeConfig {
+        planner: PlannerKind::Shm,
+        search: SearchConfig {
+            ucb_c: args.ucb_c,
+            epsilon: EPSILON,
+            ..SearchConfig::DEFAULT
+        },
+        budget: Budget::new(sims, args.depth),
+        particles: args.particles,
+        max_steps: usize::from(BUDGET) + 1,
+    };
+    let jobs: Vec<(usize, usize)> = (0..trials)
+        .flat_map(|t| (0..PLANNERS.len()).map(move |k| (t, k)))
+        .collect();
+    let bar = ProgressBar::new(jobs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("cuprite [{bar:30}] {pos}/{len} eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let pool = pool(args.threads);
+    let results: Vec<Result<TrialResult, String>> = pool.install(|| {
+        jobs.par_iter()
+            .map_init(
+                || None::<Box<ShmWorkspace>>,
+                |ws, &(t, k)| {
+                    let seeds = trial_seeds(args.seed, t as u64);
+                    let (p, truth) = instance(&model, seeds.0, args.other_weight)?;
+                    let (name, kind, oracle) = PLANNERS[k];
+                    let r = match kind {
+                        None => {
+                            let w = ws.get_or_insert_with(|| Box::new(ShmWorkspace::new()));
+                            shm_trial(&p, truth, w, &cfg, seeds, t)
+                        }
+                        Some(b) => {
+                            baseline_trial(&p, truth, name, b, oracle, args.lambda, seeds, t)
+                        }
+                    };
+                    bar.inc(1);
+                    Ok(r)
+                },
+            )
+            .collect()
+    });
+    bar.finish_and_clear();
+    let results: Vec<TrialResult> = results.into_iter().collect::<Result<_, _>>()?;
+    let rows: Vec<Row> = PLANNERS
+        .iter()
+        .map(|(name, _, _)| {
+            let rs: Vec<&TrialResult> = results.iter().filter(|r| r.planner == *name).collect();
+            let f = |g: &dyn Fn(&TrialResult) -> f64| {
+                mean_ci(&rs.iter().map(|r| g(r)).collect::<Vec<_>>())
+            };
+            Row {
+                planner: (*name).to_string(),
+                ig: f(&|r| r.ig),
+                path_length: f(&|r| r.path_length as f64),
+                senses: f(&|r| r.senses as f64),
+                detections: f(&|r| r.detections as f64),
+                false_detections: f(&|r| r.false_detections as f64),
+                chlorite_present: rs.iter().map(|r| r.chlorite_present as f64).sum::<f64>()
+                    / rs.len().max(1) as f64,
+                reached_goal: rs.iter().filter(|r| r.reached_goal).count() as f64
+                    / rs.len().max(1) as f64,
+            }
+        })
+        .collect();
+    let ig_of = |n: &str| {
+        rows.iter()
+            .find(|r| r.planner == n)
+            .map_or(0.0, |r| r.ig.mean)
+    };
+    let shm = ig_of("SHM-POMDP");
+    let best_base = ["Greedy", "Random", "pSPIEL"]
+        .iter()
+        .map(|n| ig_of(n))
+        .fold(0.0, f64::max);
+    let best_oracle = ["Greedy (oracle)", "pSPIEL (oracle)"]
+        .iter()
+        .map(|n| ig_of(n))
+        .fold(0.0, f64::max);
+    let times: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r.step_ms.iter().copied())
+        .collect();
+    let summary = Summary {
+        command: super::command_line(),
+        machine: machine(),
+        trials,
+        seed: args.seed,
+        sims,
+        depth: args.depth,
+        particles: args.particles,
+        rows,
+        shm_median_step_ms: median(&times),
+        ratio_to_best_baseline: if best_base > 0.0 {
+            shm / best_base
+        } else {
+            0.0
+        },
+        ratio_to_best_oracle: if best_oracle > 0.0 {
+            shm / best_oracle
+        } else {
+            0.0
+        },
+        per_trial: results.clone(),
+    };
+    let md = markdown(&summary);
+    print!("{md}");
+    let dir = args
+        .results
+        .clone()
+        .unwrap_or_else(super::default_results_dir);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let stem = if args.quick { "table_quick" } else { "table" };
+    std::fs::write(dir.join(format!("{stem}.md")), &md).map_err(|e| e.to_string())?;
+    std::fs::write(dir.join(format!("{stem}.csv")), csv(&summary)).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    std::fs::write(dir.join(format!("{stem}.json")), json).map_err(|e| e.to_string())?;
+    // Path figure of one trial.
+    let ft = args.figure_trial.min(trials.saturating_sub(1));
+    let seeds = trial_seeds(args.seed, ft as u64);
+    let (p, truth) = instance(&model, seeds.0, args.other_weight)?;
+    let rocks: Vec<(Cell, usize)> = (0..NUM_ROCKS)
+        .map(|i| (p.rock(i), truth.mineral(i)))
+        .collect();
+    let traces: Vec<PathTrace> = PLANNERS
+        .iter()
+        .filter_map(|(n, _, _)| results.iter().find(|r| r.trial == ft && r.planner == *n))
+        .map(|r| PathTrace {
+            name: format!("{} (IG {:.2})", r.planner, r.ig),
+            cells: r.cells.clone(),
+            senses: r.sense_cells.clone(),
+        })
+        .collect();
+    let fig = svg::paths(
+        &rocks,
+        &traces,
+        &format!("Cuprite paths, trial {ft} (seed {})", args.seed),
+    );
+    let fig_name = if args.quick {
+        "paths_quick.svg"
+    } else {
+        "paths.svg"
+    };
+    std::fs::write(dir.join(fig_name), fig).map_err(|e| e.to_string())?;
+    println!(
+        "wrote {}/{stem}.{{md,csv,json}} and {fig_name}",
+        dir.display()
+    );
+    Ok(())
+}
+
+fn markdown(s: &Summary) -> String {
+    let mut m = String::new();
+    let _ = writeln!(m, "# Cuprite exploration (Table II layout)\n");
+    let _ = writeln!(m, "Command: `{}`  ", s.command);
+    let _ = writeln!(m, "Machine: {}  ", s.machine);
+    let _ = writeln!(
+        m,
+        "{} trials, seed {}; SHM: {} simulations per step, horizon {}, {} particles, ε = 1e-6.\n",
+        s.trials, s.seed, s.sims, s.depth, s.particles
+    );
+    let _ = writeln!(
+        m,
+        "| Planner | Realised IG (nats) | Path length (cells) | Chlorite detections | False detections | Sensing actions | Chlorite rocks | Goal reached |"
+    );
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+    for (k, r) in s.rows.iter().enumerate() {
+        if k == 0 {
+            let _ = writeln!(m, "| *Uniform prior* | | | | | | | |");
+        }
+        if k == 4 {
+            let _ = writeln!(m, "| *Ground-truth prior* | | | | | | | |");
+        }
+        let _ = writeln!(
+            m,
+            "| {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {:.2} ± {:.2} | {:.2} ± {:.2} | {:.1} ± {:.1} | {:.2} | {:.0} % |",
+            r.planner,
+            r.ig.mean,
+            r.ig.ci95,
+            r.path_length.mean,
+            r.path_length.ci95,
+            r.detections.mean,
+            r.detections.ci95,
+            r.false_detections.mean,
+            r.false_detections.ci95,
+            r.senses.mean,
+            r.senses.ci95,
+            r.chlorite_present,
+            r.reached_goal * 100.0
+        );
+    }
+    let _ = writeln!(
+        m,
+        "\nSHM / best non-oracle baseline: {:.2}×; SHM / best oracle: {:.0} %. Median SHM planning step: {:.2} ms.",
+        s.ratio_to_best_baseline,
+        s.ratio_to_best_oracle * 100.0,
+        s.shm_median_step_ms
+    );
+    m
+}
+
+fn csv(s: &Summary) -> String {
+    let mut c = String::from(
+        "planner,ig_mean,ig_ci95,path_mean,path_ci95,detections_mean,detections_ci95,false_detections_mean,senses_mean,chlorite_present,reached_goal\n",
+    );
+    for r in &s.rows {
+        let _ = writeln!(
+            c,
+            "{},{:.4},{:.4},{:.2},{:.2},{:.3},{:.3},{:.3},{:.2},{:.3},{:.3}",
+            r.planner,
+            r.ig.mean,
+            r.ig.ci95,
+            r.path_length.mean,
+            r.path_length.ci95,
+            r.detections.mean,
+            r.detections.ci95,
+            r.false_detections.mean,
+            r.senses.mean,
+            r.chlorite_present,
+            r.reached_goal
+        );
+    }
+    c
+}

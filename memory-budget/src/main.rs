@@ -1,0 +1,389 @@
+//! # memory-budget: the firmware's resource figures, checked against `budget.toml`
+//!
+//! For every firmware configuration in `memory-budget/budget.toml` and every target it lists:
+//!
+//! * the `size_of` of its planner resources (tree, belief), on the host and, from the trace
+//!   header, on the target;
+//! * the ELF's sections grouped as `.text` (with the vector table), `.rodata`, `.data`, `.bss`
+//!   (riscv-rt's NOLOAD `.stack` reservation left out), hence flash = text + rodata + data and
+//!   static RAM = data + bss;
+//! * the stack high-water mark the firmware measured by painting its stack;
+//! * the instructions per planning step, median and worst, over all steps of all episodes,
+//!   counted exactly under QEMU `-icount shift=0` (see docs/firmware.md).
+//!
+//! Each figure is checked against its limit; any excess is reported as
+//! `OVER BUDGET: <config> on <target>: <figure> = <value> > <limit>` and the tool exits 1.
+//! The figures are then compared with the committed baseline (`memory-budget/baseline.toml`);
+//! `--bless` rewrites it.
+//!
+//! The firmware is not built here: build it first (`cargo build --release -p fw-example
+//! --target <triple> --bins`). The traces come from running it under QEMU (the command is in
+//! `budget.toml`), or from `--traces DIR` holding `DIR/<target>/<binary>.txt` (what
+//! tests/tests/cross_target.rs writes).
+
+mod elf;
+mod trace;
+
+use clap::{Parser, Subcommand};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+#[derive(Parser, Debug)]
+#[command(name = "memory-budget", about = "firmware RAM, flash, stack and instructions per step against budget.toml")]
+struct Cli {
+    /// The budget file.
+    #[arg(long, default_value = "memory-budget/budget.toml")]
+    budget: PathBuf,
+    /// The committed baseline.
+    #[arg(long, default_value = "memory-budget/baseline.toml")]
+    baseline: PathBuf,
+    /// Cargo's target directory (where the firmware ELFs are); default $CARGO_TARGET_DIR or ./target.
+    #[arg(long)]
+    target_dir: Option<PathBuf>,
+    /// Read traces from DIR/<target>/<binary>.txt instead of running QEMU.
+    #[arg(long)]
+    traces: Option<PathBuf>,
+    /// Only this configuration.
+    #[arg(long)]
+    only: Option<String>,
+    /// Rewrite the baseline with the measured figures.
+    #[arg(long)]
+    bless: bool,
+    #[command(subcommand)]
+    cmd: Option<Cmd>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Check every configuration (the default).
+    Check,
+    /// Print the size_of of every configuration's planner resources (host layout).
+    Sizes,
+    /// Print a configuration's trace computed on the host (no instruction counts).
+    HostTrace {
+        /// Configuration name.
+        config: String,
+        /// Episodes (default: the configuration's own count).
+        #[arg(long)]
+        episodes: Option<u64>,
+    },
+}
+
+#[derive(Deserialize, Debug)]
+struct BudgetFile {
+    /// target triple → QEMU command line; the ELF path is appended.
+    qemu: BTreeMap<String, Vec<String>>,
+    config: Vec<ConfigBudget>,
+}
+
+#[derive(Deserialize, Debug)]
+struct ConfigBudget {
+    name: String,
+    binary: String,
+    targets: Vec<String>,
+    /// Static RAM + measured stack, bytes.
+    ram: u64,
+    /// text + rodata + data image, bytes.
+    flash: u64,
+    /// Measured stack high-water mark, bytes.
+    stack: u64,
+    /// Worst instructions of one planning step, on `instruction_targets`.
+    instructions_per_step: u64,
+    /// Targets on which the instruction limits apply (others are reported only).
+    instruction_targets: Vec<String>,
+    /// Worst over median instructions per planning step.
+    worst_over_median: f64,
+}
+
+type Figures = BTreeMap<String, u64>;
+type Baseline = BTreeMap<String, BTreeMap<String, Figures>>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match &cli.cmd {
+        Some(Cmd::Sizes) => sizes(),
+        Some(Cmd::HostTrace { config, episodes }) => host_trace(config, *episodes),
+        Some(Cmd::Check) | None => check(&cli),
+    }
+}
+
+fn sizes() -> ExitCode {
+    println!(
+        "{:<10} {:>12} {:>12} {:>8} {:>24}",
+        "config", "tree B", "belief B", "state B", "nodes/edges/belief"
+    );
+    for name in fw_example::configs::ALL {
+        if let Some(s) = fw_example::configs::sizes(name) {
+            let [n, e, b] = s.capacities;
+            println!(
+                "{:<10} {:>12} {:>12} {:>8} {:>24}",
+                name,
+                s.tree,
+                s.belief,
+                s.state,
+                format!("{n}/{e}/{b}")
+            );
+        }
+    }
+    use shm_core::planner::arena::{Edge, Node};
+    println!("arena Node {} B, Edge {} B (host layout)", size_of::<Node>(), size_of::<Edge>());
+    ExitCode::SUCCESS
+}
+
+fn host_trace(config: &str, episodes: Option<u64>) -> ExitCode {
+    let name = config.to_string();
+    let handle = std::thread::Builder::new().stack_size(256 << 20).spawn(move || {
+        let eps = episodes.unwrap_or(20);
+        fw_example::configs::run_by_name(&name, eps, &mut |l| println!("{}", l.as_str()))
+    });
+    match handle.map(|h| h.join()) {
+        Ok(Ok(Some(true))) => ExitCode::SUCCESS,
+        Ok(Ok(None)) => {
+            eprintln!("unknown configuration {config}; known: {:?}", fw_example::configs::ALL);
+            ExitCode::from(2)
+        }
+        _ => ExitCode::FAILURE,
+    }
+}
+
+fn target_dir(cli: &Cli) -> PathBuf {
+    cli.target_dir
+        .clone()
+        .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from("target"))
+}
+
+fn run_qemu(argv: &[String], elf: &Path) -> Result<String, String> {
+    let (prog, args) = argv.split_first().ok_or("empty QEMU command")?;
+    let out = Command::new(prog)
+        .args(args)
+        .arg(elf)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .map_err(|e| format!("cannot run {prog}: {e}"))?;
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    if !out.status.success() {
+        return Err(format!(
+            "{prog} {} exited with {}; last output:\n{}",
+            elf.display(),
+            out.status,
+            text.lines().rev().take(5).collect::<Vec<_>>().join("\n")
+        ));
+    }
+    Ok(text)
+}
+
+fn check(cli: &Cli) -> ExitCode {
+    let text = match std::fs::read_to_string(&cli.budget) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("cannot read {}: {e}", cli.budget.display());
+            return ExitCode::from(2);
+        }
+    };
+    let budget: BudgetFile = match basic_toml::from_str(&text) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("{}: {e}", cli.budget.display());
+            return ExitCode::from(2);
+        }
+    };
+    let tdir = target_dir(cli);
+    let mut measured: Baseline = BTreeMap::new();
+    let mut over: Vec<String> = Vec::new();
+    let mut errors: Vec<String> = Vec::new();
+
+    for cfg in &budget.config {
+        if cli.only.as_ref().is_some_and(|o| o != &cfg.name) {
+            continue;
+        }
+        let host = fw_example::configs::sizes(&cfg.name);
+        println!("== {} ({})", cfg.name, cfg.binary);
+        if let Some(s) = host {
+            println!(
+                "   size_of (host): tree {} B, belief {} B, state {} B; capacities nodes/edges/belief {:?}",
+                s.tree, s.belief, s.state, s.capacities
+            );
+        } else {
+            errors.push(format!("{}: not a configuration of fw_example::configs", cfg.name));
+        }
+        for target in &cfg.targets {
+            let elf_path = tdir.join(target).join("release").join(&cfg.binary);
+            let bytes = match std::fs::read(&elf_path) {
+                Ok(b) => b,
+                Err(e) => {
+                    errors.push(format!(
+                        "{} on {target}: cannot read {}: {e} (build it: cargo build --release -p fw-example --target {target} --bins)",
+                        cfg.name,
+                        elf_path.display()
+                    ));
+                    continue;
+                }
+            };
+            let groups = match elf::sections(&bytes) {
+                Ok(s) => elf::group(&s),
+                Err(e) => {
+                    errors.push(format!("{}: {e}", elf_path.display()));
+                    continue;
+                }
+            };
+            let trace_text = match &cli.traces {
+                Some(dir) => {
+                    let p = dir.join(target).join(format!("{}.txt", cfg.binary));
+                    std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+                }
+                None => match budget.qemu.get(target) {
+                    Some(argv) => run_qemu(argv, &elf_path),
+                    None => Err(format!("no [qemu] command for {target} in budget.toml")),
+                },
+            };
+            let tr = match trace_text {
+                Ok(t) => trace::parse(&t),
+                Err(e) => {
+                    errors.push(format!("{} on {target}: {e}", cfg.name));
+                    continue;
+                }
+            };
+            if !tr.ok {
+                errors.push(format!(
+                    "{} on {target}: the firmware did not report RESULT ok=1 {:?}",
+                    cfg.name, tr.failures
+                ));
+            }
+            let stack = tr.stack_used.unwrap_or(0);
+            let (median, worst) = trace::median_and_worst(&tr.step_instructions).unwrap_or((0, 0));
+            let ratio_milli = if median > 0 { worst * 1000 / median } else { 0 };
+            let mut f = Figures::new();
+            f.insert("text".into(), groups.text);
+            f.insert("rodata".into(), groups.rodata);
+            f.insert("data".into(), groups.data);
+            f.insert("bss".into(), groups.bss);
+            f.insert("flash".into(), groups.flash());
+            f.insert("static_ram".into(), groups.static_ram());
+            f.insert("stack".into(), stack);
+            f.insert("ram".into(), groups.static_ram() + stack);
+            f.insert("instr_median".into(), median);
+            f.insert("instr_worst".into(), worst);
+            f.insert("worst_over_median_milli".into(), ratio_milli);
+            f.insert("steps".into(), tr.step_instructions.len() as u64);
+            f.insert("episodes".into(), tr.episodes);
+            f.insert("steps_with_full_pool".into(), tr.steps_with_full_pool);
+            if let Some(t) = tr.tree_bytes {
+                f.insert("tree_bytes".into(), t);
+            }
+            if let Some(b) = tr.belief_bytes {
+                f.insert("belief_bytes".into(), b);
+            }
+            println!("   {target}:");
+            println!(
+                "     .text {:>8}  .rodata {:>8}  .data {:>8}  .bss {:>8}   flash {:>8} / {:<8} static RAM {:>8}",
+                groups.text, groups.rodata, groups.data, groups.bss, groups.flash(), cfg.flash, groups.static_ram()
+            );
+            println!(
+                "     tree {} B, belief {} B (target size_of); stack high-water {} / {} B of a {} B region; RAM {} / {} B",
+                tr.tree_bytes.unwrap_or(0),
+                tr.belief_bytes.unwrap_or(0),
+                stack,
+                cfg.stack,
+                tr.stack_region.unwrap_or(0),
+                groups.static_ram() + stack,
+                cfg.ram
+            );
+            println!(
+                "     instructions per planning step over {} steps of {} episodes: median {}, worst {} (limit {}), worst/median {:.3} (limit {})",
+                tr.step_instructions.len(),
+                tr.episodes,
+                median,
+                worst,
+                if cfg.instruction_targets.contains(target) { cfg.instructions_per_step.to_string() } else { "report only".into() },
+                ratio_milli as f64 / 1000.0,
+                if cfg.instruction_targets.contains(target) { format!("{}", cfg.worst_over_median) } else { "report only".into() },
+            );
+            let mut limit = |what: &str, v: u64, lim: u64| {
+                if v > lim {
+                    over.push(format!("OVER BUDGET: {} on {target}: {what} = {v} > {lim}", cfg.name));
+                }
+            };
+            limit("RAM (static + stack) bytes", groups.static_ram() + stack, cfg.ram);
+            limit("flash bytes", groups.flash(), cfg.flash);
+            limit("stack high-water bytes", stack, cfg.stack);
+            if cfg.instruction_targets.contains(target) {
+                limit("worst instructions per planning step", worst, cfg.instructions_per_step);
+                let lim_milli = (cfg.worst_over_median * 1000.0).round() as u64;
+                limit("worst/median instructions per step (x1000)", ratio_milli, lim_milli);
+            }
+            if tr.step_instructions.is_empty() {
+                errors.push(format!("{} on {target}: no STEP line with instr=", cfg.name));
+            }
+            measured.entry(cfg.name.clone()).or_default().insert(target.clone(), f);
+        }
+    }
+
+    diff_baseline(&cli.baseline, &measured);
+    if cli.bless {
+        match basic_toml::to_string(&measured) {
+            Ok(s) => {
+                let header = "# Measured by `cargo budget --bless` (memory-budget); compared on every run.\n\
+                              # Instruction counts are exact under QEMU -icount shift=0 (Cortex-M: 40-instruction quantum).\n";
+                if let Err(e) = std::fs::write(&cli.baseline, format!("{header}{s}")) {
+                    errors.push(format!("cannot write {}: {e}", cli.baseline.display()));
+                } else {
+                    println!("wrote {}", cli.baseline.display());
+                }
+            }
+            Err(e) => errors.push(format!("cannot serialise the baseline: {e}")),
+        }
+    }
+    for e in &errors {
+        eprintln!("ERROR: {e}");
+    }
+    for o in &over {
+        eprintln!("{o}");
+    }
+    if errors.is_empty() && over.is_empty() {
+        println!("memory-budget: every configuration within budget");
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+fn diff_baseline(path: &Path, measured: &Baseline) {
+    let base: Baseline = match std::fs::read_to_string(path).map(|t| basic_toml::from_str(&t)) {
+        Ok(Ok(b)) => b,
+        Ok(Err(e)) => {
+            println!("baseline {}: unreadable ({e})", path.display());
+            return;
+        }
+        Err(_) => {
+            println!("baseline {}: none yet (write one with --bless)", path.display());
+            return;
+        }
+    };
+    let mut changed = 0usize;
+    println!("diff against {}:", path.display());
+    for (cfg, targets) in measured {
+        for (target, figs) in targets {
+            let Some(old) = base.get(cfg).and_then(|t| t.get(target)) else {
+                println!("   {cfg} on {target}: new (not in the baseline)");
+                continue;
+            };
+            for (k, &v) in figs {
+                match old.get(k) {
+                    Some(&o) if o == v => {}
+                    Some(&o) => {
+                        changed += 1;
+                        let pct = if o > 0 { (v as f64 - o as f64) * 100.0 / o as f64 } else { 0.0 };
+                        println!("   {cfg} on {target}: {k} {o} -> {v} ({:+}, {pct:+.2}%)", v as i64 - o as i64);
+                    }
+                    None => println!("   {cfg} on {target}: {k} = {v} (new figure)"),
+                }
+            }
+        }
+    }
+    if changed == 0 {
+        println!("   no change");
+    }
+}

@@ -1,0 +1,98 @@
+//! Parsing of the firmware's trace (see `fw_example::trace`).
+
+/// What the budget needs from one firmware run.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// Instructions of every planning step, in order.
+    pub step_instructions: Vec<u64>,
+    /// Episodes summarised.
+    pub episodes: u64,
+    /// Measured stack high-water mark, bytes.
+    pub stack_used: Option<u64>,
+    /// Stack region size, bytes.
+    pub stack_region: Option<u64>,
+    /// `size_of` of the tree and the belief on the target, from the header.
+    pub tree_bytes: Option<u64>,
+    /// See `tree_bytes`.
+    pub belief_bytes: Option<u64>,
+    /// `RESULT ok=1` was printed.
+    pub ok: bool,
+    /// Steps whose search ran out of a pool at least once.
+    pub steps_with_full_pool: u64,
+    /// `PANIC` or `ERROR` lines.
+    pub failures: Vec<String>,
+}
+
+/// The value of `key=` in a line of `key=value` fields.
+pub fn field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
+    line.split_whitespace().find_map(|tok| tok.strip_prefix(key)?.strip_prefix('='))
+}
+
+fn num(line: &str, key: &str) -> Option<u64> {
+    field(line, key)?.parse().ok()
+}
+
+/// Parses a trace.
+pub fn parse(text: &str) -> Trace {
+    let mut t = Trace::default();
+    for line in text.lines() {
+        let line = line.trim();
+        let Some(kind) = line.split_whitespace().next() else { continue };
+        match kind {
+            "FW" => {
+                t.tree_bytes = num(line, "tree_bytes");
+                t.belief_bytes = num(line, "belief_bytes");
+            }
+            "STEP" => {
+                if let Some(i) = num(line, "instr") {
+                    t.step_instructions.push(i);
+                }
+                if num(line, "full").unwrap_or(0) > 0 {
+                    t.steps_with_full_pool += 1;
+                }
+            }
+            "EPISODE" => t.episodes += 1,
+            "STACK" => {
+                t.stack_used = num(line, "used");
+                t.stack_region = num(line, "region");
+            }
+            "RESULT" => t.ok = num(line, "ok") == Some(1),
+            "PANIC" | "ERROR" => t.failures.push(line.to_string()),
+            _ => {}
+        }
+    }
+    t
+}
+
+/// The median (the upper median for an even count) and the maximum.
+pub fn median_and_worst(v: &[u64]) -> Option<(u64, u64)> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_unstable();
+    Some((s[s.len() / 2], s[s.len() - 1]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_a_trace() {
+        let text = "FW cfg=x target=t counter=c episodes=1 tree_bytes=10 belief_bytes=20\n\
+            INIT cfg=x ep=0 digest=0x1\n\
+            STEP cfg=x ep=0 t=0 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=0 instr=300\n\
+            STEP cfg=x ep=0 t=1 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=2 instr=100\n\
+            STEP cfg=x ep=0 t=2 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=0 instr=200\n\
+            EPISODE cfg=x ep=0 steps=3\nSTACK cfg=x used=1000 region=4000\nRESULT cfg=x ok=1 worst_instr=300\n";
+        let t = parse(text);
+        assert_eq!(t.step_instructions, vec![300, 100, 200]);
+        assert_eq!(t.episodes, 1);
+        assert_eq!(t.stack_used, Some(1000));
+        assert_eq!(t.tree_bytes, Some(10));
+        assert_eq!(t.steps_with_full_pool, 1);
+        assert!(t.ok);
+        assert_eq!(median_and_worst(&t.step_instructions), Some((200, 300)));
+    }
+}

@@ -1,0 +1,108 @@
+//! The shipped Cuprite model blob: it decodes and validates, a corrupted copy is refused, and a
+//! short SHM episode on it is well behaved and deterministic.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use shm_core::belief::ParticleBelief;
+use shm_core::codec::CodecError;
+use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
+use shm_core::problem::{Problem, MAX_INFERRED};
+use shm_core::rng::rng_from_seed;
+use shm_core::scenario::cuprite::{
+    Cuprite, CupriteModel, CupriteState, BUDGET, EPSILON, GOAL, NUM_CLASSES, NUM_LEVELS,
+};
+
+fn blob() -> Vec<u8> {
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/cuprite/model.bin");
+    std::fs::read(p).expect("data/cuprite/model.bin is shipped (regenerate with `shm-sim train`)")
+}
+
+#[test]
+fn shipped_blob_decodes_and_is_validated() {
+    let bytes = blob();
+    let m = CupriteModel::from_blob(&bytes).unwrap();
+    assert_eq!(m.classes().num_classes(), NUM_CLASSES);
+    assert!(m.pca().dim() >= 2 && m.pca().dim() == m.classes().dim());
+    assert_eq!(m.pca().raw_dim(), 224);
+    for l in 0..NUM_LEVELS {
+        for row in m.confusion(l) {
+            assert!((row.iter().sum::<f32>() - 1.0).abs() < 1e-4);
+        }
+    }
+    // Sensing at the rock is informative; far away it is not.
+    assert!(m.confusion(0)[0][0] > 0.9);
+    assert!(m.confusion(NUM_LEVELS - 1)[0][0] < 0.5);
+    let mut bad = bytes.clone();
+    let mid = bad.len() / 2;
+    bad[mid] ^= 0x40;
+    assert_eq!(CupriteModel::from_blob(&bad), Err(CodecError::BadChecksum));
+    assert_eq!(
+        CupriteModel::from_blob(&bytes[..bytes.len() - 1]),
+        Err(CodecError::Truncated)
+    );
+}
+
+/// Runs a short SHM episode; returns the actions and the final state.
+fn episode(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
+    let model = CupriteModel::from_blob(&blob()).unwrap();
+    let p = Cuprite::new(&model, seed).unwrap();
+    let mut world = rng_from_seed(seed ^ 1);
+    let mut agent = rng_from_seed(seed ^ 2);
+    let truth = p.sample_initial(&mut world);
+    let mut belief: Box<ParticleBelief<CupriteState, 512>> = Box::new(ParticleBelief::new());
+    belief
+        .fill_with(512, &mut agent, |r| p.sample_initial(r))
+        .unwrap();
+    let mut tree: Box<ShmTree<CupriteState, 8192, 16384>> = Box::new(ShmTree::new());
+    let cfg = SearchConfig {
+        ucb_c: 5.0,
+        epsilon: EPSILON,
+        ..SearchConfig::DEFAULT
+    };
+    let budget = Budget::new(sims, 36);
+    let mut s = truth;
+    let mut actions = Vec::new();
+    while !p.is_terminal(&s) {
+        let d = plan(
+            &p,
+            &ShmBranching,
+            &mut *tree,
+            &belief,
+            &cfg,
+            &budget,
+            &mut agent,
+            &mut NoTicks,
+        )
+        .unwrap();
+        assert!(usize::from(d.action) < p.num_actions());
+        assert!(d.q.is_finite());
+        let st = p.step(&s, d.action, &mut world);
+        let o = if p.is_sensing(d.action) {
+            p.sample_observation(&st.state, d.action, &mut world)
+        } else {
+            p.null_observation()
+        };
+        assert_eq!(p.validate_observation(&o, d.action), Ok(()));
+        assert!(p
+            .observation_log_likelihood(&o, &st.state, d.action)
+            .is_finite());
+        let mut post = [0.0; MAX_INFERRED];
+        p.inferred_posterior(&o, &st.state, d.action, &mut post);
+        assert!((post.iter().sum::<f32>() - 1.0).abs() < 1e-4);
+        belief.update(&p, d.action, &o, &mut agent).unwrap();
+        actions.push(d.action);
+        s = st.state;
+    }
+    (actions, s)
+}
+
+#[test]
+fn short_episode_reaches_the_goal_within_budget() {
+    let (actions, s) = episode(3, 150);
+    assert!(s.done && s.rover == GOAL);
+    assert!(actions.len() <= usize::from(BUDGET));
+}
+
+#[test]
+fn episodes_are_deterministic() {
+    assert_eq!(episode(5, 100), episode(5, 100));
+}
