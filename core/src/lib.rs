@@ -28,6 +28,7 @@
 extern crate std;
 
 pub mod belief;
+pub mod checkpoint;
 pub mod codec;
 pub mod math;
 pub mod model;

@@ -185,4 +185,12 @@ pub trait Problem {
         let _ = s;
         crate::rng::below(rng, self.num_actions()) as Action
     }
+
+    /// Whether `s` is a state this scenario could have produced (rover on the grid, hidden
+    /// properties in range, ...). Used to vet states that come from outside, such as the
+    /// particles of a loaded [`crate::checkpoint`]. The default accepts every state.
+    fn is_valid_state(&self, s: &Self::State) -> bool {
+        let _ = s;
+        true
+    }
 }

@@ -116,7 +116,12 @@ pub mod rs78 {
     /// Episode settings.
     pub const MISSION: Mission = Mission {
         search: SearchConfig::DEFAULT,
-        budget: Budget { max_simulations: 500, max_depth: 40, max_nodes: NODES as u32, deadline: None },
+        budget: Budget {
+            max_simulations: 500,
+            max_depth: 40,
+            max_nodes: NODES as u32,
+            deadline: None,
+        },
         particles: BELIEF,
         max_steps: 80,
     };
@@ -156,7 +161,7 @@ pub mod rs78 {
 /// Generates an extended-RockSample configuration module.
 macro_rules! ext_config {
     (
-        $(#[$doc:meta])* $m:ident, $name:literal, map = $map:ident, dim = $d:literal,
+        $(#[$doc:meta])* $m:ident, $name:literal, map = $map:ident, dim = $d:literal, table = $t:literal,
         nodes = $n:literal, edges = $e:literal, belief = $b:literal,
         sims = $sims:literal, depth = $depth:literal, max_steps = $steps:literal, seed = $seed:literal
     ) => {
@@ -171,6 +176,9 @@ macro_rules! ext_config {
             pub const NAME: &str = $name;
             /// Observation dimension D.
             pub const DIM: usize = $d;
+            /// Geometry-table capacity 2(n − 1)² + 1: every rover–rock distance of the map, and
+            /// no more (44 bytes per entry; the scenario value lives on the stack).
+            pub const TABLE: usize = $t;
             /// Tree node capacity (about twice the simulations are used; a full pool makes the
             /// search roll out instead, reported as `full=` in the trace).
             pub const NODES: usize = $n;
@@ -179,7 +187,7 @@ macro_rules! ext_config {
             /// Execution belief capacity.
             pub const BELIEF: usize = $b;
             /// The scenario.
-            pub type Scenario = ExtRockSample<DIM>;
+            pub type Scenario = ExtRockSample<DIM, TABLE>;
             /// The scenario state.
             pub type State = ExtRsState;
             /// The SHM tree.
@@ -235,14 +243,14 @@ macro_rules! ext_config {
 
 ext_config!(
     /// Extended RockSample 7×7, 8 rocks, D = 10: the main firmware configuration (≤ 128 KiB).
-    ext78, "ext78", map = M7x7, dim = 10,
+    ext78, "ext78", map = M7x7, dim = 10, table = 73,
     nodes = 1536, edges = 512, belief = 256,
     sims = 500, depth = 40, max_steps = 80, seed = 0x5348_4D5F_4558_3738
 );
 
 ext_config!(
     /// Extended RockSample 15×15, 15 rocks, D = 50 (≤ 256 KiB).
-    ext1515, "ext1515", map = M15x15, dim = 50,
+    ext1515, "ext1515", map = M15x15, dim = 50, table = 393,
     nodes = 1536, edges = 512, belief = 512,
     sims = 500, depth = 60, max_steps = 120, seed = 0x5348_4D5F_4558_3135
 );

@@ -20,7 +20,11 @@ const fn table() -> [u32; 256] {
         let mut c = i as u32;
         let mut k = 0;
         while k < 8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
             k += 1;
         }
         t[i] = c;
@@ -94,7 +98,9 @@ pub fn feed_postcard<T: Serialize + ?Sized>(crc: &mut Crc32, value: &T) -> bool 
 }
 
 /// CRC-32 of the belief's canonical bytes (see the module documentation).
-pub fn belief_digest<S: Serialize + shm_core::problem::ConstInit, const N: usize>(belief: &ParticleBelief<S, N>) -> u32 {
+pub fn belief_digest<S: Serialize + shm_core::problem::ConstInit, const N: usize>(
+    belief: &ParticleBelief<S, N>,
+) -> u32 {
     let mut crc = Crc32::new();
     crc.extend(&(belief.len() as u32).to_le_bytes());
     for (s, w) in belief.iter() {

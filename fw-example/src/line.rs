@@ -21,7 +21,10 @@ impl Default for Line {
 impl Line {
     /// An empty line.
     pub const fn new() -> Self {
-        Self { buf: [0; LINE_CAP], len: 0 }
+        Self {
+            buf: [0; LINE_CAP],
+            len: 0,
+        }
     }
 
     /// Empties the line.
@@ -99,7 +102,11 @@ impl Line {
         self.str("0x");
         for k in (0..8).rev() {
             let nib = ((v >> (4 * k)) & 0xF) as u8;
-            self.byte(if nib < 10 { b'0' + nib } else { b'a' + nib - 10 });
+            self.byte(if nib < 10 {
+                b'0' + nib
+            } else {
+                b'a' + nib - 10
+            });
         }
         self
     }
@@ -132,7 +139,15 @@ mod tests {
     #[test]
     fn formats_numbers() {
         let mut l = Line::new();
-        l.str("a").key("n").u64(0).key("m").i64(-1234).key("h").hex32(0xCBF4_3926).key("r").milli(-9.5);
+        l.str("a")
+            .key("n")
+            .u64(0)
+            .key("m")
+            .i64(-1234)
+            .key("h")
+            .hex32(0xCBF4_3926)
+            .key("r")
+            .milli(-9.5);
         assert_eq!(l.as_str(), "a n=0 m=-1234 h=0xcbf43926 r=-9500");
         l.clear();
         l.u64(u64::MAX);

@@ -129,7 +129,9 @@ where
     belief
         .fill_with(mission.particles.clamp(1, BN), &mut agent, &mut prior)
         .map_err(|_| MissionError::EmptyBelief)?;
-    on_event(&Event::Start { digest: belief_digest(belief) });
+    on_event(&Event::Start {
+        digest: belief_digest(belief),
+    });
 
     let gamma = problem.discount();
     let mut disc = 1.0f32;

@@ -20,16 +20,40 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
     line.clear();
     match ev {
         Event::Start { digest } => {
-            line.str("INIT").key("cfg").str(cfg).key("ep").u64(ep).key("digest").hex32(*digest);
+            line.str("INIT")
+                .key("cfg")
+                .str(cfg)
+                .key("ep")
+                .u64(ep)
+                .key("digest")
+                .hex32(*digest);
         }
         Event::Step(r) => {
-            line.str("STEP").key("cfg").str(cfg).key("ep").u64(ep).key("t").u64(u64::from(r.t));
-            line.key("a").u64(u64::from(r.action)).key("r").milli(r.reward);
+            line.str("STEP")
+                .key("cfg")
+                .str(cfg)
+                .key("ep")
+                .u64(ep)
+                .key("t")
+                .u64(u64::from(r.t));
+            line.key("a")
+                .u64(u64::from(r.action))
+                .key("r")
+                .milli(r.reward);
             line.key("digest").hex32(r.digest);
             let s = &r.stats;
-            line.key("sims").u64(u64::from(s.simulations)).key("nodes").u64(u64::from(s.nodes));
-            line.key("edges").u64(u64::from(s.edges)).key("parts").u64(u64::from(s.particles));
-            line.key("depth").u64(u64::from(s.max_depth)).key("full").u64(u64::from(s.arena_full));
+            line.key("sims")
+                .u64(u64::from(s.simulations))
+                .key("nodes")
+                .u64(u64::from(s.nodes));
+            line.key("edges")
+                .u64(u64::from(s.edges))
+                .key("parts")
+                .u64(u64::from(s.particles));
+            line.key("depth")
+                .u64(u64::from(s.max_depth))
+                .key("full")
+                .u64(u64::from(s.arena_full));
             if r.plan_failed {
                 line.str(" plan_failed");
             }
@@ -43,9 +67,21 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
 /// Formats an episode summary.
 pub fn summary_line(line: &mut Line, cfg: &str, ep: u64, s: &EpisodeSummary) {
     line.clear();
-    line.str("EPISODE").key("cfg").str(cfg).key("ep").u64(ep).key("steps").u64(u64::from(s.steps));
-    line.key("ret").milli(s.discounted_return).key("ret_bits").hex32(s.discounted_return.to_bits());
-    line.key("total").milli(s.total_reward).key("terminated").u64(u64::from(s.terminated));
+    line.str("EPISODE")
+        .key("cfg")
+        .str(cfg)
+        .key("ep")
+        .u64(ep)
+        .key("steps")
+        .u64(u64::from(s.steps));
+    line.key("ret")
+        .milli(s.discounted_return)
+        .key("ret_bits")
+        .hex32(s.discounted_return.to_bits());
+    line.key("total")
+        .milli(s.total_reward)
+        .key("terminated")
+        .u64(u64::from(s.terminated));
     line.key("deprived").u64(u64::from(s.deprivations));
     line.key("plan_failed").u64(u64::from(s.plan_failures));
 }
@@ -87,7 +123,12 @@ where
             }
             Err(_) => {
                 l.clear();
-                l.str("ERROR").key("cfg").str(cfg).key("ep").u64(ep).str(" episode did not start");
+                l.str("ERROR")
+                    .key("cfg")
+                    .str(cfg)
+                    .key("ep")
+                    .u64(ep)
+                    .str(" episode did not start");
                 emit(&l);
                 ok = false;
             }

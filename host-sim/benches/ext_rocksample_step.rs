@@ -1,6 +1,6 @@
 //! One planning step on extended RockSample 15 × 15, 15 rocks, 50-dimensional observations, for
-//! both planners at the study's default budget (1000 simulations, horizon 40, ≤ 64 particles per
-//! node, 2000 belief particles).
+//! both planners at the study's default budget (1000 simulations, horizon 40, 2000 belief particles,
+//! the core's default search constants).
 //!
 //! Two beliefs are timed: the start of an episode (uniform over the 2¹⁵ rock qualities), and a
 //! belief after the rover has moved three cells east and sensed three rocks, which is closer to a
@@ -24,7 +24,7 @@ const EDGES: usize = 1 << 17;
 const PARTICLES: usize = 1 << 18;
 const BELIEF: usize = 2000;
 
-type Shm = ShmTree<ExtRsState, NODES, EDGES, PARTICLES>;
+type Shm = ShmTree<ExtRsState, NODES, EDGES>;
 type Pom = PomcpowTree<ExtRsState, [f32; D], NODES, EDGES, PARTICLES>;
 type Belief = ParticleBelief<ExtRsState, BELIEF>;
 

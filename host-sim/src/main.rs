@@ -48,22 +48,11 @@ fn main() {
         Some(Command::RocksampleMerge(a)) => rocksample_study::merge(&a),
         Some(Command::RocksamplePlot(a)) => rocksample_study::plot_cmd(&a),
         None => {
-            let a = classic::ClassicArgs {
-                instance: classic::Instance::Rs7x8,
-                trials: 50,
-                sims: vec![1000],
-                planner: episode::PlannerKind::Shm,
-                seed: 1,
-                depth: 60,
-                particles: 1000,
-                ucb_c: shm_core::planner::SearchConfig::DEFAULT.ucb_c,
-                max_steps: 200,
-                threads: None,
-                trace: false,
-                instances: None,
-                json: None,
-            };
-            classic::run(&a).map(|_| ())
+            // The main job: the quick Cuprite study on the shipped model.
+            match Cli::parse_from(["shm-sim", "cuprite", "--quick"]).command {
+                Some(Command::Cuprite(a)) => cuprite::study::run(&a),
+                _ => Err("internal: default command did not parse".into()),
+            }
         }
     };
     if let Err(e) = result {

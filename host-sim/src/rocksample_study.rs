@@ -225,6 +225,11 @@ pub struct Record {
     pub plan_seconds: f64,
     /// Slowest planning step, seconds.
     pub max_step_seconds: f64,
+    /// CPU seconds of the worker thread over the whole episode (planning and belief updates),
+    /// from `/proc/thread-self/schedstat`: unlike wall-clock time it does not grow when other
+    /// processes share the cores. Absent where the kernel does not provide it.
+    #[serde(default)]
+    pub cpu_seconds: Option<f64>,
     /// Simulations summed over the steps.
     pub simulations: u64,
     /// Mean children per visited sensing edge (over the steps that had one).
@@ -247,6 +252,7 @@ impl Record {
         Record {
             plan_seconds: 0.0,
             max_step_seconds: 0.0,
+            cpu_seconds: None,
             ..self.clone()
         }
     }
@@ -305,6 +311,8 @@ pub struct PlannerSummary {
     pub ms_per_step: f64,
     /// Slowest planning step seen, milliseconds.
     pub max_step_ms: f64,
+    /// Thread CPU time per step (planning and belief update), milliseconds; 0 if unavailable.
+    pub cpu_ms_per_step: f64,
     /// Mean steps per episode.
     pub steps: f64,
     /// Mean branches per sensing node.
@@ -353,6 +361,11 @@ fn summarise_planner(recs: &[&Record]) -> PlannerSummary {
             0.0
         },
         max_step_ms: 1e3 * recs.iter().map(|r| r.max_step_seconds).fold(0.0, f64::max),
+        cpu_ms_per_step: if steps > 0 {
+            1e3 * recs.iter().filter_map(|r| r.cpu_seconds).sum::<f64>() / steps as f64
+        } else {
+            0.0
+        },
         steps: steps as f64 / n,
         branches: recs
             .iter()
@@ -561,6 +574,7 @@ pub fn run_one<const D: usize>(
     let mut truth_rng = rng_from_seed(seeds.0 ^ 0x5EED);
     let truth = problem.sample_initial(&mut truth_rng);
     let cfg = settings.episode(planner);
+    let cpu0 = thread_cpu_seconds();
     let res = run_episode(
         problem,
         ws,
@@ -585,6 +599,7 @@ pub fn run_one<const D: usize>(
         steps: res.steps,
         plan_seconds: res.step_seconds.iter().sum(),
         max_step_seconds: res.step_seconds.iter().copied().fold(0.0, f64::max),
+        cpu_seconds: thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a),
         simulations: res.simulations,
         branches_per_sensing_node: res.branches_per_sensing_node,
         mean_depth: res.mean_depth,
@@ -593,6 +608,14 @@ pub fn run_one<const D: usize>(
         terminated: res.terminated,
         actions: res.actions,
     }
+}
+
+/// CPU time of the calling thread, seconds (Linux: first field of `/proc/thread-self/schedstat`,
+/// nanoseconds on the CPU).
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
 fn progress(total: u64) -> ProgressBar {
@@ -750,7 +773,7 @@ fn fmt_p(p: f64) -> String {
 /// The table as fixed-width text for the terminal.
 pub fn table_text(rows: &[Row]) -> String {
     let mut s = format!(
-        "{:<6} {:>5} {:>4} | {:>14} {:>14} {:>8} | {:>9} {:>9} {:>6} | {:>5} {:>5} | {:>5} {:>5}\n",
+        "{:<6} {:>5} {:>4} | {:>14} {:>14} {:>8} | {:>9} {:>9} {:>6} | {:>7} {:>7} | {:>5} {:>5} | {:>5} {:>5}\n",
         "map",
         "rocks",
         "dim",
@@ -760,6 +783,8 @@ pub fn table_text(rows: &[Row]) -> String {
         "ms CONT",
         "ms SHM",
         "ratio",
+        "cpuC",
+        "cpuS",
         "brC",
         "brS",
         "dpC",
@@ -767,7 +792,7 @@ pub fn table_text(rows: &[Row]) -> String {
     );
     for r in rows {
         s += &format!(
-            "{:<6} {:>5} {:>4} | {:>14} {:>14} {:>8} | {:>9.2} {:>9.2} {:>6.2} | {:>5.2} {:>5.2} | {:>5.1} {:>5.1}\n",
+            "{:<6} {:>5} {:>4} | {:>14} {:>14} {:>8} | {:>9.2} {:>9.2} {:>6.2} | {:>7.2} {:>7.2} | {:>5.2} {:>5.2} | {:>5.1} {:>5.1}\n",
             r.map,
             r.rocks,
             format!("{}D", r.dim),
@@ -777,6 +802,8 @@ pub fn table_text(rows: &[Row]) -> String {
             r.cont.ms_per_step,
             r.shm.ms_per_step,
             r.time_ratio,
+            r.cont.cpu_ms_per_step,
+            r.shm.cpu_ms_per_step,
             r.cont.branches,
             r.shm.branches,
             r.cont.depth,
@@ -841,11 +868,14 @@ pub fn markdown(raw: &RawFile, rows: &[Row]) -> String {
         );
     }
     t += "\n## Undiscounted reward, steps, exits\n\n";
-    t += "| Map | Dim | Total CONT | Total SHM | Steps CONT | Steps SHM | Exited CONT | Exited SHM | Max ms CONT | Max ms SHM |\n";
-    t += "|---|---|---|---|---|---|---|---|---|---|\n";
+    t += "Thread CPU ms/step counts the worker thread's CPU time over the episode (planning and\n";
+    t += "belief update) per step; unlike wall-clock time it does not grow when other processes share\n";
+    t += "the cores.\n\n";
+    t += "| Map | Dim | Total CONT | Total SHM | Steps CONT | Steps SHM | Exited CONT | Exited SHM | Max ms CONT | Max ms SHM | CPU ms/step CONT | CPU ms/step SHM |\n";
+    t += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for r in rows {
         t += &format!(
-            "| {} | {}D | {} | {} | {:.1} | {:.1} | {}/{} | {}/{} | {:.1} | {:.1} |\n",
+            "| {} | {}D | {} | {} | {:.1} | {:.1} | {}/{} | {}/{} | {:.1} | {:.1} | {:.2} | {:.2} |\n",
             r.map,
             r.dim,
             r.cont.total_reward,
@@ -857,7 +887,9 @@ pub fn markdown(raw: &RawFile, rows: &[Row]) -> String {
             r.shm.exited,
             r.trials,
             r.cont.max_step_ms,
-            r.shm.max_step_ms
+            r.shm.max_step_ms,
+            r.cont.cpu_ms_per_step,
+            r.shm.cpu_ms_per_step
         );
     }
     t
@@ -868,11 +900,11 @@ pub fn csv(rows: &[Row]) -> String {
     let mut t = String::from(
         "map,rocks,dim,trials,reward_cont,ci_cont,reward_shm,ci_shm,p_value,ms_cont,ms_shm,time_ratio,\
          branches_cont,branches_shm,depth_cont,depth_shm,total_cont,total_shm,steps_cont,steps_shm,\
-         exited_cont,exited_shm,deprivations_cont,deprivations_shm\n",
+         exited_cont,exited_shm,deprivations_cont,deprivations_shm,cpu_ms_cont,cpu_ms_shm\n",
     );
     for r in rows {
         t += &format!(
-            "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{:.3},{:.3},{:.4},{:.4},{:.2},{:.2},{},{},{},{}\n",
+            "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{:.3},{:.3},{:.4},{:.4},{:.2},{:.2},{},{},{},{},{:.4},{:.4}\n",
             r.map,
             r.rocks,
             r.dim,
@@ -896,7 +928,9 @@ pub fn csv(rows: &[Row]) -> String {
             r.cont.exited,
             r.shm.exited,
             r.cont.deprivations,
-            r.shm.deprivations
+            r.shm.deprivations,
+            r.cont.cpu_ms_per_step,
+            r.shm.cpu_ms_per_step
         );
     }
     t

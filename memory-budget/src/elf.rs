@@ -9,8 +9,6 @@ pub struct Section {
     pub kind: u32,
     /// `sh_flags` (0x1 WRITE, 0x2 ALLOC, 0x4 EXECINSTR).
     pub flags: u32,
-    /// Start address.
-    pub addr: u32,
     /// Size in bytes.
     pub size: u32,
 }
@@ -55,12 +53,14 @@ pub fn sections(b: &[u8]) -> Result<Vec<Section>, String> {
         let h = hdr(i);
         let name_off = u32_at(b, h)? as usize;
         let name_bytes = b.get(strtab_off + name_off..).unwrap_or(&[]);
-        let end = name_bytes.iter().position(|&c| c == 0).unwrap_or(name_bytes.len());
+        let end = name_bytes
+            .iter()
+            .position(|&c| c == 0)
+            .unwrap_or(name_bytes.len());
         out.push(Section {
             name: String::from_utf8_lossy(&name_bytes[..end]).into_owned(),
             kind: u32_at(b, h + 4)?,
             flags: u32_at(b, h + 8)?,
-            addr: u32_at(b, h + 12)?,
             size: u32_at(b, h + 20)?,
         });
     }

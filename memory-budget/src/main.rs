@@ -31,7 +31,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 #[derive(Parser, Debug)]
-#[command(name = "memory-budget", about = "firmware RAM, flash, stack and instructions per step against budget.toml")]
+#[command(
+    name = "memory-budget",
+    about = "firmware RAM, flash, stack and instructions per step against budget.toml"
+)]
 struct Cli {
     /// The budget file.
     #[arg(long, default_value = "memory-budget/budget.toml")]
@@ -128,20 +131,29 @@ fn sizes() -> ExitCode {
         }
     }
     use shm_core::planner::arena::{Edge, Node};
-    println!("arena Node {} B, Edge {} B (host layout)", size_of::<Node>(), size_of::<Edge>());
+    println!(
+        "arena Node {} B, Edge {} B (host layout)",
+        size_of::<Node>(),
+        size_of::<Edge>()
+    );
     ExitCode::SUCCESS
 }
 
 fn host_trace(config: &str, episodes: Option<u64>) -> ExitCode {
     let name = config.to_string();
-    let handle = std::thread::Builder::new().stack_size(256 << 20).spawn(move || {
-        let eps = episodes.unwrap_or(20);
-        fw_example::configs::run_by_name(&name, eps, &mut |l| println!("{}", l.as_str()))
-    });
+    let handle = std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(move || {
+            let eps = episodes.unwrap_or(20);
+            fw_example::configs::run_by_name(&name, eps, &mut |l| println!("{}", l.as_str()))
+        });
     match handle.map(|h| h.join()) {
         Ok(Ok(Some(true))) => ExitCode::SUCCESS,
         Ok(Ok(None)) => {
-            eprintln!("unknown configuration {config}; known: {:?}", fw_example::configs::ALL);
+            eprintln!(
+                "unknown configuration {config}; known: {:?}",
+                fw_example::configs::ALL
+            );
             ExitCode::from(2)
         }
         _ => ExitCode::FAILURE,
@@ -207,7 +219,10 @@ fn check(cli: &Cli) -> ExitCode {
                 s.tree, s.belief, s.state, s.capacities
             );
         } else {
-            errors.push(format!("{}: not a configuration of fw_example::configs", cfg.name));
+            errors.push(format!(
+                "{}: not a configuration of fw_example::configs",
+                cfg.name
+            ));
         }
         for target in &cfg.targets {
             let elf_path = tdir.join(target).join("release").join(&cfg.binary);
@@ -232,7 +247,8 @@ fn check(cli: &Cli) -> ExitCode {
             let trace_text = match &cli.traces {
                 Some(dir) => {
                     let p = dir.join(target).join(format!("{}.txt", cfg.binary));
-                    std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+                    std::fs::read_to_string(&p)
+                        .map_err(|e| format!("cannot read {}: {e}", p.display()))
                 }
                 None => match budget.qemu.get(target) {
                     Some(argv) => run_qemu(argv, &elf_path),
@@ -254,7 +270,7 @@ fn check(cli: &Cli) -> ExitCode {
             }
             let stack = tr.stack_used.unwrap_or(0);
             let (median, worst) = trace::median_and_worst(&tr.step_instructions).unwrap_or((0, 0));
-            let ratio_milli = if median > 0 { worst * 1000 / median } else { 0 };
+            let ratio_milli = (worst * 1000).checked_div(median).unwrap_or(0);
             let mut f = Figures::new();
             f.insert("text".into(), groups.text);
             f.insert("rodata".into(), groups.rodata);
@@ -303,21 +319,42 @@ fn check(cli: &Cli) -> ExitCode {
             );
             let mut limit = |what: &str, v: u64, lim: u64| {
                 if v > lim {
-                    over.push(format!("OVER BUDGET: {} on {target}: {what} = {v} > {lim}", cfg.name));
+                    over.push(format!(
+                        "OVER BUDGET: {} on {target}: {what} = {v} > {lim}",
+                        cfg.name
+                    ));
                 }
             };
-            limit("RAM (static + stack) bytes", groups.static_ram() + stack, cfg.ram);
+            limit(
+                "RAM (static + stack) bytes",
+                groups.static_ram() + stack,
+                cfg.ram,
+            );
             limit("flash bytes", groups.flash(), cfg.flash);
             limit("stack high-water bytes", stack, cfg.stack);
             if cfg.instruction_targets.contains(target) {
-                limit("worst instructions per planning step", worst, cfg.instructions_per_step);
+                limit(
+                    "worst instructions per planning step",
+                    worst,
+                    cfg.instructions_per_step,
+                );
                 let lim_milli = (cfg.worst_over_median * 1000.0).round() as u64;
-                limit("worst/median instructions per step (x1000)", ratio_milli, lim_milli);
+                limit(
+                    "worst/median instructions per step (x1000)",
+                    ratio_milli,
+                    lim_milli,
+                );
             }
             if tr.step_instructions.is_empty() {
-                errors.push(format!("{} on {target}: no STEP line with instr=", cfg.name));
+                errors.push(format!(
+                    "{} on {target}: no STEP line with instr=",
+                    cfg.name
+                ));
             }
-            measured.entry(cfg.name.clone()).or_default().insert(target.clone(), f);
+            measured
+                .entry(cfg.name.clone())
+                .or_default()
+                .insert(target.clone(), f);
         }
     }
 
@@ -358,7 +395,10 @@ fn diff_baseline(path: &Path, measured: &Baseline) {
             return;
         }
         Err(_) => {
-            println!("baseline {}: none yet (write one with --bless)", path.display());
+            println!(
+                "baseline {}: none yet (write one with --bless)",
+                path.display()
+            );
             return;
         }
     };
@@ -375,8 +415,15 @@ fn diff_baseline(path: &Path, measured: &Baseline) {
                     Some(&o) if o == v => {}
                     Some(&o) => {
                         changed += 1;
-                        let pct = if o > 0 { (v as f64 - o as f64) * 100.0 / o as f64 } else { 0.0 };
-                        println!("   {cfg} on {target}: {k} {o} -> {v} ({:+}, {pct:+.2}%)", v as i64 - o as i64);
+                        let pct = if o > 0 {
+                            (v as f64 - o as f64) * 100.0 / o as f64
+                        } else {
+                            0.0
+                        };
+                        println!(
+                            "   {cfg} on {target}: {k} {o} -> {v} ({:+}, {pct:+.2}%)",
+                            v as i64 - o as i64
+                        );
                     }
                     None => println!("   {cfg} on {target}: {k} = {v} (new figure)"),
                 }

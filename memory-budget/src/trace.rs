@@ -25,7 +25,8 @@ pub struct Trace {
 
 /// The value of `key=` in a line of `key=value` fields.
 pub fn field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
-    line.split_whitespace().find_map(|tok| tok.strip_prefix(key)?.strip_prefix('='))
+    line.split_whitespace()
+        .find_map(|tok| tok.strip_prefix(key)?.strip_prefix('='))
 }
 
 fn num(line: &str, key: &str) -> Option<u64> {
@@ -37,7 +38,9 @@ pub fn parse(text: &str) -> Trace {
     let mut t = Trace::default();
     for line in text.lines() {
         let line = line.trim();
-        let Some(kind) = line.split_whitespace().next() else { continue };
+        let Some(kind) = line.split_whitespace().next() else {
+            continue;
+        };
         match kind {
             "FW" => {
                 t.tree_bytes = num(line, "tree_bytes");

@@ -12,6 +12,8 @@
 //! `FW_REQUIRE_QEMU=1`, where a missing QEMU fails. `FW_CONFIGS=rs78,ext78` restricts the
 //! configurations.
 
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
@@ -26,7 +28,9 @@ fn workspace() -> PathBuf {
 }
 
 fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"))
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join("target"))
 }
 
 fn cargo() -> String {
@@ -34,7 +38,11 @@ fn cargo() -> String {
 }
 
 fn have(prog: &str) -> bool {
-    Command::new(prog).arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
+    Command::new(prog)
+        .arg("--version")
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
 }
 
 fn require_qemu() -> bool {
@@ -51,7 +59,8 @@ fn selected(cfg: &str) -> bool {
 
 /// Builds every firmware binary for `triple` once per test process.
 fn build(triple: &str) -> Result<(), String> {
-    static BUILT: OnceLock<Mutex<Vec<(String, Result<(), String>)>>> = OnceLock::new();
+    type Builds = Vec<(String, Result<(), String>)>;
+    static BUILT: OnceLock<Mutex<Builds>> = OnceLock::new();
     let cell = BUILT.get_or_init(|| Mutex::new(Vec::new()));
     let mut done = cell.lock().unwrap_or_else(|e| e.into_inner());
     if let Some((_, r)) = done.iter().find(|(t, _)| t == triple) {
@@ -59,11 +68,22 @@ fn build(triple: &str) -> Result<(), String> {
     }
     let out = Command::new(cargo())
         .current_dir(workspace())
-        .args(["build", "--release", "-p", "fw-example", "--bins", "--target", triple])
+        .args([
+            "build",
+            "--release",
+            "-p",
+            "fw-example",
+            "--bins",
+            "--target",
+            triple,
+        ])
         .output();
     let r = match out {
         Ok(o) if o.status.success() => Ok(()),
-        Ok(o) => Err(format!("firmware build for {triple} failed:\n{}", String::from_utf8_lossy(&o.stderr))),
+        Ok(o) => Err(format!(
+            "firmware build for {triple} failed:\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        )),
         Err(e) => Err(format!("cannot run cargo: {e}")),
     };
     done.push((triple.to_string(), r.clone()));
@@ -75,12 +95,18 @@ fn host_trace(cfg: &'static str) -> Vec<String> {
         .stack_size(64 << 20)
         .spawn(move || {
             let mut lines = Vec::new();
-            let ok = fw_example::configs::run_by_name(cfg, 20, &mut |l| lines.push(l.as_str().to_string()));
+            let ok = fw_example::configs::run_by_name(cfg, 20, &mut |l| {
+                lines.push(l.as_str().to_string())
+            });
             (ok, lines)
         })
         .expect("spawn host run");
     let (ok, lines) = h.join().expect("host run panicked");
-    assert_eq!(ok, Some(true), "host run of {cfg} failed or unknown configuration");
+    assert_eq!(
+        ok,
+        Some(true),
+        "host run of {cfg} failed or unknown configuration"
+    );
     lines
 }
 
@@ -104,7 +130,17 @@ fn firmware_trace(triple: &str, cfg: &str) -> Result<String, String> {
     let bin = format!("fw-{cfg}");
     let out = Command::new(cargo())
         .current_dir(workspace())
-        .args(["run", "--release", "-q", "-p", "fw-example", "--target", triple, "--bin", &bin])
+        .args([
+            "run",
+            "--release",
+            "-q",
+            "-p",
+            "fw-example",
+            "--target",
+            triple,
+            "--bin",
+            &bin,
+        ])
         .stdin(std::process::Stdio::null())
         .output()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
@@ -120,7 +156,10 @@ fn firmware_trace(triple: &str, cfg: &str) -> Result<String, String> {
             text.lines().rev().take(5).collect::<Vec<_>>().join("\n")
         ));
     }
-    if !text.lines().any(|l| l.starts_with("RESULT ") && l.contains(" ok=1")) {
+    if !text
+        .lines()
+        .any(|l| l.starts_with("RESULT ") && l.contains(" ok=1"))
+    {
         return Err(format!("{bin} on {triple} did not report RESULT ok=1"));
     }
     Ok(text)
@@ -136,13 +175,20 @@ fn check(cfg: &'static str) {
     let episodes = host.iter().filter(|l| l.starts_with("EPISODE ")).count();
     assert_eq!(episodes, 20, "{cfg}: expected 20 episodes on the host");
     assert!(steps >= 20, "{cfg}: too few steps");
-    let missing: Vec<&str> = TARGETS.iter().filter(|(_, q)| !have(q)).map(|(_, q)| *q).collect();
+    let missing: Vec<&str> = TARGETS
+        .iter()
+        .filter(|(_, q)| !have(q))
+        .map(|(_, q)| *q)
+        .collect();
     if !missing.is_empty() {
         let msg = format!(
             "cross_target {cfg}: SKIPPED the firmware half: {missing:?} not found \
              (apt-get install -y --no-install-recommends qemu-system-arm qemu-system-misc)"
         );
-        assert!(!require_qemu(), "{msg} (required under CI / FW_REQUIRE_QEMU=1)");
+        assert!(
+            !require_qemu(),
+            "{msg} (required under CI / FW_REQUIRE_QEMU=1)"
+        );
         eprintln!("{msg}");
         return;
     }
@@ -153,7 +199,13 @@ fn check(cfg: &'static str) {
             .map(|(t, _)| (*t, s.spawn(move || firmware_trace(t, cfg))))
             .collect();
         hs.into_iter()
-            .map(|(t, h)| (t, h.join().unwrap_or_else(|_| Err("runner thread panicked".into()))))
+            .map(|(t, h)| {
+                (
+                    t,
+                    h.join()
+                        .unwrap_or_else(|_| Err("runner thread panicked".into())),
+                )
+            })
             .collect()
     });
     for (triple, r) in results {
@@ -162,7 +214,11 @@ fn check(cfg: &'static str) {
         for (i, (h, f)) in host.iter().zip(fw.iter()).enumerate() {
             assert_eq!(h, f, "{cfg}: host and {triple} differ at trace line {i}");
         }
-        assert_eq!(host.len(), fw.len(), "{cfg}: host and {triple} traces differ in length");
+        assert_eq!(
+            host.len(),
+            fw.len(),
+            "{cfg}: host and {triple} traces differ in length"
+        );
         eprintln!("cross_target {cfg}: host == {triple} over {episodes} episodes, {steps} steps");
     }
 }
@@ -185,5 +241,8 @@ fn ext1515_identical_on_host_cortex_m4f_and_riscv() {
 #[test]
 fn instr_field_is_stripped() {
     let t = "STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0 instr=12345\nEPISODE cfg=x\nFW x\n";
-    assert_eq!(comparable(t), vec!["STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0", "EPISODE cfg=x"]);
+    assert_eq!(
+        comparable(t),
+        vec!["STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0", "EPISODE cfg=x"]
+    );
 }

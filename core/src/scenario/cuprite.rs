@@ -791,6 +791,16 @@ impl Problem for Cuprite {
         }
     }
 
+    fn is_valid_state(&self, s: &CupriteState) -> bool {
+        s.rover.x < GRID
+            && s.rover.y < GRID
+            && s.t <= BUDGET
+            && s.minerals >> (3 * NUM_ROCKS) == 0
+            && (0..NUM_ROCKS).all(|i| s.mineral(i) < NUM_CLASSES)
+            && s.best.iter().all(|&b| b == NEVER || usize::from(b) < NUM_LEVELS)
+            && (!s.done || s.rover == GOAL)
+    }
+
     fn rollout_action<R: RngCore>(&self, s: &CupriteState, rng: &mut R) -> Action {
         // Sense a rock here or next door that has not been sensed that closely.
         let mut nearest: Option<(usize, u32)> = None;

@@ -959,6 +959,28 @@ impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
             .unwrap_or(0.0)
     }
 
+    /// Moves that stay on the grid (East is always legal: it may exit), Sample on an unsampled
+    /// rock under the rover, and Sense for every unsampled rock. All of it is the observable part
+    /// of the state, so every particle of a belief agrees.
+    fn legal_actions(&self, s: &ExtRsState) -> u32 {
+        let mut m = 1u32 << 2;
+        if s.rover.y + 1 < self.size {
+            m |= 1 << 0;
+        }
+        if s.rover.y > 0 {
+            m |= 1 << 1;
+        }
+        if s.rover.x > 0 {
+            m |= 1 << 3;
+        }
+        if let Some(i) = self.layout.rock_at(s.rover) {
+            if !s.is_sampled(i) {
+                m |= 1 << SAMPLE;
+            }
+        }
+        m | ((self.rock_mask() & !s.sampled) << SENSE_BASE)
+    }
+
     fn observe_into_state(&self, s: &mut ExtRsState, a: Action, o: &[f32; D]) {
         if let Some((i, g)) = self.sense_geometry(s, a) {
             let lam = self.llr(o, &g);

@@ -419,6 +419,15 @@ impl Problem for RockSample {
         m
     }
 
+    fn is_valid_state(&self, s: &RsState) -> bool {
+        let k = self.num_rocks();
+        s.rover.x < self.size
+            && s.rover.y < self.size
+            && s.rocks & !self.rock_mask() == 0
+            && s.evidence.iter().skip(k).all(|&e| e == 0)
+            && (0..k).all(|i| s.evidence(i) != SAMPLED || !s.is_good(i))
+    }
+
     fn observe_into_state(&self, s: &mut RsState, a: Action, o: &u8) {
         if let (Some(_), Some(y)) = (self.check_rock(a), inferred_of(*o)) {
             self.infer_into_state(s, a, y);

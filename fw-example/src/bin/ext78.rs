@@ -15,16 +15,27 @@ mod firmware {
     #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
     fn main() -> ! {
         stack::paint();
-        let Some(mut counter) = Counter::take() else { fw::exit(false) };
+        let Some(mut counter) = Counter::take() else {
+            fw::exit(false)
+        };
         // `try_take`: `take` would carry a panic path for the second call.
         let (Some(tree), Some(belief)) = (TREE.try_take(), BELIEF.try_take()) else {
             fw::exit(false)
         };
-        let Some(p) = cfg::problem() else { fw::exit(false) };
-        let res = Resources { tree: size_of::<cfg::Tree>(), belief: size_of::<cfg::Belief>() };
-        let ok = fw::run(cfg::NAME, cfg::EPISODES, res, &mut counter, |ep, c, on_event| {
-            cfg::episode(&p, tree, belief, ep, c, on_event)
-        });
+        let Some(p) = cfg::problem() else {
+            fw::exit(false)
+        };
+        let res = Resources {
+            tree: size_of::<cfg::Tree>(),
+            belief: size_of::<cfg::Belief>(),
+        };
+        let ok = fw::run(
+            cfg::NAME,
+            cfg::EPISODES,
+            res,
+            &mut counter,
+            |ep, c, on_event| cfg::episode(&p, tree, belief, ep, c, on_event),
+        );
         fw::exit(ok)
     }
 }

@@ -26,19 +26,22 @@ unsafe impl defmt::Logger for Logger {
             return;
         }
         // SAFETY: exclusive while TAKEN is held.
-        unsafe { (*(&raw mut ENCODER)).start_frame(sink) }
+        let enc = &raw mut ENCODER;
+        unsafe { (*enc).start_frame(sink) }
     }
 
     unsafe fn flush() {}
 
     unsafe fn release() {
         // SAFETY: called after `acquire` by the same context.
-        unsafe { (*(&raw mut ENCODER)).end_frame(sink) }
+        let enc = &raw mut ENCODER;
+        unsafe { (*enc).end_frame(sink) }
         TAKEN.store(false, Ordering::Release);
     }
 
     unsafe fn write(bytes: &[u8]) {
         // SAFETY: called between `acquire` and `release`.
-        unsafe { (*(&raw mut ENCODER)).write(bytes, sink) }
+        let enc = &raw mut ENCODER;
+        unsafe { (*enc).write(bytes, sink) }
     }
 }

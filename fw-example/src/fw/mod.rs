@@ -47,7 +47,10 @@ fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
     let mut l = Line::new();
     l.str("PANIC");
     if let Some(loc) = info.location() {
-        l.key("at").str(loc.file()).byte(b':').u64(u64::from(loc.line()));
+        l.key("at")
+            .str(loc.file())
+            .byte(b':')
+            .u64(u64::from(loc.line()));
     }
     emit(&l);
     semihosting::process::exit(101)
@@ -99,17 +102,37 @@ where
 {
     let mut l = Line::new();
     l.str("FW").key("cfg").str(cfg).key("target").str(TARGET);
-    l.key("counter").str(counter::METHOD).key("episodes").u64(episodes);
-    l.key("tree_bytes").u64(res.tree as u64).key("belief_bytes").u64(res.belief as u64);
+    l.key("counter")
+        .str(counter::METHOD)
+        .key("episodes")
+        .u64(episodes);
+    l.key("tree_bytes")
+        .u64(res.tree as u64)
+        .key("belief_bytes")
+        .u64(res.belief as u64);
     emit(&l);
     let (ok, worst) =
-        crate::trace::run_episodes(cfg, episodes, counter, true, episode, &mut |l: &Line| emit(l));
+        crate::trace::run_episodes(cfg, episodes, counter, true, episode, &mut |l: &Line| {
+            emit(l)
+        });
     let (used, region) = stack::high_water();
     l.clear();
-    l.str("STACK").key("cfg").str(cfg).key("used").u64(used as u64).key("region").u64(region as u64);
+    l.str("STACK")
+        .key("cfg")
+        .str(cfg)
+        .key("used")
+        .u64(used as u64)
+        .key("region")
+        .u64(region as u64);
     emit(&l);
     l.clear();
-    l.str("RESULT").key("cfg").str(cfg).key("ok").u64(u64::from(ok)).key("worst_instr").u64(worst);
+    l.str("RESULT")
+        .key("cfg")
+        .str(cfg)
+        .key("ok")
+        .u64(u64::from(ok))
+        .key("worst_instr")
+        .u64(worst);
     emit(&l);
     ok
 }

@@ -1,0 +1,482 @@
+//! Mission checkpoints: save the state of a running mission and resume it exactly.
+//!
+//! A checkpoint holds everything the remaining decisions depend on:
+//!
+//! * the execution belief: its particles, their weights and whether it is in its equally
+//!   weighted form (that flag selects the sampling path, so it is part of the state);
+//! * the agent's random-number generator (the 16 state bytes of xoshiro128++);
+//! * the step count;
+//! * optionally, for simulations, the world: the true state and the world's generator;
+//! * a caller-chosen `tag` (a mission or scenario identifier), so that a checkpoint of one
+//!   mission is never resumed as another.
+//!
+//! It is written as a [`BlobKind::Checkpoint`] frame of the [`crate::codec`] (magic, version,
+//! kind, length, CRC-32), so truncation, padding and bit flips are caught before any payload
+//! byte is read. The payload is postcard:
+//!
+//! ```text
+//! tag: u32 (varint) | step: u32 (varint) | agent_rng: [u8; 16]
+//! world: Option<(S, [u8; 16])> | uniform: bool | len: u32 (varint)
+//! len × S | len × f32 (little-endian)
+//! ```
+//!
+//! [`load`] validates everything before it touches the caller's belief: the frame, the tag,
+//! `0 < len ≤ N`, every state through [`Problem::is_valid_state`], the weights (finite,
+//! non-negative, summing to 1 within [`WEIGHT_SUM_TOLERANCE`]; exactly `1/len` each when the
+//! belief is marked uniform), non-zero generator states, and that no byte is left over. On any
+//! error the belief is left untouched.
+//!
+//! Nothing here allocates. [`load`] stages the particles in two stack arrays of `N` states and
+//! `N` weights, the same stack budget that [`ParticleBelief::resample`] already needs.
+//!
+//! ## Exactness
+//! Restoring an equally weighted belief (the form every [`ParticleBelief::update`] and
+//! [`ParticleBelief::fill_with`] leave) is bit-exact, so a resumed mission makes exactly the
+//! decisions the uninterrupted one would have made. A belief with unequal weights (only
+//! possible after a direct [`ParticleBelief::set_weighted`] or [`ParticleBelief::reweight`]) is
+//! restored through `set_weighted`, which renormalises: its weights may then differ from the
+//! saved ones in the last bit.
+//!
+//! ## How the generator and the belief flag are read without `unsafe`
+//! Neither `rand_xoshiro` (without its `serde` feature, which would pull `serde/std` into the
+//! core) nor [`ParticleBelief`] exposes those fields, but both derive `Debug`. [`rng_state`]
+//! parses the generator's four state words from its `Debug` output and then *verifies* them by
+//! rebuilding the generator and comparing it with `==`; the belief flag is read from the end of
+//! the belief's `Debug` output. If either format ever changes, saving fails with
+//! [`CheckpointError::Unsupported`]; it never writes a wrong checkpoint.
+
+use core::fmt::{self, Write as _};
+
+use rand_core::SeedableRng;
+use serde::de::DeserializeOwned;
+use serde::ser::SerializeTuple;
+use serde::{Deserialize, Serialize, Serializer};
+
+use crate::belief::ParticleBelief;
+use crate::codec::{self, BlobKind, CodecError};
+use crate::problem::{ConstInit, Problem};
+use crate::rng::Rng;
+
+/// Largest accepted |Σ wᵢ − 1| of the saved weights.
+pub const WEIGHT_SUM_TOLERANCE: f32 = 1e-3;
+
+/// Bytes of a checkpoint frame other than the states: frame, header (with the world's
+/// generator, without its state) and one weight per particle.
+///
+/// A checkpoint of `n` particles with states of at most `s` postcard bytes fits in
+/// `max_len(s, n)` bytes.
+pub const fn max_len(state_max_bytes: usize, n: usize) -> usize {
+    // tag 5 + step 5 + rng 16 + option tag 1 + world rng 16 + uniform 1 + len 5 = 49.
+    codec::FRAME_OVERHEAD + 49 + state_max_bytes + n * (state_max_bytes + 4)
+}
+
+/// Why a checkpoint could not be written or read. On a read error the belief is untouched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum CheckpointError {
+    /// The frame is damaged or of another kind, the output buffer is too small, or the payload
+    /// does not decode ([`CodecError::Malformed`], also for trailing payload bytes).
+    Codec(CodecError),
+    /// The checkpoint belongs to another mission (its tag differs).
+    WrongTag,
+    /// The checkpoint holds no particle.
+    Empty,
+    /// The checkpoint holds more particles than the belief's capacity.
+    Capacity,
+    /// A weight is negative or not finite, the weights do not sum to one, or a belief marked
+    /// uniform has unequal weights.
+    BadWeights,
+    /// A particle or the true state is not a valid state of the scenario.
+    InvalidState,
+    /// A generator state is all zero (xoshiro128++ cannot be in that state).
+    BadRng,
+    /// The generator or belief could not be captured (their `Debug` format changed).
+    Unsupported,
+}
+
+impl fmt::Display for CheckpointError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Codec(e) => write!(f, "checkpoint frame: {e}"),
+            Self::WrongTag => f.write_str("checkpoint belongs to another mission"),
+            Self::Empty => f.write_str("checkpoint holds no particle"),
+            Self::Capacity => f.write_str("checkpoint holds more particles than the belief"),
+            Self::BadWeights => f.write_str("checkpoint weights are not a distribution"),
+            Self::InvalidState => f.write_str("checkpoint holds an invalid state"),
+            Self::BadRng => f.write_str("checkpoint generator state is zero"),
+            Self::Unsupported => f.write_str("generator or belief state cannot be captured"),
+        }
+    }
+}
+
+impl core::error::Error for CheckpointError {}
+
+impl From<CodecError> for CheckpointError {
+    fn from(e: CodecError) -> Self {
+        Self::Codec(e)
+    }
+}
+
+/// Everything of a mission besides its belief.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission<S> {
+    /// The caller's mission identifier, checked on load.
+    pub tag: u32,
+    /// Steps executed so far.
+    pub step: u32,
+    /// The generator the planner and the belief update draw from.
+    pub agent_rng: Rng,
+    /// For simulations: the true state and the generator of the simulated world.
+    pub world: Option<(S, Rng)>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Header<S> {
+    tag: u32,
+    step: u32,
+    agent_rng: [u8; 16],
+    world: Option<(S, [u8; 16])>,
+    uniform: bool,
+    len: u32,
+}
+
+/// A slice written as a postcard tuple: its elements back to back, no length prefix (the
+/// length is in the header).
+struct Elems<'a, T>(&'a [T]);
+
+impl<T: Serialize> Serialize for Elems<'_, T> {
+    fn serialize<Z: Serializer>(&self, ser: Z) -> Result<Z::Ok, Z::Error> {
+        let mut t = ser.serialize_tuple(self.0.len())?;
+        for x in self.0 {
+            t.serialize_element(x)?;
+        }
+        t.end()
+    }
+}
+
+struct Out<'a, S> {
+    header: Header<S>,
+    states: &'a [S],
+    weights: &'a [f32],
+}
+
+impl<S: Serialize> Serialize for Out<'_, S> {
+    fn serialize<Z: Serializer>(&self, ser: Z) -> Result<Z::Ok, Z::Error> {
+        let mut t = ser.serialize_tuple(3)?;
+        t.serialize_element(&self.header)?;
+        t.serialize_element(&Elems(self.states))?;
+        t.serialize_element(&Elems(self.weights))?;
+        t.end()
+    }
+}
+
+/// Writes `belief` and `mission` as a [`BlobKind::Checkpoint`] frame at the start of `buf`;
+/// returns the frame length. Reads only: the belief and the generators are not advanced.
+///
+/// # Errors
+/// [`CheckpointError::Codec`]`(`[`CodecError::BufferTooSmall`]`)` if the frame does not fit
+/// (see [`max_len`]); [`CheckpointError::Empty`] for an empty belief;
+/// [`CheckpointError::Unsupported`] if a generator or the belief flag cannot be captured.
+pub fn save<S, const N: usize>(
+    belief: &ParticleBelief<S, N>,
+    mission: &Mission<S>,
+    buf: &mut [u8],
+) -> Result<usize, CheckpointError>
+where
+    S: ConstInit + Serialize + fmt::Debug,
+{
+    if belief.is_empty() {
+        return Err(CheckpointError::Empty);
+    }
+    let len = u32::try_from(belief.len()).map_err(|_| CheckpointError::Capacity)?;
+    let world = match &mission.world {
+        Some((s, rng)) => Some((*s, rng_state(rng)?)),
+        None => None,
+    };
+    let header = Header {
+        tag: mission.tag,
+        step: mission.step,
+        agent_rng: rng_state(&mission.agent_rng)?,
+        world,
+        uniform: belief_is_uniform(belief)?,
+        len,
+    };
+    let out = Out {
+        header,
+        states: belief.states(),
+        weights: belief.weights(),
+    };
+    Ok(codec::encode(BlobKind::Checkpoint, &out, buf)?)
+}
+
+/// Reads a checkpoint written by [`save`] for the mission `tag`, validates it completely, and
+/// only then replaces `belief` by the saved particles. Returns the rest of the mission.
+///
+/// # Errors
+/// See [`CheckpointError`]; the belief is untouched on every error.
+pub fn load<P, const N: usize>(
+    problem: &P,
+    tag: u32,
+    buf: &[u8],
+    belief: &mut ParticleBelief<P::State, N>,
+) -> Result<Mission<P::State>, CheckpointError>
+where
+    P: Problem,
+    P::State: DeserializeOwned,
+{
+    let payload = codec::check_frame(BlobKind::Checkpoint, buf)?;
+    let (header, mut rest) = take::<Header<P::State>>(payload)?;
+    if header.tag != tag {
+        return Err(CheckpointError::WrongTag);
+    }
+    let len = usize::try_from(header.len).map_err(|_| CheckpointError::Capacity)?;
+    if len == 0 {
+        return Err(CheckpointError::Empty);
+    }
+    if len > N {
+        return Err(CheckpointError::Capacity);
+    }
+    let agent_rng = rng_from_state(header.agent_rng)?;
+    let world = match header.world {
+        Some((s, bytes)) => {
+            if !problem.is_valid_state(&s) {
+                return Err(CheckpointError::InvalidState);
+            }
+            Some((s, rng_from_state(bytes)?))
+        }
+        None => None,
+    };
+    let mut states = [P::State::INIT; N];
+    for slot in states.iter_mut().take(len) {
+        let (s, r) = take::<P::State>(rest)?;
+        if !problem.is_valid_state(&s) {
+            return Err(CheckpointError::InvalidState);
+        }
+        *slot = s;
+        rest = r;
+    }
+    let mut weights = [0.0f32; N];
+    for slot in weights.iter_mut().take(len) {
+        let (w, r) = take::<f32>(rest)?;
+        *slot = w;
+        rest = r;
+    }
+    if !rest.is_empty() {
+        return Err(CheckpointError::Codec(CodecError::Malformed));
+    }
+    let (states, weights) = (&states[..len], &weights[..len]);
+    check_weights(weights, header.uniform)?;
+    if header.uniform {
+        // fill_with sets every weight to 1 / len and marks the belief uniform, exactly as the
+        // saved belief was; the generator it is given is not used by the closure.
+        let mut next = states.iter().copied();
+        let mut unused = Rng::from_seed([1; 16]);
+        belief
+            .fill_with(len, &mut unused, |_| next.next().unwrap_or(P::State::INIT))
+            .map_err(|_| CheckpointError::Capacity)?;
+    } else {
+        belief
+            .set_weighted(states, weights)
+            .map_err(|_| CheckpointError::BadWeights)?;
+    }
+    Ok(Mission {
+        tag: header.tag,
+        step: header.step,
+        agent_rng,
+        world,
+    })
+}
+
+fn take<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, &[u8]), CheckpointError> {
+    postcard::take_from_bytes::<T>(bytes).map_err(|_| CheckpointError::Codec(CodecError::Malformed))
+}
+
+fn check_weights(weights: &[f32], uniform: bool) -> Result<(), CheckpointError> {
+    let mut total = 0.0f32;
+    for &w in weights {
+        if !w.is_finite() || w < 0.0 {
+            return Err(CheckpointError::BadWeights);
+        }
+        total += w;
+    }
+    if !(total > 0.0) || (total - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
+        return Err(CheckpointError::BadWeights);
+    }
+    if uniform {
+        let w0 = 1.0 / weights.len() as f32;
+        if weights.iter().any(|&w| w.to_bits() != w0.to_bits()) {
+            return Err(CheckpointError::BadWeights);
+        }
+    }
+    Ok(())
+}
+
+/// The generator for saved state bytes.
+///
+/// # Errors
+/// [`CheckpointError::BadRng`] for the all-zero state, which `from_seed` would silently replace.
+pub fn rng_from_state(bytes: [u8; 16]) -> Result<Rng, CheckpointError> {
+    if bytes == [0; 16] {
+        return Err(CheckpointError::BadRng);
+    }
+    Ok(Rng::from_seed(bytes))
+}
+
+/// The 16 state bytes of a generator: the four xoshiro128++ state words, little-endian, such
+/// that `Rng::from_seed(rng_state(&g)?) == g`.
+///
+/// # Errors
+/// [`CheckpointError::Unsupported`] if the state cannot be read back and verified.
+pub fn rng_state(rng: &Rng) -> Result<[u8; 16], CheckpointError> {
+    let mut p = WordParser {
+        words: [0; 4],
+        n: 0,
+        cur: None,
+        in_list: false,
+        bad: false,
+    };
+    write!(p, "{rng:?}").map_err(|_| CheckpointError::Unsupported)?;
+    if p.bad || p.n != 4 || p.cur.is_some() {
+        return Err(CheckpointError::Unsupported);
+    }
+    let mut bytes = [0u8; 16];
+    for (chunk, w) in bytes.chunks_exact_mut(4).zip(p.words) {
+        chunk.copy_from_slice(&w.to_le_bytes());
+    }
+    // Verification: the rebuilt generator must equal the original in every state word.
+    if bytes == [0; 16] || Rng::from_seed(bytes) != *rng {
+        return Err(CheckpointError::Unsupported);
+    }
+    Ok(bytes)
+}
+
+/// Parses the `u32` list of `Xoshiro128PlusPlus { s: [a, b, c, d] }` as it is written.
+struct WordParser {
+    words: [u32; 4],
+    n: usize,
+    cur: Option<u64>,
+    in_list: bool,
+    bad: bool,
+}
+
+impl fmt::Write for WordParser {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        for c in s.chars() {
+            match (self.in_list, c) {
+                (false, '[') => self.in_list = true,
+                (false, _) => {}
+                (true, '0'..='9') => {
+                    let d = u64::from(c as u32 - '0' as u32);
+                    let v = self.cur.unwrap_or(0) * 10 + d;
+                    if v > u64::from(u32::MAX) {
+                        self.bad = true;
+                    }
+                    self.cur = Some(v.min(u64::from(u32::MAX)));
+                }
+                (true, ',' | ']') => {
+                    if let Some(v) = self.cur.take() {
+                        match self.words.get_mut(self.n) {
+                            Some(w) => *w = v as u32,
+                            None => self.bad = true,
+                        }
+                        self.n += 1;
+                    }
+                    if c == ']' {
+                        self.in_list = false;
+                    }
+                }
+                (true, ' ') => {}
+                (true, _) => self.bad = true,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Whether the belief is in its equally weighted form, read from the end of its `Debug`
+/// output (`..., uniform: true }`).
+fn belief_is_uniform<S: ConstInit + fmt::Debug, const N: usize>(
+    b: &ParticleBelief<S, N>,
+) -> Result<bool, CheckpointError> {
+    let mut tail = Tail {
+        buf: [0; TAIL],
+        len: 0,
+    };
+    write!(tail, "{b:?}").map_err(|_| CheckpointError::Unsupported)?;
+    let t = tail.bytes();
+    if t.ends_with(b"uniform: true }") {
+        Ok(true)
+    } else if t.ends_with(b"uniform: false }") {
+        Ok(false)
+    } else {
+        Err(CheckpointError::Unsupported)
+    }
+}
+
+const TAIL: usize = 32;
+
+/// Keeps the last [`TAIL`] bytes written to it.
+struct Tail {
+    buf: [u8; TAIL],
+    len: usize,
+}
+
+impl Tail {
+    fn bytes(&self) -> &[u8] {
+        &self.buf[..self.len.min(TAIL)]
+    }
+}
+
+impl fmt::Write for Tail {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        for &b in s.as_bytes() {
+            if self.len < TAIL {
+                self.buf[self.len] = b;
+                self.len += 1;
+            } else {
+                self.buf.copy_within(1.., 0);
+                self.buf[TAIL - 1] = b;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+    use rand_core::RngCore;
+
+    #[test]
+    fn rng_state_roundtrips_and_continues_the_stream() {
+        for seed in 0..200 {
+            let mut g = rng_from_seed(seed);
+            for _ in 0..seed {
+                g.next_u32();
+            }
+            let bytes = rng_state(&g).unwrap();
+            let mut h = rng_from_state(bytes).unwrap();
+            assert_eq!(h, g);
+            for _ in 0..16 {
+                assert_eq!(h.next_u32(), g.next_u32());
+            }
+        }
+        assert_eq!(rng_from_state([0; 16]), Err(CheckpointError::BadRng));
+    }
+
+    #[test]
+    fn tail_keeps_the_end() {
+        let mut t = Tail {
+            buf: [0; TAIL],
+            len: 0,
+        };
+        for _ in 0..10 {
+            t.write_str("0123456789").unwrap();
+        }
+        t.write_str("uniform: true }").unwrap();
+        assert!(t.bytes().ends_with(b"uniform: true }"));
+        assert_eq!(t.bytes().len(), TAIL);
+    }
+}
