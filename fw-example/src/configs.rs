@@ -245,12 +245,12 @@ ext_config!(
     /// Extended RockSample 7×7, 8 rocks, D = 10: the main firmware configuration (≤ 128 KiB).
     ext78, "ext78", map = M7x7, dim = 10, table = 73,
     nodes = 1536, edges = 512, belief = 256,
-    sims = 500, depth = 40, max_steps = 80, seed = 0x5348_4D5F_4558_3738
+    sims = 500, depth = 30, max_steps = 80, seed = 0x5348_4D5F_4558_3738
 );
 
 ext_config!(
     /// Extended RockSample 15×15, 15 rocks, D = 50 (≤ 256 KiB).
     ext1515, "ext1515", map = M15x15, dim = 50, table = 393,
     nodes = 1536, edges = 512, belief = 512,
-    sims = 500, depth = 60, max_steps = 120, seed = 0x5348_4D5F_4558_3135
+    sims = 500, depth = 45, max_steps = 120, seed = 0x5348_4D5F_4558_3135
 );

@@ -7,7 +7,7 @@
 //! * [`mission`]: the episode loop (plan, act in the simulated world, update the belief), shared
 //!   by the firmware and the host test so that both run one code path.
 //! * [`digest`]: a deterministic serialisation of a particle belief and its CRC-32.
-//! * [`line`]: panic-free text formatting of the trace lines (no `core::fmt`).
+//! * [`mod@line`]: panic-free text formatting of the trace lines (no `core::fmt`).
 //! * [`configs`]: the firmware configurations (scenario, capacities, budget), whose types the
 //!   memory-budget tool measures.
 //! * `fw` (firmware targets only): runtime glue: semihosting output and exit, the instruction

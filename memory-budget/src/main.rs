@@ -45,7 +45,7 @@ struct Cli {
     /// Cargo's target directory (where the firmware ELFs are); default $CARGO_TARGET_DIR or ./target.
     #[arg(long)]
     target_dir: Option<PathBuf>,
-    /// Read traces from DIR/<target>/<binary>.txt instead of running QEMU.
+    /// Read traces from `DIR/<target>/<binary>.txt` instead of running QEMU.
     #[arg(long)]
     traces: Option<PathBuf>,
     /// Only this configuration.

@@ -419,7 +419,7 @@ pub const DEFAULT_TABLE: usize = 512;
 impl<const D: usize, const T: usize> ExtRockSample<D, T> {
     const CHECK: () = {
         assert!(
-            D >= MODALITIES && D % MODALITIES == 0 && D <= MAX_DIM,
+            D >= MODALITIES && D.is_multiple_of(MODALITIES) && D <= MAX_DIM,
             "D must be a multiple of 5 between 5 and 250"
         );
         assert!(
@@ -716,7 +716,7 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
 
     /// (P(correct label), P(wrong label), P(uncertain)) at separation Δ².
     fn label_split(&self, delta_sq: f32) -> (f32, f32, f32) {
-        if !(delta_sq > 1e-10) || !delta_sq.is_finite() {
+        if delta_sq.is_nan() || delta_sq <= 1e-10 || !delta_sq.is_finite() {
             return (0.0, 0.0, 1.0);
         }
         let d = libm::sqrtf(delta_sq);
@@ -1337,6 +1337,50 @@ mod tests {
             s = p.step(&s, act, &mut rng).state;
         }
         assert!(sampled);
+    }
+
+    #[test]
+    fn the_table_matches_direct_computation() {
+        let p = map::<10>(MapId::M15x15);
+        let rock = p.layout().cell(4).unwrap();
+        for x in 0..15u8 {
+            for y in 0..15u8 {
+                let rover = Cell::new(x, y);
+                let t = p.geometry(rover, 4).unwrap();
+                let d = p.geometry_at(rover.distance(&rock));
+                assert!((t.delta_sq - d.delta_sq).abs() < 1e-4 * d.delta_sq.max(1.0));
+                assert!((t.p_same - d.p_same).abs() < 1e-6);
+                assert!((t.p_unc - d.p_unc).abs() < 1e-6);
+                assert!((t.label_llr - d.label_llr).abs() < 1e-3 * d.label_llr.abs().max(1.0));
+            }
+        }
+        // Beyond the table (a small one), the same values are computed directly.
+        let small = ExtRockSample::<10, 4>::map(MapId::M15x15, SensorParams::DEFAULT).unwrap();
+        let far = Cell::new(14, 14);
+        let a = small.geometry(far, 4).unwrap();
+        let b = p.geometry(far, 4).unwrap();
+        assert!((a.delta_sq - b.delta_sq).abs() < 1e-4 * b.delta_sq.max(1.0));
+        assert!(p.geometry(far, 99).is_none());
+    }
+
+    #[test]
+    fn legal_actions_follow_the_observable_state() {
+        let p = map::<5>(MapId::M5x5);
+        let s = p.initial_state(0);
+        let m = p.legal_actions(&s);
+        // At (0, 2): no West; North, South, East; no Sample off a rock; every Sense.
+        assert_eq!(m & 0b1111, 0b0111);
+        assert_eq!(m & (1 << SAMPLE), 0);
+        assert_eq!(m >> SENSE_BASE, 0b1111);
+        let mut at = s;
+        at.rover = p.layout().cell(2).unwrap();
+        assert!(p.legal_actions(&at) & (1 << SAMPLE) != 0);
+        let mut rng = rng_from_seed(1);
+        let done = p.step(&at, SAMPLE, &mut rng).state;
+        let m2 = p.legal_actions(&done);
+        assert_eq!(m2 & (1 << SAMPLE), 0);
+        assert_eq!(m2 & (1 << (SENSE_BASE + 2)), 0);
+        assert!(m2 & (1 << 2) != 0);
     }
 
     #[test]

@@ -1,0 +1,4 @@
+//! Fuzz target `belief_cuprite`: see `shm_fuzz::belief_cuprite` for the input layout and the checked properties.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| shm_fuzz::belief_cuprite(data));

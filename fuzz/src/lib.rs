@@ -1,0 +1,563 @@
+//! The properties the fuzz targets check, as plain functions of the fuzz input, so that the
+//! `replay` example can run a corpus (or a crash artifact) without libFuzzer.
+//!
+//! Every function must return normally for every input; any panic is a finding.
+#![forbid(unsafe_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::sync::OnceLock;
+
+use rand_core::RngCore;
+use shm_core::belief::{BeliefError, ParticleBelief, UpdateEvent};
+use shm_core::checkpoint::{self, Mission};
+use shm_core::codec;
+use shm_core::planner::{
+    plan, Budget, ContinuousBranching, PlanError, PomcpowTree, SearchConfig, ShmBranching,
+    ShmTree, StopReason, Ticks,
+};
+use shm_core::planner::search::MAX_SEARCH_DEPTH;
+use shm_core::problem::{all_actions, ConstInit, Problem};
+use shm_core::rng::{rng_from_seed, Rng};
+use shm_core::scenario::cuprite::{self, Cuprite, CupriteModel, CupriteState, Spectrum};
+use shm_core::scenario::grid::Cell;
+use shm_core::scenario::rocksample::{RockSample, RsState};
+
+/// The shipped Cuprite model blob.
+pub const CUPRITE_BLOB: &[u8] = include_bytes!("../../data/cuprite/model.bin");
+
+/// Checkpoint tag the checkpoint target and its corpus use.
+pub const TAG: u32 = 0x5EED;
+
+/// The Cuprite instance every target shares (built once per process).
+pub fn cuprite_problem() -> &'static Cuprite {
+    static P: OnceLock<Cuprite> = OnceLock::new();
+    P.get_or_init(|| {
+        let m = CupriteModel::from_blob(CUPRITE_BLOB).expect("shipped model decodes");
+        Cuprite::new(&m, 7).expect("shipped model builds")
+    })
+}
+
+/// A cursor over the fuzz input; reads past the end give zeros.
+#[derive(Debug)]
+pub struct Input<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Input<'a> {
+    /// A cursor at the start of `data`.
+    pub fn new(data: &'a [u8]) -> Self {
+        Self { data, pos: 0 }
+    }
+    /// Whether every byte was read.
+    pub fn is_empty(&self) -> bool {
+        self.pos >= self.data.len()
+    }
+    /// The next byte.
+    pub fn u8(&mut self) -> u8 {
+        let b = self.data.get(self.pos).copied().unwrap_or(0);
+        self.pos += 1;
+        b
+    }
+    /// The next little-endian u16.
+    pub fn u16(&mut self) -> u16 {
+        u16::from_le_bytes([self.u8(), self.u8()])
+    }
+    /// The next little-endian u32.
+    pub fn u32(&mut self) -> u32 {
+        u32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    }
+    /// The next little-endian u64.
+    pub fn u64(&mut self) -> u64 {
+        u64::from(self.u32()) | (u64::from(self.u32()) << 32)
+    }
+    /// An f32: a tagged choice between raw bits (NaN, ±∞, subnormal, huge) and tame values.
+    pub fn f32(&mut self) -> f32 {
+        match self.u8() % 8 {
+            0 => f32::from_bits(self.u32()),
+            1 => 0.0,
+            2 => f32::from(self.u8()) / 16.0,
+            3 => -(f32::from(self.u8()) / 16.0),
+            4 => f32::from(self.u16()) * 1e-6,
+            5 => [f32::MAX, f32::MIN_POSITIVE, 1e-45, 1e30, -1e30, 1e4, -0.0, 1.0]
+                [usize::from(self.u8() % 8)],
+            _ => f32::from(self.u16() as i16) / 64.0,
+        }
+    }
+}
+
+/// A belief's complete observable content, compared after a refused operation.
+pub fn snapshot<S: ConstInit + core::fmt::Debug, const N: usize>(
+    b: &ParticleBelief<S, N>,
+) -> (String, Vec<u32>) {
+    (
+        format!("{b:?}"),
+        b.weights().iter().map(|w| w.to_bits()).collect(),
+    )
+}
+
+/// Asserts the belief invariants: 1 ≤ len ≤ N, weights finite, non-negative, summing to 1,
+/// every particle a valid state.
+pub fn assert_proper<P: Problem, const N: usize>(p: &P, b: &ParticleBelief<P::State, N>) {
+    assert!(!b.is_empty() && b.len() <= N);
+    let mut total = 0.0f32;
+    for &w in b.weights() {
+        assert!(w.is_finite() && w >= 0.0, "weight {w}");
+        total += w;
+    }
+    assert!((total - 1.0).abs() < 1e-3, "weights sum to {total}");
+    for s in b.states() {
+        assert!(p.is_valid_state(s), "invalid particle {s:?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model blobs
+
+/// Decodes `data[1..]` as the blob kind selected by `data[0]`; a decoded model must be usable
+/// (finite density at its mean) and re-encode to an identical model.
+pub fn model_blob(data: &[u8]) {
+    let Some((&sel, blob)) = data.split_first() else {
+        return;
+    };
+    let mut buf = vec![0u8; blob.len() + 64];
+    match sel % 4 {
+        0 => {
+            if let Ok(g) = codec::decode_gaussian::<8, 4>(blob) {
+                let mut m = [0.0f32; 8];
+                m[..g.dim()].copy_from_slice(g.mean());
+                let ld = g.log_density(&m);
+                assert!(ld.is_finite() && ld == g.log_norm(), "{ld} vs {}", g.log_norm());
+                assert!(!g.log_density(&[0.0; 8]).is_nan());
+                let n = codec::encode_gaussian(&g, &mut buf).unwrap();
+                assert_eq!(codec::decode_gaussian::<8, 4>(&buf[..n]).unwrap(), g);
+            }
+        }
+        1 => {
+            if let Ok(p) = codec::decode_pca::<16, 4>(blob) {
+                let mut raw = [0.0f32; 16];
+                raw[..p.raw_dim()].copy_from_slice(p.mean());
+                let mut out = [1.0f32; 4];
+                p.project(&raw, &mut out);
+                assert!(out.iter().all(|x| *x == 0.0), "{out:?}");
+                let n = codec::encode_pca(&p, &mut buf).unwrap();
+                assert_eq!(codec::decode_pca::<16, 4>(&buf[..n]).unwrap(), p);
+            }
+        }
+        2 => {
+            if let Ok((p, c)) = codec::decode_class_model::<3, 16, 4, 2>(blob) {
+                assert_eq!(p.dim(), c.dim());
+                let n = codec::encode_class_model(&p, &c, &mut buf).unwrap();
+                let (p2, c2) = codec::decode_class_model::<3, 16, 4, 2>(&buf[..n]).unwrap();
+                assert!(p2 == p && c2 == c);
+                let mut ll = [0.0f32; 3];
+                c.log_likelihoods(&[0.0; 4], &mut ll);
+                assert!(ll.iter().all(|x| !x.is_nan()), "{ll:?}");
+            }
+        }
+        _ => {
+            if let Ok(m) = CupriteModel::from_blob(blob) {
+                let mut out = vec![0u8; 32768];
+                let n = m.encode(&mut out).unwrap();
+                assert_eq!(CupriteModel::from_blob(&out[..n]).unwrap(), m);
+                if let Ok(p) = Cuprite::new(&m, u64::from(sel)) {
+                    let mut rng = rng_from_seed(u64::from(sel));
+                    let mut s = p.sample_initial(&mut rng);
+                    for i in 0..cuprite::NUM_ROCKS {
+                        let a = cuprite::SENSE_BASE + i as u8;
+                        s.rover = p.rock(i);
+                        let o = p.expected_observation(&s, a);
+                        if p.validate_observation(&o, a).is_ok() {
+                            let ll = p.observation_log_likelihood(&o, &s, a);
+                            assert!(ll.is_finite(), "ll {ll} at the class mean");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoints
+
+fn check_checkpoint<P, const N: usize>(p: &P, blob: &[u8], prior: &mut ParticleBelief<P::State, N>)
+where
+    P: Problem,
+    P::State: serde_traits::State,
+{
+    let before = snapshot(prior);
+    match checkpoint::load(p, TAG, blob, prior) {
+        Err(_) => assert_eq!(snapshot(prior), before, "a refused checkpoint changed the belief"),
+        Ok(m) => {
+            assert_proper(p, prior);
+            if let Some((s, _)) = &m.world {
+                assert!(p.is_valid_state(s));
+            }
+            // Idempotent: save → load gives the same mission and belief.
+            let mut buf = vec![0u8; blob.len() + 64];
+            let n = checkpoint::save(prior, &m, &mut buf).unwrap();
+            let mut again: Box<ParticleBelief<P::State, N>> = Box::new(ParticleBelief::new());
+            let m2 = checkpoint::load(p, TAG, &buf[..n], &mut again).unwrap();
+            assert_eq!(m2, m);
+            assert_eq!(snapshot(&again).1, snapshot(prior).1);
+            assert_eq!(again.states(), prior.states());
+        }
+    }
+}
+
+/// Serde bounds for the states, named once.
+pub mod serde_traits {
+    /// A state a checkpoint can hold.
+    pub trait State: serde::Serialize + serde::de::DeserializeOwned + PartialEq {}
+    impl<T: serde::Serialize + serde::de::DeserializeOwned + PartialEq> State for T {}
+}
+
+/// Loads `data[1..]` as a checkpoint of RS(7,8) or Cuprite (by `data[0]`) into a belief of 16.
+pub fn checkpoint_blob(data: &[u8]) {
+    let Some((&sel, blob)) = data.split_first() else {
+        return;
+    };
+    let mut rng = rng_from_seed(u64::from(sel));
+    if sel & 1 == 0 {
+        let p = RockSample::rs_7_8();
+        let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
+        b.fill_with(5, &mut rng, |r| p.sample_initial(r)).unwrap();
+        check_checkpoint(&p, blob, &mut b);
+    } else {
+        let p = cuprite_problem();
+        let mut b: ParticleBelief<CupriteState, 16> = ParticleBelief::new();
+        b.fill_with(5, &mut rng, |r| p.sample_initial(r)).unwrap();
+        check_checkpoint(p, blob, &mut b);
+    }
+}
+
+/// A checkpoint of `n` particles of RS(7,8) or Cuprite, for the seed corpus.
+pub fn sample_checkpoint(cuprite_scenario: bool, n: usize, seed: u64, world: bool) -> Vec<u8> {
+    let mut agent = rng_from_seed(seed);
+    let mut wrng = rng_from_seed(seed ^ 1);
+    let mut buf = vec![0u8; 8192];
+    let len = if cuprite_scenario {
+        let p = cuprite_problem();
+        let mut b: ParticleBelief<CupriteState, 16> = ParticleBelief::new();
+        b.fill_with(n, &mut agent, |r| p.sample_initial(r)).unwrap();
+        let truth = p.sample_initial(&mut wrng);
+        let m = Mission {
+            tag: TAG,
+            step: seed as u32,
+            agent_rng: agent,
+            world: world.then_some((truth, wrng)),
+        };
+        checkpoint::save(&b, &m, &mut buf).unwrap()
+    } else {
+        let p = RockSample::rs_7_8();
+        let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
+        b.fill_with(n, &mut agent, |r| p.sample_initial(r)).unwrap();
+        if seed % 2 == 1 {
+            // A non-uniform belief.
+            let states: Vec<RsState> = b.states().to_vec();
+            let w: Vec<f32> = (0..states.len()).map(|i| 1.0 + i as f32).collect();
+            b.set_weighted(&states, &w).unwrap();
+        }
+        let truth = p.sample_initial(&mut wrng);
+        let m = Mission {
+            tag: TAG,
+            step: seed as u32,
+            agent_rng: agent,
+            world: world.then_some((truth, wrng)),
+        };
+        checkpoint::save(&b, &m, &mut buf).unwrap()
+    };
+    buf.truncate(len);
+    buf
+}
+
+// ---------------------------------------------------------------------------------------------
+// Belief updates
+
+/// Checks one update: a refused observation leaves belief and generator untouched; an accepted
+/// one leaves a proper belief of the same size.
+fn check_update<P: Problem, const N: usize>(
+    p: &P,
+    b: &mut ParticleBelief<P::State, N>,
+    a: u8,
+    o: &P::Obs,
+    rng: &mut Rng,
+) -> Result<UpdateEvent, BeliefError> {
+    let before = snapshot(b);
+    let rng_before = rng.clone();
+    let len = b.len();
+    let valid = p.validate_observation(o, a);
+    let r = b.update(p, a, o, rng);
+    match r {
+        Err(e) => {
+            assert_eq!(snapshot(b), before, "refused update changed the belief ({e:?})");
+            assert_eq!(*rng, rng_before, "refused update used the generator");
+            if let BeliefError::Observation(oe) = e {
+                assert!(valid == Err(oe) || usize::from(a) >= p.num_actions());
+            }
+        }
+        Ok(_) => {
+            assert!(valid.is_ok());
+            assert_eq!(b.len(), len);
+            assert_proper(p, b);
+        }
+    }
+    r
+}
+
+/// Classic RockSample: rover position (the measurement condition) and particle qualities from
+/// the input, then up to 16 (action, observation) pairs, both raw bytes.
+pub fn belief_rocksample(data: &[u8]) {
+    let mut inp = Input::new(data);
+    let p = RockSample::rs_7_8();
+    let rover = Cell::new(inp.u8() % 7, inp.u8() % 7);
+    let n = usize::from(inp.u8() % 16) + 1;
+    let mut states = [RsState::INIT; 16];
+    let mut weights = [0.0f32; 16];
+    for (s, w) in states.iter_mut().zip(weights.iter_mut()).take(n) {
+        *s = p.initial_state(u32::from(inp.u8()));
+        s.rover = rover;
+        *w = f32::from(inp.u8() % 4);
+    }
+    let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
+    if b.set_weighted(&states[..n], &weights[..n]).is_err() {
+        b.set_weighted(&states[..n], &[1.0; 16][..n]).unwrap();
+    }
+    let mut rng = rng_from_seed(inp.u64());
+    for _ in 0..16 {
+        if inp.is_empty() {
+            break;
+        }
+        let a = inp.u8();
+        let o = match inp.u8() {
+            x if x < 200 => x % 3,
+            x => x,
+        };
+        let a = if a < 230 { a % 14 } else { a };
+        if p.validate_observation(&o, a).is_ok() {
+            let s_next: Vec<RsState> = b
+                .states()
+                .iter()
+                .map(|s| p.step(s, a, &mut rng_from_seed(0)).state)
+                .collect();
+            for s in &s_next {
+                let ll = p.observation_log_likelihood(&o, s, a);
+                assert!(!ll.is_nan() && ll <= 0.0, "ll {ll}");
+            }
+        }
+        let _ = check_update(&p, &mut b, a, &o, &mut rng);
+    }
+}
+
+/// Cuprite with the shipped model: rover cell, step count (the shield may force the action),
+/// and particle minerals from the input; then up to 8 (action, spectrum) pairs where each
+/// spectrum is raw bits, a tame vector, or a sampled spectrum with one component replaced.
+pub fn belief_cuprite(data: &[u8]) {
+    let mut inp = Input::new(data);
+    let p = cuprite_problem();
+    let rover = Cell::new(inp.u8() % cuprite::GRID, inp.u8() % cuprite::GRID);
+    let t = inp.u8() % (cuprite::BUDGET + 1);
+    let n = usize::from(inp.u8() % 16) + 1;
+    let mut b: ParticleBelief<CupriteState, 16> = ParticleBelief::new();
+    let mut srng = rng_from_seed(inp.u64());
+    b.fill_with(n, &mut srng, |r| {
+        let mut s = p.sample_initial(r);
+        s.rover = rover;
+        s.t = t;
+        s.done = rover == cuprite::GOAL;
+        s
+    })
+    .unwrap();
+    let mut rng = rng_from_seed(inp.u64());
+    for _ in 0..8 {
+        if inp.is_empty() {
+            break;
+        }
+        let raw_a = inp.u8();
+        let a = if raw_a < 240 { raw_a % 14 } else { raw_a };
+        let mut o: Spectrum = [0.0; cuprite::OBS_DIM];
+        match inp.u8() % 4 {
+            0 => o.iter_mut().for_each(|x| *x = f32::from_bits(inp.u32())),
+            1 => o.iter_mut().for_each(|x| *x = inp.f32()),
+            2 => {
+                if let (Some(s), true) = (b.states().first(), usize::from(a) < p.num_actions()) {
+                    let s_next = p.step(s, a, &mut rng_from_seed(0)).state;
+                    o = p.sample_observation(&s_next, a, &mut srng);
+                }
+                let k = usize::from(inp.u8()) % cuprite::OBS_DIM;
+                o[k] = inp.f32();
+            }
+            _ => {}
+        }
+        if usize::from(a) < p.num_actions() && p.validate_observation(&o, a).is_ok() {
+            for s in b.states() {
+                let s_next = p.step(s, a, &mut rng_from_seed(0)).state;
+                let ll = p.observation_log_likelihood(&o, &s_next, a);
+                assert!(!ll.is_nan() && ll != f32::INFINITY, "ll {ll}");
+                if p.is_sensing(a) && !s_next.forced {
+                    assert!(ll.is_finite(), "validated spectrum {o:?} has ll {ll}");
+                }
+            }
+        }
+        let _ = check_update(p, &mut b, a, &o, &mut rng);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Planning
+
+/// A tick source that advances by one per reading.
+#[derive(Debug, Default)]
+pub struct Counter(pub u64);
+
+impl Ticks for Counter {
+    fn now(&mut self) -> u64 {
+        let t = self.0;
+        self.0 += 1;
+        t
+    }
+}
+
+/// A search configuration from the input (not necessarily valid).
+pub fn config(inp: &mut Input<'_>) -> SearchConfig {
+    SearchConfig {
+        ucb_c: inp.f32(),
+        k_a: inp.f32(),
+        alpha_a: inp.f32(),
+        k_o: inp.f32(),
+        alpha_o: inp.f32(),
+        epsilon: inp.f32(),
+        max_node_particles: match inp.u8() % 3 {
+            0 => u32::from(inp.u8()),
+            1 => inp.u32(),
+            _ => 256,
+        },
+    }
+}
+
+/// A budget from the input: at most 64 simulations (to bound the time of one execution), any
+/// depth, any node limit, an optional deadline.
+pub fn budget(inp: &mut Input<'_>) -> Budget {
+    Budget {
+        max_simulations: u32::from(inp.u8() % 65),
+        max_depth: inp.u16(),
+        max_nodes: match inp.u8() % 3 {
+            0 => u32::from(inp.u8()),
+            1 => inp.u32(),
+            _ => u32::MAX,
+        },
+        deadline: (inp.u8() % 2 == 1).then(|| u64::from(inp.u8())),
+    }
+}
+
+const PN: usize = 48;
+const PE: usize = 96;
+const PP: usize = 128;
+
+fn check_plan<P, B, const PT: usize>(
+    p: &P,
+    br: &B,
+    tree: &mut shm_core::planner::arena::Tree<P::State, B::Payload, PN, PE, PT>,
+    b: &ParticleBelief<P::State, 16>,
+    cfg: &SearchConfig,
+    budget: &Budget,
+    seed: u64,
+) where
+    P: Problem,
+    B: shm_core::planner::search::Branching<P>,
+{
+    let mut rng = rng_from_seed(seed);
+    let mut ticks = Counter::default();
+    let r = plan(p, br, tree, b, cfg, budget, &mut rng, &mut ticks);
+    if let Err(e) = cfg.validate() {
+        assert_eq!(r, Err(PlanError::Config(e)));
+        return;
+    }
+    if budget.max_nodes == 0 {
+        assert_eq!(r, Err(PlanError::NoRoom));
+        return;
+    }
+    let d = r.unwrap();
+    let na = p.num_actions();
+    assert!(usize::from(d.action) < na, "action {} of {na}", d.action);
+    let s0 = b.states()[0];
+    let legal = match p.legal_actions(&s0) & all_actions(na) {
+        0 => all_actions(na),
+        m => m,
+    };
+    if !p.is_terminal(&s0) {
+        assert!(legal & (1 << d.action) != 0, "illegal action {} (mask {legal:#b}), {:?}", d.action, d.stats);
+    }
+    assert!(d.q.is_finite(), "q {}", d.q);
+    let st = d.stats;
+    assert!(st.simulations <= budget.max_simulations);
+    assert!(st.nodes <= budget.max_nodes.min(PN as u32) && st.edges <= PE as u32);
+    assert!(st.particles <= PT as u32);
+    let depth = u32::from(budget.max_depth).min(MAX_SEARCH_DEPTH as u32);
+    assert!(
+        st.transitions <= st.simulations * depth,
+        "{} transitions for {} simulations of depth {depth}",
+        st.transitions,
+        st.simulations
+    );
+    assert!(u32::from(st.max_depth) <= depth);
+    if let Some(dl) = budget.deadline {
+        // One tick is read per simulation started (plus the stop check).
+        assert!(u64::from(st.simulations) <= dl);
+        if st.stop == StopReason::Deadline {
+            assert!(u64::from(st.simulations) == dl);
+        }
+    }
+}
+
+/// One planning step of SHM or POMCPOW on RS(7,8) or Cuprite under a configuration and budget
+/// from the input, in a tiny arena (48 nodes, 96 edges, 128 particles).
+pub fn plan_step(data: &[u8]) {
+    let mut inp = Input::new(data);
+    let sel = inp.u8();
+    let cfg = config(&mut inp);
+    let budget = budget(&mut inp);
+    let n = usize::from(inp.u8() % 16) + 1;
+    let seed = inp.u64();
+    let mut rng = rng_from_seed(seed);
+    if sel & 1 == 0 {
+        let p = RockSample::rs_7_8();
+        let rover = Cell::new(inp.u8() % 7, inp.u8() % 7);
+        let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
+        b.fill_with(n, &mut rng, |r| {
+            let mut s = p.sample_initial(r);
+            s.rover = rover;
+            s
+        })
+        .unwrap();
+        if sel & 2 == 0 {
+            let mut t: Box<ShmTree<RsState, PN, PE>> = Box::new(ShmTree::new());
+            check_plan(&p, &ShmBranching, &mut *t, &b, &cfg, &budget, rng.next_u64());
+        } else {
+            let mut t: Box<PomcpowTree<RsState, u8, PN, PE, PP>> = Box::new(PomcpowTree::new());
+            check_plan(&p, &ContinuousBranching, &mut *t, &b, &cfg, &budget, rng.next_u64());
+        }
+    } else {
+        let p = cuprite_problem();
+        let rover = Cell::new(inp.u8() % cuprite::GRID, inp.u8() % cuprite::GRID);
+        let t0 = inp.u8() % (cuprite::BUDGET + 1);
+        let mut b: ParticleBelief<CupriteState, 16> = ParticleBelief::new();
+        b.fill_with(n, &mut rng, |r| {
+            let mut s = p.sample_initial(r);
+            s.rover = rover;
+            s.t = t0;
+            s.done = rover == cuprite::GOAL;
+            s
+        })
+        .unwrap();
+        if sel & 2 == 0 {
+            let mut t: Box<ShmTree<CupriteState, PN, PE>> = Box::new(ShmTree::new());
+            check_plan(p, &ShmBranching, &mut *t, &b, &cfg, &budget, rng.next_u64());
+        } else {
+            let mut t: Box<PomcpowTree<CupriteState, Spectrum, PN, PE, PP>> =
+                Box::new(PomcpowTree::new());
+            check_plan(p, &ContinuousBranching, &mut *t, &b, &cfg, &budget, rng.next_u64());
+        }
+    }
+}
