@@ -299,7 +299,8 @@ fn check_weights(weights: &[f32], uniform: bool) -> Result<(), CheckpointError> 
         }
         total += w;
     }
-    if !(total > 0.0) || (total - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
+    // The terms are finite and non-negative, so `total` is not NaN (it may be +∞).
+    if (total - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
         return Err(CheckpointError::BadWeights);
     }
     if uniform {

@@ -6,7 +6,9 @@ use shm_core::planner::SearchConfig;
 use std::path::Path;
 
 fn write(target: &str, name: &str, bytes: &[u8]) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus").join(target);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("corpus")
+        .join(target);
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join(name), bytes).unwrap();
 }
@@ -22,9 +24,23 @@ fn f32_raw(v: &mut Vec<u8>, x: f32) {
     v.extend_from_slice(&x.to_le_bytes());
 }
 
-fn plan_input(sel: u8, cfg: &SearchConfig, sims: u8, depth: u16, nodes: u8, deadline: Option<u8>) -> Vec<u8> {
+fn plan_input(
+    sel: u8,
+    cfg: &SearchConfig,
+    sims: u8,
+    depth: u16,
+    nodes: u8,
+    deadline: Option<u8>,
+) -> Vec<u8> {
     let mut v = vec![sel];
-    for x in [cfg.ucb_c, cfg.k_a, cfg.alpha_a, cfg.k_o, cfg.alpha_o, cfg.epsilon] {
+    for x in [
+        cfg.ucb_c,
+        cfg.k_a,
+        cfg.alpha_a,
+        cfg.k_o,
+        cfg.alpha_o,
+        cfg.epsilon,
+    ] {
         f32_raw(&mut v, x);
     }
     v.extend_from_slice(&[0, cfg.max_node_particles.min(255) as u8]);
@@ -50,27 +66,60 @@ fn main() {
     let g2 = LowRankGaussian::<8, 4>::diagonal(&[1.0; 8], &[0.5; 8]).unwrap();
     let n = codec::encode_gaussian(&g2, &mut buf).unwrap();
     write("model_blob", "gaussian-d8r0", &sel(0, &buf[..n]));
-    let u: Vec<f32> = (0..32).map(|i| ((i * 7 % 11) as f32 - 5.0) / 10.0).collect();
+    let u: Vec<f32> = (0..32)
+        .map(|i| ((i * 7 % 11) as f32 - 5.0) / 10.0)
+        .collect();
     let g3 = LowRankGaussian::<8, 4>::new(&[0.0; 8], &[0.1; 8], &u, 4).unwrap();
     let n = codec::encode_gaussian(&g3, &mut buf).unwrap();
     write("model_blob", "gaussian-d8r4", &sel(0, &buf[..n]));
-    let pca = Pca::<16, 4>::new(&[0.1, 0.2, 0.3, 0.4, 0.5], &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.8, 0.0, 0.0], 2).unwrap();
+    let pca = Pca::<16, 4>::new(
+        &[0.1, 0.2, 0.3, 0.4, 0.5],
+        &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.8, 0.0, 0.0],
+        2,
+    )
+    .unwrap();
     let n = codec::encode_pca(&pca, &mut buf).unwrap();
     write("model_blob", "pca-5to2", &sel(1, &buf[..n]));
     let cls: Vec<LowRankGaussian<4, 2>> = (0..3)
-        .map(|k| LowRankGaussian::new(&[k as f32, -(k as f32)], &[1.0, 0.5], &[0.2, 0.1], 1).unwrap())
+        .map(|k| {
+            LowRankGaussian::new(&[k as f32, -(k as f32)], &[1.0, 0.5], &[0.2, 0.1], 1).unwrap()
+        })
         .collect();
     let cc = ClassConditional::<3, 1, 4, 2>::from_gaussians(&cls).unwrap();
     let n = codec::encode_class_model(&pca, &cc, &mut buf).unwrap();
     write("model_blob", "class-3x2", &sel(2, &buf[..n]));
-    write("model_blob", "cuprite-shipped", &sel(3, shm_fuzz::CUPRITE_BLOB));
+    write(
+        "model_blob",
+        "cuprite-shipped",
+        &sel(3, shm_fuzz::CUPRITE_BLOB),
+    );
 
     // checkpoint
-    write("checkpoint", "rs-4-uniform", &sel(0, &shm_fuzz::sample_checkpoint(false, 4, 2, true)));
-    write("checkpoint", "rs-3-weighted", &sel(0, &shm_fuzz::sample_checkpoint(false, 3, 3, false)));
-    write("checkpoint", "rs-16", &sel(2, &shm_fuzz::sample_checkpoint(false, 16, 4, true)));
-    write("checkpoint", "cu-4", &sel(1, &shm_fuzz::sample_checkpoint(true, 4, 5, true)));
-    write("checkpoint", "cu-1", &sel(3, &shm_fuzz::sample_checkpoint(true, 1, 6, false)));
+    write(
+        "checkpoint",
+        "rs-4-uniform",
+        &sel(0, &shm_fuzz::sample_checkpoint(false, 4, 2, true)),
+    );
+    write(
+        "checkpoint",
+        "rs-3-weighted",
+        &sel(0, &shm_fuzz::sample_checkpoint(false, 3, 3, false)),
+    );
+    write(
+        "checkpoint",
+        "rs-16",
+        &sel(2, &shm_fuzz::sample_checkpoint(false, 16, 4, true)),
+    );
+    write(
+        "checkpoint",
+        "cu-4",
+        &sel(1, &shm_fuzz::sample_checkpoint(true, 4, 5, true)),
+    );
+    write(
+        "checkpoint",
+        "cu-1",
+        &sel(3, &shm_fuzz::sample_checkpoint(true, 1, 6, false)),
+    );
 
     // belief_rocksample: rover, n, (rocks, weight) × n, seed, (action, obs) pairs.
     let mut v = vec![2, 0, 3];
@@ -110,12 +159,41 @@ fn main() {
     // plan_step
     let d = SearchConfig::DEFAULT;
     write("plan_step", "rs-shm", &plan_input(0, &d, 64, 40, 255, None));
-    write("plan_step", "rs-pomcpow", &plan_input(2, &d, 64, 40, 255, None));
+    write(
+        "plan_step",
+        "rs-pomcpow",
+        &plan_input(2, &d, 64, 40, 255, None),
+    );
     let eps0 = SearchConfig { epsilon: 0.0, ..d };
-    write("plan_step", "cu-shm-eps0", &plan_input(1, &eps0, 64, 36, 255, None));
-    let wide = SearchConfig { k_a: 1e30, alpha_a: 1.0, k_o: 1e30, alpha_o: 1.0, ..d };
-    write("plan_step", "cu-pomcpow-wide", &plan_input(3, &wide, 64, 1000, 3, Some(9)));
-    let narrow = SearchConfig { k_a: 1e-30, alpha_a: 0.0, k_o: 1e-30, alpha_o: 0.0, ucb_c: 0.0, ..d };
-    write("plan_step", "rs-narrow", &plan_input(0, &narrow, 64, 0, 1, None));
+    write(
+        "plan_step",
+        "cu-shm-eps0",
+        &plan_input(1, &eps0, 64, 36, 255, None),
+    );
+    let wide = SearchConfig {
+        k_a: 1e30,
+        alpha_a: 1.0,
+        k_o: 1e30,
+        alpha_o: 1.0,
+        ..d
+    };
+    write(
+        "plan_step",
+        "cu-pomcpow-wide",
+        &plan_input(3, &wide, 64, 1000, 3, Some(9)),
+    );
+    let narrow = SearchConfig {
+        k_a: 1e-30,
+        alpha_a: 0.0,
+        k_o: 1e-30,
+        alpha_o: 0.0,
+        ucb_c: 0.0,
+        ..d
+    };
+    write(
+        "plan_step",
+        "rs-narrow",
+        &plan_input(0, &narrow, 64, 0, 1, None),
+    );
     println!("corpus written");
 }

@@ -15,12 +15,17 @@ fn run(target: &str, data: &[u8]) {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (target, paths) = args.split_first().expect("usage: replay <target> <file-or-dir>...");
+    let (target, paths) = args
+        .split_first()
+        .expect("usage: replay <target> <file-or-dir>...");
     let mut n = 0usize;
     for p in paths {
         let p = Path::new(p);
         let files: Vec<_> = if p.is_dir() {
-            let mut v: Vec<_> = std::fs::read_dir(p).unwrap().map(|e| e.unwrap().path()).collect();
+            let mut v: Vec<_> = std::fs::read_dir(p)
+                .unwrap()
+                .map(|e| e.unwrap().path())
+                .collect();
             v.sort();
             v
         } else {

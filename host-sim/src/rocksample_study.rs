@@ -378,10 +378,13 @@ fn summarise_planner(recs: &[&Record]) -> PlannerSummary {
     }
 }
 
+/// The (CONT, SHM) episodes of one configuration, by trial.
+type Pairs<'a> = BTreeMap<u64, [Option<&'a Record>; 2]>;
+
 /// The table rows from a set of episodes (configurations in (map, dim) order; only trials that
 /// both planners ran are paired).
 pub fn summarise(records: &[Record]) -> Vec<Row> {
-    let mut cells: BTreeMap<(usize, usize), BTreeMap<u64, [Option<&Record>; 2]>> = BTreeMap::new();
+    let mut cells: BTreeMap<(usize, usize), Pairs<'_>> = BTreeMap::new();
     for r in records {
         let slot = cells
             .entry((map_order(&r.map), r.dim))

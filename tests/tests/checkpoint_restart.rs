@@ -6,11 +6,11 @@
 
 use shm_core::belief::{ParticleBelief, UpdateEvent};
 use shm_core::checkpoint::{self, Mission};
+use shm_core::planner::arena::Tree;
 use shm_core::planner::search::Branching;
 use shm_core::planner::{
     plan, Budget, ContinuousBranching, NoTicks, PomcpowTree, SearchConfig, ShmBranching, ShmTree,
 };
-use shm_core::planner::arena::Tree;
 use shm_core::problem::{ConstInit, Problem};
 use shm_core::rng::{rng_from_seed, stream_seed, Rng};
 use shm_core::scenario::cuprite::{Cuprite, CupriteModel, CupriteState, EPSILON};
@@ -19,6 +19,11 @@ use shm_core::scenario::rocksample::{RockSample, RsState};
 const BN: usize = 128;
 const NODES: usize = 4096;
 const EDGES: usize = 8192;
+
+/// Writes a checkpoint.
+type SaveFn<'a, S> = &'a dyn Fn(&ParticleBelief<S, BN>, &Mission<S>) -> Vec<u8>;
+/// Reads a checkpoint into fresh storage.
+type LoadFn<'a, S> = &'a dyn Fn(&[u8], &mut ParticleBelief<S, BN>) -> Mission<S>;
 
 /// One executed step as compared between runs.
 #[derive(Debug, PartialEq)]
@@ -48,7 +53,7 @@ fn run<P, B, const PT: usize>(
     budget: &Budget,
     live: &mut Live<P::State>,
     max_steps: u32,
-    save: &dyn Fn(&ParticleBelief<P::State, BN>, &Mission<P::State>) -> Vec<u8>,
+    save: SaveFn<'_, P::State>,
 ) -> (Vec<StepRecord>, Vec<Vec<u8>>, String)
 where
     P: Problem,
@@ -64,8 +69,17 @@ where
         }
         blobs.push(save(&live.belief, &live.mission));
         let m = &mut live.mission;
-        let d = plan(p, br, tree, &live.belief, cfg, budget, &mut m.agent_rng, &mut NoTicks)
-            .unwrap();
+        let d = plan(
+            p,
+            br,
+            tree,
+            &live.belief,
+            cfg,
+            budget,
+            &mut m.agent_rng,
+            &mut NoTicks,
+        )
+        .unwrap();
         let (truth, world) = m.world.as_mut().unwrap();
         let st = p.step(truth, d.action, world);
         let o = if p.is_sensing(d.action) {
@@ -74,10 +88,7 @@ where
             p.null_observation()
         };
         *truth = st.state;
-        let event = live
-            .belief
-            .update(p, d.action, &o, &mut m.agent_rng)
-            .ok();
+        let event = live.belief.update(p, d.action, &o, &mut m.agent_rng).ok();
         records.push(StepRecord {
             t: m.step,
             action: d.action,
@@ -103,8 +114,8 @@ fn check_seed<P, B, const PT: usize>(
     tag: u32,
     max_steps: u32,
     all: bool,
-    save: &dyn Fn(&ParticleBelief<P::State, BN>, &Mission<P::State>) -> Vec<u8>,
-    load: &dyn Fn(&[u8], &mut ParticleBelief<P::State, BN>) -> Mission<P::State>,
+    save: SaveFn<'_, P::State>,
+    load: LoadFn<'_, P::State>,
     sample_prior: &dyn Fn(&mut Rng) -> P::State,
 ) -> usize
 where
@@ -141,9 +152,20 @@ where
         let mut resumed = Live { belief, mission };
         let (rest, rest_blobs, rest_final) =
             run(p, br, tree, cfg, budget, &mut resumed, max_steps, save);
-        assert_eq!(&full[k..], &rest[..], "seed {seed}: trajectory differs after restart at step {k}");
-        assert_eq!(final_belief, rest_final, "seed {seed}: final belief differs");
-        assert_eq!(&blobs[k..], &rest_blobs[..], "seed {seed}: later checkpoints differ");
+        assert_eq!(
+            &full[k..],
+            &rest[..],
+            "seed {seed}: trajectory differs after restart at step {k}"
+        );
+        assert_eq!(
+            final_belief, rest_final,
+            "seed {seed}: final belief differs"
+        );
+        assert_eq!(
+            &blobs[k..],
+            &rest_blobs[..],
+            "seed {seed}: later checkpoints differ"
+        );
     }
     ks.len()
 }
@@ -257,7 +279,8 @@ fn a_checkpoint_of_another_mission_is_refused() {
     let p = RockSample::rs_7_8();
     let mut agent = rng_from_seed(1);
     let mut b: Box<ParticleBelief<RsState, BN>> = Box::new(ParticleBelief::new());
-    b.fill_with(BN, &mut agent, |r| p.sample_initial(r)).unwrap();
+    b.fill_with(BN, &mut agent, |r| p.sample_initial(r))
+        .unwrap();
     let m = Mission {
         tag: 1,
         step: 3,

@@ -797,7 +797,9 @@ impl Problem for Cuprite {
             && s.t <= BUDGET
             && s.minerals >> (3 * NUM_ROCKS) == 0
             && (0..NUM_ROCKS).all(|i| s.mineral(i) < NUM_CLASSES)
-            && s.best.iter().all(|&b| b == NEVER || usize::from(b) < NUM_LEVELS)
+            && s.best
+                .iter()
+                .all(|&b| b == NEVER || usize::from(b) < NUM_LEVELS)
             && (!s.done || s.rover == GOAL)
     }
 

@@ -981,6 +981,18 @@ impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
         m | ((self.rock_mask() & !s.sampled) << SENSE_BASE)
     }
 
+    /// The rover on the grid, qualities and sampled marks only for existing rocks, no evidence
+    /// for rocks that do not exist, and no sampled rock still good.
+    fn is_valid_state(&self, s: &ExtRsState) -> bool {
+        let k = self.num_rocks();
+        s.rover.x < self.size
+            && s.rover.y < self.size
+            && s.rocks & !self.rock_mask() == 0
+            && s.sampled & !self.rock_mask() == 0
+            && s.rocks & s.sampled == 0
+            && s.evidence.iter().skip(k).all(|&e| e == 0)
+    }
+
     fn observe_into_state(&self, s: &mut ExtRsState, a: Action, o: &[f32; D]) {
         if let Some((i, g)) = self.sense_geometry(s, a) {
             let lam = self.llr(o, &g);
@@ -1381,6 +1393,30 @@ mod tests {
         assert_eq!(m2 & (1 << SAMPLE), 0);
         assert_eq!(m2 & (1 << (SENSE_BASE + 2)), 0);
         assert!(m2 & (1 << 2) != 0);
+    }
+
+    #[test]
+    fn states_are_vetted() {
+        let p = map::<5>(MapId::M5x5);
+        let mut rng = rng_from_seed(2);
+        let mut s = p.sample_initial(&mut rng);
+        assert!(p.is_valid_state(&s));
+        s.rover = p.layout().cell(1).unwrap();
+        s.rocks |= 0b10;
+        let after = p.step(&s, SAMPLE, &mut rng).state;
+        assert!(p.is_valid_state(&after));
+        let mut bad = after;
+        bad.rocks |= 0b10;
+        assert!(!p.is_valid_state(&bad));
+        let mut off = after;
+        off.rover = Cell::new(5, 0);
+        assert!(!p.is_valid_state(&off));
+        let mut ghost = after;
+        ghost.evidence[9] = 3;
+        assert!(!p.is_valid_state(&ghost));
+        let mut extra = after;
+        extra.rocks |= 1 << 7;
+        assert!(!p.is_valid_state(&extra));
     }
 
     #[test]

@@ -15,7 +15,7 @@ const CONT_COLOR: &str = "#d62728";
 
 /// Round tick spacing for a range of width `span` with about `n` ticks.
 fn tick_step(span: f64, n: f64) -> f64 {
-    if !(span > 0.0) || !span.is_finite() {
+    if span.is_nan() || span <= 0.0 || !span.is_finite() {
         return 1.0;
     }
     let raw = span / n;

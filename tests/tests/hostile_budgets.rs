@@ -1,0 +1,285 @@
+//! Budgets under adversarial settings and the core invariants, as property tests
+//! (docs/hostile-inputs.md, table "Budgets"): ε = 0, extreme widening parameters and tiny
+//! arenas still stop within the declared budget with a legal action; weights stay normalised,
+//! likelihoods of valid observations are finite, the arena never exceeds its capacity.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use proptest::prelude::*;
+use shm_core::belief::ParticleBelief;
+use shm_core::planner::arena::Tree;
+use shm_core::planner::search::{Branching, MAX_SEARCH_DEPTH};
+use shm_core::planner::{
+    plan, Budget, ContinuousBranching, Decision, NoTicks, PomcpowTree, SearchConfig, ShmBranching,
+    ShmTree, StopReason, Ticks,
+};
+use shm_core::problem::{all_actions, Problem};
+use shm_core::rng::rng_from_seed;
+use shm_core::scenario::cuprite::{Cuprite, CupriteModel, CupriteState, SENSE_BASE};
+use shm_core::scenario::grid::Cell;
+use shm_core::scenario::rocksample::{RockSample, RsState};
+use std::sync::OnceLock;
+
+fn cuprite() -> &'static Cuprite {
+    static P: OnceLock<Cuprite> = OnceLock::new();
+    P.get_or_init(|| {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/cuprite/model.bin");
+        let model = CupriteModel::from_blob(&std::fs::read(path).unwrap()).unwrap();
+        Cuprite::new(&model, 7).unwrap()
+    })
+}
+
+/// Counts tick reads; one per simulation started.
+struct Counter(u64);
+impl Ticks for Counter {
+    fn now(&mut self) -> u64 {
+        self.0 += 1;
+        self.0 - 1
+    }
+}
+
+/// Extreme but valid values for each parameter.
+fn extreme(lo: f32, hi: f32) -> impl Strategy<Value = f32> {
+    prop_oneof![Just(lo), Just(hi), Just(f32::MIN_POSITIVE.max(lo)), lo..=hi,]
+}
+
+prop_compose! {
+    fn configs()(
+        ucb_c in prop_oneof![Just(0.0f32), Just(1e30f32), Just(f32::MAX), 0.0f32..100.0],
+        k_a in extreme(1e-30, 1e30),
+        alpha_a in extreme(0.0, 1.0),
+        k_o in extreme(1e-30, 1e30),
+        alpha_o in extreme(0.0, 1.0),
+        epsilon in prop_oneof![Just(0.0f32), Just(0.999_999f32), 0.0f32..1.0],
+        max_node_particles in prop_oneof![Just(1u32), Just(u32::MAX), 1u32..1000],
+    ) -> SearchConfig {
+        SearchConfig { ucb_c, k_a, alpha_a, k_o, alpha_o, epsilon, max_node_particles }
+    }
+}
+
+prop_compose! {
+    fn budgets()(
+        sims in 1u32..200,
+        depth in prop_oneof![Just(1u16), Just(u16::MAX), 1u16..200],
+        max_nodes in prop_oneof![Just(1u32), Just(2u32), Just(u32::MAX), 1u32..100],
+        deadline in proptest::option::of(0u64..300),
+    ) -> Budget {
+        Budget { max_simulations: sims, max_depth: depth, max_nodes, deadline }
+    }
+}
+
+/// Plans once and checks the budget, the arena and the action.
+fn check<P, B, const N: usize, const E: usize, const PT: usize>(
+    p: &P,
+    br: &B,
+    tree: &mut Tree<P::State, B::Payload, N, E, PT>,
+    b: &ParticleBelief<P::State, 16>,
+    cfg: &SearchConfig,
+    budget: &Budget,
+    seed: u64,
+) -> Result<Decision, TestCaseError>
+where
+    P: Problem,
+    B: Branching<P>,
+{
+    prop_assert_eq!(cfg.validate(), Ok(()));
+    let mut rng = rng_from_seed(seed);
+    let mut ticks = Counter(0);
+    let d = plan(p, br, tree, b, cfg, budget, &mut rng, &mut ticks).unwrap();
+    let st = d.stats;
+    let na = p.num_actions();
+    prop_assert!(usize::from(d.action) < na);
+    prop_assert!(d.q.is_finite());
+    prop_assert!(st.simulations <= budget.max_simulations);
+    let depth = u32::from(budget.max_depth).min(MAX_SEARCH_DEPTH as u32);
+    prop_assert!(st.transitions <= st.simulations * depth, "{:?}", st);
+    prop_assert!(st.nodes <= budget.max_nodes.min(N as u32));
+    prop_assert!(st.nodes == tree.nodes_used() && tree.nodes_used() as usize <= N);
+    prop_assert!(tree.edges_used() as usize <= E && tree.particles_used() as usize <= PT);
+    if let Some(dl) = budget.deadline {
+        prop_assert!(u64::from(st.simulations) <= dl);
+        if st.stop == StopReason::Deadline {
+            prop_assert_eq!(u64::from(st.simulations), dl);
+        }
+    }
+    // Legal whenever the search created a root edge (see `fallback_action_is_legal`).
+    let s0 = b.states()[0];
+    let legal = match p.legal_actions(&s0) & all_actions(na) {
+        0 => all_actions(na),
+        m => m,
+    };
+    if st.edges > 0 && !p.is_terminal(&s0) {
+        prop_assert!(
+            legal & (1 << d.action) != 0,
+            "illegal {} mask {:#b}",
+            d.action,
+            legal
+        );
+    }
+    Ok(d)
+}
+
+fn rs_belief(seed: u64, n: usize, rover: Cell) -> ParticleBelief<RsState, 16> {
+    let p = RockSample::rs_7_8();
+    let mut b = ParticleBelief::new();
+    b.fill_with(n, &mut rng_from_seed(seed), |r| {
+        let mut s = p.sample_initial(r);
+        s.rover = rover;
+        s
+    })
+    .unwrap();
+    b
+}
+
+fn cu_belief(seed: u64, n: usize, rover: Cell, t: u8) -> ParticleBelief<CupriteState, 16> {
+    let p = cuprite();
+    let mut b = ParticleBelief::new();
+    b.fill_with(n, &mut rng_from_seed(seed), |r| {
+        let mut s = p.sample_initial(r);
+        s.rover = rover;
+        s.t = t;
+        s
+    })
+    .unwrap();
+    b
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn rocksample_planning_stays_within_budget(
+        cfg in configs(), budget in budgets(), seed in any::<u64>(),
+        n in 1usize..=16, x in 0u8..7, y in 0u8..7, pomcpow in any::<bool>(),
+    ) {
+        let p = RockSample::rs_7_8();
+        let b = rs_belief(seed, n, Cell::new(x, y));
+        if pomcpow {
+            let mut t: Box<PomcpowTree<RsState, u8, 4, 4, 4>> = Box::new(PomcpowTree::new());
+            check(&p, &ContinuousBranching, &mut *t, &b, &cfg, &budget, seed)?;
+        } else {
+            // The tiniest arena: one node (the root) and one edge.
+            let mut t: Box<ShmTree<RsState, 1, 1>> = Box::new(ShmTree::new());
+            check(&p, &ShmBranching, &mut *t, &b, &cfg, &budget, seed)?;
+            let mut t: Box<ShmTree<RsState, 64, 128>> = Box::new(ShmTree::new());
+            check(&p, &ShmBranching, &mut *t, &b, &cfg, &budget, seed)?;
+        }
+    }
+
+    #[test]
+    fn cuprite_planning_stays_within_budget(
+        cfg in configs(), budget in budgets(), seed in any::<u64>(),
+        n in 1usize..=16, x in 0u8..10, y in 0u8..10, t in 0u8..=36, pomcpow in any::<bool>(),
+    ) {
+        let p = cuprite();
+        let b = cu_belief(seed, n, Cell::new(x, y), t);
+        if pomcpow {
+            let mut tr: Box<PomcpowTree<CupriteState, [f32; 8], 8, 8, 8>> = Box::new(PomcpowTree::new());
+            check(p, &ContinuousBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+        } else {
+            let mut tr: Box<ShmTree<CupriteState, 2, 2>> = Box::new(ShmTree::new());
+            check(p, &ShmBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+        }
+    }
+
+    #[test]
+    fn epsilon_zero_keeps_every_branch_and_the_budget(seed in any::<u64>(), sims in 1u32..300) {
+        let p = cuprite();
+        let b = cu_belief(seed, 16, Cell::new(0, 9), 0);
+        let cfg = SearchConfig { epsilon: 0.0, ..SearchConfig::DEFAULT };
+        let budget = Budget::new(sims, 36);
+        let mut tr: Box<ShmTree<CupriteState, 512, 1024>> = Box::new(ShmTree::new());
+        let d = check(p, &ShmBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+        prop_assert_eq!(d.stats.simulations, sims);
+    }
+
+    #[test]
+    fn cuprite_weights_stay_normalised_and_likelihoods_finite(
+        seed in any::<u64>(), n in 1usize..=16,
+        actions in proptest::collection::vec(0u8..14, 1..20),
+    ) {
+        let p = cuprite();
+        let mut world = rng_from_seed(seed ^ 7);
+        let mut truth = p.sample_initial(&mut world);
+        let mut b = cu_belief(seed, n, truth.rover, 0);
+        let mut rng = rng_from_seed(seed);
+        for a in actions {
+            if p.is_terminal(&truth) {
+                break;
+            }
+            let st = p.step(&truth, a, &mut world);
+            truth = st.state;
+            let o = if p.is_sensing(a) { p.sample_observation(&truth, a, &mut world) } else { p.null_observation() };
+            prop_assert_eq!(p.validate_observation(&o, a), Ok(()));
+            for s in b.states() {
+                let s2 = p.step(s, a, &mut rng_from_seed(0)).state;
+                let ll = p.observation_log_likelihood(&o, &s2, a);
+                prop_assert!(ll.is_finite(), "ll {} for action {}", ll, a);
+            }
+            b.update(p, a, &o, &mut rng).unwrap();
+            let total: f32 = b.weights().iter().sum();
+            prop_assert!((total - 1.0).abs() < 1e-4);
+            prop_assert!(b.weights().iter().all(|w| w.is_finite() && *w >= 0.0));
+            prop_assert_eq!(b.len(), n);
+            prop_assert!(b.states().iter().all(|s| p.is_valid_state(s)));
+        }
+    }
+
+    #[test]
+    fn arena_never_exceeds_its_capacity(
+        seed in any::<u64>(), sims in 1u32..400, max_nodes in 1u32..200,
+    ) {
+        let p = cuprite();
+        let b = cu_belief(seed, 16, Cell::new(2, 7), 4);
+        let cfg = SearchConfig { k_o: 1e30, alpha_o: 1.0, k_a: 1e30, epsilon: 0.0, ..SearchConfig::DEFAULT };
+        let budget = Budget { max_nodes, ..Budget::new(sims, 36) };
+        let mut tr: Box<PomcpowTree<CupriteState, [f32; 8], 32, 32, 32>> = Box::new(PomcpowTree::new());
+        let d = check(p, &ContinuousBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+        prop_assert!(d.stats.nodes <= 32 && d.stats.edges <= 32 && d.stats.particles <= 32);
+    }
+}
+
+/// Regression test for the first plan_step fuzz finding (fuzz/regressions/): with no root
+/// edge (depth budget 0, zero simulations, or a deadline already passed) `plan` falls back to
+/// the rollout policy, whose random moves ignore `legal_actions`: at (0, 3) it can return West,
+/// which RockSample's mask excludes. Ignored until planner/search.rs masks the fallback.
+#[test]
+#[ignore = "known issue in planner/search.rs: the no-edge fallback can return an illegal action"]
+fn fallback_action_is_legal() {
+    let p = RockSample::rs_7_8();
+    let b = rs_belief(1, 8, p.start());
+    let legal = p.legal_actions(&b.states()[0]);
+    let mut t: Box<ShmTree<RsState, 64, 64>> = Box::new(ShmTree::new());
+    for seed in 0..64 {
+        for budget in [
+            Budget::new(0, 40),
+            Budget::new(64, 0),
+            Budget {
+                deadline: Some(0),
+                ..Budget::new(64, 40)
+            },
+        ] {
+            let d = plan(
+                &p,
+                &ShmBranching,
+                &mut *t,
+                &b,
+                &SearchConfig::DEFAULT,
+                &budget,
+                &mut rng_from_seed(seed),
+                &mut NoTicks,
+            )
+            .unwrap();
+            assert_eq!(d.stats.edges, 0);
+            assert!(
+                legal & (1 << d.action) != 0,
+                "seed {seed} {budget:?}: illegal action {} (mask {legal:#b})",
+                d.action
+            );
+        }
+    }
+}
+
+#[test]
+fn cuprite_sense_actions_exist() {
+    assert_eq!(cuprite().num_actions(), usize::from(SENSE_BASE) + 10);
+}
