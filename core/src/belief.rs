@@ -161,12 +161,13 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
 
     /// The particles' states.
     pub fn states(&self) -> &[S] {
-        &self.states[..self.len]
+        // `min(N)` lets the compiler drop the bounds check (len ≤ N is an invariant).
+        &self.states[..self.len.min(N)]
     }
 
     /// The particles' normalised weights.
     pub fn weights(&self) -> &[f32] {
-        &self.weights[..self.len]
+        &self.weights[..self.len.min(N)]
     }
 
     /// Iterates over `(state, weight)`.
@@ -267,7 +268,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
 
     /// Systematic resampling: one uniform draw, `len` evenly spaced pointers. O(N), low variance.
     pub fn resample<R: RngCore>(&mut self, rng: &mut R) {
-        let n = self.len;
+        let n = self.len.min(N);
         if n == 0 {
             return;
         }

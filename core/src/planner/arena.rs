@@ -302,7 +302,7 @@ impl<
     /// Iterates over a node's edges.
     pub fn edges_of(&self, node: NodeId) -> EdgeIter<'_> {
         EdgeIter {
-            edges: &self.edges[..self.num_edges as usize],
+            edges: &self.edges[..(self.num_edges as usize).min(EDGES)],
             cur: self.node(node).first_edge,
         }
     }
@@ -322,7 +322,7 @@ impl<
     /// Iterates over an edge's children.
     pub fn children_of(&self, edge: EdgeId) -> ChildIter<'_> {
         ChildIter {
-            nodes: &self.nodes[..self.num_nodes as usize],
+            nodes: &self.nodes[..(self.num_nodes as usize).min(NODES)],
             cur: self.edge(edge).first_child,
         }
     }

@@ -65,13 +65,16 @@ impl<P: Problem> Branching<P> for ShmBranching {
             p[0] = 1.0;
             1
         };
+        let k = k.min(MAX_INFERRED);
         // The ε-pruned branch set, renormalised; keep the argmax if ε removed everything.
         let mut keep = [false; MAX_INFERRED];
         let mut total = 0.0f32;
         let mut argmax = 0usize;
+        let mut best = p[0];
         for i in 0..k {
-            if p[i] > p[argmax] {
+            if p[i] > best {
                 argmax = i;
+                best = p[i];
             }
             if p[i] > cfg.epsilon {
                 keep[i] = true;
@@ -79,8 +82,10 @@ impl<P: Problem> Branching<P> for ShmBranching {
             }
         }
         if total <= 0.0 {
-            keep[argmax] = true;
-            total = p[argmax].max(f32::MIN_POSITIVE);
+            if let Some(kept) = keep.get_mut(argmax) {
+                *kept = true;
+            }
+            total = best.max(f32::MIN_POSITIVE);
         }
         let u = uniform01(rng) * total;
         let mut acc = 0.0f32;
