@@ -16,7 +16,9 @@ fn planning_step(c: &mut Criterion) {
     let p = RockSample::rs_7_8();
     let mut rng = rng_from_seed(1);
     let mut belief: Box<ParticleBelief<RsState, 1000>> = Box::default();
-    belief.fill_with(1000, &mut rng, |r| p.sample_initial(r)).unwrap();
+    belief
+        .fill_with(1000, &mut rng, |r| p.sample_initial(r))
+        .unwrap();
     let mut tree: Box<ShmTree<RsState, 16384, 32768>> = Box::default();
     let budget = Budget::new(1000, 60);
     let mut seed = 0u64;
@@ -51,7 +53,9 @@ fn log_density(c: &mut Criterion) {
     let mut rng = rng_from_seed(2);
     let mean: Vec<f32> = (0..D).map(|_| standard_normal(&mut rng)).collect();
     let diag: Vec<f32> = (0..D).map(|i| 0.5 + (i % 7) as f32 * 0.1).collect();
-    let factor: Vec<f32> = (0..D * R).map(|_| 0.3 * standard_normal(&mut rng)).collect();
+    let factor: Vec<f32> = (0..D * R)
+        .map(|_| 0.3 * standard_normal(&mut rng))
+        .collect();
     let g: LowRankGaussian<D, R> = LowRankGaussian::new(&mean, &diag, &factor, R).unwrap();
     let mut x = [0.0f32; D];
     for v in x.iter_mut() {

@@ -159,6 +159,50 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         Ok(())
     }
 
+    /// Whether all weights are known to be equal (after `fill_with` or resampling), in which
+    /// case sampling is O(1). Part of the exact state a checkpoint must restore.
+    pub fn is_uniform(&self) -> bool {
+        self.uniform
+    }
+
+    /// Restores a belief exactly as saved: states, weights and the uniform flag, without
+    /// renormalising (so a restored belief is bit-identical). Validated like
+    /// [`Self::set_weighted`]: finite, non-negative weights with a positive total, and when
+    /// `uniform` is claimed the weights must all be equal.
+    pub fn restore(
+        &mut self,
+        states: &[S],
+        weights: &[f32],
+        uniform: bool,
+    ) -> Result<(), BeliefError> {
+        if states.is_empty() || states.len() != weights.len() {
+            return Err(BeliefError::Empty);
+        }
+        if states.len() > N {
+            return Err(BeliefError::Capacity);
+        }
+        let mut total = 0.0f32;
+        for &w in weights {
+            if !w.is_finite() || w < 0.0 {
+                return Err(BeliefError::BadWeights);
+            }
+            total += w;
+        }
+        if !(total > 0.0 && total.is_finite()) {
+            return Err(BeliefError::BadWeights);
+        }
+        if uniform && weights.iter().any(|w| w.to_bits() != weights[0].to_bits()) {
+            return Err(BeliefError::BadWeights);
+        }
+        for (i, (s, w)) in states.iter().zip(weights).enumerate().take(N) {
+            self.states[i] = *s;
+            self.weights[i] = *w;
+        }
+        self.len = states.len();
+        self.uniform = uniform;
+        Ok(())
+    }
+
     /// The particles' states.
     pub fn states(&self) -> &[S] {
         // `min(N)` lets the compiler drop the bounds check (len ≤ N is an invariant).

@@ -30,19 +30,15 @@
 //! `N` weights, the same stack budget that [`ParticleBelief::resample`] already needs.
 //!
 //! ## Exactness
-//! Restoring an equally weighted belief (the form every [`ParticleBelief::update`] and
-//! [`ParticleBelief::fill_with`] leave) is bit-exact, so a resumed mission makes exactly the
-//! decisions the uninterrupted one would have made. A belief with unequal weights (only
-//! possible after a direct [`ParticleBelief::set_weighted`] or [`ParticleBelief::reweight`]) is
-//! restored through `set_weighted`, which renormalises: its weights may then differ from the
-//! saved ones in the last bit.
+//! The belief is restored with [`ParticleBelief::restore`]: states, weights and the uniform
+//! flag exactly as saved, without renormalising, so a resumed mission makes exactly the
+//! decisions the uninterrupted one would have made.
 //!
-//! ## How the generator and the belief flag are read without `unsafe`
-//! Neither `rand_xoshiro` (without its `serde` feature, which would pull `serde/std` into the
-//! core) nor [`ParticleBelief`] exposes those fields, but both derive `Debug`. [`rng_state`]
-//! parses the generator's four state words from its `Debug` output and then *verifies* them by
-//! rebuilding the generator and comparing it with `==`; the belief flag is read from the end of
-//! the belief's `Debug` output. If either format ever changes, saving fails with
+//! ## How the generator is read without `unsafe`
+//! `rand_xoshiro` does not expose its state without its `serde` feature, which would pull
+//! `serde/std` into the core, but it derives `Debug`. [`rng_state`] parses the generator's four
+//! state words from its `Debug` output and then *verifies* them by rebuilding the generator and
+//! comparing it with `==`. If that format ever changes, saving fails with
 //! [`CheckpointError::Unsupported`]; it never writes a wrong checkpoint.
 
 use core::fmt::{self, Write as _};
@@ -198,7 +194,7 @@ where
         step: mission.step,
         agent_rng: rng_state(&mission.agent_rng)?,
         world,
-        uniform: belief_is_uniform(belief)?,
+        uniform: belief.is_uniform(),
         len,
     };
     let out = Out {
@@ -266,19 +262,9 @@ where
     }
     let (states, weights) = (&states[..len], &weights[..len]);
     check_weights(weights, header.uniform)?;
-    if header.uniform {
-        // fill_with sets every weight to 1 / len and marks the belief uniform, exactly as the
-        // saved belief was; the generator it is given is not used by the closure.
-        let mut next = states.iter().copied();
-        let mut unused = Rng::from_seed([1; 16]);
-        belief
-            .fill_with(len, &mut unused, |_| next.next().unwrap_or(P::State::INIT))
-            .map_err(|_| CheckpointError::Capacity)?;
-    } else {
-        belief
-            .set_weighted(states, weights)
-            .map_err(|_| CheckpointError::BadWeights)?;
-    }
+    belief
+        .restore(states, weights, header.uniform)
+        .map_err(|_| CheckpointError::BadWeights)?;
     Ok(Mission {
         tag: header.tag,
         step: header.step,
@@ -394,55 +380,6 @@ impl fmt::Write for WordParser {
     }
 }
 
-/// Whether the belief is in its equally weighted form, read from the end of its `Debug`
-/// output (`..., uniform: true }`).
-fn belief_is_uniform<S: ConstInit + fmt::Debug, const N: usize>(
-    b: &ParticleBelief<S, N>,
-) -> Result<bool, CheckpointError> {
-    let mut tail = Tail {
-        buf: [0; TAIL],
-        len: 0,
-    };
-    write!(tail, "{b:?}").map_err(|_| CheckpointError::Unsupported)?;
-    let t = tail.bytes();
-    if t.ends_with(b"uniform: true }") {
-        Ok(true)
-    } else if t.ends_with(b"uniform: false }") {
-        Ok(false)
-    } else {
-        Err(CheckpointError::Unsupported)
-    }
-}
-
-const TAIL: usize = 32;
-
-/// Keeps the last [`TAIL`] bytes written to it.
-struct Tail {
-    buf: [u8; TAIL],
-    len: usize,
-}
-
-impl Tail {
-    fn bytes(&self) -> &[u8] {
-        &self.buf[..self.len.min(TAIL)]
-    }
-}
-
-impl fmt::Write for Tail {
-    fn write_str(&mut self, s: &str) -> fmt::Result {
-        for &b in s.as_bytes() {
-            if self.len < TAIL {
-                self.buf[self.len] = b;
-                self.len += 1;
-            } else {
-                self.buf.copy_within(1.., 0);
-                self.buf[TAIL - 1] = b;
-            }
-        }
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
@@ -465,19 +402,5 @@ mod tests {
             }
         }
         assert_eq!(rng_from_state([0; 16]), Err(CheckpointError::BadRng));
-    }
-
-    #[test]
-    fn tail_keeps_the_end() {
-        let mut t = Tail {
-            buf: [0; TAIL],
-            len: 0,
-        };
-        for _ in 0..10 {
-            t.write_str("0123456789").unwrap();
-        }
-        t.write_str("uniform: true }").unwrap();
-        assert!(t.bytes().ends_with(b"uniform: true }"));
-        assert_eq!(t.bytes().len(), TAIL);
     }
 }

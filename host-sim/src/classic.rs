@@ -204,8 +204,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                             (problem, problem.sample_initial(&mut r))
                         }
                     };
-                    let r =
-                        run_episode(&p, ws, &cfg, truth, seeds, |g| p.sample_initial(g), |_| {});
+                    let r = run_episode(&p, ws, &cfg, truth, seeds, |g| p.sample_initial(g));
                     bar.inc(1);
                     r
                 })

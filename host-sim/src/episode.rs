@@ -83,24 +83,6 @@ pub struct EpisodeConfig {
     pub max_steps: usize,
 }
 
-/// One executed step, as an observer sees it.
-pub struct StepView<'a, P: Problem> {
-    /// Step index.
-    pub t: usize,
-    /// The action executed.
-    pub action: Action,
-    /// The observation received.
-    pub obs: &'a P::Obs,
-    /// The true state after the step.
-    pub state: &'a P::State,
-    /// The belief before the update.
-    pub before: &'a ParticleBelief<P::State, HOST_BELIEF>,
-    /// The belief after the update.
-    pub after: &'a ParticleBelief<P::State, HOST_BELIEF>,
-    /// Reward received.
-    pub reward: f32,
-}
-
 /// What an episode produced.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct EpisodeResult {
@@ -135,19 +117,17 @@ pub fn trial_seeds(seed: u64, index: u64) -> (u64, u64) {
 }
 
 /// Runs one episode from `truth`, with the belief initialised by `prior`.
-pub fn run_episode<P, F, O>(
+pub fn run_episode<P, F>(
     problem: &P,
     ws: &mut Workspace<P>,
     cfg: &EpisodeConfig,
     truth: P::State,
     seeds: (u64, u64),
     mut prior: F,
-    mut observe: O,
 ) -> EpisodeResult
 where
     P: Problem,
     F: FnMut(&mut Rng) -> P::State,
-    O: FnMut(&StepView<'_, P>),
 {
     let mut world = rng_from_seed(seeds.0);
     let mut agent = rng_from_seed(seeds.1);
@@ -163,7 +143,6 @@ where
     let gamma = f64::from(problem.discount());
     let mut disc = 1.0f64;
     let (mut branch_sum, mut branch_steps, mut depth_sum) = (0.0f64, 0usize, 0.0f64);
-    let mut before = ws.belief.clone();
     for t in 0..cfg.max_steps {
         if problem.is_terminal(&state) {
             res.terminated = true;
@@ -209,7 +188,6 @@ where
         } else {
             problem.null_observation()
         };
-        before.clone_from(&ws.belief);
         match ws.belief.update(problem, action, &obs, &mut agent) {
             Ok(UpdateEvent::Deprived) => res.deprivations += 1,
             Ok(UpdateEvent::Normal) => {}
@@ -218,15 +196,6 @@ where
         state = step.state;
         res.actions.push(action);
         res.steps = t + 1;
-        observe(&StepView {
-            t,
-            action,
-            obs: &obs,
-            state: &state,
-            before: &before,
-            after: &ws.belief,
-            reward: step.reward,
-        });
     }
     if problem.is_terminal(&state) {
         res.terminated = true;

@@ -96,7 +96,7 @@ pub struct StudyArgs {
     /// Particles in the execution belief (both planners).
     #[arg(long, default_value_t = 2000)]
     pub particles: usize,
-    /// Most particles a tree node keeps (both planners).
+    /// Most particles a POMCPOW observation node keeps (the SHM tree keeps none).
     #[arg(long, default_value_t = SearchConfig::DEFAULT.max_node_particles)]
     pub node_particles: u32,
     /// UCB1 exploration constant.
@@ -578,15 +578,9 @@ pub fn run_one<const D: usize>(
     let truth = problem.sample_initial(&mut truth_rng);
     let cfg = settings.episode(planner);
     let cpu0 = thread_cpu_seconds();
-    let res = run_episode(
-        problem,
-        ws,
-        &cfg,
-        truth,
-        seeds,
-        |g| problem.sample_initial(g),
-        |_| {},
-    );
+    let res = run_episode(problem, ws, &cfg, truth, seeds, |g| {
+        problem.sample_initial(g)
+    });
     Record {
         map: map.name().into(),
         rocks: problem.num_rocks(),
@@ -852,7 +846,7 @@ pub fn markdown(raw: &RawFile, rows: &[Row]) -> String {
     t += "\n## Settings\n\n";
     t += &format!(
         "seed {}, {} paired trials per configuration, {} simulations per step, horizon {}, {} belief particles, \
-         ≤ {} particles per tree node, UCB c = {}, ε = {}, k_o = {}, α_o = {}, ≤ {} steps per episode.\n\n",
+         ≤ {} particles per POMCPOW observation node (the SHM tree keeps none), UCB c = {}, ε = {}, k_o = {}, α_o = {}, ≤ {} steps per episode.\n\n",
         s.seed, s.trials, s.sims, s.depth, s.particles, s.node_particles, s.ucb_c, s.epsilon, s.k_o,
         s.alpha_o, s.max_steps
     );

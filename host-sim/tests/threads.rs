@@ -6,13 +6,32 @@ use std::process::Command;
 fn returns(threads: usize, dir: &std::path::Path) -> Vec<f64> {
     let out = dir.join(format!("t{threads}.json"));
     let status = Command::new(env!("CARGO_BIN_EXE_shm-sim"))
-        .args(["rocksample-classic", "--trials", "6", "--sims", "150", "--seed", "42"])
-        .args(["--threads", &threads.to_string(), "--json", out.to_str().unwrap()])
+        .args([
+            "rocksample-classic",
+            "--trials",
+            "6",
+            "--sims",
+            "150",
+            "--seed",
+            "42",
+        ])
+        .args([
+            "--threads",
+            &threads.to_string(),
+            "--json",
+            out.to_str().unwrap(),
+        ])
         .status()
         .unwrap();
     assert!(status.success());
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
-    v[0]["returns"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    v[0]["returns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 #[test]

@@ -85,7 +85,10 @@ fn systematic_resampling_matches_weights_in_expectation() {
 fn impossible_observation_is_recovered_and_reported() {
     let p = RockSample::rs_7_8();
     // Every particle has rock 0 good; standing on rock 0 the check is exact, so BAD is impossible.
-    let s = RsState { rover: p.layout().cell(0).unwrap(), ..p.initial_state(1) };
+    let s = RsState {
+        rover: p.layout().cell(0).unwrap(),
+        ..p.initial_state(1)
+    };
     let mut b: ParticleBelief<RsState, 8> = ParticleBelief::new();
     b.set_weighted(&[s; 8], &[1.0; 8]).unwrap();
     let before = b.weights().to_vec();

@@ -243,7 +243,6 @@ proptest! {
 /// the rollout policy, whose random moves ignore `legal_actions`: at (0, 3) it can return West,
 /// which RockSample's mask excludes. Ignored until planner/search.rs masks the fallback.
 #[test]
-#[ignore = "known issue in planner/search.rs: the no-edge fallback can return an illegal action"]
 fn fallback_action_is_legal() {
     let p = RockSample::rs_7_8();
     let b = rs_belief(1, 8, p.start());

@@ -3,11 +3,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use shm_core::belief::ParticleBelief;
-use shm_core::planner::search::Branching;
 use shm_core::planner::arena::Tree;
-use shm_core::planner::{
-    plan, Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching,
-};
+use shm_core::planner::search::Branching;
+use shm_core::planner::{plan, Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{below, rng_from_seed};
 use shm_core::scenario::rocksample::{RockSample, RsState};
@@ -26,7 +24,8 @@ fn episode<B: Branching<RockSample>, const PT: usize>(
     let mut agent = rng_from_seed(seed ^ 0xA5A5);
     let mut truth = p.sample_initial(&mut world);
     let mut b: Box<ParticleBelief<RsState, 512>> = Box::default();
-    b.fill_with(512, &mut agent, |r| p.sample_initial(r)).unwrap();
+    b.fill_with(512, &mut agent, |r| p.sample_initial(r))
+        .unwrap();
     let (mut g, mut disc) = (0.0f32, 1.0f32);
     let mut actions = Vec::new();
     for _ in 0..80 {
@@ -75,9 +74,12 @@ fn mean(xs: &[f32]) -> f32 {
 #[test]
 fn shm_planner_is_far_ahead_of_random() {
     let mut tree: Box<Tree<RsState, (), N, N, 0>> = Box::default();
-    let shm: Vec<f32> = (0..12).map(|s| episode(Some(&ShmBranching), &mut tree, s, 400).0).collect();
-    let rnd: Vec<f32> =
-        (0..12).map(|s| episode(None::<&ShmBranching>, &mut tree, s, 0).0).collect();
+    let shm: Vec<f32> = (0..12)
+        .map(|s| episode(Some(&ShmBranching), &mut tree, s, 400).0)
+        .collect();
+    let rnd: Vec<f32> = (0..12)
+        .map(|s| episode(None::<&ShmBranching>, &mut tree, s, 0).0)
+        .collect();
     let (ms, mr) = (mean(&shm), mean(&rnd));
     assert!(ms > mr + 8.0, "SHM {ms} vs random {mr}");
     assert!(ms > 10.0, "SHM {ms}");
@@ -86,11 +88,18 @@ fn shm_planner_is_far_ahead_of_random() {
 #[test]
 fn pomcpow_is_far_ahead_of_random() {
     let mut tree: Box<Tree<RsState, u8, N, N, N>> = Box::default();
-    let pc: Vec<f32> =
-        (0..12).map(|s| episode(Some(&ContinuousBranching), &mut tree, s, 400).0).collect();
-    let rnd: Vec<f32> =
-        (0..12).map(|s| episode(None::<&ContinuousBranching>, &mut tree, s, 0).0).collect();
-    assert!(mean(&pc) > mean(&rnd) + 8.0, "POMCPOW {} vs random {}", mean(&pc), mean(&rnd));
+    let pc: Vec<f32> = (0..12)
+        .map(|s| episode(Some(&ContinuousBranching), &mut tree, s, 400).0)
+        .collect();
+    let rnd: Vec<f32> = (0..12)
+        .map(|s| episode(None::<&ContinuousBranching>, &mut tree, s, 0).0)
+        .collect();
+    assert!(
+        mean(&pc) > mean(&rnd) + 8.0,
+        "POMCPOW {} vs random {}",
+        mean(&pc),
+        mean(&rnd)
+    );
 }
 
 #[test]
@@ -149,9 +158,21 @@ fn deadline_stops_the_search() {
     let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
     b.fill_with(16, &mut rng, |r| p.sample_initial(r)).unwrap();
     let mut tree: Box<Tree<RsState, (), N, N, 0>> = Box::default();
-    let budget = Budget { deadline: Some(10), ..Budget::new(10_000, 30) };
-    let d = plan(&p, &ShmBranching, &mut *tree, &b, &SearchConfig::DEFAULT, &budget, &mut rng, &mut Counter(0))
-        .unwrap();
+    let budget = Budget {
+        deadline: Some(10),
+        ..Budget::new(10_000, 30)
+    };
+    let d = plan(
+        &p,
+        &ShmBranching,
+        &mut *tree,
+        &b,
+        &SearchConfig::DEFAULT,
+        &budget,
+        &mut rng,
+        &mut Counter(0),
+    )
+    .unwrap();
     assert_eq!(d.stats.simulations, 9);
     assert_eq!(d.stats.stop, shm_core::planner::StopReason::Deadline);
 }

@@ -108,7 +108,8 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         rng: &mut R,
     ) -> P::State {
         // POMCPOW: s' is drawn from the observation node's likelihood-weighted belief.
-        tree.sample_particle(child, uniform01(rng)).unwrap_or(deposited)
+        tree.sample_particle(child, uniform01(rng))
+            .unwrap_or(deposited)
     }
 
     fn update_q<const N: usize, const E: usize, const PT: usize>(

@@ -292,11 +292,11 @@ where
     let (action, q) = match best {
         Some((a, q, _)) => (a, q),
         None => {
-            // No simulation reached an action (zero budget or terminal root): fall back to the
-            // rollout policy, which always returns a legal action.
+            // No simulation reached an action (zero budget, zero depth, a passed deadline or a
+            // terminal root): fall back to the rollout policy's choice if it is legal, else to a
+            // uniformly random legal action.
             let s = belief.sample(rng).ok_or(PlanError::EmptyBelief)?;
-            let a = problem.rollout_action(&s, rng);
-            (if usize::from(a) < na { a } else { 0 }, 0.0)
+            (legal_fallback(problem, &s, rng), 0.0)
         }
     };
     Ok(Decision { action, q, stats })
@@ -357,6 +357,21 @@ where
         }
     }
     best.map(|(id, _)| id)
+}
+
+/// The rollout policy's action in `s` if it is legal there, else a uniformly random legal one.
+fn legal_fallback<P: Problem, R: RngCore>(problem: &P, s: &P::State, rng: &mut R) -> Action {
+    let all = all_actions(problem.num_actions().min(MAX_ACTIONS));
+    let legal = match problem.legal_actions(s) & all {
+        0 => all,
+        m => m,
+    };
+    let a = problem.rollout_action(s, rng);
+    if u32::from(a) < 32 && legal & (1u32 << a) != 0 {
+        a
+    } else {
+        nth_set_bit(legal, below(rng, legal.count_ones() as usize))
+    }
 }
 
 fn nth_set_bit(mask: u32, k: usize) -> Action {

@@ -527,7 +527,11 @@ mod tests {
         let p = RockSample::rs_7_8();
         let at = Cell::new(2, 0);
         assert!((p.check_accuracy(at, 0) - 1.0).abs() < 1e-6);
-        let s = RsState { rover: Cell::new(0, 3), rocks: 1, ..RsState::INIT };
+        let s = RsState {
+            rover: Cell::new(0, 3),
+            rocks: 1,
+            ..RsState::INIT
+        };
         let mut out = [0.0; MAX_INFERRED];
         p.inferred_posterior(&GOOD, &s, CHECK_BASE, &mut out);
         assert!((out[0] + out[1] - 1.0).abs() < 1e-6);
@@ -544,7 +548,11 @@ mod tests {
         p.observe_into_state(&mut s, CHECK_BASE, &GOOD);
         assert!(s.evidence(0) > 0);
         p.observe_into_state(&mut s, CHECK_BASE, &BAD);
-        assert_eq!(s.evidence(0), 0, "one good and one bad check at the same distance cancel");
+        assert_eq!(
+            s.evidence(0),
+            0,
+            "one good and one bad check at the same distance cancel"
+        );
         // Walk to rock 0 at (2, 0): an exact check there folds in the truth by itself.
         for a in [1, 1, 1, 2, 2] {
             s = p.step(&s, a, &mut rng).state;
@@ -554,7 +562,11 @@ mod tests {
         assert!(s.evidence(0) > 50);
         s = p.step(&s, SAMPLE, &mut rng).state;
         assert_eq!(s.evidence(0), SAMPLED);
-        assert_eq!(p.legal_actions(&s) & (1 << SAMPLE), 0, "a sampled rock cannot be sampled");
+        assert_eq!(
+            p.legal_actions(&s) & (1 << SAMPLE),
+            0,
+            "a sampled rock cannot be sampled"
+        );
         assert_eq!(p.legal_actions(&s) & (1 << CHECK_BASE), 0);
         assert_eq!(p.legal_actions(&s) & (1 << 1), 0, "south edge blocks");
     }

@@ -36,6 +36,8 @@ fn tick_step(span: f64, n: f64) -> f64 {
 struct Series<'a> {
     name: &'a str,
     color: &'a str,
+    /// Dashed line (the CPU-time series).
+    dashed: bool,
     /// (x, y, y_err)
     points: Vec<(f64, f64, f64)>,
 }
@@ -152,9 +154,14 @@ fn panel(
             .collect();
         let _ = writeln!(
             out,
-            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
+            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"{}/>"#,
             pts.join(" "),
-            s.color
+            s.color,
+            if s.dashed {
+                r#" stroke-dasharray="5,3""#
+            } else {
+                ""
+            }
         );
         for &(x, y, e) in &s.points {
             if e > 0.0 {
@@ -180,9 +187,14 @@ fn panel(
         let ly = y0 + MARGIN_T + 12.0 + 14.0 * k as f64;
         let _ = writeln!(
             out,
-            r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"/><text x="{:.1}" y="{:.1}" font-size="10">{}</text>"#,
+            r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"{}/><text x="{:.1}" y="{:.1}" font-size="10">{}</text>"#,
             lx + 16.0,
             s.color,
+            if s.dashed {
+                r#" stroke-dasharray="5,3""#
+            } else {
+                ""
+            },
             lx + 20.0,
             ly + 3.5,
             esc(s.name)
@@ -222,28 +234,54 @@ pub fn svg(rows: &[Row]) -> String {
     for (k, (map, rocks)) in maps.iter().enumerate() {
         let mut rs: Vec<&Row> = rows.iter().filter(|r| r.map == *map).collect();
         rs.sort_by_key(|r| r.dim);
-        let time = [
+        let mut time = vec![
             Series {
-                name: "SHM",
+                name: "SHM, wall-clock",
                 color: SHM_COLOR,
+                dashed: false,
                 points: rs
                     .iter()
                     .map(|r| (r.dim as f64, r.shm.ms_per_step, 0.0))
                     .collect(),
             },
             Series {
-                name: "CONT (POMCPOW)",
+                name: "CONT (POMCPOW), wall-clock",
                 color: CONT_COLOR,
+                dashed: false,
                 points: rs
                     .iter()
                     .map(|r| (r.dim as f64, r.cont.ms_per_step, 0.0))
                     .collect(),
             },
         ];
+        if rs
+            .iter()
+            .all(|r| r.shm.cpu_ms_per_step > 0.0 && r.cont.cpu_ms_per_step > 0.0)
+        {
+            time.push(Series {
+                name: "SHM, thread CPU",
+                color: SHM_COLOR,
+                dashed: true,
+                points: rs
+                    .iter()
+                    .map(|r| (r.dim as f64, r.shm.cpu_ms_per_step, 0.0))
+                    .collect(),
+            });
+            time.push(Series {
+                name: "CONT, thread CPU",
+                color: CONT_COLOR,
+                dashed: true,
+                points: rs
+                    .iter()
+                    .map(|r| (r.dim as f64, r.cont.cpu_ms_per_step, 0.0))
+                    .collect(),
+            });
+        }
         let reward = [
             Series {
                 name: "SHM",
                 color: SHM_COLOR,
+                dashed: false,
                 points: rs
                     .iter()
                     .map(|r| (r.dim as f64, r.shm.reward.mean, r.shm.reward.ci95))
@@ -252,6 +290,7 @@ pub fn svg(rows: &[Row]) -> String {
             Series {
                 name: "CONT (POMCPOW)",
                 color: CONT_COLOR,
+                dashed: false,
                 points: rs
                     .iter()
                     .map(|r| (r.dim as f64, r.cont.reward.mean, r.cont.reward.ci95))
