@@ -973,6 +973,11 @@ mod tests {
                 records,
             });
         }
+        // Through JSON, as `rocksample-merge` reads them: floats must survive exactly.
+        let shards: Vec<RawFile> = shards
+            .iter()
+            .map(|r| serde_json::from_str(&serde_json::to_string(r).unwrap()).unwrap())
+            .collect();
         let merged = merge_raw(shards).unwrap();
         let strip = |v: &[Record]| v.iter().map(Record::without_timing).collect::<Vec<_>>();
         assert_eq!(strip(&merged.records), strip(&whole));
