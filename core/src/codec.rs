@@ -172,12 +172,46 @@ const fn crc_table() -> [u32; 256] {
 /// Detects every single-bit and every burst error up to 32 bits, which is what a frame on a
 /// noisy link needs; it is not a defence against deliberate tampering.
 pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = 0xFFFF_FFFFu32;
-    for &b in bytes {
-        // The index is masked to 0..=255, always within the 256-entry table.
-        crc = CRC_TABLE[((crc ^ u32::from(b)) & 0xFF) as usize] ^ (crc >> 8);
+    let mut crc = Crc32::new();
+    crc.extend(bytes);
+    crc.finish()
+}
+
+/// A streaming CRC-32, equal to [`crc32`] over the concatenation of everything fed in; for
+/// digests of data that is never laid out in one buffer (the firmware's belief digest).
+#[derive(Clone, Copy, Debug)]
+pub struct Crc32(u32);
+
+impl Default for Crc32 {
+    fn default() -> Self {
+        Self::new()
     }
-    crc ^ 0xFFFF_FFFF
+}
+
+impl Crc32 {
+    /// An empty digest.
+    pub const fn new() -> Self {
+        Self(0xFFFF_FFFF)
+    }
+
+    /// Feeds one byte.
+    #[inline]
+    pub fn push(&mut self, b: u8) {
+        // The index is masked to 0..=255, always within the 256-entry table.
+        self.0 = CRC_TABLE[((self.0 ^ u32::from(b)) & 0xFF) as usize] ^ (self.0 >> 8);
+    }
+
+    /// Feeds bytes.
+    pub fn extend(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.push(b);
+        }
+    }
+
+    /// The CRC of everything fed so far.
+    pub const fn finish(&self) -> u32 {
+        self.0 ^ 0xFFFF_FFFF
+    }
 }
 
 /// Serialises `value` with postcard into a frame of kind `kind` at the start of `buf`; returns

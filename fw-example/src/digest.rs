@@ -10,65 +10,7 @@
 use postcard::ser_flavors::Flavor;
 use serde::Serialize;
 use shm_core::belief::ParticleBelief;
-
-const TABLE: [u32; 256] = table();
-
-const fn table() -> [u32; 256] {
-    let mut t = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 {
-                0xEDB8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-            k += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-}
-
-/// A streaming CRC-32 (IEEE 802.3), equal to [`shm_core::codec::crc32`] over the concatenation of
-/// everything fed in.
-#[derive(Clone, Copy, Debug)]
-pub struct Crc32(u32);
-
-impl Default for Crc32 {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Crc32 {
-    /// An empty digest.
-    pub const fn new() -> Self {
-        Self(0xFFFF_FFFF)
-    }
-
-    /// Feeds one byte.
-    #[inline]
-    pub fn push(&mut self, b: u8) {
-        // Masked to 0..=255: always inside the table.
-        self.0 = TABLE[((self.0 ^ u32::from(b)) & 0xFF) as usize] ^ (self.0 >> 8);
-    }
-
-    /// Feeds bytes.
-    pub fn extend(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.push(b);
-        }
-    }
-
-    /// The CRC of everything fed so far.
-    pub const fn finish(&self) -> u32 {
-        self.0 ^ 0xFFFF_FFFF
-    }
-}
+pub use shm_core::codec::Crc32;
 
 /// A postcard flavor that feeds the serialised bytes straight into a [`Crc32`]: no buffer.
 struct CrcFlavor<'a>(&'a mut Crc32);

@@ -50,6 +50,19 @@ pub enum Move {
     West,
 }
 
+impl Move {
+    /// The move of a RockSample-style action index: 0 North, 1 South, 2 East, 3 West.
+    pub fn from_action(a: u8) -> Option<Self> {
+        match a {
+            0 => Some(Self::North),
+            1 => Some(Self::South),
+            2 => Some(Self::East),
+            3 => Some(Self::West),
+            _ => None,
+        }
+    }
+}
+
 /// Where a move leads on a `width × height` grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MoveOutcome {

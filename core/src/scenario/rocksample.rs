@@ -260,13 +260,7 @@ impl Problem for RockSample {
                 reward: 0.0,
             };
         }
-        let mv = match a {
-            0 => Some(Move::North),
-            1 => Some(Move::South),
-            2 => Some(Move::East),
-            3 => Some(Move::West),
-            _ => None,
-        };
+        let mv = Move::from_action(a);
         let reward = if let Some(m) = mv {
             match apply_move(s.rover, m, self.size, self.size) {
                 MoveOutcome::To(c) => {
