@@ -94,13 +94,15 @@ impl<'a> Input<'a> {
     }
 }
 
-/// A belief's complete observable content, compared after a refused operation.
-pub fn snapshot<S: ConstInit + core::fmt::Debug, const N: usize>(
+/// A belief's complete observable content (particles, weight bits, uniform flag), compared
+/// after a refused operation. (Cheaper than comparing `Debug` text, so the long runs go faster.)
+pub fn snapshot<S: ConstInit + Clone, const N: usize>(
     b: &ParticleBelief<S, N>,
-) -> (String, Vec<u32>) {
+) -> (Vec<S>, Vec<u32>, bool) {
     (
-        format!("{b:?}"),
+        b.states().to_vec(),
         b.weights().iter().map(|w| w.to_bits()).collect(),
+        b.is_uniform(),
     )
 }
 
@@ -427,11 +429,6 @@ pub fn belief_cuprite(data: &[u8]) {
 // ---------------------------------------------------------------------------------------------
 // Planning
 
-fn strict() -> bool {
-    static S: OnceLock<bool> = OnceLock::new();
-    *S.get_or_init(|| std::env::var_os("SHM_FUZZ_STRICT").is_some_and(|v| v == "1"))
-}
-
 /// A tick source that advances by one per reading.
 #[derive(Debug, Default)]
 pub struct Counter(pub u64);
@@ -511,12 +508,10 @@ fn check_plan<P, B, const PT: usize>(
         0 => all_actions(na),
         m => m,
     };
-    // Known issue (reported, regression test `hostile_budgets::fallback_action_is_legal`):
-    // when no root edge was created (zero simulations, depth 0, deadline at once), plan() falls
-    // back to the rollout policy, whose random moves ignore the legal mask. Checked only with
-    // SHM_FUZZ_STRICT=1 until planner/search.rs masks the fallback.
-    let fallback = d.stats.edges == 0;
-    if !p.is_terminal(&s0) && (!fallback || strict()) {
+    // Every returned action is legal, including the no-simulation fallback (a bug this target
+    // found: regression input fuzz/regressions/plan_step/, test
+    // `hostile_budgets::fallback_action_is_legal`).
+    if !p.is_terminal(&s0) {
         assert!(
             legal & (1 << d.action) != 0,
             "illegal action {} (mask {legal:#b}), {:?}",
