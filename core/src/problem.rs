@@ -151,6 +151,22 @@ pub trait Problem {
         out: &mut [f32; MAX_INFERRED],
     );
 
+    /// P(ỹ | o_exp, s', a) at o_exp = [`Problem::expected_observation`]`(s_next, a)`: what the
+    /// SHM branch rule evaluates at every sensing expansion. The default computes exactly that;
+    /// a scenario whose answer depends only on a few discrete features of `s_next` may return
+    /// it from a table built with the same arithmetic (extended RockSample does: on a
+    /// soft-float target this was most of a planning step), so the result must be
+    /// bit-identical to the default.
+    fn expected_inferred_posterior(
+        &self,
+        s_next: &Self::State,
+        a: Action,
+        out: &mut [f32; MAX_INFERRED],
+    ) {
+        let o_exp = self.expected_observation(s_next, a);
+        self.inferred_posterior(&o_exp, s_next, a, out);
+    }
+
     /// P(ỹ | s', a): the probability that sensing with `a` in `s_next` leads to inferring `y_tilde`.
     /// UpdateBelief of Algorithm 1 weights a child's particles by it.
     fn inferred_prior(&self, s_next: &Self::State, a: Action, y_tilde: usize) -> f32;

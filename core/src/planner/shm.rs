@@ -58,8 +58,7 @@ impl<P: Problem> Branching<P> for ShmBranching {
     ) -> Result<(NodeId, bool, P::State), Full> {
         let mut p = [0.0f32; MAX_INFERRED];
         let k = if problem.is_sensing(a) {
-            let o_exp = problem.expected_observation(s_next, a);
-            problem.inferred_posterior(&o_exp, s_next, a, &mut p);
+            problem.expected_inferred_posterior(s_next, a, &mut p);
             clean_probs(&mut p, problem.num_inferred(a))
         } else {
             p[0] = 1.0;

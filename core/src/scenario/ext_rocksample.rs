@@ -68,6 +68,8 @@
 //! nearest unsampled rock with positive log-odds; when there is none, walk east to the exit.
 //! A rollout never senses: it cannot observe, so the value of sensing is for the tree to find.
 
+pub use super::ext_fixed::Arithmetic;
+use super::ext_fixed::FixedSignature;
 use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
 use crate::math::{normal_cdf, LN_2PI};
 use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
@@ -345,7 +347,7 @@ impl Modality {
 ///
 /// `T` is the capacity of the geometry table, indexed by the squared rover–rock cell distance
 /// dx² + dy²: sensing from a squared distance below `T` reads the table, farther sensing computes
-/// the same values directly (a few `logf` and `erfcf`). The table costs 44·`T` bytes; a firmware
+/// the same values directly (a few `logf` and `erfcf`). The table costs 68·`T` bytes; a firmware
 /// build on a small map can pick `T` = 2(n − 1)² + 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExtRockSample<const D: usize, const T: usize = DEFAULT_TABLE> {
@@ -367,6 +369,10 @@ pub struct ExtRockSample<const D: usize, const T: usize = DEFAULT_TABLE> {
     threshold: f32,
     /// [`SenseGeometry`] at squared cell distance 0, 1, …, T − 1.
     table: [SenseGeometry; T],
+    /// Which arithmetic evaluates observation likelihoods.
+    arithmetic: Arithmetic,
+    /// The quantised signatures (`None` if they do not fit the fixed-point formats).
+    fixed: Option<FixedSignature<D>>,
 }
 
 /// Everything about sensing from one distance that does not depend on the observation: the
@@ -389,6 +395,10 @@ pub struct SenseGeometry {
     pub p_unc: f32,
     /// ln(P(good | good) / P(good | bad)): what inferring ỹ = good tells about the rock.
     pub label_llr: f32,
+    /// P(ỹ | o_exp, s', a) at the class mean o_exp of a bad (`[0]`) and a good (`[1]`) rock:
+    /// what the SHM branch rule evaluates, computed with exactly the arithmetic of
+    /// [`Problem::inferred_posterior`] so that reading it is bit-identical to evaluating it.
+    pub expected_posterior: [[f32; NUM_INFERRED]; 2],
 }
 
 impl SenseGeometry {
@@ -400,6 +410,7 @@ impl SenseGeometry {
         p_opp: 0.0,
         p_unc: 1.0,
         label_llr: 0.0,
+        expected_posterior: [[0.0, 0.0, 1.0]; 2],
     };
 
     /// P(ỹ | s', a) as [good, bad, uncertain] for a rock of quality `good`.
@@ -413,7 +424,7 @@ impl SenseGeometry {
 }
 
 /// Default capacity of the geometry table: squared distances 0..512, i.e. every rover–rock pair
-/// on grids up to 16 × 16 (15 × 15 needs 393). 44 bytes per entry.
+/// on grids up to 16 × 16 (15 × 15 needs 393). 68 bytes per entry.
 pub const DEFAULT_TABLE: usize = 512;
 
 impl<const D: usize, const T: usize> ExtRockSample<D, T> {
@@ -551,6 +562,8 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
             log_norm0,
             threshold,
             table: [SenseGeometry::ZERO; T],
+            arithmetic: Arithmetic::Float,
+            fixed: FixedSignature::new(&mid, &delta, &v).ok(),
         };
         let mut table = [SenseGeometry::ZERO; T];
         for (d2, g) in table.iter_mut().enumerate() {
@@ -558,6 +571,23 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
         }
         p.table = table;
         Ok(p)
+    }
+
+    /// The same instance evaluating observation likelihoods (belief updates, the rover's
+    /// record, labels of real observations) with `arithmetic`; `None` if the signatures do not
+    /// fit the fixed-point formats. The planner's branch tables ([`SenseGeometry`]) are always
+    /// computed in `f32` at construction: they are part of the model, not of an observation.
+    pub fn with_arithmetic(mut self, arithmetic: Arithmetic) -> Option<Self> {
+        if arithmetic == Arithmetic::Fixed && self.fixed.is_none() {
+            return None;
+        }
+        self.arithmetic = arithmetic;
+        Some(self)
+    }
+
+    /// The arithmetic of observation likelihoods.
+    pub fn arithmetic(&self) -> Arithmetic {
+        self.arithmetic
     }
 
     /// Grid side n.
@@ -652,6 +682,8 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
         g.p_opp = opp;
         g.p_unc = unc;
         g.label_llr = self.label_llr(g.delta_sq);
+        let post = |good| Self::posterior_from_llr(self.llr(&self.class_mean(good), &g), &g, good);
+        g.expected_posterior = [post(false), post(true)];
         g
     }
 
@@ -662,6 +694,15 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
 
     /// λ(o) = δᵀ Σ⁻¹ (o − μ̄): the log-likelihood ratio good : bad of `o`. One pass over D.
     pub fn llr(&self, o: &[f32; D], g: &SenseGeometry) -> f32 {
+        if let (Arithmetic::Fixed, Some(f)) = (self.arithmetic, &self.fixed) {
+            let mut s = [0.0f32; MODALITIES];
+            f.llr_blocks(o, Self::CHANNELS, &mut s);
+            let mut total = 0.0f32;
+            for (&iv, &sb) in g.inv_var.iter().zip(&s) {
+                total += iv * sb;
+            }
+            return total;
+        }
         let c = Self::CHANNELS;
         let mut total = 0.0f32;
         let blocks = o
@@ -684,6 +725,16 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
     pub fn log_density(&self, o: &[f32; D], t: f32, g: &SenseGeometry) -> f32 {
         let c = Self::CHANNELS;
         let cf = c as f32;
+        if let (Arithmetic::Fixed, Some(f)) = (self.arithmetic, &self.fixed) {
+            let mut st = [(0.0f32, 0.0f32); MODALITIES];
+            f.density_blocks(o, t, c, &mut st);
+            let mut quad = 0.0f32;
+            for ((&(zz, sz), md), &iv) in st.iter().zip(&self.modality).zip(&g.inv_var) {
+                quad += iv * (zz - md.sm * sz * sz) * md.inv_1m_rho;
+            }
+            let quad = quad.max(0.0);
+            return self.log_norm0 - 0.5 * (cf * g.sum_log_growth + quad);
+        }
         let half_t = 0.5 * t;
         let mut quad = 0.0f32;
         let blocks = o
@@ -741,6 +792,37 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
             // Both tails underflowed (Δ → 0): the asymptotic limit.
             self.threshold
         }
+    }
+
+    /// P(ỹ | o, s', a) as [good, bad, uncertain] from λ(o) at geometry `g` for a rock of
+    /// quality `good`: the label prior times P_θ(o | ỹ) relative to the midpoint Gaussian
+    /// (±λ/2 − Δ²/8, and 0 for uncertain), normalised in log space.
+    fn posterior_from_llr(lam: f32, g: &SenseGeometry, good: bool) -> [f32; NUM_INFERRED] {
+        let prior = g.label_probabilities(good);
+        let q = g.delta_sq * 0.125;
+        let rel = [0.5 * lam - q, -0.5 * lam - q, 0.0];
+        let mut logw = [f32::NEG_INFINITY; NUM_INFERRED];
+        let mut max = f32::NEG_INFINITY;
+        for ((lw, &p), &r) in logw.iter_mut().zip(&prior).zip(&rel) {
+            if p > 0.0 && r.is_finite() {
+                *lw = libm::logf(p) + r;
+                max = max.max(*lw);
+            }
+        }
+        if !max.is_finite() {
+            // Only an observation at infinity can get here; fall back to the prior.
+            return prior;
+        }
+        let mut out = [0.0f32; NUM_INFERRED];
+        let mut total = 0.0f32;
+        for (dst, &lw) in out.iter_mut().zip(&logw) {
+            *dst = libm::expf(lw - max);
+            total += *dst;
+        }
+        for dst in out.iter_mut() {
+            *dst /= total;
+        }
+        out
     }
 
     /// ỹ(o): the label of an observation (good if λ > L, bad if λ < −L, else uncertain).
@@ -913,34 +995,23 @@ impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
             out[0] = 1.0;
             return;
         };
-        let prior = g.label_probabilities(s.is_good(i));
-        let lam = self.llr(o, &g);
-        let q = g.delta_sq * 0.125;
-        // log P_θ(o | ỹ) relative to the midpoint Gaussian: ±λ/2 − Δ²/8, and 0 for uncertain.
-        let rel = [0.5 * lam - q, -0.5 * lam - q, 0.0];
-        let mut logw = [f32::NEG_INFINITY; NUM_INFERRED];
-        let mut max = f32::NEG_INFINITY;
-        for ((lw, &p), &r) in logw.iter_mut().zip(&prior).zip(&rel) {
-            if p > 0.0 && r.is_finite() {
-                *lw = libm::logf(p) + r;
-                max = max.max(*lw);
-            }
-        }
-        if !max.is_finite() {
-            // Only an observation at infinity can get here; fall back to the prior.
-            for (dst, &p) in out.iter_mut().zip(&prior) {
-                *dst = p;
-            }
+        let p = Self::posterior_from_llr(self.llr(o, &g), &g, s.is_good(i));
+        out[..NUM_INFERRED].copy_from_slice(&p);
+    }
+
+    fn expected_inferred_posterior(
+        &self,
+        s: &ExtRsState,
+        a: Action,
+        out: &mut [f32; MAX_INFERRED],
+    ) {
+        *out = [0.0; MAX_INFERRED];
+        let Some((i, g)) = self.sense_geometry(s, a) else {
+            out[0] = 1.0;
             return;
-        }
-        let mut total = 0.0f32;
-        for (dst, &lw) in out.iter_mut().zip(&logw) {
-            *dst = libm::expf(lw - max);
-            total += *dst;
-        }
-        for dst in out.iter_mut().take(NUM_INFERRED) {
-            *dst /= total;
-        }
+        };
+        let p = g.expected_posterior[usize::from(s.is_good(i))];
+        out[..NUM_INFERRED].copy_from_slice(&p);
     }
 
     fn inferred_prior(&self, s: &ExtRsState, a: Action, y_tilde: usize) -> f32 {
@@ -1367,6 +1438,42 @@ mod tests {
         let b = p.geometry(far, 4).unwrap();
         assert!((a.delta_sq - b.delta_sq).abs() < 1e-4 * b.delta_sq.max(1.0));
         assert!(p.geometry(far, 99).is_none());
+    }
+
+    /// The tabulated expected posterior is bit-identical to evaluating the posterior at the
+    /// expected observation, in the table and beyond it, on every map, for both qualities.
+    fn expected_posterior_is_exact<const D: usize, const T: usize>(p: &ExtRockSample<D, T>) {
+        let n = p.size();
+        let mut checked = 0;
+        for x in 0..n {
+            for y in 0..n {
+                for rocks in [0u32, u32::MAX] {
+                    let mut s = p.initial_state(rocks);
+                    s.rover = Cell::new(x, y);
+                    for a in 0..p.num_actions() as Action {
+                        let (mut want, mut got) = ([7.0f32; MAX_INFERRED], [9.0; MAX_INFERRED]);
+                        p.inferred_posterior(&p.expected_observation(&s, a), &s, a, &mut want);
+                        p.expected_inferred_posterior(&s, a, &mut got);
+                        let bits = |v: &[f32; MAX_INFERRED]| v.map(f32::to_bits);
+                        assert_eq!(bits(&got), bits(&want), "{s:?} a={a}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 0);
+    }
+
+    #[test]
+    fn tabulated_expected_posterior_is_bit_identical() {
+        for id in MapId::ALL {
+            expected_posterior_is_exact(&map::<10>(id));
+            expected_posterior_is_exact(&map::<50>(id));
+        }
+        // A table smaller than the map: far sensing computes the geometry directly.
+        expected_posterior_is_exact(
+            &ExtRockSample::<15, 4>::map(MapId::M15x15, SensorParams::DEFAULT).unwrap(),
+        );
     }
 
     #[test]

@@ -5,9 +5,11 @@
 //! * [`cuprite`]: Cuprite geologic exploration with a trained hyperspectral observation model.
 //! * [`ext_rocksample`]: the paper's extended RockSample with 5–50-dimensional multi-modal
 //!   observations and the inferred property ỹ ∈ {good, bad, uncertain}.
+//! * [`ext_fixed`]: extended RockSample's fixed-point likelihood path, for targets without an FPU.
 //! * [`grid`]: the grid geometry the RockSample variants share.
 
 pub mod cuprite;
+pub mod ext_fixed;
 pub mod ext_rocksample;
 pub mod grid;
 pub mod rocksample;
