@@ -203,6 +203,41 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         Ok(())
     }
 
+    /// Overwrites the belief in place with `len` particles produced by `next(i)` and the
+    /// given uniform flag (no renormalisation), for a caller that has already validated what
+    /// `next` yields (a checkpoint's second decoding pass). Returns false, leaving an empty
+    /// belief, if `len` is 0 or above capacity or `next` fails, or if the weights are not
+    /// finite, non-negative with a positive total.
+    pub(crate) fn restore_with<F>(&mut self, len: usize, uniform: bool, mut next: F) -> bool
+    where
+        F: FnMut(usize) -> Option<(S, f32)>,
+    {
+        if len == 0 || len > N {
+            return false;
+        }
+        let mut total = 0.0f32;
+        for i in 0..len.min(N) {
+            let Some((s, w)) = next(i) else {
+                self.len = 0;
+                return false;
+            };
+            self.states[i] = s;
+            self.weights[i] = w;
+            if !w.is_finite() || w < 0.0 {
+                self.len = 0;
+                return false;
+            }
+            total += w;
+        }
+        if !(total > 0.0 && total.is_finite()) {
+            self.len = 0;
+            return false;
+        }
+        self.len = len;
+        self.uniform = uniform;
+        true
+    }
+
     /// The particles' states.
     pub fn states(&self) -> &[S] {
         // `min(N)` lets the compiler drop the bounds check (len ≤ N is an invariant).

@@ -221,7 +221,7 @@ where
     P::State: DeserializeOwned,
 {
     let payload = codec::check_frame(BlobKind::Checkpoint, buf)?;
-    let (header, mut rest) = take::<Header<P::State>>(payload)?;
+    let (header, rest) = take::<Header<P::State>>(payload)?;
     if header.tag != tag {
         return Err(CheckpointError::WrongTag);
     }
@@ -242,29 +242,24 @@ where
         }
         None => None,
     };
-    let mut states = [P::State::INIT; N];
-    for slot in states.iter_mut().take(len) {
-        let (s, r) = take::<P::State>(rest)?;
-        if !problem.is_valid_state(&s) {
-            return Err(CheckpointError::InvalidState);
-        }
-        *slot = s;
-        rest = r;
+    // Two passes over the particles, so that no second copy of the belief is ever held (on a
+    // microcontroller that copy would double the belief's RAM, on the stack): the first decodes
+    // and validates everything, the second decodes the same bytes again into the belief. The
+    // decoder is a pure function of the bytes, so the second pass cannot fail where the first
+    // succeeded, and the belief is untouched on every error.
+    let weights_at = validate_particles(problem, rest, len, header.uniform)?;
+    let mut states_in = rest;
+    let mut weights_in = weights_at;
+    let filled = belief.restore_with(len, header.uniform, |_| {
+        let (s, r) = take::<P::State>(states_in).ok()?;
+        states_in = r;
+        let (w, r) = take::<f32>(weights_in).ok()?;
+        weights_in = r;
+        Some((s, w))
+    });
+    if !filled {
+        return Err(CheckpointError::BadWeights);
     }
-    let mut weights = [0.0f32; N];
-    for slot in weights.iter_mut().take(len) {
-        let (w, r) = take::<f32>(rest)?;
-        *slot = w;
-        rest = r;
-    }
-    if !rest.is_empty() {
-        return Err(CheckpointError::Codec(CodecError::Malformed));
-    }
-    let (states, weights) = (&states[..len], &weights[..len]);
-    check_weights(weights, header.uniform)?;
-    belief
-        .restore(states, weights, header.uniform)
-        .map_err(|_| CheckpointError::BadWeights)?;
     Ok(Mission {
         tag: header.tag,
         step: header.step,
@@ -277,25 +272,45 @@ fn take<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, &[u8]), CheckpointError
     postcard::take_from_bytes::<T>(bytes).map_err(|_| CheckpointError::Codec(CodecError::Malformed))
 }
 
-fn check_weights(weights: &[f32], uniform: bool) -> Result<(), CheckpointError> {
+/// Pass one of [`load`]: decodes `len` states (each valid) and `len` weights (finite,
+/// non-negative, summing to 1 within [`WEIGHT_SUM_TOLERANCE`], all equal to 1/len when
+/// `uniform`) from `bytes`, which must hold nothing else. Returns the bytes at the weights.
+fn validate_particles<'a, P: Problem>(
+    problem: &P,
+    bytes: &'a [u8],
+    len: usize,
+    uniform: bool,
+) -> Result<&'a [u8], CheckpointError>
+where
+    P::State: DeserializeOwned,
+{
+    let mut rest = bytes;
+    for _ in 0..len {
+        let (s, r) = take::<P::State>(rest)?;
+        if !problem.is_valid_state(&s) {
+            return Err(CheckpointError::InvalidState);
+        }
+        rest = r;
+    }
+    let weights_at = rest;
+    let w0 = 1.0 / len as f32;
     let mut total = 0.0f32;
-    for &w in weights {
-        if !w.is_finite() || w < 0.0 {
+    for _ in 0..len {
+        let (w, r) = take::<f32>(rest)?;
+        if !w.is_finite() || w < 0.0 || (uniform && w.to_bits() != w0.to_bits()) {
             return Err(CheckpointError::BadWeights);
         }
         total += w;
+        rest = r;
+    }
+    if !rest.is_empty() {
+        return Err(CheckpointError::Codec(CodecError::Malformed));
     }
     // The terms are finite and non-negative, so `total` is not NaN (it may be +∞).
     if (total - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
         return Err(CheckpointError::BadWeights);
     }
-    if uniform {
-        let w0 = 1.0 / weights.len() as f32;
-        if weights.iter().any(|&w| w.to_bits() != w0.to_bits()) {
-            return Err(CheckpointError::BadWeights);
-        }
-    }
-    Ok(())
+    Ok(weights_at)
 }
 
 /// The generator for saved state bytes.
