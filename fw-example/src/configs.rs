@@ -14,46 +14,54 @@
 #![forbid(unsafe_code)]
 
 use crate::line::Line;
-use crate::mission::{episode_seeds, run_episode, EpisodeSummary, Event, Mission, MissionError};
+use crate::mission::{
+    episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionError,
+    RestartError, RestartReport,
+};
 use shm_core::planner::{Budget, NoTicks, SearchConfig, Ticks};
 
 /// Every configuration's name, in the order the tools list them.
-pub const ALL: &[&str] = &[rs78::NAME, ext78::NAME, ext1515::NAME];
+pub const ALL: &[&str] = &[
+    rs78::NAME,
+    ext78::NAME,
+    ext1515::NAME,
+    ext78fx::NAME,
+    ext1515fx::NAME,
+];
+
+/// The episode of every configuration that is checkpointed and restarted after the episodes.
+pub const RESTART_EPISODE: u64 = 0;
+/// The step after which that episode is checkpointed.
+pub const RESTART_AT: u16 = 10;
 
 /// Runs `episodes` episodes of configuration `name` with planner storage on the stack (a host
 /// convenience: the tree is large, so call it from a thread with a few MiB of stack) and hands
 /// every trace line, without instruction counts, to `emit`. `None` for an unknown name;
 /// otherwise whether every episode ran without error.
 pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Option<bool> {
-    let mut ticks = NoTicks;
+    macro_rules! host_run {
+        ($m:ident) => {{
+            let mut ticks = NoTicks;
+            let mut tree = $m::Tree::new();
+            let mut belief = $m::Belief::new();
+            let mut buf = [0u8; $m::CHECKPOINT_BYTES];
+            let p = $m::problem()?;
+            let mut job = $m::Job {
+                problem: &p,
+                tree: &mut tree,
+                belief: &mut belief,
+                buf: &mut buf,
+            };
+            let (ok, _) = crate::trace::run_all(name, episodes, &mut ticks, false, &mut job, emit);
+            Some(ok)
+        }};
+    }
     match name {
-        rs78::NAME => {
-            let mut tree = rs78::Tree::new();
-            let mut belief = rs78::Belief::new();
-            let p = rs78::problem();
-            let run = |ep: u64, t: &mut NoTicks, f: &mut dyn FnMut(&Event)| {
-                rs78::episode(&p, &mut tree, &mut belief, ep, t, f)
-            };
-            Some(crate::trace::run_episodes(name, episodes, &mut ticks, false, run, emit).0)
-        }
-        ext78::NAME => {
-            let mut tree = ext78::Tree::new();
-            let mut belief = ext78::Belief::new();
-            let p = ext78::problem()?;
-            let run = |ep: u64, t: &mut NoTicks, f: &mut dyn FnMut(&Event)| {
-                ext78::episode(&p, &mut tree, &mut belief, ep, t, f)
-            };
-            Some(crate::trace::run_episodes(name, episodes, &mut ticks, false, run, emit).0)
-        }
-        ext1515::NAME => {
-            let mut tree = ext1515::Tree::new();
-            let mut belief = ext1515::Belief::new();
-            let p = ext1515::problem()?;
-            let run = |ep: u64, t: &mut NoTicks, f: &mut dyn FnMut(&Event)| {
-                ext1515::episode(&p, &mut tree, &mut belief, ep, t, f)
-            };
-            Some(crate::trace::run_episodes(name, episodes, &mut ticks, false, run, emit).0)
-        }
+        rs78::NAME => host_run!(rs78),
+        ext78::NAME => host_run!(ext78),
+        ext1515::NAME => host_run!(ext1515),
+        ext78fx::NAME => host_run!(ext78fx),
+        ext1515fx::NAME => host_run!(ext1515fx),
         _ => None,
     }
 }
@@ -87,8 +95,44 @@ pub fn sizes(name: &str) -> Option<Sizes> {
         rs78::NAME => Some(sizes_of!(rs78)),
         ext78::NAME => Some(sizes_of!(ext78)),
         ext1515::NAME => Some(sizes_of!(ext1515)),
+        ext78fx::NAME => Some(sizes_of!(ext78fx)),
+        ext1515fx::NAME => Some(sizes_of!(ext1515fx)),
         _ => None,
     }
+}
+
+/// Defines `Job`, a configuration's resources borrowed for a run, implementing
+/// [`crate::trace::Runs`] through the module's `episode` and `restart`.
+macro_rules! job {
+    () => {
+        /// The configuration's resources, borrowed for a run.
+        #[derive(Debug)]
+        pub struct Job<'a> {
+            /// The scenario.
+            pub problem: &'a Scenario,
+            /// The planner's tree.
+            pub tree: &'a mut Tree,
+            /// The execution belief.
+            pub belief: &'a mut Belief,
+            /// The checkpoint buffer (at least [`CHECKPOINT_BYTES`]).
+            pub buf: &'a mut [u8],
+        }
+
+        impl<T: Ticks> crate::trace::Runs<T> for Job<'_> {
+            fn episode(
+                &mut self,
+                ep: u64,
+                ticks: &mut T,
+                on_event: &mut dyn FnMut(&Event),
+            ) -> Result<EpisodeSummary, MissionError> {
+                episode(self.problem, self.tree, self.belief, ep, ticks, on_event)
+            }
+
+            fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError> {
+                restart(self.problem, self.tree, self.belief, self.buf, ticks)
+            }
+        }
+    };
 }
 
 /// Classic RockSample(7, 8) (Smith & Simmons): the end-to-end reference configuration.
@@ -107,12 +151,15 @@ pub mod rs78 {
     pub const EDGES: usize = 512;
     /// Execution belief capacity.
     pub const BELIEF: usize = 256;
+    /// The scenario.
+    pub type Scenario = RockSample;
     /// The scenario state.
     pub type State = RsState;
     /// The SHM tree.
     pub type Tree = ShmTree<State, NODES, EDGES>;
     /// The execution belief.
     pub type Belief = ParticleBelief<State, BELIEF>;
+    job!();
     /// Episode settings.
     pub const MISSION: Mission = Mission {
         search: SearchConfig::DEFAULT,
@@ -130,9 +177,13 @@ pub mod rs78 {
     /// Episodes per firmware run.
     pub const EPISODES: u64 = 20;
 
+    /// Checkpoint buffer: the largest checkpoint of a full belief.
+    pub const CHECKPOINT_BYTES: usize =
+        shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
+
     /// The scenario.
-    pub fn problem() -> RockSample {
-        RockSample::rs_7_8()
+    pub fn problem() -> Option<RockSample> {
+        Some(RockSample::rs_7_8())
     }
 
     /// Episode `index`: truth and prior are uniform over the rock qualities.
@@ -156,12 +207,36 @@ pub mod rs78 {
             on_event,
         )
     }
+
+    /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step
+    /// [`RESTART_AT`] ([`restart_check`]).
+    pub fn restart<T: Ticks>(
+        p: &RockSample,
+        tree: &mut Tree,
+        belief: &mut Belief,
+        buf: &mut [u8],
+        ticks: &mut T,
+    ) -> Result<RestartReport, RestartError> {
+        restart_check(
+            p,
+            tree,
+            belief,
+            &MISSION,
+            episode_seeds(SEED, RESTART_EPISODE),
+            |w| p.sample_initial(w),
+            |r| p.sample_initial(r),
+            RESTART_AT,
+            buf,
+            ticks,
+        )
+    }
 }
 
 /// Generates an extended-RockSample configuration module.
 macro_rules! ext_config {
     (
         $(#[$doc:meta])* $m:ident, $name:literal, map = $map:ident, dim = $d:literal, table = $t:literal,
+        arithmetic = $arith:ident,
         nodes = $n:literal, edges = $e:literal, belief = $b:literal,
         sims = $sims:literal, depth = $depth:literal, max_steps = $steps:literal, seed = $seed:literal
     ) => {
@@ -170,14 +245,16 @@ macro_rules! ext_config {
             use super::*;
             use shm_core::belief::ParticleBelief;
             use shm_core::planner::ShmTree;
-            use shm_core::scenario::ext_rocksample::{ExtRockSample, ExtRsState, MapId, SensorParams};
+            use shm_core::scenario::ext_rocksample::{
+                Arithmetic, ExtRockSample, ExtRsState, MapId, SensorParams,
+            };
 
             /// Configuration name.
             pub const NAME: &str = $name;
             /// Observation dimension D.
             pub const DIM: usize = $d;
             /// Geometry-table capacity 2(n − 1)² + 1: every rover–rock distance of the map, and
-            /// no more (44 bytes per entry; the scenario value lives on the stack).
+            /// no more (68 bytes per entry; the scenario value lives on the stack).
             pub const TABLE: usize = $t;
             /// Tree node capacity (about twice the simulations are used; a full pool makes the
             /// search roll out instead, reported as `full=` in the trace).
@@ -194,6 +271,7 @@ macro_rules! ext_config {
             pub type Tree = ShmTree<State, NODES, EDGES>;
             /// The execution belief.
             pub type Belief = ParticleBelief<State, BELIEF>;
+            job!();
             /// Episode settings.
             pub const MISSION: Mission = Mission {
                 search: SearchConfig::DEFAULT,
@@ -211,9 +289,16 @@ macro_rules! ext_config {
             /// Episodes per firmware run.
             pub const EPISODES: u64 = 20;
 
-            /// The scenario (`None` only if the map constants were invalid).
+            /// Checkpoint buffer: the largest checkpoint of a full belief.
+            pub const CHECKPOINT_BYTES: usize =
+                shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
+
+            /// The scenario (`None` only if the map constants were invalid), evaluating
+            /// observation likelihoods in the configuration's arithmetic.
             pub fn problem() -> Option<Scenario> {
-                ExtRockSample::map(MapId::$map, SensorParams::DEFAULT).ok()
+                ExtRockSample::map(MapId::$map, SensorParams::DEFAULT)
+                    .ok()?
+                    .with_arithmetic(Arithmetic::$arith)
             }
 
             /// Episode `index`: truth and prior uniform over the rock qualities.
@@ -237,20 +322,58 @@ macro_rules! ext_config {
                     on_event,
                 )
             }
+
+            /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step
+            /// [`RESTART_AT`] ([`restart_check`]).
+            pub fn restart<T: Ticks>(
+                p: &Scenario,
+                tree: &mut Tree,
+                belief: &mut Belief,
+                buf: &mut [u8],
+                ticks: &mut T,
+            ) -> Result<RestartReport, RestartError> {
+                restart_check(
+                    p,
+                    tree,
+                    belief,
+                    &MISSION,
+                    episode_seeds(SEED, RESTART_EPISODE),
+                    |w| p.sample_initial(w),
+                    |r| p.sample_initial(r),
+                    RESTART_AT,
+                    buf,
+                    ticks,
+                )
+            }
         }
     };
 }
 
 ext_config!(
     /// Extended RockSample 7×7, 8 rocks, D = 10: the main firmware configuration (≤ 128 KiB).
-    ext78, "ext78", map = M7x7, dim = 10, table = 73,
-    nodes = 1536, edges = 512, belief = 256,
+    ext78, "ext78", map = M7x7, dim = 10, table = 73, arithmetic = Float,
+    nodes = 1280, edges = 512, belief = 256,
     sims = 500, depth = 30, max_steps = 80, seed = 0x5348_4D5F_4558_3738
 );
 
 ext_config!(
     /// Extended RockSample 15×15, 15 rocks, D = 50 (≤ 256 KiB).
-    ext1515, "ext1515", map = M15x15, dim = 50, table = 393,
+    ext1515, "ext1515", map = M15x15, dim = 50, table = 393, arithmetic = Float,
+    nodes = 1536, edges = 512, belief = 512,
+    sims = 500, depth = 45, max_steps = 120, seed = 0x5348_4D5F_4558_3135
+);
+
+ext_config!(
+    /// `ext78` with the fixed-point likelihood path (`Arithmetic::Fixed`): the soft-float
+    /// comparison of issue 5. Same seeds as `ext78`.
+    ext78fx, "ext78fx", map = M7x7, dim = 10, table = 73, arithmetic = Fixed,
+    nodes = 1280, edges = 512, belief = 256,
+    sims = 500, depth = 30, max_steps = 80, seed = 0x5348_4D5F_4558_3738
+);
+
+ext_config!(
+    /// `ext1515` with the fixed-point likelihood path. Same seeds as `ext1515`.
+    ext1515fx, "ext1515fx", map = M15x15, dim = 50, table = 393, arithmetic = Fixed,
     nodes = 1536, edges = 512, belief = 512,
     sims = 500, depth = 45, max_steps = 120, seed = 0x5348_4D5F_4558_3135
 );

@@ -13,6 +13,8 @@
 #![forbid(unsafe_code)]
 
 use shm_core::belief::{ParticleBelief, UpdateEvent};
+use shm_core::checkpoint::{self, CheckpointError};
+use shm_core::codec::{self, Crc32};
 use shm_core::planner::{plan, Budget, SearchConfig, SearchStats, ShmBranching, ShmTree, Ticks};
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{rng_from_seed, stream_seed, Rng};
@@ -47,6 +49,8 @@ pub struct StepRecord {
     pub digest: u32,
     /// Ticks of the caller's counter spent in `plan` (instructions on firmware).
     pub plan_ticks: u64,
+    /// Ticks spent in the belief update (predict, reweight, resample).
+    pub update_ticks: u64,
     /// The search's counters.
     pub stats: SearchStats,
     /// Whether the planner returned an error (the action is then 0).
@@ -101,6 +105,132 @@ pub fn episode_seeds(seed: u64, index: u64) -> (u64, u64) {
     (stream_seed(base, 1), stream_seed(base, 2))
 }
 
+/// An episode in progress: the true state, both generators, and the running summary. Stepping
+/// it is the only way the loop advances, so an uninterrupted run and a run restored from a
+/// checkpoint execute the same code.
+struct Runner<'a, P: Problem, const BN: usize, const N: usize, const E: usize> {
+    problem: &'a P,
+    tree: &'a mut ShmTree<P::State, N, E>,
+    belief: &'a mut ParticleBelief<P::State, BN>,
+    mission: &'a Mission,
+    state: P::State,
+    world: Rng,
+    agent: Rng,
+    t: u16,
+    disc: f32,
+    sum: EpisodeSummary,
+}
+
+impl<P, const BN: usize, const N: usize, const E: usize> Runner<'_, P, BN, N, E>
+where
+    P: Problem,
+    P::State: serde::Serialize,
+{
+    /// Whether the episode is over (terminal true state or the step limit).
+    fn done(&self) -> bool {
+        self.t >= self.mission.max_steps || self.problem.is_terminal(&self.state)
+    }
+
+    /// Plans, acts in the world, updates the belief; `None` when the episode is over.
+    fn step<T: Ticks>(&mut self, ticks: &mut T) -> Option<StepRecord> {
+        if self.done() {
+            return None;
+        }
+        let problem = self.problem;
+        let t0 = ticks.now();
+        let planned = plan(
+            problem,
+            &ShmBranching,
+            self.tree,
+            self.belief,
+            &self.mission.search,
+            &self.mission.budget,
+            &mut self.agent,
+            ticks,
+        );
+        let plan_ticks = ticks.now().wrapping_sub(t0);
+        let (action, stats, plan_failed) = match planned {
+            Ok(d) => (d.action, d.stats, false),
+            Err(_) => (0, SearchStats::default(), true),
+        };
+        let step = problem.step(&self.state, action, &mut self.world);
+        let obs = if problem.is_sensing(action) {
+            problem.sample_observation(&step.state, action, &mut self.world)
+        } else {
+            problem.null_observation()
+        };
+        let u0 = ticks.now();
+        let deprived = !matches!(
+            self.belief.update(problem, action, &obs, &mut self.agent),
+            Ok(UpdateEvent::Normal)
+        );
+        let update_ticks = ticks.now().wrapping_sub(u0);
+        self.state = step.state;
+        let sum = &mut self.sum;
+        sum.discounted_return += self.disc * step.reward;
+        sum.total_reward += step.reward;
+        self.disc *= problem.discount();
+        let t = self.t;
+        self.t += 1;
+        sum.steps = self.t;
+        sum.deprivations += u16::from(deprived);
+        sum.plan_failures += u16::from(plan_failed);
+        sum.worst_plan_ticks = sum.worst_plan_ticks.max(plan_ticks);
+        Some(StepRecord {
+            t,
+            action,
+            reward: step.reward,
+            digest: belief_digest(self.belief),
+            plan_ticks,
+            update_ticks,
+            stats,
+            plan_failed,
+            deprived,
+        })
+    }
+
+    fn finish(mut self) -> EpisodeSummary {
+        self.sum.terminated = self.problem.is_terminal(&self.state);
+        self.sum
+    }
+}
+
+/// Starts an episode: draws the truth from the world stream and fills the belief from the
+/// agent stream.
+fn start<'a, P, Tr, Pr, const BN: usize, const N: usize, const E: usize>(
+    problem: &'a P,
+    tree: &'a mut ShmTree<P::State, N, E>,
+    belief: &'a mut ParticleBelief<P::State, BN>,
+    mission: &'a Mission,
+    seeds: (u64, u64),
+    truth: Tr,
+    prior: Pr,
+) -> Result<Runner<'a, P, BN, N, E>, MissionError>
+where
+    P: Problem,
+    Tr: FnOnce(&mut Rng) -> P::State,
+    Pr: FnMut(&mut Rng) -> P::State,
+{
+    let mut world = rng_from_seed(seeds.0);
+    let mut agent = rng_from_seed(seeds.1);
+    let state = truth(&mut world);
+    belief
+        .fill_with(mission.particles.clamp(1, BN), &mut agent, prior)
+        .map_err(|_| MissionError::EmptyBelief)?;
+    Ok(Runner {
+        problem,
+        tree,
+        belief,
+        mission,
+        state,
+        world,
+        agent,
+        t: 0,
+        disc: 1.0,
+        sum: EpisodeSummary::default(),
+    })
+}
+
 /// Runs one episode. `truth` draws the true start state from the world stream, `prior` draws a
 /// particle of the initial belief from the agent stream; `on_event` sees every step.
 #[allow(clippy::too_many_arguments)]
@@ -111,7 +241,7 @@ pub fn run_episode<P, T, Tr, Pr, F, const BN: usize, const N: usize, const E: us
     mission: &Mission,
     seeds: (u64, u64),
     truth: Tr,
-    mut prior: Pr,
+    prior: Pr,
     ticks: &mut T,
     mut on_event: F,
 ) -> Result<EpisodeSummary, MissionError>
@@ -123,68 +253,132 @@ where
     Pr: FnMut(&mut Rng) -> P::State,
     F: FnMut(&Event),
 {
-    let mut world = rng_from_seed(seeds.0);
-    let mut agent = rng_from_seed(seeds.1);
-    let mut state = truth(&mut world);
-    belief
-        .fill_with(mission.particles.clamp(1, BN), &mut agent, &mut prior)
-        .map_err(|_| MissionError::EmptyBelief)?;
+    let mut run = start(problem, tree, belief, mission, seeds, truth, prior)?;
     on_event(&Event::Start {
-        digest: belief_digest(belief),
+        digest: belief_digest(run.belief),
     });
-
-    let gamma = problem.discount();
-    let mut disc = 1.0f32;
-    let mut sum = EpisodeSummary::default();
-    for t in 0..mission.max_steps {
-        if problem.is_terminal(&state) {
-            break;
-        }
-        let t0 = ticks.now();
-        let planned = plan(
-            problem,
-            &ShmBranching,
-            tree,
-            belief,
-            &mission.search,
-            &mission.budget,
-            &mut agent,
-            ticks,
-        );
-        let plan_ticks = ticks.now().wrapping_sub(t0);
-        let (action, stats, plan_failed) = match planned {
-            Ok(d) => (d.action, d.stats, false),
-            Err(_) => (0, SearchStats::default(), true),
-        };
-        let step = problem.step(&state, action, &mut world);
-        let obs = if problem.is_sensing(action) {
-            problem.sample_observation(&step.state, action, &mut world)
-        } else {
-            problem.null_observation()
-        };
-        let deprived = !matches!(
-            belief.update(problem, action, &obs, &mut agent),
-            Ok(UpdateEvent::Normal)
-        );
-        state = step.state;
-        sum.discounted_return += disc * step.reward;
-        sum.total_reward += step.reward;
-        disc *= gamma;
-        sum.steps = t + 1;
-        sum.deprivations += u16::from(deprived);
-        sum.plan_failures += u16::from(plan_failed);
-        sum.worst_plan_ticks = sum.worst_plan_ticks.max(plan_ticks);
-        on_event(&Event::Step(StepRecord {
-            t,
-            action,
-            reward: step.reward,
-            digest: belief_digest(belief),
-            plan_ticks,
-            stats,
-            plan_failed,
-            deprived,
-        }));
+    while let Some(rec) = run.step(ticks) {
+        on_event(&Event::Step(rec));
     }
-    sum.terminated = problem.is_terminal(&state);
-    Ok(sum)
+    Ok(run.finish())
+}
+
+/// The outcome of a checkpoint-and-restart check ([`restart_check`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RestartReport {
+    /// The step after which the checkpoint was taken.
+    pub at: u16,
+    /// The checkpoint's length in bytes.
+    pub bytes: u32,
+    /// The checkpoint frame's CRC-32 (equal on every target: the format is byte-exact).
+    pub checkpoint_crc: u32,
+    /// Steps after the checkpoint, uninterrupted and restored.
+    pub remaining: [u16; 2],
+    /// CRC-32 over (action, reward bits, belief digest) of every step after the checkpoint,
+    /// uninterrupted and restored.
+    pub trajectory_crc: [u32; 2],
+}
+
+impl RestartReport {
+    /// Whether the restored run repeated the uninterrupted one exactly.
+    pub fn identical(&self) -> bool {
+        self.remaining[0] == self.remaining[1] && self.trajectory_crc[0] == self.trajectory_crc[1]
+    }
+}
+
+/// Why a restart check could not run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum RestartError {
+    /// The episode could not start.
+    Mission(MissionError),
+    /// The checkpoint could not be written or read back.
+    Checkpoint(CheckpointError),
+}
+
+/// The mission identifier the firmware's checkpoints carry ("SHMC").
+pub const CHECKPOINT_TAG: u32 = 0x5348_4D43;
+
+/// Checkpoint and restart, as after a reset: runs an episode for `at` steps, saves the mission
+/// (belief, agent and world generators, true state, step count) to `buf`, runs on to the end,
+/// then loads the checkpoint back into the belief, restores the generators and the state from
+/// it alone, and runs the rest again. The two continuations must be identical.
+#[allow(clippy::too_many_arguments)]
+pub fn restart_check<P, T, Tr, Pr, const BN: usize, const N: usize, const E: usize>(
+    problem: &P,
+    tree: &mut ShmTree<P::State, N, E>,
+    belief: &mut ParticleBelief<P::State, BN>,
+    mission: &Mission,
+    seeds: (u64, u64),
+    truth: Tr,
+    prior: Pr,
+    at: u16,
+    buf: &mut [u8],
+    ticks: &mut T,
+) -> Result<RestartReport, RestartError>
+where
+    P: Problem,
+    P::State: serde::Serialize + serde::de::DeserializeOwned,
+    T: Ticks,
+    Tr: FnOnce(&mut Rng) -> P::State,
+    Pr: FnMut(&mut Rng) -> P::State,
+{
+    let mut run = start(problem, tree, belief, mission, seeds, truth, prior)
+        .map_err(RestartError::Mission)?;
+    while run.t < at && run.step(ticks).is_some() {}
+    let saved = checkpoint::Mission {
+        tag: CHECKPOINT_TAG,
+        step: u32::from(run.t),
+        agent_rng: run.agent.clone(),
+        world: Some((run.state, run.world.clone())),
+    };
+    let n = checkpoint::save(run.belief, &saved, buf).map_err(RestartError::Checkpoint)?;
+    let (at, disc, sum) = (run.t, run.disc, run.sum);
+    let first = continuation(&mut run, ticks);
+    // "Reset": everything below comes from the checkpoint bytes (and the start-of-run values of
+    // the summary, which the report does not compare).
+    let blob = buf.get(..n).unwrap_or_default();
+    let loaded = checkpoint::load(problem, CHECKPOINT_TAG, blob, run.belief)
+        .map_err(RestartError::Checkpoint)?;
+    let Some((state, world)) = loaded.world else {
+        return Err(RestartError::Checkpoint(CheckpointError::Empty));
+    };
+    run.state = state;
+    run.world = world;
+    run.agent = loaded.agent_rng;
+    run.t = u16::try_from(loaded.step).unwrap_or(u16::MAX);
+    run.disc = disc;
+    run.sum = sum;
+    let second = continuation(&mut run, ticks);
+    Ok(RestartReport {
+        at,
+        bytes: n as u32,
+        // The frame's own CRC-32 (its trailer): a CRC over a frame *including* its trailer is
+        // the same constant residue for every frame.
+        checkpoint_crc: codec::crc32(blob.get(..n.saturating_sub(4)).unwrap_or_default()),
+        remaining: [first.0, second.0],
+        trajectory_crc: [first.1, second.1],
+    })
+}
+
+/// Runs an episode to its end; returns the steps run and the CRC-32 of their (action, reward
+/// bits, digest).
+fn continuation<P, T, const BN: usize, const N: usize, const E: usize>(
+    run: &mut Runner<'_, P, BN, N, E>,
+    ticks: &mut T,
+) -> (u16, u32)
+where
+    P: Problem,
+    P::State: serde::Serialize,
+    T: Ticks,
+{
+    let mut crc = Crc32::new();
+    let mut steps = 0u16;
+    while let Some(r) = run.step(ticks) {
+        crc.push(r.action);
+        crc.extend(&r.reward.to_bits().to_le_bytes());
+        crc.extend(&r.digest.to_le_bytes());
+        steps += 1;
+    }
+    (steps, crc.finish())
 }

@@ -7,12 +7,19 @@
 //! ```
 //!
 //! Rewards and returns print in thousandths (`r`, `ret`, `total`) and, for the return, as the
-//! exact f32 bit pattern. Only the firmware appends ` instr=N` (the planning step's instruction
-//! count); everything else must match between targets.
+//! exact f32 bit pattern. Only the firmware appends ` instr=N upd=M` (the instructions of the
+//! planning step and of the belief update); everything else must match between targets.
+//!
+//! After the episodes, a checkpoint-and-restart check prints one line (identical on every
+//! target: the checkpoint format is byte-exact):
+//!
+//! ```text
+//! RESTART cfg=ext78 ep=0 at=10 bytes=7214 checkpoint_crc=0x… remaining=41/41 trajectory_crc=0x…/0x… identical=1
+//! ```
 #![forbid(unsafe_code)]
 
 use crate::line::Line;
-use crate::mission::{EpisodeSummary, Event, MissionError};
+use crate::mission::{EpisodeSummary, Event, MissionError, RestartError, RestartReport};
 use shm_core::planner::Ticks;
 
 /// Formats an [`Event`] (without the instruction count).
@@ -64,6 +71,33 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
     }
 }
 
+/// Formats the outcome of a checkpoint-and-restart check of episode `ep`.
+pub fn restart_line(line: &mut Line, cfg: &str, ep: u64, r: &Result<RestartReport, RestartError>) {
+    line.clear();
+    line.str("RESTART").key("cfg").str(cfg).key("ep").u64(ep);
+    match r {
+        Ok(r) => {
+            line.key("at")
+                .u64(u64::from(r.at))
+                .key("bytes")
+                .u64(u64::from(r.bytes));
+            line.key("checkpoint_crc").hex32(r.checkpoint_crc);
+            line.key("remaining")
+                .u64(u64::from(r.remaining[0]))
+                .byte(b'/')
+                .u64(u64::from(r.remaining[1]));
+            line.key("trajectory_crc")
+                .hex32(r.trajectory_crc[0])
+                .byte(b'/')
+                .hex32(r.trajectory_crc[1]);
+            line.key("identical").u64(u64::from(r.identical()));
+        }
+        Err(_) => {
+            line.str(" error identical=0");
+        }
+    }
+}
+
 /// Formats an episode summary.
 pub fn summary_line(line: &mut Line, cfg: &str, ep: u64, s: &EpisodeSummary) {
     line.clear();
@@ -109,7 +143,10 @@ where
             event_line(&mut l, cfg, ep, ev);
             if let Event::Step(r) = ev {
                 if with_instr {
-                    l.key("instr").u64(r.plan_ticks);
+                    l.key("instr")
+                        .u64(r.plan_ticks)
+                        .key("upd")
+                        .u64(r.update_ticks);
                 }
                 worst = worst.max(r.plan_ticks);
             }
@@ -135,4 +172,44 @@ where
         }
     }
     (ok, worst)
+}
+
+/// What a configuration can run: its episodes and its checkpoint-and-restart check (one value
+/// borrowing the planner storage for both, so the firmware's statics are taken once).
+pub trait Runs<T: Ticks> {
+    /// Episode `ep`, reporting each step to `on_event`.
+    fn episode(
+        &mut self,
+        ep: u64,
+        ticks: &mut T,
+        on_event: &mut dyn FnMut(&Event),
+    ) -> Result<EpisodeSummary, MissionError>;
+    /// The checkpoint-and-restart check.
+    fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError>;
+}
+
+/// [`run_episodes`], then the checkpoint-and-restart check, whose line follows the episodes'.
+/// Returns whether everything ran and the restart was identical, and the largest per-step
+/// planning tick count.
+pub fn run_all<T: Ticks, J: Runs<T>>(
+    cfg: &str,
+    episodes: u64,
+    counter: &mut T,
+    with_instr: bool,
+    job: &mut J,
+    emit: &mut dyn FnMut(&Line),
+) -> (bool, u64) {
+    let (ok, worst) = run_episodes(
+        cfg,
+        episodes,
+        counter,
+        with_instr,
+        |ep, t: &mut T, f: &mut dyn FnMut(&Event)| job.episode(ep, t, f),
+        emit,
+    );
+    let r = job.restart(counter);
+    let mut l = Line::new();
+    restart_line(&mut l, cfg, crate::configs::RESTART_EPISODE, &r);
+    emit(&l);
+    (ok && r.is_ok_and(|r| r.identical()), worst)
 }

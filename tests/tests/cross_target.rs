@@ -4,8 +4,9 @@
 //! The host side runs `fw_example::configs::run_by_name`, the very episode loop, digest and trace
 //! formatting the firmware runs; the firmware side is `cargo run --release -p fw-example
 //! --target <triple> --bin fw-<config>`, i.e. through the QEMU runners of `.cargo/config.toml`.
-//! Every INIT, STEP and EPISODE line must match exactly once the firmware's ` instr=N` field is
-//! removed. The firmware traces are kept in `<target dir>/fw-traces/<triple>/fw-<config>.txt`
+//! Every INIT, STEP, EPISODE and RESTART line must match exactly once the firmware's ` instr=N`
+//! and ` upd=M` fields are removed, and the checkpoint-and-restart check must report the
+//! restored run identical to the uninterrupted one. The firmware traces are kept in `<target dir>/fw-traces/<triple>/fw-<config>.txt`
 //! for `memory-budget --traces`.
 //!
 //! Without QEMU the firmware half is skipped with a message, except under CI (`CI=true`) or with
@@ -110,17 +111,27 @@ fn host_trace(cfg: &'static str) -> Vec<String> {
     lines
 }
 
+/// The firmware-only fields: instructions of the planning step and of the belief update.
+const FIRMWARE_ONLY: [&str; 2] = [" instr=", " upd="];
+
 fn comparable(text: &str) -> Vec<String> {
     text.lines()
         .map(str::trim)
-        .filter(|l| l.starts_with("INIT ") || l.starts_with("STEP ") || l.starts_with("EPISODE "))
-        .map(|l| match l.find(" instr=") {
-            Some(i) => {
-                let rest = &l[i + 7..];
-                let end = rest.find(' ').map(|j| i + 7 + j).unwrap_or(l.len());
-                format!("{}{}", &l[..i], &l[end..])
+        .filter(|l| {
+            ["INIT ", "STEP ", "EPISODE ", "RESTART "]
+                .iter()
+                .any(|p| l.starts_with(p))
+        })
+        .map(|l| {
+            let mut l = l.to_string();
+            for key in FIRMWARE_ONLY {
+                if let Some(i) = l.find(key) {
+                    let rest = &l[i + key.len()..];
+                    let end = rest.find(' ').map(|j| i + key.len() + j).unwrap_or(l.len());
+                    l = format!("{}{}", &l[..i], &l[end..]);
+                }
             }
-            None => l.to_string(),
+            l
         })
         .collect()
 }
@@ -175,6 +186,11 @@ fn check(cfg: &'static str) {
     let episodes = host.iter().filter(|l| l.starts_with("EPISODE ")).count();
     assert_eq!(episodes, 20, "{cfg}: expected 20 episodes on the host");
     assert!(steps >= 20, "{cfg}: too few steps");
+    let restart: Vec<&String> = host.iter().filter(|l| l.starts_with("RESTART ")).collect();
+    assert!(
+        restart.len() == 1 && restart[0].ends_with(" identical=1"),
+        "{cfg}: the restored run must repeat the uninterrupted one: {restart:?}"
+    );
     let missing: Vec<&str> = TARGETS
         .iter()
         .filter(|(_, q)| !have(q))
@@ -239,10 +255,25 @@ fn ext1515_identical_on_host_cortex_m4f_and_riscv() {
 }
 
 #[test]
+fn ext78fx_identical_on_host_cortex_m4f_and_riscv() {
+    check("ext78fx");
+}
+
+#[test]
+fn ext1515fx_identical_on_host_cortex_m4f_and_riscv() {
+    check("ext1515fx");
+}
+
+#[test]
 fn instr_field_is_stripped() {
-    let t = "STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0 instr=12345\nEPISODE cfg=x\nFW x\n";
+    let t = "STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0 instr=12345 upd=678\nEPISODE cfg=x\nFW x\n\
+             RESTART cfg=x ep=0 at=10 identical=1\n";
     assert_eq!(
         comparable(t),
-        vec!["STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0", "EPISODE cfg=x"]
+        vec![
+            "STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0",
+            "EPISODE cfg=x",
+            "RESTART cfg=x ep=0 at=10 identical=1"
+        ]
     );
 }

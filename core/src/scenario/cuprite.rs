@@ -301,6 +301,10 @@ impl ConstInit for CupriteState {
 }
 
 impl CupriteState {
+    /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
+    /// [`crate::checkpoint::max_len`]). Cell 2 + t 1 + minerals ≤ 5 (varint) + one byte per rock + forced 1 + done 1.
+    pub const MAX_ENCODED_LEN: usize = 2 + 1 + 5 + NUM_ROCKS + 1 + 1;
+
     /// The mineral class of rock `i` (0 for an index out of range).
     pub fn mineral(&self, i: usize) -> usize {
         if i >= NUM_ROCKS {
@@ -1056,5 +1060,21 @@ mod tests {
             0.0
         );
         assert_eq!(p.inferred_prior(&st, SENSE_BASE, 0), 1.0);
+    }
+
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn max_encoded_len_is_exact() {
+        let s = CupriteState {
+            rover: Cell::new(255, 255),
+            t: u8::MAX,
+            minerals: u32::MAX,
+            best: [u8::MAX; NUM_ROCKS],
+            forced: true,
+            done: true,
+        };
+        let mut buf = [0u8; 128];
+        let n = postcard::to_slice(&s, &mut buf).unwrap().len();
+        assert_eq!(n, CupriteState::MAX_ENCODED_LEN);
     }
 }

@@ -178,7 +178,10 @@ mod tests {
     fn quantise_rounds_to_nearest_and_saturates() {
         for x in [0.0f32, 1.0, -1.0, 0.3, -0.7, 1e-7, 1234.5678, -SENSOR_RANGE] {
             let q = quantise(x) as f32 * OBS_ULP;
-            assert!((q - x).abs() <= 0.5 * OBS_ULP * (1.0 + x.abs() * 1e-3), "{x} -> {q}");
+            assert!(
+                (q - x).abs() <= 0.5 * OBS_ULP * (1.0 + x.abs() * 1e-3),
+                "{x} -> {q}"
+            );
         }
         assert_eq!(quantise(f32::NAN), 0);
         assert_eq!(quantise(f32::INFINITY), i32::MAX);
@@ -225,7 +228,8 @@ mod tests {
                     let o = float.sample_observation(&s, a, &mut rng);
                     e_llr = e_llr.max((float.llr(&o, &g) - fixed.llr(&o, &g)).abs());
                     for t in [-1.0f32, 0.0, 1.0] {
-                        let (a_ld, b_ld) = (float.log_density(&o, t, &g), fixed.log_density(&o, t, &g));
+                        let (a_ld, b_ld) =
+                            (float.log_density(&o, t, &g), fixed.log_density(&o, t, &g));
                         assert!(b_ld.is_finite());
                         e_ld = e_ld.max((a_ld - b_ld).abs() / a_ld.abs().max(1.0));
                     }
@@ -243,7 +247,11 @@ mod tests {
     #[test]
     fn fixed_point_matches_the_float_path() {
         for id in MapId::ALL {
-            for (e_llr, e_ld) in [max_errors::<5>(id), max_errors::<10>(id), max_errors::<50>(id)] {
+            for (e_llr, e_ld) in [
+                max_errors::<5>(id),
+                max_errors::<10>(id),
+                max_errors::<50>(id),
+            ] {
                 assert!(e_llr < 1e-3, "llr error {e_llr} on {id:?}");
                 assert!(e_ld < 1e-4, "relative log-density error {e_ld} on {id:?}");
             }

@@ -135,6 +135,10 @@ impl ConstInit for ExtRsState {
 }
 
 impl ExtRsState {
+    /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
+    /// [`crate::checkpoint::max_len`]). Cell 2 + rocks ≤ 5 (varint) + exited 1 + sampled ≤ 5 + 16 evidence values ≤ 3 each (zigzag varint).
+    pub const MAX_ENCODED_LEN: usize = 2 + 5 + 1 + 5 + 3 * MAX_ROCKS;
+
     /// Whether rock `i` is good (hidden).
     pub fn is_good(&self, i: usize) -> bool {
         i < 32 && self.rocks & (1 << i) != 0
@@ -565,11 +569,14 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
             arithmetic: Arithmetic::Float,
             fixed: FixedSignature::new(&mid, &delta, &v).ok(),
         };
-        let mut table = [SenseGeometry::ZERO; T];
-        for (d2, g) in table.iter_mut().enumerate() {
-            *g = p.geometry_at(libm::sqrtf(d2 as f32));
+        // Filled in place: a second table on the stack would cost 68·T bytes more of peak
+        // stack, which on a microcontroller is the scarce resource.
+        for d2 in 0..T {
+            let g = p.geometry_at(libm::sqrtf(d2 as f32));
+            if let Some(slot) = p.table.get_mut(d2) {
+                *slot = g;
+            }
         }
-        p.table = table;
         Ok(p)
     }
 
@@ -1589,5 +1596,20 @@ mod tests {
         let bytes = postcard::to_slice(&s, &mut buf).unwrap();
         let back: ExtRsState = postcard::from_bytes(bytes).unwrap();
         assert_eq!(back, s);
+    }
+
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn max_encoded_len_is_exact() {
+        let s = ExtRsState {
+            rover: Cell::new(255, 255),
+            rocks: u32::MAX,
+            exited: true,
+            sampled: u32::MAX,
+            evidence: [i16::MIN; MAX_ROCKS],
+        };
+        let mut buf = [0u8; 128];
+        let n = postcard::to_slice(&s, &mut buf).unwrap().len();
+        assert_eq!(n, ExtRsState::MAX_ENCODED_LEN);
     }
 }

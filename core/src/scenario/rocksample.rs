@@ -75,6 +75,10 @@ impl ConstInit for RsState {
 }
 
 impl RsState {
+    /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
+    /// [`crate::checkpoint::max_len`]). Cell 2 + rocks ≤ 5 (varint) + exited 1 + 16 evidence bytes.
+    pub const MAX_ENCODED_LEN: usize = 2 + 5 + 1 + MAX_ROCKS;
+
     /// Whether rock `i` is good.
     pub fn is_good(&self, i: usize) -> bool {
         i < 32 && self.rocks & (1 << i) != 0
@@ -581,5 +585,19 @@ mod tests {
             p.validate_observation(&GOOD, 99),
             Err(ObservationError::NoSuchAction)
         );
+    }
+
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn max_encoded_len_is_exact() {
+        let s = RsState {
+            rover: Cell::new(255, 255),
+            rocks: u32::MAX,
+            exited: true,
+            evidence: [i8::MIN; MAX_ROCKS],
+        };
+        let mut buf = [0u8; 128];
+        let n = postcard::to_slice(&s, &mut buf).unwrap().len();
+        assert_eq!(n, RsState::MAX_ENCODED_LEN);
     }
 }

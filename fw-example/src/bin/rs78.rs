@@ -1,4 +1,4 @@
-//! Firmware: classic RockSample(7, 8), 20 fixed-seed episodes with the SHM planner.
+//! Firmware: classic RockSample(7, 8), 20 fixed-seed episodes with the SHM planner, then a checkpoint-and-restart check.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 #![forbid(unsafe_code)]
 
@@ -10,6 +10,8 @@ mod firmware {
 
     static TREE: ConstStaticCell<cfg::Tree> = ConstStaticCell::new(cfg::Tree::new());
     static BELIEF: ConstStaticCell<cfg::Belief> = ConstStaticCell::new(cfg::Belief::new());
+    static CHECKPOINT: ConstStaticCell<[u8; cfg::CHECKPOINT_BYTES]> =
+        ConstStaticCell::new([0; cfg::CHECKPOINT_BYTES]);
 
     #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
     #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
@@ -19,21 +21,25 @@ mod firmware {
             fw::exit(false)
         };
         // `try_take`: `take` would carry a panic path for the second call.
-        let (Some(tree), Some(belief)) = (TREE.try_take(), BELIEF.try_take()) else {
+        let (Some(tree), Some(belief), Some(buf)) =
+            (TREE.try_take(), BELIEF.try_take(), CHECKPOINT.try_take())
+        else {
             fw::exit(false)
         };
-        let p = cfg::problem();
+        let Some(p) = cfg::problem() else {
+            fw::exit(false)
+        };
         let res = Resources {
             tree: size_of::<cfg::Tree>(),
             belief: size_of::<cfg::Belief>(),
         };
-        let ok = fw::run(
-            cfg::NAME,
-            cfg::EPISODES,
-            res,
-            &mut counter,
-            |ep, c, on_event| cfg::episode(&p, tree, belief, ep, c, on_event),
-        );
+        let mut job = cfg::Job {
+            problem: &p,
+            tree,
+            belief,
+            buf,
+        };
+        let ok = fw::run(cfg::NAME, cfg::EPISODES, res, &mut counter, &mut job);
         fw::exit(ok)
     }
 }

@@ -88,17 +88,14 @@ pub struct Resources {
     pub belief: usize,
 }
 
-/// Runs `episodes` episodes through `episode`, printing the trace (with the instruction count of
-/// every planning step), then the stack high-water mark, and returns whether every episode ran
-/// without error.
-pub fn run<T, E>(cfg: &str, episodes: u64, res: Resources, counter: &mut T, episode: E) -> bool
+/// Runs `episodes` episodes through `episode`, printing the trace (with the instruction counts of
+/// every planning step and belief update), then the checkpoint-and-restart check,
+/// then the stack high-water mark; returns whether every episode ran without error and the
+/// restarted run was identical.
+pub fn run<T, J>(cfg: &str, episodes: u64, res: Resources, counter: &mut T, job: &mut J) -> bool
 where
     T: shm_core::planner::Ticks,
-    E: FnMut(
-        u64,
-        &mut T,
-        &mut dyn FnMut(&crate::mission::Event),
-    ) -> Result<crate::mission::EpisodeSummary, crate::mission::MissionError>,
+    J: crate::trace::Runs<T>,
 {
     let mut l = Line::new();
     l.str("FW").key("cfg").str(cfg).key("target").str(TARGET);
@@ -112,9 +109,7 @@ where
         .u64(res.belief as u64);
     emit(&l);
     let (ok, worst) =
-        crate::trace::run_episodes(cfg, episodes, counter, true, episode, &mut |l: &Line| {
-            emit(l)
-        });
+        crate::trace::run_all(cfg, episodes, counter, true, job, &mut |l: &Line| emit(l));
     let (used, region) = stack::high_water();
     l.clear();
     l.str("STACK")
