@@ -7,7 +7,9 @@
 //! * `Tree`, `Belief`: the planner resources (the firmware keeps them in `static`s);
 //! * `MISSION`: search parameters, per-step budget, particles, episode length;
 //! * `SEED`, `EPISODES`: the fixed seeds (episode `i` uses [`episode_seeds`]`(SEED, i)`);
-//! * `problem()` and `episode()`: the scenario and one episode through [`run_episode`].
+//! * `PLACEHOLDER`, `init_problem()`, `episode()`, `restart()`, `Job`: the scenario (built in
+//!   place), one episode through [`run_episode`], the checkpoint-and-restart check, and both
+//!   bundled for [`crate::trace::run_all`].
 //!
 //! The capacities are chosen so that no pool runs out at the configured budget (the traces print
 //! `full=` and the cross-target test checks it stays 0) and the RAM budget holds.
@@ -45,7 +47,10 @@ pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Op
             let mut tree = $m::Tree::new();
             let mut belief = $m::Belief::new();
             let mut buf = [0u8; $m::CHECKPOINT_BYTES];
-            let p = $m::problem()?;
+            let mut p = $m::PLACEHOLDER;
+            if !$m::init_problem(&mut p) {
+                return None;
+            }
             let mut job = $m::Job {
                 problem: &p,
                 tree: &mut tree,
@@ -181,9 +186,13 @@ pub mod rs78 {
     pub const CHECKPOINT_BYTES: usize =
         shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
 
-    /// The scenario.
-    pub fn problem() -> Option<RockSample> {
-        Some(RockSample::rs_7_8())
+    /// Storage for the scenario before [`init_problem`].
+    pub const PLACEHOLDER: Scenario = RockSample::PLACEHOLDER;
+
+    /// Makes `p` the scenario.
+    pub fn init_problem(p: &mut Scenario) -> bool {
+        *p = RockSample::rs_7_8();
+        true
     }
 
     /// Episode `index`: truth and prior are uniform over the rock qualities.
@@ -293,12 +302,16 @@ macro_rules! ext_config {
             pub const CHECKPOINT_BYTES: usize =
                 shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
 
-            /// The scenario (`None` only if the map constants were invalid), evaluating
-            /// observation likelihoods in the configuration's arithmetic.
-            pub fn problem() -> Option<Scenario> {
-                ExtRockSample::map(MapId::$map, SensorParams::DEFAULT)
-                    .ok()?
-                    .with_arithmetic(Arithmetic::$arith)
+            /// Storage for the scenario before [`init_problem`].
+            pub const PLACEHOLDER: Scenario = Scenario::PLACEHOLDER;
+
+            /// Builds the scenario into `p` in place (false only if the map constants were
+            /// invalid), evaluating observation likelihoods in the configuration's arithmetic.
+            /// In place because the instance holds the geometry table: each by-value move of
+            /// it would be another table on the stack.
+            pub fn init_problem(p: &mut Scenario) -> bool {
+                p.init_map(MapId::$map, SensorParams::DEFAULT).is_ok()
+                    && p.set_arithmetic(Arithmetic::$arith).is_ok()
             }
 
             /// Episode `index`: truth and prior uniform over the rock qualities.

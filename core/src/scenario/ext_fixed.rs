@@ -5,7 +5,7 @@
 //! dominates the belief update. This path keeps the observation and the class signatures in
 //! fixed point and does the per-channel work in integers; only the few per-modality results
 //! (five per evaluation) are converted back to `f32` and finished exactly as the float path
-//! does. It is selected with [`super::ext_rocksample::ExtRockSample::with_arithmetic`].
+//! does. It is selected with [`super::ext_rocksample::ExtRockSample::set_arithmetic`].
 //!
 //! ## Formats (the `fixed` crate)
 //! * Observations, class means and the midpoint: [`I12F20`] (range ±2048, resolution 2⁻²⁰ ≈
@@ -75,14 +75,49 @@ pub struct FixedSignature<const D: usize> {
     v: [i32; D],
 }
 
-/// Rounds an observation channel to [`I12F20`] bits, saturating beyond ±2048; NaN maps to 0
-/// (the boundary rejects non-finite observations before any likelihood is evaluated).
+/// Rounds an observation channel to [`I12F20`] bits (to nearest, ties away from zero),
+/// saturating beyond ±2048; NaN maps to 0 (the boundary rejects non-finite observations before
+/// any likelihood is evaluated).
+///
+/// Integer operations on the IEEE-754 bits only: on a soft-float target this is ~15
+/// instructions where `I12F20::checked_from_num` (exact ties-to-even, used for the signatures
+/// at construction) costs several times more, and it runs once per channel per particle. A
+/// test checks both agree except on exact ties.
 pub fn quantise(x: f32) -> i32 {
-    match I12F20::checked_from_num(x) {
-        Some(q) => q.to_bits(),
-        None if x > 0.0 => i32::MAX,
-        None if x < 0.0 => i32::MIN,
-        None => 0,
+    let bits = x.to_bits();
+    let negative = bits >> 31 == 1;
+    let exp = ((bits >> 23) & 0xFF) as i32;
+    if exp == 0xFF {
+        // ±∞ saturate, NaN is 0.
+        return match (bits & 0x7F_FFFF == 0, negative) {
+            (false, _) => 0,
+            (true, false) => i32::MAX,
+            (true, true) => i32::MIN,
+        };
+    }
+    if exp == 0 {
+        // Zero and subnormals (|x| < 2⁻¹²⁶) round to 0.
+        return 0;
+    }
+    // x = ±m · 2^(exp − 150) with m < 2²⁴, so x · 2²⁰ = ±m · 2^(exp − 130).
+    let m = (bits & 0x7F_FFFF) | 0x80_0000;
+    let shift = exp - 130;
+    let magnitude: u32 = if shift >= 8 {
+        // m · 2⁸ ≥ 2³¹: beyond ±2048.
+        u32::MAX
+    } else if shift >= 0 {
+        m << shift
+    } else if shift >= -24 {
+        let s = (-shift) as u32;
+        (m + (1 << (s - 1))) >> s
+    } else {
+        0
+    };
+    match (magnitude > i32::MAX as u32, negative) {
+        (true, false) => i32::MAX,
+        (true, true) => i32::MIN,
+        (false, false) => magnitude as i32,
+        (false, true) => -(magnitude as i32),
     }
 }
 
@@ -136,7 +171,8 @@ impl<const D: usize> FixedSignature<D> {
             let mut acc = 0i64;
             for ((&x, &m), &w) in ob.iter().zip(mb).zip(vb) {
                 let z = (i64::from(quantise(x)) - i64::from(m)).clamp(-(1 << 31), 1 << 31);
-                acc = acc.saturating_add((z * i64::from(w)) >> OBS_FRAC);
+                // |z · w| < 2⁶² (z clamped, |w| < 2³¹); ≤ 50 terms of < 2⁴² cannot overflow.
+                acc = acc.wrapping_add((z * i64::from(w)) >> OBS_FRAC);
             }
             *dst = acc as f32 * WEIGHT_ULP;
         }
@@ -154,7 +190,7 @@ impl<const D: usize> FixedSignature<D> {
                 // |z| < 2³² in bits (both operands are i32), so z² < 2⁶⁴ only if saturated
                 // inputs meet: clamp to ±2³¹ bits (±2048), beyond any validated observation.
                 let z = (i64::from(quantise(x)) - i64::from(m)).clamp(-(1 << 31), 1 << 31);
-                zz = zz.saturating_add((z * z) >> SQUARE_SHIFT);
+                zz = zz.wrapping_add((z * z) >> SQUARE_SHIFT);
                 sz += z;
             }
             *dst = (zz as f32 * SQUARE_ULP, sz as f32 * OBS_ULP);
@@ -192,6 +228,29 @@ mod tests {
     }
 
     #[test]
+    fn quantise_agrees_with_the_fixed_crate() {
+        let mut rng = rng_from_seed(11);
+        let mut checked = 0;
+        for i in 0..200_000u32 {
+            let x = match i % 3 {
+                0 => f32::from_bits(rand_core::RngCore::next_u32(&mut rng)),
+                1 => (rand_core::RngCore::next_u32(&mut rng) as f32 / u32::MAX as f32 - 0.5) * 4.0,
+                _ => (rand_core::RngCore::next_u32(&mut rng) as i32) as f32 * 1e-6,
+            };
+            if !x.is_finite() || x.abs() >= 2047.0 {
+                continue;
+            }
+            let want = I12F20::checked_from_num(x).unwrap().to_bits();
+            let got = quantise(x);
+            // Equal, or one apart on an exact tie (ties-to-even there, away from zero here).
+            let tie = (f64::from(x) * f64::from(1u32 << 20)).fract().abs() == 0.5;
+            assert!(got == want || (tie && (got - want).abs() == 1), "{x}: {got} vs {want}");
+            checked += 1;
+        }
+        assert!(checked > 100_000);
+    }
+
+    #[test]
     fn out_of_range_signatures_are_refused() {
         let ok = [0.5f32; 5];
         assert!(FixedSignature::<5>::new(&ok, &ok, &ok).is_ok());
@@ -213,7 +272,8 @@ mod tests {
     /// every distance, both qualities.
     fn max_errors<const D: usize>(id: MapId) -> (f32, f32) {
         let float = ExtRockSample::<D>::map(id, SensorParams::DEFAULT).unwrap();
-        let fixed = float.with_arithmetic(Arithmetic::Fixed).unwrap();
+        let mut fixed = float;
+        fixed.set_arithmetic(Arithmetic::Fixed).unwrap();
         assert_eq!(fixed.arithmetic(), Arithmetic::Fixed);
         let mut rng = rng_from_seed(D as u64);
         let (mut e_llr, mut e_ld) = (0.0f32, 0.0f32);
@@ -261,7 +321,8 @@ mod tests {
     #[test]
     fn fixed_point_labels_agree_with_float_labels() {
         let float = ExtRockSample::<10>::map(MapId::M7x7, SensorParams::DEFAULT).unwrap();
-        let fixed = float.with_arithmetic(Arithmetic::Fixed).unwrap();
+        let mut fixed = float;
+        fixed.set_arithmetic(Arithmetic::Fixed).unwrap();
         let mut rng = rng_from_seed(3);
         let (mut same, mut total) = (0, 0);
         for d in 0..7u8 {
@@ -288,10 +349,8 @@ mod tests {
             raw in proptest::collection::vec(-SENSOR_RANGE..SENSOR_RANGE, 10),
             x in 0u8..7, y in 0u8..7, rocks in any::<u32>(), rock in 0usize..8,
         ) {
-            let p = ExtRockSample::<10>::map(MapId::M7x7, SensorParams::DEFAULT)
-                .unwrap()
-                .with_arithmetic(Arithmetic::Fixed)
-                .unwrap();
+            let mut p = ExtRockSample::<10>::map(MapId::M7x7, SensorParams::DEFAULT).unwrap();
+            p.set_arithmetic(Arithmetic::Fixed).unwrap();
             let mut o = [0.0f32; 10];
             o.copy_from_slice(&raw);
             let a = SENSE_BASE + rock as u8;

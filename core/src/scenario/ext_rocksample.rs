@@ -68,7 +68,7 @@
 //! nearest unsampled rock with positive log-odds; when there is none, walk east to the exit.
 //! A rollout never senses: it cannot observe, so the value of sensing is for the tree to find.
 
-pub use super::ext_fixed::Arithmetic;
+pub use super::ext_fixed::{Arithmetic, FixedError};
 use super::ext_fixed::FixedSignature;
 use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
 use crate::math::{normal_cdf, LN_2PI};
@@ -467,12 +467,9 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
 
     /// One of the three study maps.
     pub fn map(id: MapId, params: SensorParams) -> Result<Self, ExtError> {
-        let () = Self::CHECK;
-        let (n, k, seed) = id.spec();
-        let start = Cell::new(0, n / 2);
-        let mut rng = crate::rng::rng_from_seed(seed);
-        let layout = RockLayout::random(k, n, n, start, &mut rng).map_err(ExtError::Layout)?;
-        Self::with_layout(n, start, layout, params)
+        let mut p = Self::PLACEHOLDER;
+        p.init_map(id, params)?;
+        Ok(p)
     }
 
     fn with_layout(
@@ -481,6 +478,53 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
         layout: RockLayout,
         params: SensorParams,
     ) -> Result<Self, ExtError> {
+        let mut p = Self::PLACEHOLDER;
+        p.init_with_layout(size, start, layout, params)?;
+        Ok(p)
+    }
+
+    /// A placeholder (a 1 × 1 grid without rocks, all tables zero) for `static` storage that
+    /// [`Self::init_map`] then fills in place. It is a valid but useless instance.
+    pub const PLACEHOLDER: Self = Self {
+        size: 1,
+        start: Cell::new(0, 0),
+        layout: RockLayout::EMPTY,
+        params: SensorParams::DEFAULT,
+        mid: [0.0; D],
+        delta: [0.0; D],
+        v: [0.0; D],
+        modality: [Modality::ZERO; MODALITIES],
+        log_norm0: 0.0,
+        threshold: 0.0,
+        table: [SenseGeometry::ZERO; T],
+        arithmetic: Arithmetic::Float,
+        fixed: None,
+    };
+
+    /// [`Self::map`] into `self`, in place: no copy of the instance (whose geometry table is
+    /// 68·`T` bytes) is ever made, so a microcontroller can keep it in a `static` initialised
+    /// with [`Self::PLACEHOLDER`] without a transient of several tables on the stack.
+    ///
+    /// # Errors
+    /// As for [`Self::map`]; on an error `self` is unchanged.
+    pub fn init_map(&mut self, id: MapId, params: SensorParams) -> Result<(), ExtError> {
+        let () = Self::CHECK;
+        let (n, k, seed) = id.spec();
+        let start = Cell::new(0, n / 2);
+        let mut rng = crate::rng::rng_from_seed(seed);
+        let layout = RockLayout::random(k, n, n, start, &mut rng).map_err(ExtError::Layout)?;
+        self.init_with_layout(n, start, layout, params)
+    }
+
+    /// Validates and fills every field in place; on an error `self` is unchanged (everything
+    /// that can fail is computed before the first field is written).
+    fn init_with_layout(
+        &mut self,
+        size: u8,
+        start: Cell,
+        layout: RockLayout,
+        params: SensorParams,
+    ) -> Result<(), ExtError> {
         params.validate().map_err(ExtError::Sensor)?;
         let c = Self::CHANNELS;
         let cf = c as f32;
@@ -554,21 +598,19 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
         if !finite {
             return Err(ExtError::Sensor(SensorError::OutOfRange));
         }
-        let mut p = Self {
-            size,
-            start,
-            layout,
-            params,
-            mid,
-            delta,
-            v,
-            modality,
-            log_norm0,
-            threshold,
-            table: [SenseGeometry::ZERO; T],
-            arithmetic: Arithmetic::Float,
-            fixed: FixedSignature::new(&mid, &delta, &v).ok(),
-        };
+        let p = self;
+        p.size = size;
+        p.start = start;
+        p.layout = layout;
+        p.params = params;
+        p.fixed = FixedSignature::new(&mid, &delta, &v).ok();
+        p.mid = mid;
+        p.delta = delta;
+        p.v = v;
+        p.modality = modality;
+        p.log_norm0 = log_norm0;
+        p.threshold = threshold;
+        p.arithmetic = Arithmetic::Float;
         // Filled in place: a second table on the stack would cost 68·T bytes more of peak
         // stack, which on a microcontroller is the scarce resource.
         for d2 in 0..T {
@@ -577,19 +619,24 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
                 *slot = g;
             }
         }
-        Ok(p)
+        Ok(())
     }
 
-    /// The same instance evaluating observation likelihoods (belief updates, the rover's
-    /// record, labels of real observations) with `arithmetic`; `None` if the signatures do not
-    /// fit the fixed-point formats. The planner's branch tables ([`SenseGeometry`]) are always
-    /// computed in `f32` at construction: they are part of the model, not of an observation.
-    pub fn with_arithmetic(mut self, arithmetic: Arithmetic) -> Option<Self> {
+    /// Evaluates observation likelihoods (belief updates, the rover's record, labels of real
+    /// observations) with `arithmetic` from now on. The planner's branch tables
+    /// ([`SenseGeometry`]) are always computed in `f32` at construction: they are part of the
+    /// model, not of an observation. In place (not a by-value builder): the instance holds the
+    /// geometry table, and every by-value move of it is a copy on a microcontroller's stack.
+    ///
+    /// # Errors
+    /// [`FixedError::OutOfRange`] (and no change) for [`Arithmetic::Fixed`] if the signatures do
+    /// not fit the fixed-point formats.
+    pub fn set_arithmetic(&mut self, arithmetic: Arithmetic) -> Result<(), FixedError> {
         if arithmetic == Arithmetic::Fixed && self.fixed.is_none() {
-            return None;
+            return Err(FixedError::OutOfRange);
         }
         self.arithmetic = arithmetic;
-        Some(self)
+        Ok(())
     }
 
     /// The arithmetic of observation likelihoods.
@@ -1481,6 +1528,23 @@ mod tests {
         expected_posterior_is_exact(
             &ExtRockSample::<15, 4>::map(MapId::M15x15, SensorParams::DEFAULT).unwrap(),
         );
+    }
+
+    #[test]
+    fn init_map_fills_a_placeholder_in_place() {
+        for id in MapId::ALL {
+            let mut p = ExtRockSample::<10, 64>::PLACEHOLDER;
+            p.init_map(id, SensorParams::DEFAULT).unwrap();
+            assert_eq!(p, ExtRockSample::<10, 64>::map(id, SensorParams::DEFAULT).unwrap());
+            // Re-initialising gives the same instance; a refused one leaves it unchanged.
+            let before = p;
+            let bad = SensorParams {
+                tau: 0.9,
+                ..SensorParams::DEFAULT
+            };
+            assert!(p.init_map(id, bad).is_err());
+            assert_eq!(p, before);
+        }
     }
 
     #[test]

@@ -112,6 +112,15 @@ pub struct RockSample {
 pub const GAMMA: f32 = 0.95;
 
 impl RockSample {
+    /// A placeholder (a 1 × 1 grid without rocks) for `static` storage that is then assigned a
+    /// real instance; valid but useless.
+    pub const PLACEHOLDER: Self = Self {
+        size: 1,
+        start: Cell::new(0, 0),
+        layout: RockLayout::EMPTY,
+        half_efficiency: 20.0,
+    };
+
     /// A validated instance on an n × n grid.
     pub fn new(size: u8, start: Cell, rocks: &[Cell]) -> Result<Self, LayoutError> {
         let layout = RockLayout::new(rocks, size, size)?;

@@ -12,6 +12,7 @@ mod firmware {
     static BELIEF: ConstStaticCell<cfg::Belief> = ConstStaticCell::new(cfg::Belief::new());
     static CHECKPOINT: ConstStaticCell<[u8; cfg::CHECKPOINT_BYTES]> =
         ConstStaticCell::new([0; cfg::CHECKPOINT_BYTES]);
+    static SCENARIO: ConstStaticCell<cfg::Scenario> = ConstStaticCell::new(cfg::PLACEHOLDER);
 
     #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
     #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
@@ -21,20 +22,24 @@ mod firmware {
             fw::exit(false)
         };
         // `try_take`: `take` would carry a panic path for the second call.
-        let (Some(tree), Some(belief), Some(buf)) =
-            (TREE.try_take(), BELIEF.try_take(), CHECKPOINT.try_take())
-        else {
+        let (Some(tree), Some(belief), Some(buf), Some(p)) = (
+            TREE.try_take(),
+            BELIEF.try_take(),
+            CHECKPOINT.try_take(),
+            SCENARIO.try_take(),
+        ) else {
             fw::exit(false)
         };
-        let Some(p) = cfg::problem() else {
+        // Built in place in its static: no copy of the scenario on the stack.
+        if !cfg::init_problem(p) {
             fw::exit(false)
-        };
+        }
         let res = Resources {
             tree: size_of::<cfg::Tree>(),
             belief: size_of::<cfg::Belief>(),
         };
         let mut job = cfg::Job {
-            problem: &p,
+            problem: p,
             tree,
             belief,
             buf,
