@@ -244,7 +244,10 @@ mod tests {
             let got = quantise(x);
             // Equal, or one apart on an exact tie (ties-to-even there, away from zero here).
             let tie = (f64::from(x) * f64::from(1u32 << 20)).fract().abs() == 0.5;
-            assert!(got == want || (tie && (got - want).abs() == 1), "{x}: {got} vs {want}");
+            assert!(
+                got == want || (tie && (got - want).abs() == 1),
+                "{x}: {got} vs {want}"
+            );
             checked += 1;
         }
         assert!(checked > 100_000);

@@ -68,8 +68,8 @@
 //! nearest unsampled rock with positive log-odds; when there is none, walk east to the exit.
 //! A rollout never senses: it cannot observe, so the value of sensing is for the tree to find.
 
-pub use super::ext_fixed::{Arithmetic, FixedError};
 use super::ext_fixed::FixedSignature;
+pub use super::ext_fixed::{Arithmetic, FixedError};
 use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
 use crate::math::{normal_cdf, LN_2PI};
 use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
@@ -1535,7 +1535,10 @@ mod tests {
         for id in MapId::ALL {
             let mut p = ExtRockSample::<10, 64>::PLACEHOLDER;
             p.init_map(id, SensorParams::DEFAULT).unwrap();
-            assert_eq!(p, ExtRockSample::<10, 64>::map(id, SensorParams::DEFAULT).unwrap());
+            assert_eq!(
+                p,
+                ExtRockSample::<10, 64>::map(id, SensorParams::DEFAULT).unwrap()
+            );
             // Re-initialising gives the same instance; a refused one leaves it unchanged.
             let before = p;
             let bad = SensorParams {
