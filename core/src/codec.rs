@@ -436,6 +436,27 @@ impl<const RAW: usize, const D: usize> PcaWire<RAW, D> {
         }
     }
 
+    /// Every check [`Self::into_model`] makes, without building the projection (whose arrays
+    /// are `RAW × D` floats: a firmware that does not project raw spectra validates the blob's
+    /// projection without materialising it). Returns the output dimension.
+    ///
+    /// # Errors
+    /// As for [`Self::into_model`].
+    pub fn check(&self) -> Result<usize, ModelError> {
+        let raw_dim = self.mean.len();
+        if self.components.iter().any(|row| row.len() != raw_dim) {
+            return Err(ModelError::LengthMismatch);
+        }
+        let dim = self.components.len();
+        Pca::<RAW, D>::check_sizes(raw_dim, dim)?;
+        let finite = self.mean.iter().all(|x| x.is_finite())
+            && self.components.iter().flatten().all(|x| x.is_finite());
+        if !finite {
+            return Err(ModelError::NonFinite);
+        }
+        Ok(dim)
+    }
+
     /// Rebuilds the projection through its checked constructor.
     ///
     /// # Errors
@@ -496,18 +517,39 @@ impl<const K: usize, const RAW: usize, const D: usize, const R: usize>
     /// differs from the PCA output dimension.
     pub fn into_models(&self) -> Result<(Pca<RAW, D>, ClassConditional<K, 1, D, R>), ModelError> {
         let pca = self.pca.into_model()?;
-        let mut gaussians: Vec<LowRankGaussian<D, R>, K> = Vec::new();
-        for c in &self.classes {
-            let g = c.into_model()?;
-            if g.dim() != pca.dim() {
-                return Err(ModelError::DimensionMismatch);
-            }
-            // Cannot overflow: both vectors have capacity K.
-            gaussians.push(g).map_err(|_| ModelError::TooMany)?;
-        }
-        let classes = ClassConditional::from_gaussians(&gaussians)?;
+        let classes = self.classes_model(pca.dim())?;
         Ok((pca, classes))
     }
+
+    /// The class model alone, each class checked to have dimension `dim` (the projection's
+    /// output dimension): [`class_model_from_wires`] on the classes.
+    ///
+    /// # Errors
+    /// As for [`class_model_from_wires`].
+    pub fn classes_model(&self, dim: usize) -> Result<ClassConditional<K, 1, D, R>, ModelError> {
+        class_model_from_wires(&self.classes, dim)
+    }
+}
+
+/// A one-component-per-class model from the classes' wire forms, each checked to have
+/// dimension `dim`.
+///
+/// # Errors
+/// [`ModelError::DimensionMismatch`] for a class of another dimension, [`ModelError::TooMany`]
+/// for more than `K` classes, and the errors of the Gaussian and class-model constructors.
+pub fn class_model_from_wires<const K: usize, const D: usize, const R: usize>(
+    classes: &[GaussianWire<D, R>],
+    dim: usize,
+) -> Result<ClassConditional<K, 1, D, R>, ModelError> {
+    let mut gaussians: Vec<LowRankGaussian<D, R>, K> = Vec::new();
+    for c in classes {
+        let g = c.into_model()?;
+        if g.dim() != dim {
+            return Err(ModelError::DimensionMismatch);
+        }
+        gaussians.push(g).map_err(|_| ModelError::TooMany)?;
+    }
+    ClassConditional::from_gaussians(&gaussians)
 }
 
 /// Encodes one Gaussian as a [`BlobKind::LowRankGaussian`] frame; returns the frame length.

@@ -170,6 +170,18 @@ pub fn model_blob(data: &[u8]) {
             }
         }
         _ => {
+            // The firmware's streaming, in-place decoder accepts exactly what the two-step one
+            // accepts, and builds the same instance.
+            let mut in_place = Box::new(Cuprite::PLACEHOLDER);
+            let streamed = in_place.init_from_blob(blob, u64::from(sel));
+            let two_step = CupriteModel::from_blob(blob)
+                .map_err(cuprite::CupriteError::Blob)
+                .and_then(|m| Cuprite::new(&m, u64::from(sel)));
+            match (&streamed, two_step) {
+                (Ok(()), Ok(p)) => assert!(*in_place == p, "in-place instance differs"),
+                (Err(a), Err(b)) => assert_eq!(*a, b, "different refusals"),
+                (a, b) => panic!("in-place {a:?} vs two-step {:?}", b.map(|_| ())),
+            }
             if let Ok(m) = CupriteModel::from_blob(blob) {
                 let mut out = vec![0u8; 32768];
                 let n = m.encode(&mut out).unwrap();

@@ -29,6 +29,7 @@ pub const ALL: &[&str] = &[
     ext1515::NAME,
     ext78fx::NAME,
     ext1515fx::NAME,
+    cuprite::NAME,
 ];
 
 /// The episode of every configuration that is checkpointed and restarted after the episodes.
@@ -67,6 +68,7 @@ pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Op
         ext1515::NAME => host_run!(ext1515),
         ext78fx::NAME => host_run!(ext78fx),
         ext1515fx::NAME => host_run!(ext1515fx),
+        cuprite::NAME => host_run!(cuprite),
         _ => None,
     }
 }
@@ -102,6 +104,7 @@ pub fn sizes(name: &str) -> Option<Sizes> {
         ext1515::NAME => Some(sizes_of!(ext1515)),
         ext78fx::NAME => Some(sizes_of!(ext78fx)),
         ext1515fx::NAME => Some(sizes_of!(ext1515fx)),
+        cuprite::NAME => Some(sizes_of!(cuprite)),
         _ => None,
     }
 }
@@ -390,3 +393,113 @@ ext_config!(
     nodes = 1536, edges = 512, belief = 512,
     sims = 500, depth = 45, max_steps = 120, seed = 0x5348_4D5F_4558_3135
 );
+
+/// Cuprite geologic exploration with the trained model blob embedded in the firmware image and
+/// validated at start (`Cuprite::init_from_blob`: frame, CRC-32, projection, every class model
+/// through the checked constructors, noise scale, confusion tables), built in place.
+pub mod cuprite {
+    use super::*;
+    use shm_core::belief::ParticleBelief;
+    use shm_core::planner::ShmTree;
+    use shm_core::scenario::cuprite::{Cuprite, CupriteState, BUDGET, EPSILON};
+
+    /// Configuration name.
+    pub const NAME: &str = "cuprite";
+    /// The model blob `shm-sim train` wrote (data/cuprite/model.bin, provenance beside it).
+    pub static MODEL_BLOB: &[u8] = include_bytes!("../../data/cuprite/model.bin");
+    /// The rock layout's seed (one fixed map; the minerals are drawn per episode).
+    pub const LAYOUT_SEED: u64 = 7;
+    /// Tree node capacity (observed maximum 1176 at 300 simulations; a full pool makes the
+    /// search roll out instead, `full=` in the trace).
+    pub const NODES: usize = 1536;
+    /// Tree edge capacity (≥ simulations + 1).
+    pub const EDGES: usize = 320;
+    /// Execution belief capacity.
+    pub const BELIEF: usize = 256;
+    /// The scenario.
+    pub type Scenario = Cuprite;
+    /// The scenario state.
+    pub type State = CupriteState;
+    /// The SHM tree.
+    pub type Tree = ShmTree<State, NODES, EDGES>;
+    /// The execution belief.
+    pub type Belief = ParticleBelief<State, BELIEF>;
+    job!();
+    /// Episode settings: 300 simulations to the 36-step horizon, ε = 10⁻⁶, a plain particle
+    /// filter of 256 particles. (The host study plans with 1000 simulations and a factored
+    /// belief; here five ỹ branches per sensing use ~4 nodes per simulation, and 128 KiB holds
+    /// a 1536-node tree next to the 24 KB scenario; see docs/firmware.md.)
+    pub const MISSION: Mission = Mission {
+        search: SearchConfig {
+            epsilon: EPSILON,
+            ..SearchConfig::DEFAULT
+        },
+        budget: Budget {
+            max_simulations: 300,
+            max_depth: BUDGET as u16,
+            max_nodes: NODES as u32,
+            deadline: None,
+        },
+        particles: BELIEF,
+        max_steps: BUDGET as u16 + 1,
+    };
+    /// Run seed.
+    pub const SEED: u64 = 0x5348_4D5F_4355_5052; // "SHM_CUPR"
+    /// Episodes per firmware run.
+    pub const EPISODES: u64 = 20;
+    /// Checkpoint buffer: the largest checkpoint of a full belief.
+    pub const CHECKPOINT_BYTES: usize =
+        shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
+    /// Storage for the scenario before [`init_problem`].
+    pub const PLACEHOLDER: Scenario = Cuprite::PLACEHOLDER;
+
+    /// Validates the embedded blob and builds the scenario into `p` in place (false if the
+    /// blob is refused).
+    pub fn init_problem(p: &mut Scenario) -> bool {
+        p.init_from_blob(MODEL_BLOB, LAYOUT_SEED).is_ok()
+    }
+
+    /// Episode `index`: the true minerals and the prior from P(chlorite) = 0.2.
+    pub fn episode<T: Ticks, F: FnMut(&Event)>(
+        p: &Cuprite,
+        tree: &mut Tree,
+        belief: &mut Belief,
+        index: u64,
+        ticks: &mut T,
+        on_event: F,
+    ) -> Result<EpisodeSummary, MissionError> {
+        run_episode(
+            p,
+            tree,
+            belief,
+            &MISSION,
+            episode_seeds(SEED, index),
+            |w| p.sample_initial(w),
+            |r| p.sample_initial(r),
+            ticks,
+            on_event,
+        )
+    }
+
+    /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step [`RESTART_AT`].
+    pub fn restart<T: Ticks>(
+        p: &Cuprite,
+        tree: &mut Tree,
+        belief: &mut Belief,
+        buf: &mut [u8],
+        ticks: &mut T,
+    ) -> Result<RestartReport, RestartError> {
+        restart_check(
+            p,
+            tree,
+            belief,
+            &MISSION,
+            episode_seeds(SEED, RESTART_EPISODE),
+            |w| p.sample_initial(w),
+            |r| p.sample_initial(r),
+            RESTART_AT,
+            buf,
+            ticks,
+        )
+    }
+}

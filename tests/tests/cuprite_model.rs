@@ -4,11 +4,13 @@
 
 use shm_core::belief::ParticleBelief;
 use shm_core::codec::CodecError;
+use shm_core::model::ModelError;
 use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
 use shm_core::problem::{Problem, MAX_INFERRED};
 use shm_core::rng::rng_from_seed;
 use shm_core::scenario::cuprite::{
-    Cuprite, CupriteModel, CupriteState, BUDGET, EPSILON, GOAL, NUM_CLASSES, NUM_LEVELS,
+    Cuprite, CupriteError, CupriteModel, CupriteState, BUDGET, EPSILON, GOAL, NUM_CLASSES,
+    NUM_LEVELS,
 };
 
 fn blob() -> Vec<u8> {
@@ -38,6 +40,42 @@ fn shipped_blob_decodes_and_is_validated() {
     assert_eq!(
         CupriteModel::from_blob(&bytes[..bytes.len() - 1]),
         Err(CodecError::Truncated)
+    );
+}
+
+#[test]
+fn in_place_construction_from_the_blob_equals_the_two_step_one() {
+    let bytes = blob();
+    let m = CupriteModel::from_blob(&bytes).unwrap();
+    for seed in [0u64, 7, 12345] {
+        let mut p = Cuprite::PLACEHOLDER;
+        p.init_from_blob(&bytes, seed).unwrap();
+        assert_eq!(p, Cuprite::new(&m, seed).unwrap(), "layout seed {seed}");
+    }
+    // Refusals: a flipped bit, a truncated blob, and a valid frame holding an invalid model
+    // (a NaN in the projection, which this path checks without building it).
+    let mut p = Cuprite::PLACEHOLDER;
+    let mut bad = bytes.clone();
+    bad[40] ^= 0x01;
+    assert_eq!(
+        p.init_from_blob(&bad, 7),
+        Err(CupriteError::Blob(CodecError::BadChecksum))
+    );
+    assert!(p.init_from_blob(&bytes[..bytes.len() - 3], 7).is_err());
+    assert_eq!(p, Cuprite::PLACEHOLDER);
+    let mut wire = m.to_wire();
+    wire.model.pca.mean[3] = f32::NAN;
+    let mut buf = vec![0u8; bytes.len() + 64];
+    let n = shm_core::codec::encode(shm_core::codec::BlobKind::Scenario, &wire, &mut buf).unwrap();
+    assert_eq!(
+        p.init_from_blob(&buf[..n], 7),
+        Err(CupriteError::Blob(CodecError::Invalid(
+            ModelError::NonFinite
+        )))
+    );
+    assert_eq!(
+        CupriteModel::from_blob(&buf[..n]),
+        Err(CodecError::Invalid(ModelError::NonFinite))
     );
 }
 

@@ -54,6 +54,26 @@ pub struct LowRankGaussian<const D: usize, const R: usize> {
 }
 
 impl<const D: usize, const R: usize> LowRankGaussian<D, R> {
+    /// The one-dimensional standard normal N(0, 1): a valid placeholder for `const` storage
+    /// (e.g. a scenario `static`) that a checked constructor then overwrites.
+    pub const PLACEHOLDER: Self = {
+        let mut diag = [0.0f32; D];
+        let mut inv_diag = [0.0f32; D];
+        diag[0] = 1.0;
+        inv_diag[0] = 1.0;
+        Self {
+            mean: [0.0; D],
+            diag,
+            inv_diag,
+            factor: [[0.0; R]; D],
+            chol: [[0.0; R]; R],
+            log_det: 0.0,
+            log_norm: -0.5 * crate::math::LN_2PI,
+            dim: 1,
+            rank: 0,
+        }
+    };
+
     /// Builds N(μ, diag(d) + U Uᵀ) from slices, validating everything.
     ///
     /// `dim = mean.len()`; `diag` must have length `dim`; `factor_row_major` holds U row by row

@@ -89,7 +89,7 @@ impl<const RAW: usize, const D: usize> Pca<RAW, D> {
         Self::build(m, w, raw_dim, dim)
     }
 
-    fn check_sizes(raw_dim: usize, dim: usize) -> Result<(), ModelError> {
+    pub(crate) fn check_sizes(raw_dim: usize, dim: usize) -> Result<(), ModelError> {
         if raw_dim == 0 || dim == 0 {
             return Err(ModelError::Empty);
         }

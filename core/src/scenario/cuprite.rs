@@ -171,16 +171,7 @@ impl CupriteModel {
         if classes.dim() != pca.dim() {
             return Err(ModelError::DimensionMismatch);
         }
-        if !(noise_per_cell2.is_finite() && noise_per_cell2 >= 0.0) {
-            return Err(ModelError::InvalidScale);
-        }
-        let mut tables = [[[0.0f32; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS];
-        for (dst, src) in tables.iter_mut().zip(confusion) {
-            for row in src {
-                crate::model::check_probabilities(row)?;
-            }
-            *dst = *src;
-        }
+        let tables = checked_noise_and_confusion(noise_per_cell2, confusion)?;
         Ok(Self {
             pca,
             classes,
@@ -255,8 +246,7 @@ impl CupriteModel {
 
     /// δ(ℓ) = η ℓ², the variance added to every model-space dimension at level ℓ.
     pub fn noise_variance(&self, level: usize) -> f32 {
-        let l = level as f32;
-        self.noise_per_cell2 * l * l
+        noise_at(self.noise_per_cell2, level)
     }
 
     /// P(ỹ | y, ℓ) of level `level` (the last level beyond the range).
@@ -264,6 +254,106 @@ impl CupriteModel {
         let l = level.min(NUM_LEVELS - 1);
         &self.confusion[l]
     }
+}
+
+/// The checks of [`CupriteModel::new`] on the noise scale and the confusion tables; the tables
+/// as an array.
+fn checked_noise_and_confusion(
+    noise_per_cell2: f32,
+    confusion: &[LevelTable],
+) -> Result<[LevelTable; NUM_LEVELS], ModelError> {
+    if confusion.len() != NUM_LEVELS {
+        return Err(ModelError::LengthMismatch);
+    }
+    if !(noise_per_cell2.is_finite() && noise_per_cell2 >= 0.0) {
+        return Err(ModelError::InvalidScale);
+    }
+    let mut tables = [[[0.0f32; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS];
+    for (dst, src) in tables.iter_mut().zip(confusion) {
+        for row in src {
+            crate::model::check_probabilities(row)?;
+        }
+        *dst = *src;
+    }
+    Ok(tables)
+}
+
+/// Decodes a [`CupriteModelWire`] payload field by field, in postcard's order (the
+/// projection's mean, its component rows one at a time, the classes, η, the confusion
+/// tables), checking what [`CupriteModel::from_wire`] checks but holding at most one 224-float
+/// row of the projection at a time: decoding the whole wire form (11 KB) by value kept several
+/// copies of it on the stack (49 KB on RV32). `init_from_blob` against the two-step path is
+/// tested on the shipped blob and fuzzed (`model_blob`).
+fn decode_model_streaming(
+    payload: &[u8],
+) -> Result<(ClassModel, f32, [LevelTable; NUM_LEVELS]), CupriteError> {
+    fn take<'a, T: serde::Deserialize<'a>>(b: &'a [u8]) -> Result<(T, &'a [u8]), CupriteError> {
+        postcard::take_from_bytes::<T>(b).map_err(|_| CupriteError::Blob(CodecError::Malformed))
+    }
+    let invalid = |e: ModelError| CupriteError::Blob(CodecError::Invalid(e));
+    let (mean, rest) = take::<heapless::Vec<f32, RAW_BANDS>>(payload)?;
+    let raw_dim = mean.len();
+    let mut finite = mean.iter().all(|x| x.is_finite());
+    // The component count: a heapless::Vec<_, OBS_DIM> length, a varint.
+    let (rows, mut rest) = take::<u32>(rest)?;
+    let rows = rows as usize;
+    if rows > OBS_DIM {
+        return Err(CupriteError::Blob(CodecError::Malformed));
+    }
+    let mut lengths_ok = true;
+    for _ in 0..rows {
+        let (row, r) = take::<heapless::Vec<f32, RAW_BANDS>>(rest)?;
+        lengths_ok &= row.len() == raw_dim;
+        finite &= row.iter().all(|x| x.is_finite());
+        rest = r;
+    }
+    let (gaussians, rest) =
+        take::<heapless::Vec<crate::codec::GaussianWire<OBS_DIM, RANK>, NUM_CLASSES>>(rest)?;
+    let (noise_per_cell2, rest) = take::<f32>(rest)?;
+    let (confusion, rest) = take::<heapless::Vec<LevelTable, NUM_LEVELS>>(rest)?;
+    if !rest.is_empty() {
+        return Err(CupriteError::Blob(CodecError::Malformed));
+    }
+    // The checks of PcaWire::into_model, ClassModelWire::into_models and CupriteModel::new, in
+    // their order.
+    if !lengths_ok {
+        return Err(invalid(ModelError::LengthMismatch));
+    }
+    Pca::<RAW_BANDS, OBS_DIM>::check_sizes(raw_dim, rows).map_err(invalid)?;
+    if !finite {
+        return Err(invalid(ModelError::NonFinite));
+    }
+    let classes: ClassModel =
+        crate::codec::class_model_from_wires(&gaussians, rows).map_err(invalid)?;
+    if classes.num_classes() != NUM_CLASSES || confusion.len() != NUM_LEVELS {
+        return Err(invalid(ModelError::LengthMismatch));
+    }
+    let confusion = checked_noise_and_confusion(noise_per_cell2, &confusion).map_err(invalid)?;
+    Ok((classes, noise_per_cell2, confusion))
+}
+
+/// The rock cells drawn from `layout_seed`: distinct, never the start or the goal.
+fn layout_cells(layout_seed: u64) -> [Cell; NUM_ROCKS] {
+    let mut rng = crate::rng::rng_from_seed(layout_seed);
+    let mut cells = [Cell::new(0, 0); NUM_ROCKS];
+    let mut n = 0usize;
+    while n < NUM_ROCKS {
+        let c = Cell::new(
+            below(&mut rng, usize::from(GRID)) as u8,
+            below(&mut rng, usize::from(GRID)) as u8,
+        );
+        if c != START && c != GOAL && !cells[..n].contains(&c) {
+            cells[n] = c;
+            n += 1;
+        }
+    }
+    cells
+}
+
+/// δ(ℓ) = η ℓ².
+fn noise_at(noise_per_cell2: f32, level: usize) -> f32 {
+    let l = level as f32;
+    noise_per_cell2 * l * l
 }
 
 /// The distance level of a measurement from `rover` of a rock at `rock`.
@@ -363,6 +453,8 @@ pub enum CupriteError {
     Model(ModelError),
     /// The rock layout is invalid (or covers the start or the goal).
     Layout(LayoutError),
+    /// The model blob was refused ([`Cuprite::init_from_blob`]).
+    Blob(CodecError),
 }
 
 impl core::fmt::Display for CupriteError {
@@ -370,6 +462,7 @@ impl core::fmt::Display for CupriteError {
         match self {
             Self::Model(e) => write!(f, "cuprite model: {e}"),
             Self::Layout(e) => write!(f, "cuprite layout: {e}"),
+            Self::Blob(e) => write!(f, "cuprite model blob: {e}"),
         }
     }
 }
@@ -399,20 +492,46 @@ impl Cuprite {
     /// # Errors
     /// [`CupriteError::Model`] if the distance noise cannot be added to a class model.
     pub fn new(model: &CupriteModel, layout_seed: u64) -> Result<Self, CupriteError> {
-        let mut rng = crate::rng::rng_from_seed(layout_seed);
-        let mut cells = [Cell::new(0, 0); NUM_ROCKS];
-        let mut n = 0usize;
-        while n < NUM_ROCKS {
-            let c = Cell::new(
-                below(&mut rng, usize::from(GRID)) as u8,
-                below(&mut rng, usize::from(GRID)) as u8,
-            );
-            if c != START && c != GOAL && !cells[..n].contains(&c) {
-                cells[n] = c;
-                n += 1;
-            }
+        Self::with_layout(model, &layout_cells(layout_seed), CupriteRewards::DEFAULT)
+    }
+
+    /// A placeholder (no rocks, standard-normal models, zero tables) for `static` storage that
+    /// [`Self::init_from_blob`] then fills in place; valid but useless.
+    pub const PLACEHOLDER: Self = Self {
+        layout: RockLayout::EMPTY,
+        dim: 1,
+        rewards: CupriteRewards::DEFAULT,
+        level_models: [[LowRankGaussian::PLACEHOLDER; NUM_CLASSES]; NUM_LEVELS],
+        confusion: [[[0.0; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS],
+        posterior: [[[0.0; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS],
+        quality: [0.0; NUM_LEVELS],
+    };
+
+    /// [`Cuprite::new`]`(&`[`CupriteModel::from_blob`]`(blob)?, layout_seed)` built in place,
+    /// for a microcontroller: the blob is checked completely (frame, CRC-32, the projection's
+    /// sizes and finiteness, every class model through its checked constructor, the noise scale
+    /// and the confusion tables), but the projection is never materialised (the planner works
+    /// in model space) and no copy of the 24 KB instance is made, so it can live in a `static`
+    /// initialised with [`Self::PLACEHOLDER`]. The result equals the two-step construction
+    /// (tested).
+    ///
+    /// # Errors
+    /// [`CupriteError::Blob`] for a refused frame or model, else as for [`Cuprite::new`]; on
+    /// an error `self` is left as [`Self::PLACEHOLDER`].
+    pub fn init_from_blob(&mut self, blob: &[u8], layout_seed: u64) -> Result<(), CupriteError> {
+        let payload = codec::check_frame(BlobKind::Scenario, blob).map_err(CupriteError::Blob)?;
+        let (classes, noise_per_cell2, confusion) = decode_model_streaming(payload)?;
+        let r = self.init_with_layout(
+            &classes,
+            noise_per_cell2,
+            &confusion,
+            &layout_cells(layout_seed),
+            CupriteRewards::DEFAULT,
+        );
+        if r.is_err() {
+            *self = Self::PLACEHOLDER;
         }
-        Self::with_layout(model, &cells, CupriteRewards::DEFAULT)
+        r
     }
 
     /// An instance with the given rock cells (exactly [`NUM_ROCKS`], distinct, not the start or
@@ -425,6 +544,27 @@ impl Cuprite {
         rocks: &[Cell],
         rewards: CupriteRewards,
     ) -> Result<Self, CupriteError> {
+        let mut c = Self::PLACEHOLDER;
+        c.init_with_layout(
+            model.classes(),
+            model.noise_per_cell2,
+            &model.confusion,
+            rocks,
+            rewards,
+        )?;
+        Ok(c)
+    }
+
+    /// Fills every field in place from the model's parts. On an error some tables may have been
+    /// written; the callers reset or discard `self`.
+    fn init_with_layout(
+        &mut self,
+        base: &ClassModel,
+        noise_per_cell2: f32,
+        confusion: &[LevelTable; NUM_LEVELS],
+        rocks: &[Cell],
+        rewards: CupriteRewards,
+    ) -> Result<(), CupriteError> {
         if rocks.len() != NUM_ROCKS {
             return Err(CupriteError::Layout(LayoutError::TooManyRocks));
         }
@@ -432,13 +572,8 @@ impl Cuprite {
             return Err(CupriteError::Layout(LayoutError::Duplicate));
         }
         let layout = RockLayout::new(rocks, GRID, GRID).map_err(CupriteError::Layout)?;
-        let base = model.classes();
-        let Some(first) = base.class(0).and_then(|m| m.component(0)).copied() else {
-            return Err(CupriteError::Model(ModelError::Empty));
-        };
-        let mut level_models = [[first; NUM_CLASSES]; NUM_LEVELS];
-        for (l, row) in level_models.iter_mut().enumerate() {
-            let delta = model.noise_variance(l);
+        for (l, row) in self.level_models.iter_mut().enumerate() {
+            let delta = noise_at(noise_per_cell2, l);
             for (k, g) in row.iter_mut().enumerate() {
                 let c = base
                     .class(k)
@@ -448,8 +583,8 @@ impl Cuprite {
                 *g = c.with_added_diagonal(delta).map_err(CupriteError::Model)?;
             }
         }
-        let mut posterior = [[[0.0f32; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS];
-        for (l, table) in posterior.iter_mut().enumerate() {
+        let level_models = &self.level_models;
+        for (l, table) in self.posterior.iter_mut().enumerate() {
             for (y, row) in table.iter_mut().enumerate() {
                 let mut mu = [0.0f32; OBS_DIM];
                 for (m, &v) in mu.iter_mut().zip(level_models[l][y].mean()) {
@@ -457,7 +592,7 @@ impl Cuprite {
                 }
                 let mut logits = [0.0f32; NUM_CLASSES];
                 for (k, lg) in logits.iter_mut().enumerate() {
-                    let p = model.confusion(l)[y][k];
+                    let p = confusion[l][y][k];
                     let lp = if p > 0.0 {
                         libm::logf(p)
                     } else {
@@ -472,11 +607,10 @@ impl Cuprite {
                 *row = logits;
             }
         }
-        let mut quality = [0.0f32; NUM_LEVELS];
         let h0 = binary_entropy(PRIOR[CHLORITE]);
         let mut running = 1.0f32;
-        for (l, q) in quality.iter_mut().enumerate() {
-            let mi = label_information(model.confusion(l));
+        for (l, q) in self.quality.iter_mut().enumerate() {
+            let mi = label_information(&confusion[l]);
             let k = if h0 > 0.0 {
                 (mi / h0).clamp(0.0, 1.0)
             } else {
@@ -485,15 +619,11 @@ impl Cuprite {
             running = running.min(k);
             *q = running;
         }
-        Ok(Self {
-            layout,
-            dim: model.classes().dim(),
-            rewards,
-            level_models,
-            confusion: model.confusion,
-            posterior,
-            quality,
-        })
+        self.layout = layout;
+        self.dim = base.dim();
+        self.rewards = rewards;
+        self.confusion = *confusion;
+        Ok(())
     }
 
     /// The rock layout.
