@@ -255,6 +255,11 @@ fn ext1515_identical_on_host_cortex_m4f_and_riscv() {
 }
 
 #[test]
+fn cuprite_identical_on_host_cortex_m4f_and_riscv() {
+    check("cuprite");
+}
+
+#[test]
 fn ext78fx_identical_on_host_cortex_m4f_and_riscv() {
     check("ext78fx");
 }

@@ -899,20 +899,26 @@ impl Problem for Cuprite {
     ) {
         *out = [0.0; MAX_INFERRED];
         match self.sensing(s, a) {
-            Some((i, l)) => {
-                let row = &self.branch_table(l)[s.mineral(i)];
-                for (o, &p) in out.iter_mut().zip(row) {
-                    *o = p;
+            // A mineral code above the five classes (an invalid state, refused at the boundary)
+            // falls back to "no information" rather than panicking.
+            Some((i, l)) => match self.branch_table(l).get(s.mineral(i)) {
+                Some(row) => {
+                    for (o, &p) in out.iter_mut().zip(row) {
+                        *o = p;
+                    }
                 }
-            }
+                None => out[0] = 1.0,
+            },
             None => out[0] = 1.0,
         }
     }
 
     fn inferred_prior(&self, s: &CupriteState, a: Action, y_tilde: usize) -> f32 {
         match self.sensing(s, a) {
-            Some((i, l)) => self.confusion(l)[s.mineral(i)]
-                .get(y_tilde)
+            Some((i, l)) => self
+                .confusion(l)
+                .get(s.mineral(i))
+                .and_then(|row| row.get(y_tilde))
                 .copied()
                 .unwrap_or(0.0),
             None => {
