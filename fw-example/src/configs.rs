@@ -109,10 +109,58 @@ pub fn sizes(name: &str) -> Option<Sizes> {
     }
 }
 
-/// Defines `Job`, a configuration's resources borrowed for a run, implementing
-/// [`crate::trace::Runs`] through the module's `episode` and `restart`.
-macro_rules! job {
+/// Defines a configuration's `episode` and `restart` (truth and prior both drawn with the
+/// scenario's `sample_initial`) and `Job`, its resources borrowed for a run, implementing
+/// [`crate::trace::Runs`]. Expects `Scenario`, `Tree`, `Belief`, `MISSION`, `SEED` and
+/// `CHECKPOINT_BYTES` in the module.
+macro_rules! runs {
     () => {
+        /// Episode `index` (seeds [`episode_seeds`]`(SEED, index)`): truth and prior drawn from
+        /// the scenario's initial distribution.
+        pub fn episode<T: Ticks, F: FnMut(&Event)>(
+            p: &Scenario,
+            tree: &mut Tree,
+            belief: &mut Belief,
+            index: u64,
+            ticks: &mut T,
+            on_event: F,
+        ) -> Result<EpisodeSummary, MissionError> {
+            run_episode(
+                p,
+                tree,
+                belief,
+                &MISSION,
+                episode_seeds(SEED, index),
+                |w| p.sample_initial(w),
+                |r| p.sample_initial(r),
+                ticks,
+                on_event,
+            )
+        }
+
+        /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step
+        /// [`RESTART_AT`] ([`restart_check`]).
+        pub fn restart<T: Ticks>(
+            p: &Scenario,
+            tree: &mut Tree,
+            belief: &mut Belief,
+            buf: &mut [u8],
+            ticks: &mut T,
+        ) -> Result<RestartReport, RestartError> {
+            restart_check(
+                p,
+                tree,
+                belief,
+                &MISSION,
+                episode_seeds(SEED, RESTART_EPISODE),
+                |w| p.sample_initial(w),
+                |r| p.sample_initial(r),
+                RESTART_AT,
+                buf,
+                ticks,
+            )
+        }
+
         /// The configuration's resources, borrowed for a run.
         #[derive(Debug)]
         pub struct Job<'a> {
@@ -167,7 +215,7 @@ pub mod rs78 {
     pub type Tree = ShmTree<State, NODES, EDGES>;
     /// The execution belief.
     pub type Belief = ParticleBelief<State, BELIEF>;
-    job!();
+    runs!();
     /// Episode settings.
     pub const MISSION: Mission = Mission {
         search: SearchConfig::DEFAULT,
@@ -196,51 +244,6 @@ pub mod rs78 {
     pub fn init_problem(p: &mut Scenario) -> bool {
         *p = RockSample::rs_7_8();
         true
-    }
-
-    /// Episode `index`: truth and prior are uniform over the rock qualities.
-    pub fn episode<T: Ticks, F: FnMut(&Event)>(
-        p: &RockSample,
-        tree: &mut Tree,
-        belief: &mut Belief,
-        index: u64,
-        ticks: &mut T,
-        on_event: F,
-    ) -> Result<EpisodeSummary, MissionError> {
-        run_episode(
-            p,
-            tree,
-            belief,
-            &MISSION,
-            episode_seeds(SEED, index),
-            |w| p.sample_initial(w),
-            |r| p.sample_initial(r),
-            ticks,
-            on_event,
-        )
-    }
-
-    /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step
-    /// [`RESTART_AT`] ([`restart_check`]).
-    pub fn restart<T: Ticks>(
-        p: &RockSample,
-        tree: &mut Tree,
-        belief: &mut Belief,
-        buf: &mut [u8],
-        ticks: &mut T,
-    ) -> Result<RestartReport, RestartError> {
-        restart_check(
-            p,
-            tree,
-            belief,
-            &MISSION,
-            episode_seeds(SEED, RESTART_EPISODE),
-            |w| p.sample_initial(w),
-            |r| p.sample_initial(r),
-            RESTART_AT,
-            buf,
-            ticks,
-        )
     }
 }
 
@@ -283,7 +286,7 @@ macro_rules! ext_config {
             pub type Tree = ShmTree<State, NODES, EDGES>;
             /// The execution belief.
             pub type Belief = ParticleBelief<State, BELIEF>;
-            job!();
+            runs!();
             /// Episode settings.
             pub const MISSION: Mission = Mission {
                 search: SearchConfig::DEFAULT,
@@ -317,50 +320,6 @@ macro_rules! ext_config {
                     && p.set_arithmetic(Arithmetic::$arith).is_ok()
             }
 
-            /// Episode `index`: truth and prior uniform over the rock qualities.
-            pub fn episode<T: Ticks, F: FnMut(&Event)>(
-                p: &Scenario,
-                tree: &mut Tree,
-                belief: &mut Belief,
-                index: u64,
-                ticks: &mut T,
-                on_event: F,
-            ) -> Result<EpisodeSummary, MissionError> {
-                run_episode(
-                    p,
-                    tree,
-                    belief,
-                    &MISSION,
-                    episode_seeds(SEED, index),
-                    |w| p.sample_initial(w),
-                    |r| p.sample_initial(r),
-                    ticks,
-                    on_event,
-                )
-            }
-
-            /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step
-            /// [`RESTART_AT`] ([`restart_check`]).
-            pub fn restart<T: Ticks>(
-                p: &Scenario,
-                tree: &mut Tree,
-                belief: &mut Belief,
-                buf: &mut [u8],
-                ticks: &mut T,
-            ) -> Result<RestartReport, RestartError> {
-                restart_check(
-                    p,
-                    tree,
-                    belief,
-                    &MISSION,
-                    episode_seeds(SEED, RESTART_EPISODE),
-                    |w| p.sample_initial(w),
-                    |r| p.sample_initial(r),
-                    RESTART_AT,
-                    buf,
-                    ticks,
-                )
-            }
         }
     };
 }
@@ -424,7 +383,7 @@ pub mod cuprite {
     pub type Tree = ShmTree<State, NODES, EDGES>;
     /// The execution belief.
     pub type Belief = ParticleBelief<State, BELIEF>;
-    job!();
+    runs!();
     /// Episode settings: 300 simulations to the 36-step horizon, ε = 10⁻⁶, a plain particle
     /// filter of 256 particles. (The host study plans with 1000 simulations and a factored
     /// belief; here five ỹ branches per sensing use ~4 nodes per simulation, and 128 KiB holds
@@ -457,49 +416,5 @@ pub mod cuprite {
     /// blob is refused).
     pub fn init_problem(p: &mut Scenario) -> bool {
         p.init_from_blob(MODEL_BLOB, LAYOUT_SEED).is_ok()
-    }
-
-    /// Episode `index`: the true minerals and the prior from P(chlorite) = 0.2.
-    pub fn episode<T: Ticks, F: FnMut(&Event)>(
-        p: &Cuprite,
-        tree: &mut Tree,
-        belief: &mut Belief,
-        index: u64,
-        ticks: &mut T,
-        on_event: F,
-    ) -> Result<EpisodeSummary, MissionError> {
-        run_episode(
-            p,
-            tree,
-            belief,
-            &MISSION,
-            episode_seeds(SEED, index),
-            |w| p.sample_initial(w),
-            |r| p.sample_initial(r),
-            ticks,
-            on_event,
-        )
-    }
-
-    /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step [`RESTART_AT`].
-    pub fn restart<T: Ticks>(
-        p: &Cuprite,
-        tree: &mut Tree,
-        belief: &mut Belief,
-        buf: &mut [u8],
-        ticks: &mut T,
-    ) -> Result<RestartReport, RestartError> {
-        restart_check(
-            p,
-            tree,
-            belief,
-            &MISSION,
-            episode_seeds(SEED, RESTART_EPISODE),
-            |w| p.sample_initial(w),
-            |r| p.sample_initial(r),
-            RESTART_AT,
-            buf,
-            ticks,
-        )
     }
 }

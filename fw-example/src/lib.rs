@@ -27,6 +27,69 @@ pub mod trace;
 #[cfg(target_os = "none")]
 pub mod fw;
 
+/// The complete firmware of one configuration module of [`configs`]: its planner resources,
+/// the checkpoint buffer and the scenario as `static`s, and an entry point that paints the
+/// stack, builds the scenario in place, runs the episodes and the restart check, and exits
+/// through semihosting. On the host the binary is a stub that says what it is. Every
+/// `src/bin/*.rs` is this macro applied to one configuration, so the binaries cannot drift.
+#[macro_export]
+macro_rules! firmware_main {
+    ($cfg:path) => {
+        #[cfg(target_os = "none")]
+        mod firmware {
+            use static_cell::ConstStaticCell;
+            use $cfg as cfg;
+            use $crate::fw::{self, counter::Counter, stack, Resources};
+
+            static TREE: ConstStaticCell<cfg::Tree> = ConstStaticCell::new(cfg::Tree::new());
+            static BELIEF: ConstStaticCell<cfg::Belief> = ConstStaticCell::new(cfg::Belief::new());
+            static CHECKPOINT: ConstStaticCell<[u8; cfg::CHECKPOINT_BYTES]> =
+                ConstStaticCell::new([0; cfg::CHECKPOINT_BYTES]);
+            static SCENARIO: ConstStaticCell<cfg::Scenario> =
+                ConstStaticCell::new(cfg::PLACEHOLDER);
+
+            #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
+            #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
+            fn main() -> ! {
+                stack::paint();
+                let Some(mut counter) = Counter::take() else {
+                    fw::exit(false)
+                };
+                // `try_take`: `take` would carry a panic path for the second call.
+                let (Some(tree), Some(belief), Some(buf), Some(p)) = (
+                    TREE.try_take(),
+                    BELIEF.try_take(),
+                    CHECKPOINT.try_take(),
+                    SCENARIO.try_take(),
+                ) else {
+                    fw::exit(false)
+                };
+                // Built in place in its static: no copy of the scenario on the stack.
+                if !cfg::init_problem(p) {
+                    fw::exit(false)
+                }
+                let res = Resources {
+                    tree: size_of::<cfg::Tree>(),
+                    belief: size_of::<cfg::Belief>(),
+                };
+                let mut job = cfg::Job {
+                    problem: p,
+                    tree,
+                    belief,
+                    buf,
+                };
+                let ok = fw::run(cfg::NAME, cfg::EPISODES, res, &mut counter, &mut job);
+                fw::exit(ok)
+            }
+        }
+
+        #[cfg(not(target_os = "none"))]
+        fn main() {
+            println!("{}", $crate::HOST_STUB_MESSAGE);
+        }
+    };
+}
+
 /// What a firmware binary prints when it is run on the host by mistake.
 #[cfg(not(target_os = "none"))]
 pub const HOST_STUB_MESSAGE: &str = "this is a firmware binary: build it with --target \
