@@ -436,27 +436,6 @@ impl<const RAW: usize, const D: usize> PcaWire<RAW, D> {
         }
     }
 
-    /// Every check [`Self::into_model`] makes, without building the projection (whose arrays
-    /// are `RAW × D` floats: a firmware that does not project raw spectra validates the blob's
-    /// projection without materialising it). Returns the output dimension.
-    ///
-    /// # Errors
-    /// As for [`Self::into_model`].
-    pub fn check(&self) -> Result<usize, ModelError> {
-        let raw_dim = self.mean.len();
-        if self.components.iter().any(|row| row.len() != raw_dim) {
-            return Err(ModelError::LengthMismatch);
-        }
-        let dim = self.components.len();
-        Pca::<RAW, D>::check_sizes(raw_dim, dim)?;
-        let finite = self.mean.iter().all(|x| x.is_finite())
-            && self.components.iter().flatten().all(|x| x.is_finite());
-        if !finite {
-            return Err(ModelError::NonFinite);
-        }
-        Ok(dim)
-    }
-
     /// Rebuilds the projection through its checked constructor.
     ///
     /// # Errors
@@ -517,17 +496,8 @@ impl<const K: usize, const RAW: usize, const D: usize, const R: usize>
     /// differs from the PCA output dimension.
     pub fn into_models(&self) -> Result<(Pca<RAW, D>, ClassConditional<K, 1, D, R>), ModelError> {
         let pca = self.pca.into_model()?;
-        let classes = self.classes_model(pca.dim())?;
+        let classes = class_model_from_wires(&self.classes, pca.dim())?;
         Ok((pca, classes))
-    }
-
-    /// The class model alone, each class checked to have dimension `dim` (the projection's
-    /// output dimension): [`class_model_from_wires`] on the classes.
-    ///
-    /// # Errors
-    /// As for [`class_model_from_wires`].
-    pub fn classes_model(&self, dim: usize) -> Result<ClassConditional<K, 1, D, R>, ModelError> {
-        class_model_from_wires(&self.classes, dim)
     }
 }
 

@@ -314,8 +314,8 @@ fn decode_model_streaming(
     if !rest.is_empty() {
         return Err(CupriteError::Blob(CodecError::Malformed));
     }
-    // The checks of PcaWire::into_model, ClassModelWire::into_models and CupriteModel::new, in
-    // their order.
+    // The checks of PcaWire::into_model (on the rows as they were read),
+    // ClassModelWire::into_models and CupriteModel::new, in their order.
     if !lengths_ok {
         return Err(invalid(ModelError::LengthMismatch));
     }
@@ -325,7 +325,7 @@ fn decode_model_streaming(
     }
     let classes: ClassModel =
         crate::codec::class_model_from_wires(&gaussians, rows).map_err(invalid)?;
-    if classes.num_classes() != NUM_CLASSES || confusion.len() != NUM_LEVELS {
+    if classes.num_classes() != NUM_CLASSES {
         return Err(invalid(ModelError::LengthMismatch));
     }
     let confusion = checked_noise_and_confusion(noise_per_cell2, &confusion).map_err(invalid)?;
