@@ -31,6 +31,7 @@ fn plan_input(
     depth: u16,
     nodes: u8,
     deadline: Option<u8>,
+    cap: Option<u16>,
 ) -> Vec<u8> {
     let mut v = vec![sel];
     for x in [
@@ -53,7 +54,19 @@ fn plan_input(
     }
     v.push(7); // particles
     v.extend_from_slice(&42u64.to_le_bytes());
-    v.extend_from_slice(&[3, 4, 5]);
+    // Rover cell (and, for Cuprite, the step count), then the transition cap.
+    if sel & 1 == 0 {
+        v.extend_from_slice(&[3, 4]);
+    } else {
+        v.extend_from_slice(&[3, 4, 5]);
+    }
+    match cap {
+        Some(c) => {
+            v.push(2);
+            v.extend_from_slice(&c.to_le_bytes());
+        }
+        None => v.push(0),
+    }
     v
 }
 
@@ -158,17 +171,21 @@ fn main() {
 
     // plan_step
     let d = SearchConfig::DEFAULT;
-    write("plan_step", "rs-shm", &plan_input(0, &d, 64, 40, 255, None));
+    write(
+        "plan_step",
+        "rs-shm",
+        &plan_input(0, &d, 64, 40, 255, None, None),
+    );
     write(
         "plan_step",
         "rs-pomcpow",
-        &plan_input(2, &d, 64, 40, 255, None),
+        &plan_input(2, &d, 64, 40, 255, None, None),
     );
     let eps0 = SearchConfig { epsilon: 0.0, ..d };
     write(
         "plan_step",
         "cu-shm-eps0",
-        &plan_input(1, &eps0, 64, 36, 255, None),
+        &plan_input(1, &eps0, 64, 36, 255, None, None),
     );
     let wide = SearchConfig {
         k_a: 1e30,
@@ -180,7 +197,7 @@ fn main() {
     write(
         "plan_step",
         "cu-pomcpow-wide",
-        &plan_input(3, &wide, 64, 1000, 3, Some(9)),
+        &plan_input(3, &wide, 64, 1000, 3, Some(9), None),
     );
     let narrow = SearchConfig {
         k_a: 1e-30,
@@ -193,7 +210,17 @@ fn main() {
     write(
         "plan_step",
         "rs-narrow",
-        &plan_input(0, &narrow, 64, 0, 1, None),
+        &plan_input(0, &narrow, 64, 0, 1, None, None),
+    );
+    write(
+        "plan_step",
+        "rs-shm-cap",
+        &plan_input(0, &d, 64, 40, 255, None, Some(300)),
+    );
+    write(
+        "plan_step",
+        "cu-shm-cap",
+        &plan_input(1, &eps0, 64, 36, 255, None, Some(500)),
     );
     println!("corpus written");
 }

@@ -471,7 +471,7 @@ pub fn config(inp: &mut Input<'_>) -> SearchConfig {
 }
 
 /// A budget from the input: at most 64 simulations (to bound the time of one execution), any
-/// depth, any node limit, an optional deadline.
+/// depth, any node limit, an optional deadline, no transition cap (see [`transition_cap`]).
 pub fn budget(inp: &mut Input<'_>) -> Budget {
     Budget {
         max_simulations: u32::from(inp.u8() % 65),
@@ -481,7 +481,20 @@ pub fn budget(inp: &mut Input<'_>) -> Budget {
             1 => inp.u32(),
             _ => u32::MAX,
         },
+        max_transitions: u32::MAX,
         deadline: (inp.u8() % 2 == 1).then(|| u64::from(inp.u8())),
+    }
+}
+
+/// A transition cap from the input, read after everything else so that inputs written before
+/// the cap existed keep their meaning: tags 1, 2 and 3 give a u8, u16 or u32 cap, anything else
+/// (an exhausted input reads 0) none.
+pub fn transition_cap(inp: &mut Input<'_>) -> u32 {
+    match inp.u8() {
+        1 => u32::from(inp.u8()),
+        2 => u32::from(inp.u16()),
+        3 => inp.u32(),
+        _ => u32::MAX,
     }
 }
 
@@ -544,6 +557,15 @@ fn check_plan<P, B, const PT: usize>(
         st.simulations
     );
     assert!(u32::from(st.max_depth) <= depth);
+    assert!(
+        st.transitions <= budget.max_transitions,
+        "{} transitions over the cap {}",
+        st.transitions,
+        budget.max_transitions
+    );
+    if st.stop == StopReason::Transitions {
+        assert!(st.transitions + depth > budget.max_transitions);
+    }
     if let Some(dl) = budget.deadline {
         // One tick is read per simulation started (plus the stop check).
         assert!(u64::from(st.simulations) <= dl);
@@ -559,13 +581,14 @@ pub fn plan_step(data: &[u8]) {
     let mut inp = Input::new(data);
     let sel = inp.u8();
     let cfg = config(&mut inp);
-    let budget = budget(&mut inp);
+    let mut budget = budget(&mut inp);
     let n = usize::from(inp.u8() % 16) + 1;
     let seed = inp.u64();
     let mut rng = rng_from_seed(seed);
     if sel & 1 == 0 {
         let p = RockSample::rs_7_8();
         let rover = Cell::new(inp.u8() % 7, inp.u8() % 7);
+        budget.max_transitions = transition_cap(&mut inp);
         let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
         b.fill_with(n, &mut rng, |r| {
             let mut s = p.sample_initial(r);
@@ -600,6 +623,7 @@ pub fn plan_step(data: &[u8]) {
         let p = cuprite_problem();
         let rover = Cell::new(inp.u8() % cuprite::GRID, inp.u8() % cuprite::GRID);
         let t0 = inp.u8() % (cuprite::BUDGET + 1);
+        budget.max_transitions = transition_cap(&mut inp);
         let mut b: ParticleBelief<CupriteState, 16> = ParticleBelief::new();
         b.fill_with(n, &mut rng, |r| {
             let mut s = p.sample_initial(r);

@@ -223,6 +223,7 @@ pub mod rs78 {
             max_simulations: 500,
             max_depth: 40,
             max_nodes: NODES as u32,
+            max_transitions: u32::MAX,
             deadline: None,
         },
         particles: BELIEF,
@@ -294,6 +295,7 @@ macro_rules! ext_config {
                     max_simulations: $sims,
                     max_depth: $depth,
                     max_nodes: NODES as u32,
+                    max_transitions: u32::MAX,
                     deadline: None,
                 },
                 particles: BELIEF,
@@ -368,10 +370,11 @@ pub mod cuprite {
     pub static MODEL_BLOB: &[u8] = include_bytes!("../../data/cuprite/model.bin");
     /// The rock layout's seed (one fixed map; the minerals are drawn per episode).
     pub const LAYOUT_SEED: u64 = 7;
-    /// Tree node capacity (observed maximum 1176 at 300 simulations; a full pool makes the
-    /// search roll out instead, `full=` in the trace).
+    /// Tree node capacity (observed maximum 1234 in the 20 firmware episodes; a full pool makes
+    /// the search roll out instead, `full=` in the trace).
     pub const NODES: usize = 1536;
-    /// Tree edge capacity (≥ simulations + 1).
+    /// Tree edge capacity: every edge the first step's 300 simulations open. Later steps, with
+    /// up to 600 simulations, fill it and spend the rest refining the edges it holds (`full=`).
     pub const EDGES: usize = 320;
     /// Execution belief capacity.
     pub const BELIEF: usize = 256;
@@ -384,19 +387,30 @@ pub mod cuprite {
     /// The execution belief.
     pub type Belief = ParticleBelief<State, BELIEF>;
     runs!();
-    /// Episode settings: 300 simulations to the 36-step horizon, ε = 10⁻⁶, a plain particle
-    /// filter of 256 particles. (The host study plans with 1000 simulations and a factored
-    /// belief; here five ỹ branches per sensing use ~4 nodes per simulation, and 128 KiB holds
-    /// a 1536-node tree next to the 24 KB scenario; see docs/firmware.md.)
+    /// Transitions per planning step: the first step's work, 300 simulations to the full
+    /// 36-step horizon. With simulations alone a step's work follows the remaining horizon,
+    /// so the first steps cost 1.65× the median; under this cap the shorter-horizon later
+    /// steps spend the same work on more simulations (up to [`MAX_SIMULATIONS`]), and every
+    /// step costs about the same (see docs/firmware.md, "Cuprite's step budget").
+    pub const MAX_TRANSITIONS: u32 = 300 * BUDGET as u32;
+    /// Simulations per planning step: twice the first step's 300, so that per-simulation
+    /// overhead, which the transition cap does not count, stays bounded at short horizons.
+    pub const MAX_SIMULATIONS: u32 = 600;
+    /// Episode settings: at most [`MAX_SIMULATIONS`] simulations and [`MAX_TRANSITIONS`]
+    /// transitions to the 36-step horizon, ε = 10⁻⁶, a plain particle filter of 256 particles.
+    /// (The host study plans with 1000 simulations and a factored belief; here five ỹ branches
+    /// per sensing use ~4 nodes per simulation, and 128 KiB holds a 1536-node tree next to the
+    /// 24 KB scenario; see docs/firmware.md.)
     pub const MISSION: Mission = Mission {
         search: SearchConfig {
             epsilon: EPSILON,
             ..SearchConfig::DEFAULT
         },
         budget: Budget {
-            max_simulations: 300,
+            max_simulations: MAX_SIMULATIONS,
             max_depth: BUDGET as u16,
             max_nodes: NODES as u32,
+            max_transitions: MAX_TRANSITIONS,
             deadline: None,
         },
         particles: BELIEF,

@@ -61,9 +61,10 @@ prop_compose! {
         sims in 1u32..200,
         depth in prop_oneof![Just(1u16), Just(u16::MAX), 1u16..200],
         max_nodes in prop_oneof![Just(1u32), Just(2u32), Just(u32::MAX), 1u32..100],
+        max_transitions in prop_oneof![Just(0u32), Just(u32::MAX), 0u32..2000],
         deadline in proptest::option::of(0u64..300),
     ) -> Budget {
-        Budget { max_simulations: sims, max_depth: depth, max_nodes, deadline }
+        Budget { max_simulations: sims, max_depth: depth, max_nodes, max_transitions, deadline }
     }
 }
 
@@ -92,6 +93,10 @@ where
     prop_assert!(st.simulations <= budget.max_simulations);
     let depth = u32::from(budget.max_depth).min(MAX_SEARCH_DEPTH as u32);
     prop_assert!(st.transitions <= st.simulations * depth, "{:?}", st);
+    prop_assert!(st.transitions <= budget.max_transitions, "{:?}", st);
+    if st.stop == StopReason::Transitions {
+        prop_assert!(st.transitions + depth > budget.max_transitions, "{:?}", st);
+    }
     prop_assert!(st.nodes <= budget.max_nodes.min(N as u32));
     prop_assert!(st.nodes == tree.nodes_used() && tree.nodes_used() as usize <= N);
     prop_assert!(tree.edges_used() as usize <= E && tree.particles_used() as usize <= PT);

@@ -176,3 +176,58 @@ fn deadline_stops_the_search() {
     assert_eq!(d.stats.simulations, 9);
     assert_eq!(d.stats.stop, shm_core::planner::StopReason::Deadline);
 }
+
+/// A transition cap bounds a step's work whatever the horizon: a deep and a shallow search
+/// under the same cap each stay within it, the deep one by running fewer simulations, and a
+/// cap that no simulation can fit leaves the search empty (the fallback action).
+#[test]
+fn transition_cap_bounds_the_work() {
+    let p = RockSample::rs_7_8();
+    let mut rng = rng_from_seed(9);
+    let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
+    b.fill_with(16, &mut rng, |r| p.sample_initial(r)).unwrap();
+    let mut tree: Box<Tree<RsState, (), N, N, 0>> = Box::default();
+    let mut run = |budget: Budget| {
+        plan(
+            &p,
+            &ShmBranching,
+            &mut *tree,
+            &b,
+            &SearchConfig::DEFAULT,
+            &budget,
+            &mut rng_from_seed(10),
+            &mut shm_core::planner::NoTicks,
+        )
+        .unwrap()
+        .stats
+    };
+    let free = run(Budget::new(200, 40));
+    assert_eq!(free.simulations, 200);
+    assert!(free.transitions > 2000, "{free:?}");
+    let cap = 2000;
+    let deep = run(Budget {
+        max_transitions: cap,
+        ..Budget::new(200, 40)
+    });
+    let shallow = run(Budget {
+        max_transitions: cap,
+        ..Budget::new(200, 5)
+    });
+    assert_eq!(deep.stop, shm_core::planner::StopReason::Transitions);
+    assert!(
+        deep.transitions <= cap && deep.transitions + 40 > cap,
+        "{deep:?}"
+    );
+    assert!(deep.simulations < 200, "{deep:?}");
+    assert!(shallow.transitions <= cap, "{shallow:?}");
+    assert!(
+        shallow.simulations > deep.simulations,
+        "{shallow:?} {deep:?}"
+    );
+    let none = run(Budget {
+        max_transitions: 39,
+        ..Budget::new(200, 40)
+    });
+    assert_eq!((none.simulations, none.transitions), (0, 0));
+    assert_eq!(none.stop, shm_core::planner::StopReason::Transitions);
+}

@@ -187,6 +187,10 @@ where
 
     let mut all_terminal = true;
     for _ in 0..budget.max_simulations {
+        if stats.transitions.saturating_add(max_depth as u32) > budget.max_transitions {
+            stats.stop = StopReason::Transitions;
+            break;
+        }
         if let Some(deadline) = budget.deadline {
             if ticks.now() >= deadline {
                 stats.stop = StopReason::Deadline;

@@ -246,6 +246,47 @@ impl PixelModel {
     }
 }
 
+/// The pixel model's parameters on the command line (`train` and `lda`), defaulting to
+/// [`PixelModel::DEFAULT`]; other values are for sensitivity studies (docs/cuprite.md).
+#[derive(Clone, Copy, Debug, clap::Args)]
+pub struct PixelArgs {
+    /// Smallest background abundance a of a pixel.
+    #[arg(long, default_value_t = PixelModel::DEFAULT.abundance.0)]
+    pub abundance_min: f64,
+    /// Largest background abundance a of a pixel.
+    #[arg(long, default_value_t = PixelModel::DEFAULT.abundance.1)]
+    pub abundance_max: f64,
+    /// Sensor SNR at and below 1.0 µm.
+    #[arg(long, default_value_t = PixelModel::DEFAULT.snr_vnir)]
+    pub snr_vnir: f64,
+    /// Sensor SNR at 2.45 µm.
+    #[arg(long, default_value_t = PixelModel::DEFAULT.snr_swir)]
+    pub snr_swir: f64,
+}
+
+impl PixelArgs {
+    /// The pixel model, or why the values are refused.
+    pub fn model(&self) -> Result<PixelModel, String> {
+        let (lo, hi) = (self.abundance_min, self.abundance_max);
+        if !(0.0..=1.0).contains(&lo) || !(0.0..=1.0).contains(&hi) || lo > hi {
+            return Err(format!(
+                "background abundance range [{lo}, {hi}] must lie in [0, 1], min ≤ max"
+            ));
+        }
+        for snr in [self.snr_vnir, self.snr_swir] {
+            if !(snr.is_finite() && snr > 0.0) {
+                return Err(format!("SNR {snr} must be positive and finite"));
+            }
+        }
+        Ok(PixelModel {
+            abundance: (lo, hi),
+            snr_vnir: self.snr_vnir,
+            snr_swir: self.snr_swir,
+            ..PixelModel::DEFAULT
+        })
+    }
+}
+
 /// Synthesised pixels: full 224-channel rows (removed channels are kept but never used).
 #[derive(Clone, Debug, Default)]
 pub struct Pixels {

@@ -30,6 +30,9 @@ pub struct LdaArgs {
     /// Held-out pixels per class.
     #[arg(long, default_value_t = 600)]
     pub test_per_class: usize,
+    /// The pixel model (the same as `train`'s gives the same pixels).
+    #[command(flatten)]
+    pub pixels: super::data::PixelArgs,
 }
 
 /// The outcome.
@@ -52,6 +55,7 @@ pub fn run(args: &LdaArgs, command: &str) -> Result<LdaReport, String> {
         args.seed,
         args.train_per_class,
         args.test_per_class,
+        &args.pixels.model()?,
     )?;
     let keep = &ds.lib.keep;
     let b = keep.len();

@@ -15,7 +15,7 @@
 //! 6. Encode, decode again (validation) and write `data/cuprite/model.bin`, plus a report in
 //!    `results/cuprite/train.md` and `.json`.
 
-use super::data::{self, Library, PixelModel, Pixels, Side, Split};
+use super::data::{self, Library, PixelArgs, PixelModel, Pixels, Side, Split};
 use nalgebra::{DMatrix, SymmetricEigen};
 use shm_core::model::LowRankGaussian;
 use shm_core::rng::rng_from_seed;
@@ -59,6 +59,9 @@ pub struct TrainArgs {
     /// Monte Carlo draws per class and level for the confusion tables.
     #[arg(long, default_value_t = 20000)]
     pub mc_samples: usize,
+    /// The pixel model.
+    #[command(flatten)]
+    pub pixels: PixelArgs,
 }
 
 /// A fitted PCA: mean and eigenvectors on all 224 channels (zero on removed ones).
@@ -90,13 +93,13 @@ pub fn dataset(
     seed: u64,
     n_train: usize,
     n_test: usize,
+    pm: &PixelModel,
 ) -> Result<Dataset, String> {
     let dir = dir.cloned().unwrap_or_else(data::default_data_dir);
     let lib = data::load(&dir)?;
     let split = data::split(&lib, seed);
-    let pm = PixelModel::DEFAULT;
-    let train = data::synthesise(&lib, &split, Side::Train, n_train, &pm, seed);
-    let test = data::synthesise(&lib, &split, Side::Test, n_test, &pm, seed);
+    let train = data::synthesise(&lib, &split, Side::Train, n_train, pm, seed);
+    let test = data::synthesise(&lib, &split, Side::Test, n_test, pm, seed);
     Ok(Dataset {
         lib,
         split,
@@ -386,6 +389,7 @@ pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
         args.seed,
         args.train_per_class,
         args.test_per_class,
+        &args.pixels.model()?,
     )?;
     let pca = fit_pca(&ds.lib.keep, &ds.train);
     let total: f64 = pca.evals.iter().sum();
