@@ -66,8 +66,10 @@ pub struct ParticleBelief<S, const N: usize> {
     states: [S; N],
     weights: [f32; N],
     len: usize,
-    /// True when all weights are equal (after resampling), so sampling is O(1).
-    uniform: bool,
+    /// False when all weights are equal (after resampling), so sampling is O(1). Stored as
+    /// the negation of "uniform" so that a new belief is all zero bytes when `S::INIT` is, and a
+    /// `static` belief then costs no flash.
+    weighted: bool,
 }
 
 impl<S: ConstInit, const N: usize> Default for ParticleBelief<S, N> {
@@ -89,7 +91,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
             states: [S::INIT; N],
             weights: [0.0; N],
             len: 0,
-            uniform: true,
+            weighted: false,
         }
     }
 
@@ -127,7 +129,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
             *wt = w;
         }
         self.len = n;
-        self.uniform = true;
+        self.weighted = false;
         Ok(())
     }
 
@@ -155,14 +157,14 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
             self.weights[i] = *w / total;
         }
         self.len = states.len();
-        self.uniform = false;
+        self.weighted = true;
         Ok(())
     }
 
     /// Whether all weights are known to be equal (after `fill_with` or resampling), in which
     /// case sampling is O(1). Part of the exact state a checkpoint must restore.
     pub fn is_uniform(&self) -> bool {
-        self.uniform
+        !self.weighted
     }
 
     /// Restores a belief exactly as saved: states, weights and the uniform flag, without
@@ -199,7 +201,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
             self.weights[i] = *w;
         }
         self.len = states.len();
-        self.uniform = uniform;
+        self.weighted = !uniform;
         Ok(())
     }
 
@@ -234,7 +236,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
             return false;
         }
         self.len = len;
-        self.uniform = uniform;
+        self.weighted = !uniform;
         true
     }
 
@@ -269,7 +271,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         if self.len == 0 {
             return None;
         }
-        if self.uniform {
+        if !self.weighted {
             let i = crate::rng::below(rng, self.len);
             return self.states().get(i).copied();
         }
@@ -341,7 +343,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         for w in self.weights.iter_mut().take(len) {
             *w /= total;
         }
-        self.uniform = false;
+        self.weighted = true;
         UpdateEvent::Normal
     }
 
@@ -368,7 +370,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         for w in self.weights.iter_mut().take(n) {
             *w = step;
         }
-        self.uniform = true;
+        self.weighted = false;
     }
 
     /// Execute of Algorithm 1: validate `o`, predict, reweight with the full likelihood and

@@ -70,6 +70,25 @@ pub struct Node {
 }
 
 impl Node {
+    /// The content of a slot that was never allocated: all zero bytes, so that a `static` tree
+    /// lands in `.bss` (no flash image, no copy at boot). Nothing reads it: [`Tree::node`]
+    /// answers [`Self::EMPTY`] for every unallocated handle, and an allocation writes a whole
+    /// `EMPTY` record.
+    const UNUSED: Self = Self {
+        visits: 0,
+        value_sum: 0.0,
+        first_edge: 0,
+        tried: 0,
+        num_edges: 0,
+        key: 0,
+        next_sibling: 0,
+        branch_weight: 0.0,
+        particles: 0,
+        num_particles: 0,
+        log_w_ref: 0.0,
+        weight_sum: 0.0,
+    };
+
     const EMPTY: Self = Self {
         visits: 0,
         value_sum: 0.0,
@@ -115,6 +134,17 @@ pub struct Edge {
 }
 
 impl Edge {
+    /// A never-allocated slot: all zero bytes (see [`Node::UNUSED`]).
+    const UNUSED: Self = Self {
+        action: 0,
+        visits: 0,
+        q: 0.0,
+        reward_sum: 0.0,
+        first_child: 0,
+        num_children: 0,
+        next: 0,
+    };
+
     const EMPTY: Self = Self {
         action: 0,
         visits: 0,
@@ -148,7 +178,9 @@ pub struct Tree<S, X, const NODES: usize, const EDGES: usize, const PARTICLES: u
     num_nodes: u32,
     num_edges: u32,
     num_particles: u32,
-    node_limit: u32,
+    /// `NODES` − the node limit of this search: stored as the complement so that a new tree is
+    /// all zero bytes (see [`Node::UNUSED`]) and still allows every node.
+    nodes_withheld: u32,
 }
 
 impl<
@@ -178,22 +210,24 @@ impl<
         assert!(PARTICLES < NIL as usize, "PARTICLES out of range");
     };
 
-    /// An empty tree; `const`, so it can initialise a `static`.
+    /// An empty tree; `const`, so it can initialise a `static`. Apart from the payloads and
+    /// particle states (`X::INIT`, `S::INIT`) it is all zero bytes, so a `static` tree whose
+    /// payload and state placeholders are zero too costs no flash.
     pub const fn new() -> Self {
         let () = Self::CHECK;
         Self {
-            nodes: [Node::EMPTY; NODES],
+            nodes: [Node::UNUSED; NODES],
             payload: [X::INIT; NODES],
-            edges: [Edge::EMPTY; EDGES],
+            edges: [Edge::UNUSED; EDGES],
             particles: [Particle {
                 state: S::INIT,
                 w: 0.0,
-                next: NIL,
+                next: 0,
             }; PARTICLES],
             num_nodes: 0,
             num_edges: 0,
             num_particles: 0,
-            node_limit: NODES as u32,
+            nodes_withheld: 0,
         }
     }
 
@@ -202,7 +236,12 @@ impl<
         self.num_nodes = 0;
         self.num_edges = 0;
         self.num_particles = 0;
-        self.node_limit = node_limit.min(NODES as u32);
+        self.nodes_withheld = NODES as u32 - node_limit.min(NODES as u32);
+    }
+
+    /// The node limit of the current search (at most `NODES`).
+    pub fn node_limit(&self) -> u32 {
+        (NODES as u32).saturating_sub(self.nodes_withheld)
     }
 
     /// Nodes in use.
@@ -223,7 +262,7 @@ impl<
     /// Adds a fresh node with the given branch key and payload.
     pub fn add_node(&mut self, key: u16, payload: X) -> Result<NodeId, Full> {
         let id = self.num_nodes;
-        if id >= self.node_limit {
+        if id >= self.node_limit() {
             return Err(Full::Nodes);
         }
         let (Some(n), Some(p)) = (
@@ -240,7 +279,11 @@ impl<
 
     /// The node behind a handle (a fresh placeholder for a stale handle, never a panic).
     pub fn node(&self, id: NodeId) -> &Node {
-        self.nodes.get(id.0 as usize).unwrap_or(&Node::EMPTY)
+        if id.0 < self.num_nodes {
+            self.nodes.get(id.0 as usize).unwrap_or(&Node::EMPTY)
+        } else {
+            &Node::EMPTY
+        }
     }
 
     /// Mutable access to a node; `None` for a stale handle.
@@ -261,9 +304,13 @@ impl<
         }
     }
 
-    /// The edge behind a handle.
+    /// The edge behind a handle (a fresh placeholder for a stale handle).
     pub fn edge(&self, id: EdgeId) -> &Edge {
-        self.edges.get(id.0 as usize).unwrap_or(&Edge::EMPTY)
+        if id.0 < self.num_edges {
+            self.edges.get(id.0 as usize).unwrap_or(&Edge::EMPTY)
+        } else {
+            &Edge::EMPTY
+        }
     }
 
     /// Mutable access to an edge; `None` for a stale handle.
@@ -459,6 +506,29 @@ mod tests {
         assert_eq!(t.add_particle(NodeId(0), 1, 0.0, 8), Ok(()));
         assert_eq!(t.add_particle(NodeId(0), 2, 0.0, 8), Err(Full::Particles));
         assert_eq!(t.add_edge(NodeId(7), 1), Err(Full::Edges));
+    }
+
+    #[test]
+    fn a_new_tree_allows_every_node_and_hides_unallocated_slots() {
+        let mut t: Tree<u8, (), 4, 4, 4> = Tree::new();
+        assert_eq!(t.node_limit(), 4);
+        // Unallocated slots read as empty records, whatever their bytes.
+        assert_eq!(t.node(NodeId(2)).first_edge, NIL);
+        assert_eq!(t.edge(EdgeId(1)).first_child, NIL);
+        assert_eq!(t.edges_of(NodeId(0)).count(), 0);
+        for k in 0..4 {
+            assert!(t.add_node(k, ()).is_ok());
+        }
+        assert_eq!(t.add_node(9, ()), Err(Full::Nodes));
+        // A slot freed by `clear` is hidden again, though it still holds the old record.
+        let e = t.add_edge(NodeId(3), 2).ok();
+        assert!(e.is_some());
+        t.clear(u32::MAX);
+        assert_eq!(t.node_limit(), 4);
+        assert_eq!(t.node(NodeId(3)).num_edges, 0);
+        assert_eq!(t.edge(EdgeId(0)).action, 0);
+        t.clear(2);
+        assert_eq!(t.node_limit(), 2);
     }
 
     #[test]
