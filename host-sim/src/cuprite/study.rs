@@ -53,6 +53,10 @@ pub struct StudyArgs {
     /// SHM search horizon.
     #[arg(long, default_value_t = 36)]
     pub depth: u16,
+    /// Cap on SHM's transitions per planning step (`Budget::max_transitions`; the firmware
+    /// plans with 10800 and at most 600 simulations). Default: no cap.
+    #[arg(long)]
+    pub max_transitions: Option<u32>,
     /// SHM particles in the execution belief.
     #[arg(long, default_value_t = 2000)]
     pub particles: usize,
@@ -156,6 +160,9 @@ pub struct Summary {
     pub sims: u32,
     /// SHM horizon.
     pub depth: u16,
+    /// SHM transition cap per step, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_transitions: Option<u32>,
     /// SHM particles.
     pub particles: usize,
     /// Rows.
@@ -419,7 +426,10 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
             epsilon: EPSILON,
             ..SearchConfig::DEFAULT
         },
-        budget: Budget::new(sims, args.depth),
+        budget: Budget {
+            max_transitions: args.max_transitions.unwrap_or(u32::MAX),
+            ..Budget::new(sims, args.depth)
+        },
         particles: args.particles,
         max_steps: usize::from(BUDGET) + 1,
     };
@@ -503,6 +513,7 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
         seed: args.seed,
         sims,
         depth: args.depth,
+        max_transitions: args.max_transitions,
         particles: args.particles,
         rows,
         shm_median_step_ms: median(&times),
@@ -569,9 +580,13 @@ fn markdown(s: &Summary) -> String {
     let _ = writeln!(m, "# Cuprite exploration (Table II layout)\n");
     let _ = writeln!(m, "Command: `{}`  ", s.command);
     let _ = writeln!(m, "Machine: {}  ", s.machine);
+    let cap = s
+        .max_transitions
+        .map(|c| format!(" (at most {c} transitions)"))
+        .unwrap_or_default();
     let _ = writeln!(
         m,
-        "{} trials, seed {}; SHM: {} simulations per step, horizon {}, {} particles, ε = 1e-6.\n",
+        "{} trials, seed {}; SHM: {} simulations per step{cap}, horizon {}, {} particles, ε = 1e-6.\n",
         s.trials, s.seed, s.sims, s.depth, s.particles
     );
     let _ = writeln!(
