@@ -7,7 +7,7 @@ use shm_core::planner::arena::Tree;
 use shm_core::planner::search::Branching;
 use shm_core::planner::{plan, Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::{Action, Problem};
-use shm_core::rng::{below, rng_from_seed};
+use shm_core::rng::{below, rng_from_seed, Rng};
 use shm_core::scenario::rocksample::{RockSample, RsState};
 
 const N: usize = 8192;
@@ -117,12 +117,18 @@ fn same_seed_same_trajectory() {
     assert_ne!(a.1, c.1, "different seeds should differ");
 }
 
+/// 16 particles drawn from the initial-state distribution.
+fn initial_belief(p: &RockSample, rng: &mut Rng) -> ParticleBelief<RsState, 16> {
+    let mut b = ParticleBelief::new();
+    b.fill_with(16, rng, |r| p.sample_initial(r)).unwrap();
+    b
+}
+
 #[test]
 fn tiny_arena_and_zero_budget_still_give_legal_actions() {
     let p = RockSample::rs_7_8();
     let mut rng = rng_from_seed(4);
-    let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
-    b.fill_with(16, &mut rng, |r| p.sample_initial(r)).unwrap();
+    let b = initial_belief(&p, &mut rng);
     let mut tiny: Tree<RsState, (), 2, 1, 1> = Tree::new();
     for sims in [0, 1, 50] {
         let d = plan(
@@ -155,8 +161,7 @@ fn deadline_stops_the_search() {
     }
     let p = RockSample::rs_7_8();
     let mut rng = rng_from_seed(8);
-    let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
-    b.fill_with(16, &mut rng, |r| p.sample_initial(r)).unwrap();
+    let b = initial_belief(&p, &mut rng);
     let mut tree: Box<Tree<RsState, (), N, N, 0>> = Box::default();
     let budget = Budget {
         deadline: Some(10),
@@ -184,8 +189,7 @@ fn deadline_stops_the_search() {
 fn transition_cap_bounds_the_work() {
     let p = RockSample::rs_7_8();
     let mut rng = rng_from_seed(9);
-    let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
-    b.fill_with(16, &mut rng, |r| p.sample_initial(r)).unwrap();
+    let b = initial_belief(&p, &mut rng);
     let mut tree: Box<Tree<RsState, (), N, N, 0>> = Box::default();
     let mut run = |budget: Budget| {
         plan(

@@ -89,19 +89,12 @@ impl Node {
         weight_sum: 0.0,
     };
 
+    /// A freshly allocated node: no edges, children or particles yet.
     const EMPTY: Self = Self {
-        visits: 0,
-        value_sum: 0.0,
         first_edge: NIL,
-        tried: 0,
-        num_edges: 0,
-        key: 0,
         next_sibling: NIL,
-        branch_weight: 0.0,
         particles: NIL,
-        num_particles: 0,
-        log_w_ref: 0.0,
-        weight_sum: 0.0,
+        ..Self::UNUSED
     };
 
     /// Mean return from this node (0 before any visit).
@@ -145,14 +138,11 @@ impl Edge {
         next: 0,
     };
 
+    /// A freshly allocated edge: no children, end of its node's list.
     const EMPTY: Self = Self {
-        action: 0,
-        visits: 0,
-        q: 0.0,
-        reward_sum: 0.0,
         first_child: NIL,
-        num_children: 0,
         next: NIL,
+        ..Self::UNUSED
     };
 }
 
