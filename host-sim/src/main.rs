@@ -29,6 +29,9 @@ enum Command {
     Lda(cuprite::lda::LdaArgs),
     /// The Cuprite exploration study (Table II): SHM against Random, Greedy, pSPIEL and oracles.
     Cuprite(cuprite::study::StudyArgs),
+    /// The Cuprite study across sensor qualities (SNR divided by f): one model and Table II
+    /// per level, and a summary.
+    CupriteSweep(cuprite::sweep::SweepArgs),
     /// Extended RockSample (Table I): SHM against continuous POMCPOW from 5D to 50D.
     Rocksample(rocksample_study::StudyArgs),
     /// Merge `rocksample --shard` raw files into the unsharded outputs.
@@ -43,14 +46,16 @@ fn main() {
         Some(Command::RocksampleClassic(a)) => classic::run(&a).map(|_| ()),
         Some(Command::Train(a)) => cuprite::train::run(&a, &cuprite::command_line()).map(|_| ()),
         Some(Command::Lda(a)) => cuprite::lda::run(&a, &cuprite::command_line()).map(|_| ()),
-        Some(Command::Cuprite(a)) => cuprite::study::run(&a),
+        Some(Command::Cuprite(a)) => cuprite::study::run(&a).map(|_| ()),
+        Some(Command::CupriteSweep(a)) => cuprite::sweep::run(&a).map(|_| ()),
         Some(Command::Rocksample(a)) => rocksample_study::run(&a),
         Some(Command::RocksampleMerge(a)) => rocksample_study::merge(&a),
         Some(Command::RocksamplePlot(a)) => rocksample_study::plot_cmd(&a),
         None => {
             // The main job: the quick Cuprite study on the shipped model.
             match Cli::parse_from(["shm-sim", "cuprite", "--quick"]).command {
-                Some(Command::Cuprite(a)) => cuprite::study::run(&a),
+                Some(Command::Cuprite(a)) => cuprite::study::run(&a).map(|_| ()),
+                Some(Command::CupriteSweep(a)) => cuprite::sweep::run(&a).map(|_| ()),
                 _ => Err("internal: default command did not parse".into()),
             }
         }

@@ -7,6 +7,7 @@
 //! * [`baselines`]: Random, Greedy and pSPIEL (and their oracle variants) with ML-collapsed
 //!   belief updates.
 //! * [`study`]: `shm-sim cuprite`, 100 seeded trials per planner, Table II, the path figure.
+//! * [`sweep`]: `shm-sim cuprite-sweep`, the study across sensor qualities.
 //! * [`svg`]: the figures.
 
 pub mod baselines;
@@ -14,6 +15,7 @@ pub mod data;
 pub mod lda;
 pub mod study;
 pub mod svg;
+pub mod sweep;
 pub mod train;
 
 use shm_core::scenario::cuprite::CupriteModel;

@@ -93,6 +93,11 @@ pub const PLANNERS: [(&str, Option<Baseline>, bool); 6] = [
     ("pSPIEL (oracle)", Some(Baseline::Pspiel), true),
 ];
 
+/// The non-oracle baselines, whose best IG is the reference of the 2.5× target.
+pub const NON_ORACLE_BASELINES: [&str; 3] = ["Greedy", "Random", "pSPIEL"];
+/// The oracle baselines.
+pub const ORACLE_BASELINES: [&str; 2] = ["Greedy (oracle)", "pSPIEL (oracle)"];
+
 /// One planner on one trial.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct TrialResult {
@@ -411,8 +416,14 @@ fn machine() -> String {
     )
 }
 
-/// Runs the study.
-pub fn run(args: &StudyArgs) -> Result<(), String> {
+/// Runs the study as typed on the command line.
+pub fn run(args: &StudyArgs) -> Result<Summary, String> {
+    run_with_command(args, &super::command_line())
+}
+
+/// Runs the study, recording `command` as the command that produced it, and writes its
+/// outputs; returns the summary.
+pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, String> {
     let (trials, sims) = if args.quick {
         (args.trials.min(10), args.sims.min(300))
     } else {
@@ -494,11 +505,11 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
             .map_or(0.0, |r| r.ig.mean)
     };
     let shm = ig_of("SHM-POMDP");
-    let best_base = ["Greedy", "Random", "pSPIEL"]
+    let best_base = NON_ORACLE_BASELINES
         .iter()
         .map(|n| ig_of(n))
         .fold(0.0, f64::max);
-    let best_oracle = ["Greedy (oracle)", "pSPIEL (oracle)"]
+    let best_oracle = ORACLE_BASELINES
         .iter()
         .map(|n| ig_of(n))
         .fold(0.0, f64::max);
@@ -507,7 +518,7 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
         .flat_map(|r| r.step_ms.iter().copied())
         .collect();
     let summary = Summary {
-        command: super::command_line(),
+        command: command.to_string(),
         machine: machine(),
         trials,
         seed: args.seed,
@@ -572,7 +583,7 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
         "wrote {}/{stem}.{{md,csv,json}} and {fig_name}",
         dir.display()
     );
-    Ok(())
+    Ok(summary)
 }
 
 fn markdown(s: &Summary) -> String {

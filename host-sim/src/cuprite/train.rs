@@ -452,6 +452,9 @@ pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
         .out
         .clone()
         .unwrap_or_else(|| data::default_data_dir().join("model.bin"));
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    }
     std::fs::write(&out, &buf).map_err(|e| format!("{}: {e}", out.display()))?;
     println!("wrote {} ({n} bytes)", out.display());
     let spectra = (0..NUM_CLASSES)

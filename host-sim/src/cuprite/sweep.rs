@@ -1,0 +1,472 @@
+//! `shm-sim cuprite-sweep`: the Cuprite study across sensor qualities (docs/cuprite.md,
+//! "Sensitivity: sensor quality sweep").
+//!
+//! For every SNR divisor f the sensor's SNR becomes (150 / f, 50 / f) (VNIR, SWIR); a model is
+//! trained with `train`'s own defaults and rules on that pixel model, and the full study runs on
+//! it with `cuprite`'s defaults. Each level's outputs (model blob, training report, Table II,
+//! path figure) go to `<results>/f<f>/`; the summary across levels goes to
+//! `<results>/sweep.{md,csv,json,svg}`.
+//!
+//! Two rules were fixed before the first run and are implemented here, not judged by hand:
+//! * **extension**: while the largest level's pSPIEL IG is above the paper's 0.305 nats, f
+//!   doubles, up to [`MAX_DIVISOR`] ([`next_divisor`]);
+//! * **paper-matched level**: the level whose pSPIEL IG is nearest 0.305 nats
+//!   ([`paper_matched`]). It is chosen on a baseline's absolute value, never on SHM's result.
+
+use super::data::PixelModel;
+use super::study::{self, StudyArgs, Summary};
+use super::train::{self, TrainArgs};
+use crate::stats::{paired_t_p, MeanCi};
+use clap::Parser;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The paper's uniform-prior pSPIEL IG (Table II), nats: the calibration target.
+pub const PAPER_PSPIEL_IG: f64 = 0.305;
+/// The largest SNR divisor the extension rule may reach.
+pub const MAX_DIVISOR: f64 = 1024.0;
+
+/// Arguments of `cuprite-sweep`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct SweepArgs {
+    /// SNR divisors f (comma-separated): the sensor's SNR is 150/f (VNIR) and 50/f (SWIR).
+    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0])]
+    pub snr_divisors: Vec<f64>,
+    /// Do not extend the sweep (by doubling f up to 1024) while pSPIEL's IG is above 0.305.
+    #[arg(long)]
+    pub no_extend: bool,
+    /// Trials per planner and level.
+    #[arg(long, default_value_t = 100)]
+    pub trials: usize,
+    /// Run seed of the studies.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// SHM simulations per planning step.
+    #[arg(long, default_value_t = 1000)]
+    pub sims: u32,
+    /// Monte Carlo draws per class and level for each model's confusion tables.
+    #[arg(long, default_value_t = 20000)]
+    pub mc_samples: usize,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (default results/cuprite/snr-sweep).
+    #[arg(long)]
+    pub results: Option<PathBuf>,
+}
+
+/// One planner's IG at one level.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlannerIg {
+    /// Planner name.
+    pub planner: String,
+    /// Realised IG, mean ± 95 % CI.
+    pub ig: MeanCi,
+}
+
+/// One sensor level of the sweep.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Level {
+    /// SNR divisor f.
+    pub divisor: f64,
+    /// SNR at and below 1.0 µm.
+    pub snr_vnir: f64,
+    /// SNR at 2.45 µm.
+    pub snr_swir: f64,
+    /// PCA dimension chosen by `train`'s rule.
+    pub dims: usize,
+    /// Held-out accuracy of the ML classifier, no distance noise.
+    pub heldout_accuracy: f64,
+    /// P(label = chlorite | chlorite) at the rock (level 0), from the model's tables.
+    pub chlorite_correct_at_rock: f64,
+    /// Mean over classes of P(label = y | y) at the rock.
+    pub mean_correct_at_rock: f64,
+    /// Every planner's IG, in table order.
+    pub planners: Vec<PlannerIg>,
+    /// The best non-oracle baseline.
+    pub best_baseline: String,
+    /// SHM IG / best non-oracle baseline IG.
+    pub ratio_to_best_baseline: f64,
+    /// SHM IG / best oracle IG.
+    pub ratio_to_best_oracle: f64,
+    /// Two-sided paired t-test p-value of SHM against the best baseline (same trials).
+    pub p_shm_vs_best_baseline: f64,
+    /// Median SHM planning step, ms.
+    pub shm_median_step_ms: f64,
+}
+
+impl Level {
+    /// The mean IG of `planner` (0 when absent).
+    pub fn ig(&self, planner: &str) -> f64 {
+        self.planners
+            .iter()
+            .find(|p| p.planner == planner)
+            .map_or(0.0, |p| p.ig.mean)
+    }
+}
+
+/// The sweep's summary.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SweepReport {
+    /// Command line.
+    pub command: String,
+    /// Trials per planner and level.
+    pub trials: usize,
+    /// Seed of the studies.
+    pub seed: u64,
+    /// SHM simulations per step.
+    pub sims: u32,
+    /// The levels, in increasing f.
+    pub levels: Vec<Level>,
+    /// Index into `levels` of the paper-matched level.
+    pub paper_matched: Option<usize>,
+    /// The calibration target, nats.
+    pub paper_pspiel_ig: f64,
+}
+
+/// The extension rule: the next divisor to run after `last` whose pSPIEL IG was `pspiel_ig`,
+/// or `None` when the sweep is done.
+pub fn next_divisor(last: f64, pspiel_ig: f64) -> Option<f64> {
+    let next = last * 2.0;
+    (pspiel_ig > PAPER_PSPIEL_IG && next <= MAX_DIVISOR).then_some(next)
+}
+
+/// The paper-matched rule: the index of the pSPIEL IG nearest [`PAPER_PSPIEL_IG`] (the first
+/// one on a tie; `None` for no levels).
+pub fn paper_matched(pspiel_igs: &[f64]) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, &ig) in pspiel_igs.iter().enumerate() {
+        let d = (ig - PAPER_PSPIEL_IG).abs();
+        if best.is_none_or(|(_, b)| d < b) {
+            best = Some((i, d));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+/// Parses `cmd` (arguments after the subcommand name) as `T`, so that every value not given
+/// keeps the command line's own default.
+fn parse_args<T: clap::Args>(name: &str, cmd: &[String]) -> Result<T, String> {
+    #[derive(Parser)]
+    struct Wrap<A: clap::Args> {
+        #[command(flatten)]
+        a: A,
+    }
+    Wrap::<T>::try_parse_from(std::iter::once(name.to_string()).chain(cmd.iter().cloned()))
+        .map(|w| w.a)
+        .map_err(|e| e.to_string())
+}
+
+/// `p` as recorded in the reports: relative to the workspace when it lies inside it, so that
+/// the commands read the same on every machine.
+fn shown(p: &Path) -> String {
+    let ws = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    p.strip_prefix(&ws).unwrap_or(p).display().to_string()
+}
+
+/// The arguments as recorded, with paths shown by [`shown`].
+fn shown_cmd(args: &[String]) -> String {
+    args.iter()
+        .map(|a| {
+            if a.starts_with('/') {
+                shown(Path::new(a))
+            } else {
+                a.clone()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn level_dir(root: &Path, f: f64) -> PathBuf {
+    root.join(format!("f{f}"))
+}
+
+/// Trains and studies one level.
+fn run_level(args: &SweepArgs, root: &Path, f: f64) -> Result<Level, String> {
+    let dir = level_dir(root, f);
+    let blob = dir.join("model.bin");
+    let (vnir, swir) = (
+        PixelModel::DEFAULT.snr_vnir / f,
+        PixelModel::DEFAULT.snr_swir / f,
+    );
+    let s = |v: &dyn ToString| v.to_string();
+    let train_cmd = vec![
+        s(&"--snr-vnir"),
+        s(&vnir),
+        s(&"--snr-swir"),
+        s(&swir),
+        s(&"--mc-samples"),
+        s(&args.mc_samples),
+        s(&"--out"),
+        blob.display().to_string(),
+        s(&"--results"),
+        dir.display().to_string(),
+    ];
+    let ta: TrainArgs = parse_args("train", &train_cmd)?;
+    println!("== f = {f}: SNR {vnir} / {swir}");
+    let tr = train::run(&ta, &format!("shm-sim train {}", shown_cmd(&train_cmd)))?;
+    let mut study_cmd = vec![
+        s(&"--trials"),
+        s(&args.trials),
+        s(&"--seed"),
+        s(&args.seed),
+        s(&"--sims"),
+        s(&args.sims),
+        s(&"--model"),
+        blob.display().to_string(),
+        s(&"--results"),
+        dir.display().to_string(),
+    ];
+    if let Some(t) = args.threads {
+        study_cmd.extend([s(&"--threads"), s(&t)]);
+    }
+    let sa: StudyArgs = parse_args("cuprite", &study_cmd)?;
+    let sum = study::run_with_command(&sa, &format!("shm-sim cuprite {}", shown_cmd(&study_cmd)))?;
+    let at_rock = tr.confusion.first().ok_or("model without levels")?;
+    let n = at_rock.len().max(1);
+    Ok(Level {
+        divisor: f,
+        snr_vnir: vnir,
+        snr_swir: swir,
+        dims: tr.dims,
+        heldout_accuracy: tr.heldout_accuracy,
+        chlorite_correct_at_rock: f64::from(at_rock[0][0]),
+        mean_correct_at_rock: (0..n).map(|y| f64::from(at_rock[y][y])).sum::<f64>() / n as f64,
+        planners: sum
+            .rows
+            .iter()
+            .map(|r| PlannerIg {
+                planner: r.planner.clone(),
+                ig: r.ig,
+            })
+            .collect(),
+        best_baseline: best_baseline(&sum),
+        ratio_to_best_baseline: sum.ratio_to_best_baseline,
+        ratio_to_best_oracle: sum.ratio_to_best_oracle,
+        p_shm_vs_best_baseline: paired_p(&sum, &best_baseline(&sum)),
+        shm_median_step_ms: sum.shm_median_step_ms,
+    })
+}
+
+fn best_baseline(s: &Summary) -> String {
+    s.rows
+        .iter()
+        .filter(|r| study::NON_ORACLE_BASELINES.contains(&r.planner.as_str()))
+        .max_by(|a, b| a.ig.mean.total_cmp(&b.ig.mean))
+        .map(|r| r.planner.clone())
+        .unwrap_or_default()
+}
+
+fn paired_p(s: &Summary, other: &str) -> f64 {
+    let igs = |name: &str| {
+        let mut v: Vec<(usize, f64)> = s
+            .per_trial
+            .iter()
+            .filter(|t| t.planner == name)
+            .map(|t| (t.trial, t.ig))
+            .collect();
+        v.sort_by_key(|x| x.0);
+        v.into_iter().map(|x| x.1).collect::<Vec<_>>()
+    };
+    paired_t_p(&igs("SHM-POMDP"), &igs(other))
+}
+
+/// Runs the sweep.
+pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
+    let root = args
+        .results
+        .clone()
+        .unwrap_or_else(|| super::default_results_dir().join("snr-sweep"));
+    let mut divisors: Vec<f64> = args.snr_divisors.clone();
+    divisors.sort_by(f64::total_cmp);
+    divisors.dedup();
+    if divisors.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
+        return Err("every SNR divisor must be positive and finite".into());
+    }
+    let mut levels = Vec::new();
+    let mut k = 0;
+    while k < divisors.len() {
+        let lv = run_level(args, &root, divisors[k])?;
+        let ig = lv.ig("pSPIEL");
+        levels.push(lv);
+        if k + 1 == divisors.len() && !args.no_extend {
+            if let Some(next) = next_divisor(divisors[k], ig) {
+                divisors.push(next);
+            }
+        }
+        k += 1;
+    }
+    let pspiel: Vec<f64> = levels.iter().map(|l| l.ig("pSPIEL")).collect();
+    let report = SweepReport {
+        command: super::command_line(),
+        trials: args.trials,
+        seed: args.seed,
+        sims: args.sims,
+        paper_matched: paper_matched(&pspiel),
+        levels,
+        paper_pspiel_ig: PAPER_PSPIEL_IG,
+    };
+    let md = markdown(&report);
+    print!("{md}");
+    std::fs::create_dir_all(&root).map_err(|e| format!("{}: {e}", root.display()))?;
+    let write = |name: &str, text: &str| {
+        std::fs::write(root.join(name), text).map_err(|e| format!("{name}: {e}"))
+    };
+    write("sweep.md", &md)?;
+    write("sweep.csv", &csv(&report))?;
+    write(
+        "sweep.json",
+        &serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?,
+    )?;
+    write("sweep.svg", &super::svg::sweep(&report))?;
+    println!("wrote {}/sweep.{{md,csv,json,svg}}", root.display());
+    Ok(report)
+}
+
+/// The summary table in Markdown.
+pub fn markdown(r: &SweepReport) -> String {
+    let mut m = String::new();
+    let _ = writeln!(m, "# Cuprite: sensor quality sweep\n");
+    let _ = writeln!(m, "Command: `{}`  ", r.command);
+    let _ = writeln!(
+        m,
+        "{} trials per planner and level, seed {}, SHM {} simulations per step. Each level's \
+         model, Table II and path figure are in `f<f>/`.\n",
+        r.trials, r.seed, r.sims
+    );
+    let names: Vec<&str> = r
+        .levels
+        .first()
+        .map(|l| l.planners.iter().map(|p| p.planner.as_str()).collect())
+        .unwrap_or_default();
+    let _ = write!(
+        m,
+        "| f | SNR VNIR / SWIR | k | ML acc. | chl. correct at rock |"
+    );
+    for n in &names {
+        let _ = write!(m, " {n} |");
+    }
+    let _ = writeln!(m, " SHM ÷ best baseline | p | SHM ÷ best oracle |");
+    let _ = write!(m, "|---|---|---|---|---|");
+    for _ in &names {
+        let _ = write!(m, "---|");
+    }
+    let _ = writeln!(m, "---|---|---|");
+    for (i, l) in r.levels.iter().enumerate() {
+        let mark = if r.paper_matched == Some(i) {
+            " †"
+        } else {
+            ""
+        };
+        let _ = write!(
+            m,
+            "| {}{mark} | {:.3} / {:.3} | {} | {:.1} % | {:.3} |",
+            l.divisor,
+            l.snr_vnir,
+            l.snr_swir,
+            l.dims,
+            l.heldout_accuracy * 100.0,
+            l.chlorite_correct_at_rock
+        );
+        for p in &l.planners {
+            let _ = write!(m, " {:.3} ± {:.3} |", p.ig.mean, p.ig.ci95);
+        }
+        let _ = writeln!(
+            m,
+            " {:.2}× ({}) | {} | {:.0} % |",
+            l.ratio_to_best_baseline,
+            l.best_baseline,
+            fmt_p(l.p_shm_vs_best_baseline),
+            l.ratio_to_best_oracle * 100.0
+        );
+    }
+    match r.paper_matched.and_then(|i| r.levels.get(i)) {
+        Some(l) => {
+            let _ = writeln!(
+                m,
+                "\n† paper-matched level (pSPIEL IG nearest the paper's {:.3} nats): f = {}, \
+                 pSPIEL {:.3} nats; SHM ÷ best baseline {:.2}× (paper 2.5×), SHM ÷ best oracle \
+                 {:.0} % (paper 80 %).",
+                r.paper_pspiel_ig,
+                l.divisor,
+                l.ig("pSPIEL"),
+                l.ratio_to_best_baseline,
+                l.ratio_to_best_oracle * 100.0
+            );
+        }
+        None => {
+            let _ = writeln!(m, "\nNo levels ran.");
+        }
+    }
+    m
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 0.001 {
+        "< 0.001".into()
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+/// The summary table as CSV, one row per level and planner.
+pub fn csv(r: &SweepReport) -> String {
+    let mut c = String::from(
+        "divisor,snr_vnir,snr_swir,dims,heldout_accuracy,chlorite_correct_at_rock,planner,ig_mean,ig_ci95,ratio_to_best_baseline,ratio_to_best_oracle,paper_matched\n",
+    );
+    for (i, l) in r.levels.iter().enumerate() {
+        for p in &l.planners {
+            let _ = writeln!(
+                c,
+                "{},{:.4},{:.4},{},{:.4},{:.4},{},{:.4},{:.4},{:.4},{:.4},{}",
+                l.divisor,
+                l.snr_vnir,
+                l.snr_swir,
+                l.dims,
+                l.heldout_accuracy,
+                l.chlorite_correct_at_rock,
+                p.planner,
+                p.ig.mean,
+                p.ig.ci95,
+                l.ratio_to_best_baseline,
+                l.ratio_to_best_oracle,
+                r.paper_matched == Some(i)
+            );
+        }
+    }
+    c
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extension_doubles_only_while_pspiel_is_above_the_paper_and_within_the_cap() {
+        assert_eq!(next_divisor(64.0, 1.2), Some(128.0));
+        assert_eq!(next_divisor(64.0, 0.305), None);
+        assert_eq!(next_divisor(64.0, 0.2), None);
+        assert_eq!(next_divisor(512.0, 3.0), Some(1024.0));
+        assert_eq!(next_divisor(1024.0, 3.0), None);
+    }
+
+    #[test]
+    fn paper_matched_is_the_nearest_pspiel_value() {
+        assert_eq!(paper_matched(&[]), None);
+        assert_eq!(paper_matched(&[3.3, 1.0, 0.4, 0.1]), Some(2));
+        assert_eq!(paper_matched(&[3.3, 0.205, 0.405]), Some(1));
+        assert_eq!(paper_matched(&[0.0]), Some(0));
+    }
+
+    #[test]
+    fn defaults_are_the_subcommands_own() {
+        let t: TrainArgs = parse_args("train", &[]).unwrap();
+        assert_eq!(t.pixels.snr_vnir, PixelModel::DEFAULT.snr_vnir);
+        assert_eq!(t.mc_samples, 20000);
+        let s: StudyArgs = parse_args("cuprite", &["--trials".into(), "3".into()]).unwrap();
+        assert_eq!((s.trials, s.sims, s.particles), (3, 1000, 2000));
+        assert!(parse_args::<StudyArgs>("cuprite", &["--bogus".into()]).is_err());
+    }
+}
