@@ -144,3 +144,31 @@ fn short_episode_reaches_the_goal_within_budget() {
 fn episodes_are_deterministic() {
     assert_eq!(episode(5, 100), episode(5, 100));
 }
+
+proptest::proptest! {
+    /// The detection reward's bookkeeping on the shipped model, for any resolved value and
+    /// level: a reading never lowers what is resolved, never pays more than κ of what is left
+    /// (plus one storage step), pays exactly what it stores, and a run of readings pays in
+    /// total exactly the resolved value it ends at.
+    #[test]
+    fn readings_resolve_monotonically_and_pay_what_they_store(
+        r in 0u8..=255,
+        levels in proptest::collection::vec(0usize..(NUM_LEVELS + 3), 1..40),
+    ) {
+        let model = CupriteModel::from_blob(&blob()).unwrap();
+        let p = Cuprite::new(&model, 7).unwrap();
+        let mut now = r;
+        let mut paid = 0.0f32;
+        for &l in &levels {
+            let (after, gain) = p.resolve(now, l);
+            proptest::prop_assert!(after >= now);
+            let left = 1.0 - f32::from(now) / 255.0;
+            proptest::prop_assert!(gain <= left * p.quality(l) + 1.0 / 255.0 + 1e-6);
+            proptest::prop_assert!((gain - f32::from(after - now) / 255.0).abs() < 1e-7);
+            paid += gain;
+            now = after;
+        }
+        proptest::prop_assert!((paid - f32::from(now - r) / 255.0).abs() < 1e-4);
+        proptest::prop_assert!(paid <= 1.0 + 1e-4);
+    }
+}

@@ -24,20 +24,27 @@
 //! A per-step penalty [`CupriteRewards::step`] on every action, a terminal reward
 //! [`CupriteRewards::goal`] on reaching the goal, and a *detection* reward for sensing chlorite:
 //!
-//! R(s, sense i) = R_det · w(yᵢ) · max(0, κ(ℓ) − κ(ℓ*ᵢ)),  w(chlorite) = 1, w(other) = w₀
+//! R(s, sense i) = R_det · w(yᵢ) · (1 − rᵢ) · κ(ℓ),  w(chlorite) = 1, w(other) = w₀
 //!
-//! where ℓ is the distance level of this measurement, ℓ*ᵢ the best (smallest) level at which rock
-//! i was sensed before (stored in the state), and κ(ℓ) ∈ [0, 1] the *information quality* of a
-//! level: the mutual information between the chlorite indicator and the classified label at that
-//! level under the prior, divided by the prior entropy H(0.2) (computed from the confusion table
-//! of the model, made non-increasing in ℓ). So a rock pays once for the information a
-//! measurement carries about it, more when sensed from closer, and re-sensing pays only the
-//! improvement. w₀ = [`CupriteRewards::other`] < 1 values learning that a rock is *not* chlorite
-//! less than finding chlorite. The reward depends on the hidden mineral, as RockSample's Sample does: that is
-//! what gives information its value in a state-based reward. The planner therefore senses from
-//! afar to learn which rocks are likely chlorite, then detours to confirm those up close, which
-//! is the adaptive behaviour the study measures. The study's metric is not this reward but the
-//! information gain computed from the belief.
+//! where ℓ is the distance level of this measurement, κ(ℓ) ∈ [0, 1] the *information quality*
+//! of a level (the mutual information between the chlorite indicator and the classified label
+//! at that level under the prior, divided by the prior entropy H(0.2); computed from the
+//! confusion table of the model, made non-increasing in ℓ), and rᵢ ∈ [0, 1] how much of rock
+//! i's chlorite question the readings so far resolved ([`CupriteState::resolved`], stored in
+//! 1/255 steps; the reward pays the stored increase, [`Cuprite::resolve`]). A reading then
+//! resolves the fraction κ(ℓ) of what is still open: rᵢ ← rᵢ + (1 − rᵢ) κ(ℓ), so n readings
+//! resolve 1 − Π (1 − κ(ℓⱼ)). This is exact for an erasure channel with the same information
+//! per reading, and it is the simplest law under which every reading, an independent draw, is
+//! worth something, closer ones more, and no rock pays more than once in total. (The first
+//! design paid a rock once per distance level, κ(ℓ) − κ(best level so far): a second reading
+//! from the same range was worth nothing, which cost SHM information at weak sensors; see
+//! docs/cuprite.md, "Sensitivity: sensor quality sweep".) w₀ = [`CupriteRewards::other`] < 1
+//! values learning that a rock is *not* chlorite less than finding chlorite. The reward depends
+//! on the hidden mineral, as RockSample's Sample does: that is what gives information its value
+//! in a state-based reward. The planner therefore senses from afar to learn which rocks are
+//! likely chlorite, then detours to confirm those up close, which is the adaptive behaviour the
+//! study measures. The study's metric is not this reward but the information gain computed
+//! from the belief.
 //!
 //! ## Observation model P_θ(o | y, s')
 //! A spectrum is a vector in the (whitened) PCA space of the trained model, `dim ≤` [`OBS_DIM`].
@@ -63,10 +70,11 @@
 //! planner branches on the five ỹ with the paper's ε = 10⁻⁶ ([`EPSILON`]).
 //!
 //! ## Rollout policy
-//! Looks only at the fully observable part of the state (rover, step count, the best level each
-//! rock was sensed at), never at minerals: sense a rock at the current or a neighbouring cell
-//! that was not yet sensed that closely; otherwise move towards the nearest rock not yet sensed
-//! within one cell (half the time) or make a random move; the shield brings it home.
+//! Looks only at the fully observable part of the state (rover, step count, how resolved each
+//! rock is), never at minerals: sense a rock at the current or a neighbouring cell that is less
+//! resolved than one reading from there would leave it (that is, not yet sensed that closely);
+//! otherwise move towards the nearest rock less resolved than one reading from a neighbouring
+//! cell leaves it (half the time) or make a random move; the shield brings it home.
 
 use serde::{Deserialize, Serialize};
 
@@ -114,8 +122,8 @@ pub const SENSE_BASE: u8 = 4;
 pub const EPSILON: f32 = 1e-6;
 /// Largest magnitude of an observation component accepted from outside.
 pub const OBS_RANGE: f32 = 1.0e4;
-/// Marker of "never sensed" in [`CupriteState::best`].
-pub const NEVER: u8 = u8::MAX;
+/// [`CupriteState::resolved`] of a rock whose chlorite question is fully resolved.
+pub const RESOLVED: u8 = u8::MAX;
 /// Discount factor.
 pub const GAMMA: f32 = 0.98;
 /// Prior probability of each class (P(chlorite) = 0.2, the other four share 0.8).
@@ -382,8 +390,9 @@ pub struct CupriteState {
     pub t: u8,
     /// Mineral class of rock i in bits 3i … 3i + 2.
     pub minerals: u32,
-    /// Smallest distance level at which each rock was sensed ([`NEVER`] if not yet).
-    pub best: [u8; NUM_ROCKS],
+    /// How much of each rock's chlorite question the readings so far resolved, in units of
+    /// 1/[`RESOLVED`] (0: never sensed). See the module docs, "Rewards".
+    pub resolved: [u8; NUM_ROCKS],
     /// The last action was replaced by the budget shield (a forced sensing action sensed nothing).
     pub forced: bool,
     /// The rover reached the goal (terminal).
@@ -391,11 +400,14 @@ pub struct CupriteState {
 }
 
 impl ConstInit for CupriteState {
+    /// The placeholder of unused slots: all zero bytes (rover at (0, 0)), so that statics full
+    /// of it, such as the firmware's particle belief, are zero-initialised (`.bss`, no flash
+    /// image). The mission's start state is [`Cuprite::initial_state`].
     const INIT: Self = Self {
-        rover: START,
+        rover: Cell::new(0, 0),
         t: 0,
         minerals: 0,
-        best: [NEVER; NUM_ROCKS],
+        resolved: [0; NUM_ROCKS],
         forced: false,
         done: false,
     };
@@ -492,8 +504,10 @@ pub struct Cuprite {
     confusion: [LevelTable; NUM_LEVELS],
     /// P(ỹ | o_exp = μ_y, y, ℓ).
     posterior: [LevelTable; NUM_LEVELS],
-    /// κ(ℓ), non-increasing, κ at [`NEVER`] is 0.
+    /// κ(ℓ), non-increasing.
     quality: [f32; NUM_LEVELS],
+    /// κ(ℓ) in 1/[`RESOLVED`] steps, rounded: what [`Cuprite::resolve`] computes with.
+    quality_steps: [u8; NUM_LEVELS],
 }
 
 impl Cuprite {
@@ -516,6 +530,7 @@ impl Cuprite {
         confusion: [[[0.0; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS],
         posterior: [[[0.0; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS],
         quality: [0.0; NUM_LEVELS],
+        quality_steps: [0; NUM_LEVELS],
     };
 
     /// [`Cuprite::new`]`(&`[`CupriteModel::from_blob`]`(blob)?, layout_seed)` built in place,
@@ -630,6 +645,9 @@ impl Cuprite {
             running = running.min(k);
             *q = running;
         }
+        for (qs, &q) in self.quality_steps.iter_mut().zip(&self.quality) {
+            *qs = libm::roundf(q * f32::from(RESOLVED)).clamp(0.0, f32::from(RESOLVED)) as u8;
+        }
         self.layout = layout;
         self.dim = base.dim();
         self.rewards = rewards;
@@ -663,9 +681,30 @@ impl Cuprite {
         &self.rewards
     }
 
-    /// κ(ℓ), the information quality of a measurement at level ℓ (0 for [`NEVER`]).
+    /// κ(ℓ), the information quality of a measurement at level ℓ (0 beyond the levels).
     pub fn quality(&self, level: usize) -> f32 {
         self.quality.get(level).copied().unwrap_or(0.0)
+    }
+
+    /// A reading at level `level` of a rock resolved to `resolved` / [`RESOLVED`]: the rock's
+    /// new resolved value and the reward's gain. The unresolved part shrinks by the factor
+    /// 1 − κ(ℓ) (see the module docs), in integer steps of 1/[`RESOLVED`] with κ rounded to
+    /// one step (exact and cheap on soft-float targets, where this runs in every rollout); the
+    /// gain is the *stored* increase, so a reading too weak to change the stored value pays
+    /// nothing and no information is paid twice. Beyond the levels, κ is 0.
+    pub fn resolve(&self, resolved: u8, level: usize) -> (u8, f32) {
+        let k = u32::from(self.quality_steps.get(level).copied().unwrap_or(0));
+        let full = u32::from(RESOLVED);
+        let left = full - u32::from(resolved).min(full);
+        // left · k / full, rounded; ≤ left because k ≤ full.
+        let inc = (left * k + full / 2) / full;
+        let after = resolved.saturating_add(u8::try_from(inc).unwrap_or(u8::MAX));
+        (after, f32::from(after - resolved) / f32::from(RESOLVED))
+    }
+
+    /// What one reading at `level` resolves of a never-sensed rock, in 1/[`RESOLVED`] steps.
+    fn first_reading(&self, level: usize) -> u8 {
+        self.quality_steps.get(level).copied().unwrap_or(0)
     }
 
     /// P(ỹ | y, ℓ).
@@ -686,6 +725,7 @@ impl Cuprite {
     /// The start state with the given minerals.
     pub fn initial_state(&self, minerals: &[usize; NUM_ROCKS]) -> CupriteState {
         CupriteState {
+            rover: START,
             minerals: CupriteState::pack(minerals),
             ..CupriteState::INIT
         }
@@ -810,15 +850,14 @@ impl Problem for Cuprite {
         let mut reward = self.rewards.step;
         if let Some(i) = self.sensed_rock(act) {
             let l = self.level(s.rover, i);
-            let prev = s.best[i];
             let w = if s.is_chlorite(i) {
                 1.0
             } else {
                 self.rewards.other
             };
-            let gain = self.quality(l) - self.quality(usize::from(prev));
-            reward += w * self.rewards.detection * gain.max(0.0);
-            next.best[i] = prev.min(l as u8);
+            let (after, gain) = self.resolve(s.resolved[i], l);
+            reward += w * self.rewards.detection * gain;
+            next.resolved[i] = after;
         } else {
             next.rover = self.moved(s.rover, act);
         }
@@ -948,21 +987,19 @@ impl Problem for Cuprite {
             && s.t <= BUDGET
             && s.minerals >> (3 * NUM_ROCKS) == 0
             && (0..NUM_ROCKS).all(|i| s.mineral(i) < NUM_CLASSES)
-            && s.best
-                .iter()
-                .all(|&b| b == NEVER || usize::from(b) < NUM_LEVELS)
             && (!s.done || s.rover == GOAL)
     }
 
     fn rollout_action<R: RngCore>(&self, s: &CupriteState, rng: &mut R) -> Action {
-        // Sense a rock here or next door that has not been sensed that closely.
+        // Sense a rock here or next door that is less resolved than one reading from here
+        // would leave it (so: not yet sensed this closely).
         let mut nearest: Option<(usize, u32)> = None;
         for i in 0..NUM_ROCKS {
             let l = self.level(s.rover, i);
-            if l <= 1 && usize::from(s.best[i]) > l {
+            if l <= 1 && s.resolved[i] < self.first_reading(l) {
                 return SENSE_BASE + i as u8;
             }
-            if s.best[i] > 1 {
+            if s.resolved[i] < self.first_reading(1) {
                 let d = s.rover.manhattan(&self.rock(i));
                 if nearest.is_none_or(|(_, b)| d < b) {
                     nearest = Some((i, d));
@@ -1067,7 +1104,7 @@ mod tests {
             assert!((0.0..=1.0).contains(&q) && q <= prev);
             prev = q;
         }
-        assert_eq!(p.quality(usize::from(NEVER)), 0.0);
+        assert_eq!(p.quality(usize::from(u8::MAX)), 0.0);
         let mut rng = rng_from_seed(1);
         let s = p.sample_initial(&mut rng);
         for a in 0..p.num_actions() as u8 {
@@ -1170,22 +1207,45 @@ mod tests {
     }
 
     #[test]
-    fn detection_reward_pays_once_per_quality() {
+    fn detection_reward_pays_the_information_left() {
         let p = Cuprite::new(&synthetic_model(), 13).unwrap();
         let mut rng = rng_from_seed(0);
         let mut s = p.initial_state(&[0; NUM_ROCKS]);
         s.rover = p.rock(0);
         let a = SENSE_BASE;
         let r1 = p.step(&s, a, &mut rng);
+        let first = f32::from(r1.state.resolved[0]) / f32::from(RESOLVED);
+        assert!((first - p.quality(0)).abs() <= 0.5 / 255.0);
+        let det = |r: f32| (r - p.rewards().step) / p.rewards().detection;
+        assert!((det(r1.reward) - first).abs() < 1e-5);
+        // Re-sensing pays κ of what is left, and the rewards add up to what is resolved.
+        let mut total = det(r1.reward);
+        let mut state = r1.state;
+        for _ in 0..40 {
+            state.t = 0; // stay clear of the budget shield
+            let before = state.resolved[0];
+            let r = p.step(&state, a, &mut rng);
+            let g = det(r.reward);
+            assert!(g >= -1e-6 && g <= (1.0 - f32::from(before) / 255.0) * p.quality(0) + 1e-2);
+            total += g;
+            state = r.state;
+        }
+        assert!((total - f32::from(state.resolved[0]) / 255.0).abs() < 1e-4);
+        state.t = 0;
+        let r = p.step(&state, a, &mut rng);
         assert!(
-            (r1.reward - (p.rewards().step + p.rewards().detection * p.quality(0))).abs() < 1e-5
+            (r.reward - p.rewards().step).abs() < 1e-6,
+            "a resolved rock pays nothing"
         );
-        assert_eq!(r1.state.best[0], 0);
-        let r2 = p.step(&r1.state, a, &mut rng);
-        assert!((r2.reward - p.rewards().step).abs() < 1e-6);
+        // A distant reading, then a close one: together never more than the whole rock.
+        let (r_far, g_far) = p.resolve(0, 6);
+        let (r_close, g_close) = p.resolve(r_far, 0);
+        assert!(g_far <= p.quality(6) + 0.5 / 255.0 && g_far + g_close <= 1.0 + 1e-6);
+        assert!(r_close >= p.resolve(0, 0).0);
         let mut n = p.initial_state(&[1; NUM_ROCKS]);
         n.rover = p.rock(0);
-        let other = p.rewards().step + p.rewards().other * p.rewards().detection * p.quality(0);
+        let other =
+            p.rewards().step + p.rewards().other * p.rewards().detection * p.resolve(0, 0).1;
         assert!((p.step(&n, a, &mut rng).reward - other).abs() < 1e-5);
     }
 
@@ -1210,13 +1270,26 @@ mod tests {
     }
 
     #[test]
+    fn placeholder_is_all_zero_and_the_mission_starts_at_the_corner() {
+        let z = CupriteState::INIT;
+        assert_eq!((z.rover, z.t, z.minerals), (Cell::new(0, 0), 0, 0));
+        assert!(z.resolved.iter().all(|&r| r == 0) && !z.forced && !z.done);
+        let p = Cuprite::new(&synthetic_model(), 3).unwrap();
+        let s = p.initial_state(&[2; NUM_ROCKS]);
+        assert_eq!(s.rover, START);
+        assert_eq!(s.mineral(9), 2);
+        let mut rng = rng_from_seed(4);
+        assert_eq!(p.sample_initial(&mut rng).rover, START);
+    }
+
+    #[test]
     #[allow(clippy::unwrap_used)]
     fn max_encoded_len_is_exact() {
         let s = CupriteState {
             rover: Cell::new(255, 255),
             t: u8::MAX,
             minerals: u32::MAX,
-            best: [u8::MAX; NUM_ROCKS],
+            resolved: [u8::MAX; NUM_ROCKS],
             forced: true,
             done: true,
         };
