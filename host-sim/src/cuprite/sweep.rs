@@ -182,6 +182,14 @@ fn level_dir(root: &Path, f: f64) -> PathBuf {
     root.join(format!("f{f}"))
 }
 
+/// `--flag value` pairs as an argument vector.
+fn argv(pairs: &[(&str, String)]) -> Vec<String> {
+    pairs
+        .iter()
+        .flat_map(|(k, v)| [format!("--{k}"), v.clone()])
+        .collect()
+}
+
 /// Trains and studies one level.
 fn run_level(args: &SweepArgs, root: &Path, f: f64) -> Result<Level, String> {
     let dir = level_dir(root, f);
@@ -190,36 +198,25 @@ fn run_level(args: &SweepArgs, root: &Path, f: f64) -> Result<Level, String> {
         PixelModel::DEFAULT.snr_vnir / f,
         PixelModel::DEFAULT.snr_swir / f,
     );
-    let s = |v: &dyn ToString| v.to_string();
-    let train_cmd = vec![
-        s(&"--snr-vnir"),
-        s(&vnir),
-        s(&"--snr-swir"),
-        s(&swir),
-        s(&"--mc-samples"),
-        s(&args.mc_samples),
-        s(&"--out"),
-        blob.display().to_string(),
-        s(&"--results"),
-        dir.display().to_string(),
-    ];
+    let train_cmd = argv(&[
+        ("snr-vnir", vnir.to_string()),
+        ("snr-swir", swir.to_string()),
+        ("mc-samples", args.mc_samples.to_string()),
+        ("out", blob.display().to_string()),
+        ("results", dir.display().to_string()),
+    ]);
     let ta: TrainArgs = parse_args("train", &train_cmd)?;
     println!("== f = {f}: SNR {vnir} / {swir}");
     let tr = train::run(&ta, &format!("shm-sim train {}", shown_cmd(&train_cmd)))?;
-    let mut study_cmd = vec![
-        s(&"--trials"),
-        s(&args.trials),
-        s(&"--seed"),
-        s(&args.seed),
-        s(&"--sims"),
-        s(&args.sims),
-        s(&"--model"),
-        blob.display().to_string(),
-        s(&"--results"),
-        dir.display().to_string(),
-    ];
+    let mut study_cmd = argv(&[
+        ("trials", args.trials.to_string()),
+        ("seed", args.seed.to_string()),
+        ("sims", args.sims.to_string()),
+        ("model", blob.display().to_string()),
+        ("results", dir.display().to_string()),
+    ]);
     if let Some(t) = args.threads {
-        study_cmd.extend([s(&"--threads"), s(&t)]);
+        study_cmd.extend(argv(&[("threads", t.to_string())]));
     }
     let sa: StudyArgs = parse_args("cuprite", &study_cmd)?;
     let sum = study::run_with_command(&sa, &format!("shm-sim cuprite {}", shown_cmd(&study_cmd)))?;
