@@ -27,8 +27,8 @@ use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTr
 use shm_core::problem::Problem;
 use shm_core::rng::{below, rng_from_seed, stream_seed, uniform01, Rng};
 use shm_core::scenario::cuprite::{
-    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_ROCKS,
-    PRIOR,
+    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, CHLORITE, EPSILON, NUM_CLASSES,
+    NUM_ROCKS, PRIOR,
 };
 use shm_core::scenario::grid::Cell;
 use std::fmt::Write as _;
@@ -107,6 +107,8 @@ pub struct TrialResult {
     pub trial: usize,
     /// Realised information gain, nats.
     pub ig: f64,
+    /// Log-score gain against the truth, nats ([`truth_score_gain`]).
+    pub truth_gain: f64,
     /// Cells traversed.
     pub path_length: usize,
     /// Sensing actions that sensed.
@@ -136,6 +138,8 @@ pub struct Row {
     pub planner: String,
     /// Realised IG.
     pub ig: MeanCi,
+    /// Log-score gain against the truth.
+    pub truth_gain: MeanCi,
     /// Path length.
     pub path_length: MeanCi,
     /// Sensing actions.
@@ -196,6 +200,27 @@ fn instance(
     });
     let truth = p.sample_initial(&mut r);
     Ok((p, truth))
+}
+
+/// The log-score gain of a final belief against the truth, in nats:
+/// Σᵢ ln pᵢ(yᵢ) − ln p₀(yᵢ), with yᵢ rock i's true chlorite indicator, pᵢ the final belief
+/// and p₀ the prior 0.2 (pᵢ clamped to [10⁻⁶, 1 − 10⁻⁶]). A secondary metric, not the issue's:
+/// unlike the realised IG it is a proper scoring rule, so a belief gains only by moving
+/// towards the truth, and confident wrong beliefs cost.
+pub fn truth_score_gain(truth: &CupriteState, pchl: &[f64]) -> f64 {
+    let prior = f64::from(PRIOR[CHLORITE]);
+    pchl.iter()
+        .enumerate()
+        .take(NUM_ROCKS)
+        .map(|(i, &p)| {
+            let p = p.clamp(1e-6, 1.0 - 1e-6);
+            if truth.is_chlorite(i) {
+                p.ln() - prior.ln()
+            } else {
+                (1.0 - p).ln() - (1.0 - prior).ln()
+            }
+        })
+        .sum()
 }
 
 fn count_detections(truth: &CupriteState, pchl: &[f64]) -> (usize, usize, usize) {
@@ -298,6 +323,7 @@ fn shm_trial(
         planner: "SHM-POMDP".into(),
         trial,
         ig: 0.0,
+        truth_gain: 0.0,
         path_length: 0,
         senses: 0,
         chlorite_present: 0,
@@ -358,6 +384,7 @@ fn shm_trial(
     }
     let finals: Vec<f64> = (0..NUM_ROCKS).map(|i| pchl(&ws.belief, i)).collect();
     let (present, det, fals) = count_detections(&truth, &finals);
+    out.truth_gain = truth_score_gain(&truth, &finals);
     out.chlorite_present = present;
     out.detections = det;
     out.false_detections = fals;
@@ -386,6 +413,7 @@ fn baseline_trial(
         planner: name.into(),
         trial,
         ig: r.ig,
+        truth_gain: truth_score_gain(&truth, &r.final_chlorite),
         path_length: r.cells.len() - 1,
         senses: r.senses,
         chlorite_present: present,
@@ -488,6 +516,7 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
             Row {
                 planner: (*name).to_string(),
                 ig: f(&|r| r.ig),
+                truth_gain: f(&|r| r.truth_gain),
                 path_length: f(&|r| r.path_length as f64),
                 senses: f(&|r| r.senses as f64),
                 detections: f(&|r| r.detections as f64),
@@ -602,19 +631,19 @@ fn markdown(s: &Summary) -> String {
     );
     let _ = writeln!(
         m,
-        "| Planner | Realised IG (nats) | Path length (cells) | Chlorite detections | False detections | Sensing actions | Chlorite rocks | Goal reached |"
+        "| Planner | Realised IG (nats) | Path length (cells) | Chlorite detections | False detections | Sensing actions | Chlorite rocks | Goal reached | Log-score gain vs truth (nats) |"
     );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|");
     for (k, r) in s.rows.iter().enumerate() {
         if k == 0 {
-            let _ = writeln!(m, "| *Uniform prior* | | | | | | | |");
+            let _ = writeln!(m, "| *Uniform prior* | | | | | | | | |");
         }
         if k == 4 {
-            let _ = writeln!(m, "| *Ground-truth prior* | | | | | | | |");
+            let _ = writeln!(m, "| *Ground-truth prior* | | | | | | | | |");
         }
         let _ = writeln!(
             m,
-            "| {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {:.2} ± {:.2} | {:.2} ± {:.2} | {:.1} ± {:.1} | {:.2} | {:.0} % |",
+            "| {} | {:.3} ± {:.3} | {:.1} ± {:.1} | {:.2} ± {:.2} | {:.2} ± {:.2} | {:.1} ± {:.1} | {:.2} | {:.0} % | {:.3} ± {:.3} |",
             r.planner,
             r.ig.mean,
             r.ig.ci95,
@@ -627,7 +656,9 @@ fn markdown(s: &Summary) -> String {
             r.senses.mean,
             r.senses.ci95,
             r.chlorite_present,
-            r.reached_goal * 100.0
+            r.reached_goal * 100.0,
+            r.truth_gain.mean,
+            r.truth_gain.ci95
         );
     }
     let _ = writeln!(
@@ -642,12 +673,12 @@ fn markdown(s: &Summary) -> String {
 
 fn csv(s: &Summary) -> String {
     let mut c = String::from(
-        "planner,ig_mean,ig_ci95,path_mean,path_ci95,detections_mean,detections_ci95,false_detections_mean,senses_mean,chlorite_present,reached_goal\n",
+        "planner,ig_mean,ig_ci95,path_mean,path_ci95,detections_mean,detections_ci95,false_detections_mean,senses_mean,chlorite_present,reached_goal,truth_gain_mean,truth_gain_ci95\n",
     );
     for r in &s.rows {
         let _ = writeln!(
             c,
-            "{},{:.4},{:.4},{:.2},{:.2},{:.3},{:.3},{:.3},{:.2},{:.3},{:.3}",
+            "{},{:.4},{:.4},{:.2},{:.2},{:.3},{:.3},{:.3},{:.2},{:.3},{:.3},{:.4},{:.4}",
             r.planner,
             r.ig.mean,
             r.ig.ci95,
@@ -658,8 +689,50 @@ fn csv(s: &Summary) -> String {
             r.false_detections.mean,
             r.senses.mean,
             r.chlorite_present,
-            r.reached_goal
+            r.reached_goal,
+            r.truth_gain.mean,
+            r.truth_gain.ci95
         );
     }
     c
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use shm_core::problem::ConstInit;
+
+    fn truth() -> CupriteState {
+        // Rocks 0 and 1 chlorite, the rest not.
+        let mut m = [1usize; NUM_ROCKS];
+        m[0] = CHLORITE;
+        m[1] = CHLORITE;
+        CupriteState {
+            minerals: CupriteState::pack(&m),
+            ..CupriteState::INIT
+        }
+    }
+
+    #[test]
+    fn truth_score_gain_is_zero_at_the_prior_and_rewards_only_the_truth() {
+        let t = truth();
+        let prior = f64::from(PRIOR[CHLORITE]);
+        assert!(truth_score_gain(&t, &[prior; NUM_ROCKS]).abs() < 1e-12);
+        let mut right = [0.0; NUM_ROCKS];
+        right[0] = 1.0;
+        right[1] = 1.0;
+        let best = 2.0 * (1.0 / prior).ln() + 8.0 * (1.0 / (1.0 - prior)).ln();
+        assert!((truth_score_gain(&t, &right) - best).abs() < 1e-4);
+        // Confidently wrong about one rock costs far more than it gains elsewhere.
+        let mut wrong = right;
+        wrong[2] = 1.0;
+        assert!(truth_score_gain(&t, &wrong) < 0.0);
+        // Moving a chlorite rock's belief towards 1 always helps, towards 0 always hurts.
+        let mut up = [prior; NUM_ROCKS];
+        up[0] = 0.6;
+        let mut down = [prior; NUM_ROCKS];
+        down[0] = 0.05;
+        assert!(truth_score_gain(&t, &up) > 0.0 && truth_score_gain(&t, &down) < 0.0);
+    }
 }
