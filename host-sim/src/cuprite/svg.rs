@@ -17,14 +17,9 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// A row-normalised confusion matrix as a heatmap (white → dark blue), values printed in cells.
-pub fn heatmap(m: &[Vec<f64>], names: &[&str], title: &str) -> String {
-    let n = m.len();
-    let cell = 70.0;
-    let left = 130.0;
-    let top = 60.0;
-    let w = left + cell * n as f64 + 20.0;
-    let h = top + cell * n as f64 + 110.0;
+/// The opening of a `w` × `h` figure: the `<svg>` element, a white background and `title`
+/// centred at (`title_x`, `title_y`).
+fn begin(w: f64, h: f64, title_x: f64, title_y: f64, title: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -33,10 +28,21 @@ pub fn heatmap(m: &[Vec<f64>], names: &[&str], title: &str) -> String {
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = writeln!(
         s,
-        r#"<text x="{}" y="24" font-size="14" text-anchor="middle">{}</text>"#,
-        w / 2.0,
+        r#"<text x="{title_x}" y="{title_y}" font-size="14" text-anchor="middle">{}</text>"#,
         esc(title)
     );
+    s
+}
+
+/// A row-normalised confusion matrix as a heatmap (white → dark blue), values printed in cells.
+pub fn heatmap(m: &[Vec<f64>], names: &[&str], title: &str) -> String {
+    let n = m.len();
+    let cell = 70.0;
+    let left = 130.0;
+    let top = 60.0;
+    let w = left + cell * n as f64 + 20.0;
+    let h = top + cell * n as f64 + 110.0;
+    let mut s = begin(w, h, w / 2.0, 24.0, title);
     for (i, row) in m.iter().enumerate() {
         for (j, &v) in row.iter().enumerate() {
             let v = v.clamp(0.0, 1.0);
@@ -106,18 +112,7 @@ pub fn paths(rocks: &[(Cell, usize)], traces: &[PathTrace], title: &str) -> Stri
     let h = margin * 2.0 + side + 20.0;
     let cx = |c: Cell| margin + cell * (f64::from(c.x) + 0.5);
     let cy = |c: Cell| margin + 20.0 + cell * (f64::from(GRID - 1 - c.y) + 0.5);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="22" font-size="14" text-anchor="middle">{}</text>"#,
-        margin + side / 2.0,
-        esc(title)
-    );
+    let mut s = begin(w, h, margin + side / 2.0, 22.0, title);
     for i in 0..=GRID {
         let p = cell * f64::from(i);
         let _ = writeln!(
@@ -240,19 +235,11 @@ pub fn sweep(r: &super::sweep::SweepReport) -> String {
         * 1.1;
     let py = |v: f64| top_y + top_h * (1.0 - v / ig_max);
     let pr = |v: f64| bot_y + bot_h * (1.0 - v / ratio_max);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
+    let title = format!(
+        "Cuprite: realised IG against sensor SNR ÷ f ({} trials, seed {})",
+        r.trials, r.seed
     );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="24" font-size="14" text-anchor="middle">Cuprite: realised IG against sensor SNR ÷ f ({} trials, seed {})</text>"#,
-        left + pw / 2.0,
-        r.trials,
-        r.seed
-    );
+    let mut s = begin(w, h, left + pw / 2.0, 24.0, &title);
     for (y, hgt) in [(top_y, top_h), (bot_y, bot_h)] {
         let _ = writeln!(
             s,
