@@ -12,7 +12,7 @@
 //! to a prediction), and report [`UpdateEvent::Deprived`]. The belief stays a proper distribution
 //! and the caller learns that the sensor and the model disagree.
 
-use crate::problem::{Action, ConstInit, ObservationError, Problem};
+use crate::problem::{Action, ConstInit, ObservationError, Problem, Validated};
 use crate::rng::uniform01;
 use rand_core::RngCore;
 
@@ -33,8 +33,10 @@ pub enum UpdateEvent {
 pub enum BeliefError {
     /// The observation failed the scenario's validation.
     Observation(ObservationError),
-    /// The belief holds no particles.
+    /// The belief holds no particles, or none were offered.
     Empty,
+    /// The states and the weights offered differ in number.
+    LengthMismatch,
     /// More particles were offered than the capacity `N`.
     Capacity,
     /// A weight was negative, NaN or infinite, or all weights were zero.
@@ -46,6 +48,7 @@ impl core::fmt::Display for BeliefError {
         match self {
             Self::Observation(e) => write!(f, "observation rejected: {e}"),
             Self::Empty => f.write_str("belief has no particles"),
+            Self::LengthMismatch => f.write_str("states and weights differ in number"),
             Self::Capacity => f.write_str("more particles than the belief capacity"),
             Self::BadWeights => f.write_str("weights are not a proper distribution"),
         }
@@ -136,7 +139,10 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
     /// Replaces the belief by the given weighted particles (validated: finite, non-negative,
     /// positive total); the weights are normalised.
     pub fn set_weighted(&mut self, states: &[S], weights: &[f32]) -> Result<(), BeliefError> {
-        if states.is_empty() || states.len() != weights.len() {
+        if states.len() != weights.len() {
+            return Err(BeliefError::LengthMismatch);
+        }
+        if states.is_empty() {
             return Err(BeliefError::Empty);
         }
         if states.len() > N {
@@ -177,7 +183,10 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         weights: &[f32],
         uniform: bool,
     ) -> Result<(), BeliefError> {
-        if states.is_empty() || states.len() != weights.len() {
+        if states.len() != weights.len() {
+            return Err(BeliefError::LengthMismatch);
+        }
+        if states.is_empty() {
             return Err(BeliefError::Empty);
         }
         if states.len() > N {
@@ -292,51 +301,74 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
     }
 
     /// PredictBelief: moves every particle through the transition model; weights are unchanged.
-    pub fn predict<P, R>(&mut self, problem: &P, a: Action, rng: &mut R)
+    /// Crate-private: the public way in is [`Self::update`], which validates the observation
+    /// first, or the agent's `observe`.
+    pub(crate) fn predict<P, R>(&mut self, problem: &P, a: Action, rng: &mut R)
     where
         P: Problem<State = S>,
         R: RngCore,
     {
-        let len = self.len;
+        let len = self.len.min(N);
         for s in self.states.iter_mut().take(len) {
             *s = problem.step(s, a, rng).state;
         }
     }
 
-    /// Reweights by the full observation likelihood P(o | s', a). The observation must have been
-    /// validated. Returns [`UpdateEvent::Deprived`] (and leaves the weights as they were) when
-    /// every particle finds `o` impossible.
-    pub fn reweight<P>(&mut self, problem: &P, o: &P::Obs, a: Action) -> UpdateEvent
+    /// Reweights by the full observation likelihood P(o | s', a) of a validated observation.
+    /// Returns [`UpdateEvent::Deprived`] (and leaves the weights as they were) when every
+    /// particle finds `o` impossible.
+    ///
+    /// No scratch array: the log-weights are written over the weights themselves. An equally
+    /// weighted belief (the usual case: every update ends with a resampling) is restored from
+    /// its one weight on a deprivation; a weighted one is first scanned for its largest
+    /// log-weight without writing, so that a deprivation finds its weights untouched.
+    pub(crate) fn reweight<P>(&mut self, problem: &P, o: &Validated<'_, P::Obs>) -> UpdateEvent
     where
         P: Problem<State = S>,
     {
-        let len = self.len;
-        // Log-space with the max trick: 50-dimensional likelihoods underflow f32 otherwise.
-        let mut max_lw = f32::NEG_INFINITY;
-        let mut log_w = [0.0f32; N];
-        for ((lw, s), w) in log_w
-            .iter_mut()
-            .zip(self.states.iter())
-            .zip(self.weights.iter())
-            .take(len)
-        {
-            let ll = problem.observation_log_likelihood(o, s, a);
-            let v = if *w > 0.0 && ll.is_finite() {
-                libm::logf(*w) + ll
-            } else {
-                f32::NEG_INFINITY
-            };
-            *lw = v;
-            if v > max_lw {
-                max_lw = v;
-            }
-        }
-        if !max_lw.is_finite() {
+        let len = self.len.min(N);
+        if len == 0 {
             return UpdateEvent::Deprived;
         }
+        let (obs, a) = (o.observation(), o.action());
+        let log_weight = |s: &S, w: f32| {
+            let ll = problem.observation_log_likelihood(obs, s, a);
+            if w > 0.0 && ll.is_finite() {
+                libm::logf(w) + ll
+            } else {
+                f32::NEG_INFINITY
+            }
+        };
+        // Log-space with the max trick: 50-dimensional likelihoods underflow f32 otherwise.
+        let mut max_lw = f32::NEG_INFINITY;
+        if self.weighted {
+            for (s, w) in self.states.iter().zip(self.weights.iter()).take(len) {
+                max_lw = max_lw.max(log_weight(s, *w));
+            }
+            if !max_lw.is_finite() {
+                return UpdateEvent::Deprived;
+            }
+            for (s, w) in self.states.iter().zip(self.weights.iter_mut()).take(len) {
+                *w = log_weight(s, *w);
+            }
+        } else {
+            let w0 = self.weights[0];
+            for (s, w) in self.states.iter().zip(self.weights.iter_mut()).take(len) {
+                *w = log_weight(s, w0);
+                if *w > max_lw {
+                    max_lw = *w;
+                }
+            }
+            if !max_lw.is_finite() {
+                for w in self.weights.iter_mut().take(len) {
+                    *w = w0;
+                }
+                return UpdateEvent::Deprived;
+            }
+        }
         let mut total = 0.0f32;
-        for (lw, w) in log_w.iter().zip(self.weights.iter_mut()).take(len) {
-            *w = libm::expf(*lw - max_lw);
+        for w in self.weights.iter_mut().take(len) {
+            *w = libm::expf(*w - max_lw);
             total += *w;
         }
         // total ≥ 1 because the max particle contributes exp(0).
@@ -347,26 +379,61 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         UpdateEvent::Normal
     }
 
-    /// Systematic resampling: one uniform draw, `len` evenly spaced pointers. O(N), low variance.
+    /// Systematic resampling: one uniform draw, `len` evenly spaced pointers. O(N), low
+    /// variance, and in place: no second array of states.
+    ///
+    /// Slot k of the result is particle j(k), with j non-decreasing in k (particle i fills the
+    /// block of slots after the copies of particles 0..i). Pass 1 counts each particle's copies
+    /// cᵢ, storing them over the weights it has already summed. Then the slots whose source lies
+    /// to their left (j(k) < k) are filled in descending order, and those whose source lies at
+    /// or to their right (j(k) ≥ k) in ascending order: because j is non-decreasing, neither
+    /// pass overwrites a source that it or the other pass still has to read. The result is the
+    /// same array, bit for bit, that copying into a separate buffer gives.
     pub fn resample<R: RngCore>(&mut self, rng: &mut R) {
         let n = self.len.min(N);
         if n == 0 {
             return;
         }
-        let mut out = [S::INIT; N];
         let step = 1.0 / n as f32;
         let mut u = uniform01(rng) * step;
         let mut acc = self.weights[0];
         let mut j = 0usize;
-        for slot in out.iter_mut().take(n) {
+        let mut count = 0u32;
+        for _ in 0..n {
             while u >= acc && j + 1 < n {
+                // weights[j] has been summed: it now holds particle j's copy count.
+                self.weights[j] = f32::from_bits(count);
+                count = 0;
                 j += 1;
                 acc += self.weights[j];
             }
-            *slot = self.states[j];
+            count += 1;
             u += step;
         }
-        self.states[..n].copy_from_slice(&out[..n]);
+        self.weights[j] = f32::from_bits(count);
+        for w in self.weights.iter_mut().take(n).skip(j + 1) {
+            *w = f32::from_bits(0);
+        }
+        // Slots with their source to the left, from the right end.
+        let mut hi = n;
+        for i in (0..n).rev() {
+            let c = self.weights[i].to_bits() as usize;
+            let lo = hi.saturating_sub(c);
+            for k in (lo.max(i + 1)..hi).rev() {
+                self.states[k] = self.states[i];
+            }
+            hi = lo;
+        }
+        // Slots with their source at or to the right, from the left end.
+        let mut lo = 0usize;
+        for i in 0..n {
+            let c = self.weights[i].to_bits() as usize;
+            let end = (lo + c).min(n);
+            for k in lo..end.min(i) {
+                self.states[k] = self.states[i];
+            }
+            lo = end;
+        }
         for w in self.weights.iter_mut().take(n) {
             *w = step;
         }
@@ -386,23 +453,186 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         P: Problem<State = S>,
         R: RngCore,
     {
-        if usize::from(a) >= problem.num_actions() {
-            return Err(BeliefError::Observation(ObservationError::NoSuchAction));
-        }
-        problem.validate_observation(o, a)?;
+        let o = Validated::check(problem, a, o)?;
         if self.len == 0 {
             return Err(BeliefError::Empty);
         }
+        Ok(self.update_validated(problem, &o, rng))
+    }
+
+    /// [`Self::update`] for an observation that has been validated.
+    pub(crate) fn update_validated<P, R>(
+        &mut self,
+        problem: &P,
+        o: &Validated<'_, P::Obs>,
+        rng: &mut R,
+    ) -> UpdateEvent
+    where
+        P: Problem<State = S>,
+        R: RngCore,
+    {
+        let a = o.action();
         self.predict(problem, a, rng);
         if !problem.is_sensing(a) {
-            return Ok(UpdateEvent::Normal);
+            return UpdateEvent::Normal;
         }
-        let ev = self.reweight(problem, o, a);
-        let len = self.len;
+        let ev = self.reweight(problem, o);
+        let (obs, len) = (o.observation(), self.len.min(N));
         for s in self.states.iter_mut().take(len) {
-            problem.observe_into_state(s, a, o);
+            problem.observe_into_state(s, a, obs);
         }
         self.resample(rng);
-        Ok(ev)
+        ev
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::rng::{rng_from_seed, uniform01};
+
+    const N: usize = 200;
+
+    /// Systematic resampling into a separate buffer: the algorithm before it worked in place.
+    fn reference_resample(states: &[u8], weights: &[f32], u0: f32) -> [u8; N] {
+        let n = states.len();
+        let mut out = [0u8; N];
+        let step = 1.0 / n as f32;
+        let mut u = u0 * step;
+        let mut acc = weights[0];
+        let mut j = 0usize;
+        for slot in out.iter_mut().take(n) {
+            while u >= acc && j + 1 < n {
+                j += 1;
+                acc += weights[j];
+            }
+            *slot = states[j];
+            u += step;
+        }
+        out
+    }
+
+    #[test]
+    fn in_place_resampling_equals_the_copying_reference() {
+        let mut rng = rng_from_seed(5);
+        for case in 0..2000u32 {
+            let n = 1 + (case as usize * 7919) % N;
+            let states: [u8; N] = core::array::from_fn(|i| i as u8);
+            let mut w = [0.0f32; N];
+            for (i, wi) in w.iter_mut().enumerate().take(n) {
+                // A mix of shapes: near-uniform, a few heavy particles, many exact zeros.
+                let u = uniform01(&mut rng);
+                *wi = match case % 4 {
+                    0 => u,
+                    1 => u * u * u * u * u * u,
+                    2 if i % 5 != 0 => 0.0,
+                    _ if i == n / 2 => 1.0,
+                    _ => u * 1e-3,
+                };
+            }
+            if w.iter().take(n).all(|x| *x == 0.0) {
+                w[0] = 1.0;
+            }
+            let mut b = ParticleBelief::<u8, N>::new();
+            b.set_weighted(&states[..n], &w[..n]).unwrap();
+            let normalised: [f32; N] =
+                core::array::from_fn(|i| b.weights().get(i).copied().unwrap_or(0.0));
+            let mut g1 = rng_from_seed(u64::from(case));
+            let mut g2 = g1.clone();
+            let want = reference_resample(b.states(), &normalised[..n], uniform01(&mut g2));
+            b.resample(&mut g1);
+            assert_eq!(b.states(), &want[..n], "case {case}, n {n}");
+            assert!(b.is_uniform());
+            assert!(b
+                .weights()
+                .iter()
+                .all(|x| x.to_bits() == (1.0 / n as f32).to_bits()));
+        }
+    }
+
+    /// A scenario whose one sensing action finds every observation impossible.
+    struct Blind;
+
+    impl Problem for Blind {
+        type State = u8;
+        type Obs = u8;
+        fn num_actions(&self) -> usize {
+            1
+        }
+        fn safe_action(&self, _s: &u8) -> Action {
+            0
+        }
+        fn discount(&self) -> f32 {
+            0.9
+        }
+        fn is_terminal(&self, _s: &u8) -> bool {
+            false
+        }
+        fn step<R: RngCore>(&self, s: &u8, _a: Action, _rng: &mut R) -> crate::problem::Step<u8> {
+            crate::problem::Step {
+                state: *s,
+                reward: 0.0,
+            }
+        }
+        fn is_sensing(&self, _a: Action) -> bool {
+            true
+        }
+        fn sample_observation<R: RngCore>(&self, _s: &u8, _a: Action, _rng: &mut R) -> u8 {
+            0
+        }
+        fn observation_log_likelihood(&self, _o: &u8, _s: &u8, _a: Action) -> f32 {
+            f32::NEG_INFINITY
+        }
+        fn validate_observation(&self, _o: &u8, _a: Action) -> Result<(), ObservationError> {
+            Ok(())
+        }
+        fn num_inferred(&self, _a: Action) -> usize {
+            1
+        }
+        fn expected_observation(&self, _s: &u8, _a: Action) -> u8 {
+            0
+        }
+        fn inferred_posterior(
+            &self,
+            _o: &u8,
+            _s: &u8,
+            _a: Action,
+            out: &mut [f32; crate::problem::MAX_INFERRED],
+        ) {
+            out[0] = 1.0;
+        }
+        fn inferred_prior(&self, _s: &u8, _a: Action, _y: usize) -> f32 {
+            1.0
+        }
+    }
+
+    #[test]
+    fn a_deprived_reweighting_leaves_uniform_and_weighted_beliefs_as_they_were() {
+        let o = Validated::check(&Blind, 0, &0u8).unwrap();
+        let mut b = ParticleBelief::<u8, 8>::new();
+        b.fill_with(7, &mut rng_from_seed(1), |_| 3).unwrap();
+        let before: [f32; 7] = core::array::from_fn(|i| b.weights()[i]);
+        assert_eq!(b.reweight(&Blind, &o), UpdateEvent::Deprived);
+        assert_eq!(b.weights(), &before);
+        assert!(b.is_uniform());
+        b.set_weighted(&[1, 2, 3], &[0.5, 0.25, 0.25]).unwrap();
+        assert_eq!(b.reweight(&Blind, &o), UpdateEvent::Deprived);
+        assert_eq!(b.weights(), &[0.5, 0.25, 0.25]);
+        assert!(!b.is_uniform());
+    }
+
+    #[test]
+    fn set_weighted_says_what_is_wrong() {
+        let mut b = ParticleBelief::<u8, 4>::new();
+        assert_eq!(
+            b.set_weighted(&[1, 2], &[1.0]),
+            Err(BeliefError::LengthMismatch)
+        );
+        assert_eq!(b.set_weighted(&[], &[]), Err(BeliefError::Empty));
+        assert_eq!(
+            b.set_weighted(&[1; 5], &[1.0; 5]),
+            Err(BeliefError::Capacity)
+        );
     }
 }

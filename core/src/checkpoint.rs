@@ -26,24 +26,20 @@
 //! belief is marked uniform), non-zero generator states, and that no byte is left over. On any
 //! error the belief is left untouched.
 //!
-//! Nothing here allocates. [`load`] stages the particles in two stack arrays of `N` states and
-//! `N` weights, the same stack budget that [`ParticleBelief::resample`] already needs.
+//! Nothing here allocates and nothing holds a second copy of the belief: [`load`] decodes the
+//! particles twice, once to validate them and once into the belief.
 //!
 //! ## Exactness
 //! The belief is restored with [`ParticleBelief::restore`]: states, weights and the uniform
 //! flag exactly as saved, without renormalising, so a resumed mission makes exactly the
 //! decisions the uninterrupted one would have made.
 //!
-//! ## How the generator is read without `unsafe`
-//! `rand_xoshiro` does not expose its state without its `serde` feature, which would pull
-//! `serde/std` into the core, but it derives `Debug`. [`rng_state`] parses the generator's four
-//! state words from its `Debug` output and then *verifies* them by rebuilding the generator and
-//! comparing it with `==`. If that format ever changes, saving fails with
-//! [`CheckpointError::Unsupported`]; it never writes a wrong checkpoint.
+//! ## The generator
+//! The agent's generator is the project's own xoshiro128++ ([`crate::rng::Rng`]), whose 16
+//! state bytes are read and written through [`Rng::to_bytes`] and [`Rng::from_bytes`].
 
-use core::fmt::{self, Write as _};
+use core::fmt;
 
-use rand_core::SeedableRng;
 use serde::de::DeserializeOwned;
 use serde::ser::SerializeTuple;
 use serde::{Deserialize, Serialize, Serializer};
@@ -86,8 +82,6 @@ pub enum CheckpointError {
     InvalidState,
     /// A generator state is all zero (xoshiro128++ cannot be in that state).
     BadRng,
-    /// The generator or belief could not be captured (their `Debug` format changed).
-    Unsupported,
 }
 
 impl fmt::Display for CheckpointError {
@@ -100,7 +94,6 @@ impl fmt::Display for CheckpointError {
             Self::BadWeights => f.write_str("checkpoint weights are not a distribution"),
             Self::InvalidState => f.write_str("checkpoint holds an invalid state"),
             Self::BadRng => f.write_str("checkpoint generator state is zero"),
-            Self::Unsupported => f.write_str("generator or belief state cannot be captured"),
         }
     }
 }
@@ -172,7 +165,7 @@ impl<S: Serialize> Serialize for Out<'_, S> {
 /// # Errors
 /// [`CheckpointError::Codec`]`(`[`CodecError::BufferTooSmall`]`)` if the frame does not fit
 /// (see [`max_len`]); [`CheckpointError::Empty`] for an empty belief;
-/// [`CheckpointError::Unsupported`] if a generator or the belief flag cannot be captured.
+/// [`CheckpointError::BadRng`] if a generator is the unseeded placeholder.
 pub fn save<S, const N: usize>(
     belief: &ParticleBelief<S, N>,
     mission: &Mission<S>,
@@ -316,83 +309,20 @@ where
 /// The generator for saved state bytes.
 ///
 /// # Errors
-/// [`CheckpointError::BadRng`] for the all-zero state, which `from_seed` would silently replace.
+/// [`CheckpointError::BadRng`] for the all-zero state, which xoshiro128++ cannot leave.
 pub fn rng_from_state(bytes: [u8; 16]) -> Result<Rng, CheckpointError> {
-    if bytes == [0; 16] {
-        return Err(CheckpointError::BadRng);
-    }
-    Ok(Rng::from_seed(bytes))
+    Rng::from_bytes(bytes).ok_or(CheckpointError::BadRng)
 }
 
-/// The 16 state bytes of a generator: the four xoshiro128++ state words, little-endian, such
-/// that `Rng::from_seed(rng_state(&g)?) == g`.
+/// The 16 state bytes of a generator ([`Rng::to_bytes`]).
 ///
 /// # Errors
-/// [`CheckpointError::Unsupported`] if the state cannot be read back and verified.
+/// [`CheckpointError::BadRng`] for the unseeded placeholder, which could not be loaded back.
 pub fn rng_state(rng: &Rng) -> Result<[u8; 16], CheckpointError> {
-    let mut p = WordParser {
-        words: [0; 4],
-        n: 0,
-        cur: None,
-        in_list: false,
-        bad: false,
-    };
-    write!(p, "{rng:?}").map_err(|_| CheckpointError::Unsupported)?;
-    if p.bad || p.n != 4 || p.cur.is_some() {
-        return Err(CheckpointError::Unsupported);
+    if rng.is_unseeded() {
+        return Err(CheckpointError::BadRng);
     }
-    let mut bytes = [0u8; 16];
-    for (chunk, w) in bytes.chunks_exact_mut(4).zip(p.words) {
-        chunk.copy_from_slice(&w.to_le_bytes());
-    }
-    // Verification: the rebuilt generator must equal the original in every state word.
-    if bytes == [0; 16] || Rng::from_seed(bytes) != *rng {
-        return Err(CheckpointError::Unsupported);
-    }
-    Ok(bytes)
-}
-
-/// Parses the `u32` list of `Xoshiro128PlusPlus { s: [a, b, c, d] }` as it is written.
-struct WordParser {
-    words: [u32; 4],
-    n: usize,
-    cur: Option<u64>,
-    in_list: bool,
-    bad: bool,
-}
-
-impl fmt::Write for WordParser {
-    fn write_str(&mut self, s: &str) -> fmt::Result {
-        for c in s.chars() {
-            match (self.in_list, c) {
-                (false, '[') => self.in_list = true,
-                (false, _) => {}
-                (true, '0'..='9') => {
-                    let d = u64::from(c as u32 - '0' as u32);
-                    let v = self.cur.unwrap_or(0) * 10 + d;
-                    if v > u64::from(u32::MAX) {
-                        self.bad = true;
-                    }
-                    self.cur = Some(v.min(u64::from(u32::MAX)));
-                }
-                (true, ',' | ']') => {
-                    if let Some(v) = self.cur.take() {
-                        match self.words.get_mut(self.n) {
-                            Some(w) => *w = v as u32,
-                            None => self.bad = true,
-                        }
-                        self.n += 1;
-                    }
-                    if c == ']' {
-                        self.in_list = false;
-                    }
-                }
-                (true, ' ') => {}
-                (true, _) => self.bad = true,
-            }
-        }
-        Ok(())
-    }
+    Ok(rng.to_bytes())
 }
 
 #[cfg(test)]

@@ -10,6 +10,8 @@
 //! - [`model`]: the low-rank Gaussian, PCA, per-class mixtures and the SHM hierarchy H → Y → O.
 //! - [`belief`]: a fixed-size particle belief with systematic resampling and deprivation recovery.
 //! - [`problem`]: the trait every scenario implements.
+//! - [`agent`]: the agent a mission embeds (belief, tree, generator, configuration, budget):
+//!   `decide`, `observe`, checkpoint `save` and `load`.
 //! - [`planner`]: the SHM planner (Algorithm 1 of the paper) and the POMCPOW baseline, sharing one
 //!   arena, one budget and one action-selection rule.
 //! - [`scenario`]: standard RockSample, extended multi-modal RockSample, Cuprite exploration.
@@ -27,6 +29,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod agent;
 pub mod belief;
 pub mod checkpoint;
 pub mod codec;
@@ -36,3 +39,10 @@ pub mod planner;
 pub mod problem;
 pub mod rng;
 pub mod scenario;
+
+pub use agent::{Agent, AgentError, Decision, Fallback, PomcpowAgent, ShmAgent};
+pub use belief::{ParticleBelief, UpdateEvent};
+pub use planner::arena::Tree;
+pub use planner::search::Branching;
+pub use planner::{Budget, NoTicks, SearchConfig, Ticks};
+pub use problem::{Action, ObservationError, Problem};

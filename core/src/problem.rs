@@ -93,6 +93,46 @@ impl core::fmt::Display for ObservationError {
 
 impl core::error::Error for ObservationError {}
 
+/// An observation that passed [`Problem::validate_observation`] for an existing action.
+///
+/// The only way to build one is [`Validated::check`], so the belief's update functions that take
+/// it cannot be handed an observation that was never checked.
+#[derive(Clone, Copy, Debug)]
+pub struct Validated<'a, O> {
+    obs: &'a O,
+    action: Action,
+}
+
+impl<'a, O> Validated<'a, O> {
+    /// Checks that `a` is one of the scenario's actions and that `o` is a valid observation
+    /// for it.
+    ///
+    /// # Errors
+    /// [`ObservationError::NoSuchAction`] for an action out of range, else the scenario's
+    /// own verdict.
+    pub fn check<P: Problem<Obs = O>>(
+        problem: &P,
+        a: Action,
+        o: &'a O,
+    ) -> Result<Self, ObservationError> {
+        if usize::from(a) >= problem.num_actions() {
+            return Err(ObservationError::NoSuchAction);
+        }
+        problem.validate_observation(o, a)?;
+        Ok(Self { obs: o, action: a })
+    }
+
+    /// The observation.
+    pub fn observation(&self) -> &'a O {
+        self.obs
+    }
+
+    /// The action it was validated for.
+    pub fn action(&self) -> Action {
+        self.action
+    }
+}
+
 /// A POMDP scenario as the planners see it.
 pub trait Problem {
     /// A full state s = (y, s_r): hidden physical properties and the rest.
@@ -105,6 +145,12 @@ pub trait Problem {
 
     /// Discount factor γ in `[0, 1)`.
     fn discount(&self) -> f32;
+
+    /// The action the agent executes when planning cannot produce one (an arena too small for
+    /// the root, a budget that allows no simulation, a root whose every particle is terminal):
+    /// an action that is always legal in `s` and never harmful, such as heading for the exit.
+    /// It must be below [`Problem::num_actions`]; the agent refuses to start otherwise.
+    fn safe_action(&self, s: &Self::State) -> Action;
 
     /// Whether `s` is terminal (no further reward).
     fn is_terminal(&self, s: &Self::State) -> bool;

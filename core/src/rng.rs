@@ -8,8 +8,122 @@
 
 use rand_core::{RngCore, SeedableRng};
 
-/// The project's random-number generator: xoshiro128++ (128-bit state, 16 bytes).
-pub type Rng = rand_xoshiro::Xoshiro128PlusPlus;
+/// The project's random-number generator: xoshiro128++ (Blackman and Vigna), 128-bit state.
+///
+/// The project's own implementation rather than `rand_xoshiro`'s, for two reasons a flight core
+/// has: its state is read and written through a documented accessor ([`Rng::to_bytes`],
+/// [`Rng::from_bytes`]) for checkpoints, and it has a `const` all-zero placeholder
+/// ([`Rng::UNSEEDED`]) so that an agent holding it can live in a zero-initialised `static`. Its
+/// output stream, its `seed_from_u64` (SplitMix64 expansion) and its `from_seed` are identical,
+/// bit for bit, to `rand_xoshiro::Xoshiro128PlusPlus` 0.7 (a test pins this).
+#[derive(Clone, PartialEq, Eq, Debug)]
+pub struct Rng {
+    s: [u32; 4],
+}
+
+impl Rng {
+    /// The all-zero placeholder of an agent that has not been seeded yet. xoshiro128++ never
+    /// leaves the zero state (it would emit zeros forever), so every constructor from outside
+    /// data refuses it; the agent replaces it before drawing.
+    pub const UNSEEDED: Self = Self { s: [0; 4] };
+
+    /// The 16 state bytes: the four state words, little-endian. Exactly what
+    /// [`Rng::from_bytes`] takes back.
+    pub const fn to_bytes(&self) -> [u8; 16] {
+        let mut out = [0u8; 16];
+        let mut i = 0;
+        while i < 4 {
+            let w = self.s[i].to_le_bytes();
+            out[4 * i] = w[0];
+            out[4 * i + 1] = w[1];
+            out[4 * i + 2] = w[2];
+            out[4 * i + 3] = w[3];
+            i += 1;
+        }
+        out
+    }
+
+    /// The generator with the given state bytes, or `None` for the all-zero state (which
+    /// xoshiro128++ cannot leave, and which `from_seed` would silently replace).
+    pub const fn from_bytes(bytes: [u8; 16]) -> Option<Self> {
+        let mut s = [0u32; 4];
+        let mut i = 0;
+        while i < 4 {
+            s[i] = u32::from_le_bytes([
+                bytes[4 * i],
+                bytes[4 * i + 1],
+                bytes[4 * i + 2],
+                bytes[4 * i + 3],
+            ]);
+            i += 1;
+        }
+        if s[0] == 0 && s[1] == 0 && s[2] == 0 && s[3] == 0 {
+            None
+        } else {
+            Some(Self { s })
+        }
+    }
+
+    /// Whether this is the unseeded placeholder.
+    pub const fn is_unseeded(&self) -> bool {
+        self.s[0] == 0 && self.s[1] == 0 && self.s[2] == 0 && self.s[3] == 0
+    }
+}
+
+impl RngCore for Rng {
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        let s = &mut self.s;
+        let result = s[0].wrapping_add(s[3]).rotate_left(7).wrapping_add(s[0]);
+        let t = s[1] << 9;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(11);
+        result
+    }
+
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        rand_core::impls::next_u64_via_u32(self)
+    }
+
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        rand_core::impls::fill_bytes_via_next(self, dst);
+    }
+}
+
+impl SeedableRng for Rng {
+    type Seed = [u8; 16];
+
+    /// The state words from `seed` (little-endian); the all-zero seed, which xoshiro128++ cannot
+    /// use, is replaced by `seed_from_u64(0)`, as `rand_xoshiro` does.
+    fn from_seed(seed: [u8; 16]) -> Self {
+        match Self::from_bytes(seed) {
+            Some(r) => r,
+            None => Self::seed_from_u64(0),
+        }
+    }
+
+    /// SplitMix64 expansion of `state` into the 16 seed bytes, as `rand_xoshiro` does.
+    fn seed_from_u64(mut state: u64) -> Self {
+        let mut seed = [0u8; 16];
+        for chunk in seed.chunks_exact_mut(8) {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            chunk.copy_from_slice(&(z ^ (z >> 31)).to_le_bytes());
+        }
+        // SplitMix64 never yields two zero words in a row from consecutive states, but fall back
+        // the way `from_seed` does rather than rely on it.
+        Self::from_bytes(seed).unwrap_or(Self {
+            s: [0x9E37_79B9, 0x7F4A_7C15, 0xBF58_476D, 0x1CE4_E5B9],
+        })
+    }
+}
 
 /// Builds the project generator from a 64-bit seed (SplitMix64 expansion, as `rand` does).
 pub fn rng_from_seed(seed: u64) -> Rng {
@@ -25,6 +139,15 @@ pub fn stream_seed(seed: u64, index: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+/// The (world, agent) seeds of trial `index` of a run seeded with `seed`: the simulated world
+/// (truth, transitions, observations) and the agent (planning and filtering) draw from two
+/// independent streams, so that a trial's trajectory does not depend on which thread ran it,
+/// and the host studies and the firmware derive them the same way.
+pub fn trial_seeds(seed: u64, index: u64) -> (u64, u64) {
+    let base = stream_seed(seed, index);
+    (stream_seed(base, 1), stream_seed(base, 2))
 }
 
 /// A uniform `f32` in `[0, 1)` with 24 random bits.
@@ -62,6 +185,7 @@ pub fn bernoulli<R: RngCore + ?Sized>(rng: &mut R, p: f32) -> bool {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -92,6 +216,46 @@ mod tests {
         let var = s2 / n as f64 - mean * mean;
         assert!(mean.abs() < 0.02, "mean {mean}");
         assert!((var - 1.0).abs() < 0.03, "var {var}");
+    }
+
+    #[test]
+    fn the_stream_is_rand_xoshiro_s_bit_for_bit() {
+        use rand_xoshiro::Xoshiro128PlusPlus as Reference;
+        for seed in [0u64, 1, 7, 42, u64::MAX, 0x5348_4D43] {
+            let mut ours = rng_from_seed(seed);
+            let mut theirs = Reference::seed_from_u64(seed);
+            for _ in 0..1000 {
+                assert_eq!(ours.next_u32(), theirs.next_u32());
+            }
+            assert_eq!(ours.next_u64(), theirs.next_u64());
+            let (mut a, mut b) = ([0u8; 13], [0u8; 13]);
+            ours.fill_bytes(&mut a);
+            theirs.fill_bytes(&mut b);
+            assert_eq!(a, b);
+        }
+        let seed = [3u8; 16];
+        let (mut ours, mut theirs) = (Rng::from_seed(seed), Reference::from_seed(seed));
+        assert_eq!(ours.next_u32(), theirs.next_u32());
+        let (mut ours, mut theirs) = (Rng::from_seed([0; 16]), Reference::from_seed([0; 16]));
+        assert_eq!(ours.next_u64(), theirs.next_u64());
+    }
+
+    #[test]
+    fn state_bytes_roundtrip_and_continue_the_stream() {
+        for seed in 0..200u64 {
+            let mut g = rng_from_seed(seed);
+            for _ in 0..seed {
+                g.next_u32();
+            }
+            let mut h = Rng::from_bytes(g.to_bytes()).unwrap();
+            assert_eq!(h, g);
+            for _ in 0..16 {
+                assert_eq!(h.next_u32(), g.next_u32());
+            }
+        }
+        assert_eq!(Rng::from_bytes([0; 16]), None);
+        assert!(Rng::UNSEEDED.is_unseeded());
+        assert!(!rng_from_seed(0).is_unseeded());
     }
 
     #[test]

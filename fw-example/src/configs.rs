@@ -4,7 +4,8 @@
 //! and the memory-budget tool name one set of types and constants:
 //!
 //! * `NAME`: the name in traces, in `memory-budget/budget.toml` and in the binary `fw-NAME`;
-//! * `Tree`, `Belief`: the planner resources (the firmware keeps them in `static`s);
+//! * `Agent`: the planner resources (the firmware keeps it in a `static`), and its parts `Tree`
+//!   and `Belief`, whose sizes the memory-budget tool reports;
 //! * `MISSION`: search parameters, per-step budget, particles, episode length;
 //! * `SEED`, `EPISODES`: the fixed seeds (episode `i` uses [`episode_seeds`]`(SEED, i)`);
 //! * `PLACEHOLDER`, `init_problem()`, `episode()`, `restart()`, `Job`: the scenario (built in
@@ -20,7 +21,7 @@ use crate::mission::{
     episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionError,
     RestartError, RestartReport,
 };
-use shm_core::planner::{Budget, NoTicks, SearchConfig, Ticks};
+use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching, Ticks};
 
 /// Every configuration's name, in the order the tools list them.
 pub const ALL: &[&str] = &[
@@ -45,8 +46,7 @@ pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Op
     macro_rules! host_run {
         ($m:ident) => {{
             let mut ticks = NoTicks;
-            let mut tree = $m::Tree::new();
-            let mut belief = $m::Belief::new();
+            let mut agent = $m::Agent::new(ShmBranching);
             let mut buf = [0u8; $m::CHECKPOINT_BYTES];
             let mut p = $m::PLACEHOLDER;
             if !$m::init_problem(&mut p) {
@@ -54,8 +54,7 @@ pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Op
             }
             let mut job = $m::Job {
                 problem: &p,
-                tree: &mut tree,
-                belief: &mut belief,
+                agent: &mut agent,
                 buf: &mut buf,
             };
             let (ok, _) = crate::trace::run_all(name, episodes, &mut ticks, false, &mut job, emit);
@@ -76,9 +75,11 @@ pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Op
 /// `size_of` of a configuration's resources on the target this is compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Sizes {
-    /// The tree.
+    /// The agent (tree, belief, generator, configuration).
+    pub agent: usize,
+    /// The agent's tree.
     pub tree: usize,
-    /// The execution belief.
+    /// The agent's execution belief.
     pub belief: usize,
     /// One scenario state.
     pub state: usize,
@@ -91,6 +92,7 @@ pub fn sizes(name: &str) -> Option<Sizes> {
     macro_rules! sizes_of {
         ($m:ident) => {
             Sizes {
+                agent: core::mem::size_of::<$m::Agent>(),
                 tree: core::mem::size_of::<$m::Tree>(),
                 belief: core::mem::size_of::<$m::Belief>(),
                 state: core::mem::size_of::<$m::State>(),
@@ -111,7 +113,7 @@ pub fn sizes(name: &str) -> Option<Sizes> {
 
 /// Defines a configuration's `episode` and `restart` (truth and prior both drawn with the
 /// scenario's `sample_initial`) and `Job`, its resources borrowed for a run, implementing
-/// [`crate::trace::Runs`]. Expects `Scenario`, `Tree`, `Belief`, `MISSION`, `SEED` and
+/// [`crate::trace::Runs`]. Expects `Scenario`, `Agent`, `MISSION`, `SEED` and
 /// `CHECKPOINT_BYTES` in the module.
 macro_rules! runs {
     () => {
@@ -119,16 +121,14 @@ macro_rules! runs {
         /// the scenario's initial distribution.
         pub fn episode<T: Ticks, F: FnMut(&Event)>(
             p: &Scenario,
-            tree: &mut Tree,
-            belief: &mut Belief,
+            agent: &mut Agent,
             index: u64,
             ticks: &mut T,
             on_event: F,
         ) -> Result<EpisodeSummary, MissionError> {
             run_episode(
                 p,
-                tree,
-                belief,
+                agent,
                 &MISSION,
                 episode_seeds(SEED, index),
                 |w| p.sample_initial(w),
@@ -142,15 +142,13 @@ macro_rules! runs {
         /// [`RESTART_AT`] ([`restart_check`]).
         pub fn restart<T: Ticks>(
             p: &Scenario,
-            tree: &mut Tree,
-            belief: &mut Belief,
+            agent: &mut Agent,
             buf: &mut [u8],
             ticks: &mut T,
         ) -> Result<RestartReport, RestartError> {
             restart_check(
                 p,
-                tree,
-                belief,
+                agent,
                 &MISSION,
                 episode_seeds(SEED, RESTART_EPISODE),
                 |w| p.sample_initial(w),
@@ -166,10 +164,8 @@ macro_rules! runs {
         pub struct Job<'a> {
             /// The scenario.
             pub problem: &'a Scenario,
-            /// The planner's tree.
-            pub tree: &'a mut Tree,
-            /// The execution belief.
-            pub belief: &'a mut Belief,
+            /// The agent: tree, belief, generator, configuration.
+            pub agent: &'a mut Agent,
             /// The checkpoint buffer (at least [`CHECKPOINT_BYTES`]).
             pub buf: &'a mut [u8],
         }
@@ -181,11 +177,11 @@ macro_rules! runs {
                 ticks: &mut T,
                 on_event: &mut dyn FnMut(&Event),
             ) -> Result<EpisodeSummary, MissionError> {
-                episode(self.problem, self.tree, self.belief, ep, ticks, on_event)
+                episode(self.problem, self.agent, ep, ticks, on_event)
             }
 
             fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError> {
-                restart(self.problem, self.tree, self.belief, self.buf, ticks)
+                restart(self.problem, self.agent, self.buf, ticks)
             }
         }
     };
@@ -194,6 +190,7 @@ macro_rules! runs {
 /// Classic RockSample(7, 8) (Smith & Simmons): the end-to-end reference configuration.
 pub mod rs78 {
     use super::*;
+    use shm_core::agent::ShmAgent;
     use shm_core::belief::ParticleBelief;
     use shm_core::planner::ShmTree;
     use shm_core::scenario::rocksample::{RockSample, RsState};
@@ -215,6 +212,8 @@ pub mod rs78 {
     pub type Tree = ShmTree<State, NODES, EDGES>;
     /// The execution belief.
     pub type Belief = ParticleBelief<State, BELIEF>;
+    /// The agent: the SHM tree, the belief, the generator and the configuration.
+    pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
     runs!();
     /// Episode settings.
     pub const MISSION: Mission = Mission {
@@ -260,7 +259,8 @@ macro_rules! ext_config {
         pub mod $m {
             use super::*;
             use shm_core::belief::ParticleBelief;
-            use shm_core::planner::ShmTree;
+            use shm_core::agent::ShmAgent;
+    use shm_core::planner::ShmTree;
             use shm_core::scenario::ext_rocksample::{
                 Arithmetic, ExtRockSample, ExtRsState, MapId, SensorParams,
             };
@@ -287,6 +287,8 @@ macro_rules! ext_config {
             pub type Tree = ShmTree<State, NODES, EDGES>;
             /// The execution belief.
             pub type Belief = ParticleBelief<State, BELIEF>;
+            /// The agent: the SHM tree, the belief, the generator and the configuration.
+            pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
             runs!();
             /// Episode settings.
             pub const MISSION: Mission = Mission {
@@ -360,6 +362,7 @@ ext_config!(
 /// through the checked constructors, noise scale, confusion tables), built in place.
 pub mod cuprite {
     use super::*;
+    use shm_core::agent::ShmAgent;
     use shm_core::belief::ParticleBelief;
     use shm_core::planner::ShmTree;
     use shm_core::scenario::cuprite::{Cuprite, CupriteState, BUDGET, EPSILON};
@@ -386,6 +389,8 @@ pub mod cuprite {
     pub type Tree = ShmTree<State, NODES, EDGES>;
     /// The execution belief.
     pub type Belief = ParticleBelief<State, BELIEF>;
+    /// The agent: the SHM tree, the belief, the generator and the configuration.
+    pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
     runs!();
     /// Transitions per planning step: the first step's work, 300 simulations to the full
     /// 36-step horizon. With simulations alone a step's work follows the remaining horizon,

@@ -41,8 +41,8 @@ macro_rules! firmware_main {
             use $cfg as cfg;
             use $crate::fw::{self, counter::Counter, stack, Resources};
 
-            static TREE: ConstStaticCell<cfg::Tree> = ConstStaticCell::new(cfg::Tree::new());
-            static BELIEF: ConstStaticCell<cfg::Belief> = ConstStaticCell::new(cfg::Belief::new());
+            static AGENT: ConstStaticCell<cfg::Agent> =
+                ConstStaticCell::new(cfg::Agent::new(shm_core::planner::ShmBranching));
             static CHECKPOINT: ConstStaticCell<[u8; cfg::CHECKPOINT_BYTES]> =
                 ConstStaticCell::new([0; cfg::CHECKPOINT_BYTES]);
             static SCENARIO: ConstStaticCell<cfg::Scenario> =
@@ -56,12 +56,9 @@ macro_rules! firmware_main {
                     fw::exit(false)
                 };
                 // `try_take`: `take` would carry a panic path for the second call.
-                let (Some(tree), Some(belief), Some(buf), Some(p)) = (
-                    TREE.try_take(),
-                    BELIEF.try_take(),
-                    CHECKPOINT.try_take(),
-                    SCENARIO.try_take(),
-                ) else {
+                let (Some(agent), Some(buf), Some(p)) =
+                    (AGENT.try_take(), CHECKPOINT.try_take(), SCENARIO.try_take())
+                else {
                     fw::exit(false)
                 };
                 // Built in place in its static: no copy of the scenario on the stack.
@@ -74,8 +71,7 @@ macro_rules! firmware_main {
                 };
                 let mut job = cfg::Job {
                     problem: p,
-                    tree,
-                    belief,
+                    agent,
                     buf,
                 };
                 let ok = fw::run(cfg::NAME, cfg::EPISODES, res, &mut counter, &mut job);

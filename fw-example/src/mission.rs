@@ -12,12 +12,13 @@
 //! counter on firmware, [`NoTicks`] on the host); it is the only target-dependent number.
 #![forbid(unsafe_code)]
 
-use shm_core::belief::{ParticleBelief, UpdateEvent};
-use shm_core::checkpoint::{self, CheckpointError};
+use shm_core::agent::{AgentError, Fallback, ShmAgent};
+use shm_core::belief::UpdateEvent;
+use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::{self, Crc32};
-use shm_core::planner::{plan, Budget, SearchConfig, SearchStats, ShmBranching, ShmTree, Ticks};
+use shm_core::planner::{Budget, SearchConfig, SearchStats, Ticks};
 use shm_core::problem::{Action, Problem};
-use shm_core::rng::{rng_from_seed, stream_seed, Rng};
+use shm_core::rng::{rng_from_seed, Rng};
 
 pub use shm_core::planner::NoTicks;
 
@@ -53,8 +54,8 @@ pub struct StepRecord {
     pub update_ticks: u64,
     /// The search's counters.
     pub stats: SearchStats,
-    /// Whether the planner returned an error (the action is then 0).
-    pub plan_failed: bool,
+    /// Why the agent returned the scenario's safe action instead of the search's, if it did.
+    pub fallback: Option<Fallback>,
     /// Whether the belief update was a deprivation (or was refused).
     pub deprived: bool,
 }
@@ -94,28 +95,23 @@ pub struct EpisodeSummary {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum MissionError {
-    /// The belief could not be filled (zero particles requested).
-    EmptyBelief,
+    /// The agent refused its configuration or its start (zero particles, an invalid search
+    /// configuration).
+    Agent(AgentError),
 }
 
-/// The (world, agent) seeds of episode `index` of a run seeded with `seed`; the same derivation
-/// as `host-sim`'s `trial_seeds`.
-pub fn episode_seeds(seed: u64, index: u64) -> (u64, u64) {
-    let base = stream_seed(seed, index);
-    (stream_seed(base, 1), stream_seed(base, 2))
-}
+/// The (world, agent) seeds of episode `index` of a run seeded with `seed`.
+pub use shm_core::rng::trial_seeds as episode_seeds;
 
 /// An episode in progress: the true state, both generators, and the running summary. Stepping
 /// it is the only way the loop advances, so an uninterrupted run and a run restored from a
 /// checkpoint execute the same code.
 struct Runner<'a, P: Problem, const BN: usize, const N: usize, const E: usize> {
     problem: &'a P,
-    tree: &'a mut ShmTree<P::State, N, E>,
-    belief: &'a mut ParticleBelief<P::State, BN>,
+    agent: &'a mut ShmAgent<P, BN, N, E>,
     mission: &'a Mission,
     state: P::State,
     world: Rng,
-    agent: Rng,
     t: u16,
     disc: f32,
     sum: EpisodeSummary,
@@ -138,20 +134,16 @@ where
         }
         let problem = self.problem;
         let t0 = ticks.now();
-        let planned = plan(
-            problem,
-            &ShmBranching,
-            self.tree,
-            self.belief,
-            &self.mission.search,
-            &self.mission.budget,
-            &mut self.agent,
-            ticks,
-        );
+        let decided = self.agent.decide(problem, ticks);
         let plan_ticks = ticks.now().wrapping_sub(t0);
-        let (action, stats, plan_failed) = match planned {
-            Ok(d) => (d.action, d.stats, false),
-            Err(_) => (0, SearchStats::default(), true),
+        let (action, stats, fallback) = match decided {
+            Ok(d) => (d.action, d.stats, d.fallback),
+            // Unreachable for a started agent; the world still moves safely.
+            Err(_) => (
+                problem.safe_action(&self.state),
+                SearchStats::default(),
+                Some(Fallback::NoSimulation),
+            ),
         };
         let step = problem.step(&self.state, action, &mut self.world);
         let obs = if problem.is_sensing(action) {
@@ -161,7 +153,7 @@ where
         };
         let u0 = ticks.now();
         let deprived = !matches!(
-            self.belief.update(problem, action, &obs, &mut self.agent),
+            self.agent.observe(problem, action, &obs),
             Ok(UpdateEvent::Normal)
         );
         let update_ticks = ticks.now().wrapping_sub(u0);
@@ -174,17 +166,17 @@ where
         self.t += 1;
         sum.steps = self.t;
         sum.deprivations += u16::from(deprived);
-        sum.plan_failures += u16::from(plan_failed);
+        sum.plan_failures += u16::from(fallback.is_some());
         sum.worst_plan_ticks = sum.worst_plan_ticks.max(plan_ticks);
         Some(StepRecord {
             t,
             action,
             reward: step.reward,
-            digest: belief_digest(self.belief),
+            digest: belief_digest(self.agent.belief()),
             plan_ticks,
             update_ticks,
             stats,
-            plan_failed,
+            fallback,
             deprived,
         })
     }
@@ -195,12 +187,11 @@ where
     }
 }
 
-/// Starts an episode: draws the truth from the world stream and fills the belief from the
-/// agent stream.
+/// Starts an episode: draws the truth from the world stream, configures the agent and starts
+/// its mission from the agent stream (the agent fills its belief from `prior`).
 fn start<'a, P, Tr, Pr, const BN: usize, const N: usize, const E: usize>(
     problem: &'a P,
-    tree: &'a mut ShmTree<P::State, N, E>,
-    belief: &'a mut ParticleBelief<P::State, BN>,
+    agent: &'a mut ShmAgent<P, BN, N, E>,
     mission: &'a Mission,
     seeds: (u64, u64),
     truth: Tr,
@@ -212,19 +203,19 @@ where
     Pr: FnMut(&mut Rng) -> P::State,
 {
     let mut world = rng_from_seed(seeds.0);
-    let mut agent = rng_from_seed(seeds.1);
     let state = truth(&mut world);
-    belief
-        .fill_with(mission.particles.clamp(1, BN), &mut agent, prior)
-        .map_err(|_| MissionError::EmptyBelief)?;
+    agent
+        .configure(mission.search, mission.budget)
+        .map_err(MissionError::Agent)?;
+    agent
+        .start(seeds.1, mission.particles.clamp(1, BN), prior)
+        .map_err(MissionError::Agent)?;
     Ok(Runner {
         problem,
-        tree,
-        belief,
+        agent,
         mission,
         state,
         world,
-        agent,
         t: 0,
         disc: 1.0,
         sum: EpisodeSummary::default(),
@@ -236,8 +227,7 @@ where
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode<P, T, Tr, Pr, F, const BN: usize, const N: usize, const E: usize>(
     problem: &P,
-    tree: &mut ShmTree<P::State, N, E>,
-    belief: &mut ParticleBelief<P::State, BN>,
+    agent: &mut ShmAgent<P, BN, N, E>,
     mission: &Mission,
     seeds: (u64, u64),
     truth: Tr,
@@ -253,9 +243,9 @@ where
     Pr: FnMut(&mut Rng) -> P::State,
     F: FnMut(&Event),
 {
-    let mut run = start(problem, tree, belief, mission, seeds, truth, prior)?;
+    let mut run = start(problem, agent, mission, seeds, truth, prior)?;
     on_event(&Event::Start {
-        digest: belief_digest(run.belief),
+        digest: belief_digest(run.agent.belief()),
     });
     while let Some(rec) = run.step(ticks) {
         on_event(&Event::Step(rec));
@@ -293,21 +283,20 @@ pub enum RestartError {
     /// The episode could not start.
     Mission(MissionError),
     /// The checkpoint could not be written or read back.
-    Checkpoint(CheckpointError),
+    Checkpoint(AgentError),
 }
 
 /// The mission identifier the firmware's checkpoints carry ("SHMC").
 pub const CHECKPOINT_TAG: u32 = 0x5348_4D43;
 
-/// Checkpoint and restart, as after a reset: runs an episode for `at` steps, saves the mission
-/// (belief, agent and world generators, true state, step count) to `buf`, runs on to the end,
-/// then loads the checkpoint back into the belief, restores the generators and the state from
-/// it alone, and runs the rest again. The two continuations must be identical.
+/// Checkpoint and restart, as after a reset: runs an episode for `at` steps, saves the agent
+/// (belief, generator, step count) and the world (true state, generator) to `buf`, runs on to
+/// the end, then loads the checkpoint back into the agent, restores the world from it alone,
+/// and runs the rest again. The two continuations must be identical.
 #[allow(clippy::too_many_arguments)]
 pub fn restart_check<P, T, Tr, Pr, const BN: usize, const N: usize, const E: usize>(
     problem: &P,
-    tree: &mut ShmTree<P::State, N, E>,
-    belief: &mut ParticleBelief<P::State, BN>,
+    agent: &mut ShmAgent<P, BN, N, E>,
     mission: &Mission,
     seeds: (u64, u64),
     truth: Tr,
@@ -323,30 +312,30 @@ where
     Tr: FnOnce(&mut Rng) -> P::State,
     Pr: FnMut(&mut Rng) -> P::State,
 {
-    let mut run = start(problem, tree, belief, mission, seeds, truth, prior)
-        .map_err(RestartError::Mission)?;
+    let mut run =
+        start(problem, agent, mission, seeds, truth, prior).map_err(RestartError::Mission)?;
     while run.t < at && run.step(ticks).is_some() {}
-    let saved = checkpoint::Mission {
-        tag: CHECKPOINT_TAG,
-        step: u32::from(run.t),
-        agent_rng: run.agent.clone(),
-        world: Some((run.state, run.world.clone())),
-    };
-    let n = checkpoint::save(run.belief, &saved, buf).map_err(RestartError::Checkpoint)?;
+    let n = run
+        .agent
+        .save(CHECKPOINT_TAG, Some((&run.state, &run.world)), buf)
+        .map_err(RestartError::Checkpoint)?;
     let (at, disc, sum) = (run.t, run.disc, run.sum);
     let first = continuation(&mut run, ticks);
     // "Reset": everything below comes from the checkpoint bytes (and the start-of-run values of
     // the summary, which the report does not compare).
     let blob = buf.get(..n).unwrap_or_default();
-    let loaded = checkpoint::load(problem, CHECKPOINT_TAG, blob, run.belief)
+    let loaded = run
+        .agent
+        .load(problem, CHECKPOINT_TAG, blob)
         .map_err(RestartError::Checkpoint)?;
-    let Some((state, world)) = loaded.world else {
-        return Err(RestartError::Checkpoint(CheckpointError::Empty));
+    let Some((state, world)) = loaded else {
+        return Err(RestartError::Checkpoint(AgentError::Checkpoint(
+            CheckpointError::Empty,
+        )));
     };
     run.state = state;
     run.world = world;
-    run.agent = loaded.agent_rng;
-    run.t = u16::try_from(loaded.step).unwrap_or(u16::MAX);
+    run.t = u16::try_from(run.agent.steps()).unwrap_or(u16::MAX);
     run.disc = disc;
     run.sum = sum;
     let second = continuation(&mut run, ticks);

@@ -20,7 +20,9 @@
 
 use crate::line::Line;
 use crate::mission::{EpisodeSummary, Event, MissionError, RestartError, RestartReport};
-use shm_core::planner::Ticks;
+use shm_core::agent::{AgentError, Fallback};
+use shm_core::checkpoint::CheckpointError;
+use shm_core::planner::{PlanError, Ticks};
 
 /// Formats an [`Event`] (without the instruction count).
 pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
@@ -61,8 +63,8 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
                 .u64(u64::from(s.max_depth))
                 .key("full")
                 .u64(u64::from(s.arena_full));
-            if r.plan_failed {
-                line.str(" plan_failed");
+            if let Some(f) = r.fallback {
+                line.key("fallback").str(fallback_name(&f));
             }
             if r.deprived {
                 line.str(" deprived");
@@ -92,9 +94,44 @@ pub fn restart_line(line: &mut Line, cfg: &str, ep: u64, r: &Result<RestartRepor
                 .hex32(r.trajectory_crc[1]);
             line.key("identical").u64(u64::from(r.identical()));
         }
-        Err(_) => {
-            line.str(" error identical=0");
+        Err(e) => {
+            let name = match e {
+                RestartError::Mission(MissionError::Agent(a)) | RestartError::Checkpoint(a) => {
+                    agent_error_name(a)
+                }
+            };
+            line.key("error").str(name).key("identical").u64(0);
         }
+    }
+}
+
+/// The trace name of a decision's fallback reason (`fallback=` on a STEP line).
+pub fn fallback_name(f: &Fallback) -> &'static str {
+    match f {
+        Fallback::NoSimulation => "no_simulation",
+        Fallback::Search(PlanError::Config(_)) => "config",
+        Fallback::Search(PlanError::EmptyBelief) => "empty_belief",
+        Fallback::Search(PlanError::BadProblem) => "bad_problem",
+        Fallback::Search(PlanError::NoRoom) => "no_room",
+    }
+}
+
+/// The trace name of an agent error (`error=` on an ERROR or RESTART line).
+pub fn agent_error_name(e: &AgentError) -> &'static str {
+    match e {
+        AgentError::NotConfigured => "not_configured",
+        AgentError::NotStarted => "not_started",
+        AgentError::Config(_) => "config",
+        AgentError::Belief(_) => "belief",
+        AgentError::Observation(_) => "observation",
+        AgentError::Checkpoint(CheckpointError::Codec(_)) => "checkpoint_frame",
+        AgentError::Checkpoint(CheckpointError::WrongTag) => "checkpoint_tag",
+        AgentError::Checkpoint(CheckpointError::Empty) => "checkpoint_empty",
+        AgentError::Checkpoint(CheckpointError::Capacity) => "checkpoint_capacity",
+        AgentError::Checkpoint(CheckpointError::BadWeights) => "checkpoint_weights",
+        AgentError::Checkpoint(CheckpointError::InvalidState) => "checkpoint_state",
+        AgentError::Checkpoint(CheckpointError::BadRng) => "checkpoint_rng",
+        AgentError::BadProblem => "bad_problem",
     }
 }
 
@@ -158,13 +195,15 @@ where
                 emit(&l);
                 ok &= s.plan_failures == 0;
             }
-            Err(_) => {
+            Err(MissionError::Agent(e)) => {
                 l.clear();
                 l.str("ERROR")
                     .key("cfg")
                     .str(cfg)
                     .key("ep")
                     .u64(ep)
+                    .key("error")
+                    .str(agent_error_name(&e))
                     .str(" episode did not start");
                 emit(&l);
                 ok = false;

@@ -4,14 +4,17 @@
 //! observations, and the agent's planning and filtering), each derived from the run seed and the
 //! trial index, so a trial's trajectory does not depend on which thread ran it or in what order.
 
-use shm_core::belief::{ParticleBelief, UpdateEvent};
+use shm_core::agent::{Agent, PomcpowAgent, ShmAgent};
+use shm_core::belief::UpdateEvent;
+use shm_core::planner::search::Branching;
 use shm_core::planner::{
-    plan, Budget, ContinuousBranching, NoTicks, PomcpowTree, SearchConfig, SearchStats,
-    ShmBranching, ShmTree,
+    Budget, ContinuousBranching, NoTicks, SearchConfig, SearchStats, ShmBranching,
 };
 use shm_core::problem::{Action, Problem};
-use shm_core::rng::{below, rng_from_seed, stream_seed, Rng};
+use shm_core::rng::{below, rng_from_seed, Rng};
 use std::time::Instant;
+
+pub use shm_core::rng::trial_seeds;
 
 /// Node capacity of the host trees.
 pub const HOST_NODES: usize = 1 << 17;
@@ -43,21 +46,26 @@ impl std::fmt::Display for PlannerKind {
     }
 }
 
-/// Planner storage reused across the episodes a worker runs.
+/// The host's SHM agent: the firmware's agent type with host capacities.
+pub type HostShmAgent<P> = ShmAgent<P, HOST_BELIEF, HOST_NODES, HOST_EDGES>;
+
+/// The host's POMCPOW agent.
+pub type HostPomcpowAgent<P> =
+    PomcpowAgent<P, HOST_BELIEF, HOST_NODES, HOST_EDGES, HOST_TREE_PARTICLES>;
+
+/// The agents a worker reuses across its episodes (the random baseline borrows the SHM agent's
+/// belief and generator).
 pub struct Workspace<P: Problem> {
-    shm: Box<ShmTree<P::State, HOST_NODES, HOST_EDGES>>,
-    pom: Box<PomcpowTree<P::State, P::Obs, HOST_NODES, HOST_EDGES, HOST_TREE_PARTICLES>>,
-    /// The execution belief.
-    pub belief: Box<ParticleBelief<P::State, HOST_BELIEF>>,
+    shm: Box<HostShmAgent<P>>,
+    pom: Box<HostPomcpowAgent<P>>,
 }
 
 impl<P: Problem> Workspace<P> {
-    /// Fresh storage (about 70 MB; run on a thread with a large stack, see `pool`).
+    /// Fresh agents (about 70 MB; run on a thread with a large stack, see `pool`).
     pub fn new() -> Self {
         Self {
-            shm: Box::new(ShmTree::new()),
-            pom: Box::new(PomcpowTree::new()),
-            belief: Box::new(ParticleBelief::new()),
+            shm: Box::new(Agent::new(ShmBranching)),
+            pom: Box::new(Agent::new(ContinuousBranching)),
         }
     }
 }
@@ -110,33 +118,49 @@ pub struct EpisodeResult {
     pub terminated: bool,
 }
 
-/// Seeds for trial `index` of a run with seed `seed`: (world, agent).
-pub fn trial_seeds(seed: u64, index: u64) -> (u64, u64) {
-    let base = stream_seed(seed, index);
-    (stream_seed(base, 1), stream_seed(base, 2))
-}
-
-/// Runs one episode from `truth`, with the belief initialised by `prior`.
+/// Runs one episode from `truth`, with the belief initialised by `prior`: the agent of the
+/// chosen planner decides, the world steps and samples the observation, the agent observes.
 pub fn run_episode<P, F>(
     problem: &P,
     ws: &mut Workspace<P>,
     cfg: &EpisodeConfig,
     truth: P::State,
     seeds: (u64, u64),
-    mut prior: F,
+    prior: F,
 ) -> EpisodeResult
 where
     P: Problem,
     F: FnMut(&mut Rng) -> P::State,
 {
+    match cfg.planner {
+        PlannerKind::Shm => run_with(problem, &mut *ws.shm, cfg, false, truth, seeds, prior),
+        PlannerKind::Pomcpow => run_with(problem, &mut *ws.pom, cfg, false, truth, seeds, prior),
+        PlannerKind::Random => run_with(problem, &mut *ws.shm, cfg, true, truth, seeds, prior),
+    }
+}
+
+/// The loop of [`run_episode`] for one agent; with `random`, actions are drawn uniformly from
+/// the agent's generator instead of planned.
+fn run_with<P, B, F, const PT: usize>(
+    problem: &P,
+    agent: &mut Agent<P, B, HOST_BELIEF, HOST_NODES, HOST_EDGES, PT>,
+    cfg: &EpisodeConfig,
+    random: bool,
+    truth: P::State,
+    seeds: (u64, u64),
+    prior: F,
+) -> EpisodeResult
+where
+    P: Problem,
+    B: Branching<P>,
+    F: FnMut(&mut Rng) -> P::State,
+{
     let mut world = rng_from_seed(seeds.0);
-    let mut agent = rng_from_seed(seeds.1);
     let mut res = EpisodeResult::default();
-    if ws
-        .belief
-        .fill_with(cfg.particles.clamp(1, HOST_BELIEF), &mut agent, &mut prior)
-        .is_err()
-    {
+    let started = agent
+        .configure(cfg.search, cfg.budget)
+        .and_then(|()| agent.start(seeds.1, cfg.particles.clamp(1, HOST_BELIEF), prior));
+    if started.is_err() {
         return res;
     }
     let mut state = truth;
@@ -149,27 +173,17 @@ where
             break;
         }
         let start = Instant::now();
-        let (action, stats) = match cfg.planner {
-            PlannerKind::Shm => plan_with(
-                problem,
-                &ShmBranching,
-                &mut *ws.shm,
-                &ws.belief,
-                cfg,
-                &mut agent,
-            ),
-            PlannerKind::Pomcpow => plan_with(
-                problem,
-                &ContinuousBranching,
-                &mut *ws.pom,
-                &ws.belief,
-                cfg,
-                &mut agent,
-            ),
-            PlannerKind::Random => (
-                below(&mut agent, problem.num_actions()) as Action,
+        let (action, stats) = if random {
+            (
+                below(agent.rng_mut(), problem.num_actions()) as Action,
                 SearchStats::default(),
-            ),
+            )
+        } else {
+            match agent.decide(problem, &mut NoTicks) {
+                Ok(d) => (d.action, d.stats),
+                // Unreachable for a started agent with a valid scenario.
+                Err(_) => (problem.safe_action(&state), SearchStats::default()),
+            }
         };
         res.step_seconds.push(start.elapsed().as_secs_f64());
         res.simulations += u64::from(stats.simulations);
@@ -188,7 +202,7 @@ where
         } else {
             problem.null_observation()
         };
-        match ws.belief.update(problem, action, &obs, &mut agent) {
+        match agent.observe(problem, action, &obs) {
             Ok(UpdateEvent::Deprived) => res.deprivations += 1,
             Ok(UpdateEvent::Normal) => {}
             Err(_) => res.deprivations += 1,
@@ -211,33 +225,6 @@ where
         0.0
     };
     res
-}
-
-fn plan_with<P, B, const N: usize, const E: usize, const PT: usize>(
-    problem: &P,
-    branching: &B,
-    tree: &mut shm_core::planner::arena::Tree<P::State, B::Payload, N, E, PT>,
-    belief: &ParticleBelief<P::State, HOST_BELIEF>,
-    cfg: &EpisodeConfig,
-    rng: &mut Rng,
-) -> (Action, SearchStats)
-where
-    P: Problem,
-    B: shm_core::planner::search::Branching<P>,
-{
-    match plan(
-        problem,
-        branching,
-        tree,
-        belief,
-        &cfg.search,
-        &cfg.budget,
-        rng,
-        &mut NoTicks,
-    ) {
-        Ok(d) => (d.action, d.stats),
-        Err(_) => (0, SearchStats::default()),
-    }
 }
 
 /// A rayon pool whose threads have stacks large enough to build the planner storage.

@@ -27,5 +27,5 @@ pub mod shm;
 pub use budget::{Budget, NoTicks, StopReason, Ticks};
 pub use config::{ConfigError, SearchConfig};
 pub use pomcpow::{ContinuousBranching, PomcpowTree};
-pub use search::{plan, Decision, PlanError, SearchStats};
+pub use search::{PlanError, SearchStats};
 pub use shm::{ShmBranching, ShmTree};

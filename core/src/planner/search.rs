@@ -72,15 +72,15 @@ pub trait Branching<P: Problem> {
     );
 }
 
-/// What a planning step decided and what it cost.
+/// What one search found: the best root action with its Q value, if any simulation reached
+/// an action, and what the search cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Decision {
-    /// The action to execute: argmax_a Q(b, a) at the root.
-    pub action: Action,
-    /// Its Q value (0 when no simulation ran).
-    pub q: f32,
+pub(crate) struct SearchOutcome {
+    /// argmax_a Q(b, a) at the root and its Q, or `None` when no simulation reached an action
+    /// (zero budget, zero depth, a passed deadline or a terminal root).
+    pub(crate) best: Option<(Action, f32)>,
     /// Statistics of the search.
-    pub stats: SearchStats,
+    pub(crate) stats: SearchStats,
 }
 
 /// Counters of one planning step.
@@ -146,9 +146,10 @@ struct PathStep {
 /// Runs one planning step from `belief` and returns the best root action.
 ///
 /// `tree` is the caller's storage; it is cleared first. The work is bounded by `budget`
-/// (see [`super::budget`]).
+/// (see [`super::budget`]). Crate-private: the one caller outside the planner's own tests is
+/// [`crate::agent::Agent::decide`], which owns every argument.
 #[allow(clippy::too_many_arguments)]
-pub fn plan<P, B, R, T, const BN: usize, const N: usize, const E: usize, const PT: usize>(
+pub(crate) fn plan<P, B, R, T, const BN: usize, const N: usize, const E: usize, const PT: usize>(
     problem: &P,
     branching: &B,
     tree: &mut Tree<P::State, B::Payload, N, E, PT>,
@@ -157,7 +158,7 @@ pub fn plan<P, B, R, T, const BN: usize, const N: usize, const E: usize, const P
     budget: &Budget,
     rng: &mut R,
     ticks: &mut T,
-) -> Result<Decision, PlanError>
+) -> Result<SearchOutcome, PlanError>
 where
     P: Problem,
     B: Branching<P>,
@@ -293,17 +294,10 @@ where
             _ => Some((e.action, e.q, e.visits)),
         },
     );
-    let (action, q) = match best {
-        Some((a, q, _)) => (a, q),
-        None => {
-            // No simulation reached an action (zero budget, zero depth, a passed deadline or a
-            // terminal root): fall back to the rollout policy's choice if it is legal, else to a
-            // uniformly random legal action.
-            let s = belief.sample(rng).ok_or(PlanError::EmptyBelief)?;
-            (legal_fallback(problem, &s, rng), 0.0)
-        }
-    };
-    Ok(Decision { action, q, stats })
+    Ok(SearchOutcome {
+        best: best.map(|(a, q, _)| (a, q)),
+        stats,
+    })
 }
 
 /// UCB1 with action progressive widening. Returns `None` only when a new edge was needed and
@@ -361,21 +355,6 @@ where
         }
     }
     best.map(|(id, _)| id)
-}
-
-/// The rollout policy's action in `s` if it is legal there, else a uniformly random legal one.
-fn legal_fallback<P: Problem, R: RngCore>(problem: &P, s: &P::State, rng: &mut R) -> Action {
-    let all = all_actions(problem.num_actions().min(MAX_ACTIONS));
-    let legal = match problem.legal_actions(s) & all {
-        0 => all,
-        m => m,
-    };
-    let a = problem.rollout_action(s, rng);
-    if u32::from(a) < 32 && legal & (1u32 << a) != 0 {
-        a
-    } else {
-        nth_set_bit(legal, below(rng, legal.count_ones() as usize))
-    }
 }
 
 fn nth_set_bit(mask: u32, k: usize) -> Action {

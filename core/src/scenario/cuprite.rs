@@ -828,6 +828,12 @@ impl Problem for Cuprite {
         usize::from(SENSE_BASE) + NUM_ROCKS
     }
 
+    /// The move towards the goal: it keeps the goal reachable within the step budget (it is
+    /// what the budget shield falls back to).
+    fn safe_action(&self, s: &CupriteState) -> Action {
+        Self::homeward(s.rover)
+    }
+
     fn discount(&self) -> f32 {
         GAMMA
     }

@@ -905,6 +905,12 @@ impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
         usize::from(SENSE_BASE) + self.num_rocks().min(MAX_ROCKS)
     }
 
+    /// East: every step east brings the rover nearer the exit, which ends the episode with
+    /// the exit reward; it is legal everywhere.
+    fn safe_action(&self, _s: &ExtRsState) -> Action {
+        2
+    }
+
     fn discount(&self) -> f32 {
         GAMMA
     }

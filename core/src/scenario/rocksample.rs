@@ -257,6 +257,12 @@ impl Problem for RockSample {
         usize::from(CHECK_BASE) + self.num_rocks().min(MAX_ROCKS)
     }
 
+    /// East: every step east brings the rover nearer the exit, which ends the episode with
+    /// the exit reward; it is legal everywhere.
+    fn safe_action(&self, _s: &RsState) -> Action {
+        2
+    }
+
     fn discount(&self) -> f32 {
         GAMMA
     }

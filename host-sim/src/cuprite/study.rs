@@ -15,20 +15,19 @@
 
 use super::baselines::{self, Baseline};
 use super::svg::{self, PathTrace};
-use crate::episode::{
-    pool, trial_seeds, EpisodeConfig, PlannerKind, HOST_BELIEF, HOST_EDGES, HOST_NODES,
-};
+use crate::episode::{pool, trial_seeds, EpisodeConfig, HostShmAgent, PlannerKind, HOST_BELIEF};
 use crate::stats::{mean_ci, median, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use shm_core::agent::Agent;
 use shm_core::belief::ParticleBelief;
 use shm_core::math::binary_entropy;
-use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
+use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
-use shm_core::rng::{below, rng_from_seed, stream_seed, uniform01, Rng};
+use shm_core::rng::{rng_from_seed, stream_seed};
 use shm_core::scenario::cuprite::{
-    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, CHLORITE, EPSILON, NUM_CLASSES,
-    NUM_ROCKS, PRIOR,
+    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, CHLORITE, EPSILON, NUM_ROCKS,
+    PRIOR,
 };
 use shm_core::scenario::grid::Cell;
 use std::fmt::Write as _;
@@ -236,89 +235,21 @@ fn count_detections(truth: &CupriteState, pchl: &[f64]) -> (usize, usize, usize)
     (present, det, fals)
 }
 
-/// Storage of the SHM planner for one worker.
-pub struct ShmWorkspace {
-    tree: Box<ShmTree<CupriteState, HOST_NODES, HOST_EDGES>>,
-    belief: Box<ParticleBelief<CupriteState, HOST_BELIEF>>,
-}
-
-impl ShmWorkspace {
-    /// Fresh storage (run on a thread with a large stack, see [`crate::episode::pool`]).
-    pub fn new() -> Self {
-        Self {
-            tree: Box::new(ShmTree::new()),
-            belief: Box::new(ParticleBelief::new()),
-        }
-    }
-}
-
-/// Refills `belief` with `n` particles whose minerals follow the per-rock marginals `marg`
-/// exactly up to 1/n (systematic allocation per rock, shuffled independently per rock), and
-/// whose observable part is `s`.
-fn factored_particles(
-    belief: &mut ParticleBelief<CupriteState, HOST_BELIEF>,
-    s: &CupriteState,
-    marg: &[[f64; NUM_CLASSES]; NUM_ROCKS],
-    n: usize,
-    rng: &mut Rng,
-) {
-    let n = n.clamp(1, HOST_BELIEF);
-    let mut labels = vec![[0usize; NUM_ROCKS]; n];
-    for (i, m) in marg.iter().enumerate() {
-        let mut col = Vec::with_capacity(n);
-        let u = f64::from(uniform01(rng));
-        let mut acc = 0.0;
-        let mut k = 0usize;
-        for j in 0..n {
-            let target = (j as f64 + u) / n as f64;
-            while k + 1 < NUM_CLASSES && acc + m[k] <= target {
-                acc += m[k];
-                k += 1;
-            }
-            col.push(k);
-        }
-        for j in (1..n).rev() {
-            col.swap(j, below(rng, j + 1));
-        }
-        for (l, c) in labels.iter_mut().zip(col) {
-            l[i] = c;
-        }
-    }
-    let states: Vec<CupriteState> = labels
-        .iter()
-        .map(|l| CupriteState {
-            minerals: CupriteState::pack(l),
-            ..*s
-        })
-        .collect();
-    let weights = vec![1.0f32; n];
-    // Cannot fail: n ≤ capacity, weights positive.
-    let _ = belief.set_weighted(&states, &weights);
-}
-
-/// One SHM episode. The belief is a particle set planned from by Algorithm 1; after each real
-/// step it is updated with the full spectral likelihood. Because the posterior over the rocks
-/// factorises exactly (independent prior, per-rock observations), the update is done on the
-/// per-rock marginals and the particle set is redrawn from their product: a plain bootstrap
-/// filter over the 5¹⁰ joint states loses all diversity after four or five confident
-/// measurements (each keeps ~1/5 of the particles), which would leave unsensed rocks with a
-/// spuriously certain belief.
+/// One SHM episode, run by the agent the firmware flies ([`HostShmAgent`]: the same
+/// `shm_core::agent::Agent`, particle belief and update, with host capacities): the agent
+/// decides, the world steps and samples the spectrum, the agent observes it (predict, reweight
+/// with the full spectral likelihood, resample). The information gain of a reading is the drop
+/// in the belief's binary entropy of the sensed rock's P(chlorite).
 fn shm_trial(
     p: &Cuprite,
     truth: CupriteState,
-    ws: &mut ShmWorkspace,
+    agent: &mut HostShmAgent<Cuprite>,
     cfg: &EpisodeConfig,
     seeds: (u64, u64),
     trial: usize,
 ) -> TrialResult {
     let mut world = rng_from_seed(seeds.0);
-    let mut agent = rng_from_seed(seeds.1);
-    let mut marg = [PRIOR.map(f64::from); NUM_ROCKS];
     let mut s = truth;
-    factored_particles(&mut ws.belief, &s, &marg, cfg.particles, &mut agent);
-    let pchl = |b: &ParticleBelief<CupriteState, HOST_BELIEF>, i: usize| {
-        f64::from(b.expectation(|x| if x.is_chlorite(i) { 1.0 } else { 0.0 }))
-    };
     let mut out = TrialResult {
         planner: "SHM-POMDP".into(),
         trial,
@@ -335,46 +266,38 @@ fn shm_trial(
         cells: vec![s.rover],
         sense_cells: Vec::new(),
     };
+    let pchl = |b: &ParticleBelief<CupriteState, HOST_BELIEF>, i: usize| {
+        f64::from(b.expectation(|x| if x.is_chlorite(i) { 1.0 } else { 0.0 }))
+    };
+    let started = agent.configure(cfg.search, cfg.budget).and_then(|()| {
+        agent.start(seeds.1, cfg.particles.clamp(1, HOST_BELIEF), |r| {
+            p.sample_initial(r)
+        })
+    });
+    if started.is_err() {
+        return out;
+    }
     while !p.is_terminal(&s) && out.steps <= usize::from(BUDGET) {
         let t0 = Instant::now();
-        let a = match plan(
-            p,
-            &ShmBranching,
-            &mut *ws.tree,
-            &ws.belief,
-            &cfg.search,
-            &cfg.budget,
-            &mut agent,
-            &mut NoTicks,
-        ) {
+        let a = match agent.decide(p, &mut NoTicks) {
             Ok(d) => d.action,
-            Err(_) => Cuprite::homeward(s.rover),
+            Err(_) => p.safe_action(&s),
         };
         out.step_ms.push(t0.elapsed().as_secs_f64() * 1e3);
         let senses = p.senses(&s, a);
         let st = p.step(&s, a, &mut world);
-        if let (true, Some(i)) = (senses, p.sensed_rock(a)) {
-            let o = p.sample_observation(&st.state, a, &mut world);
-            let before = f64::from(binary_entropy(pchl(&ws.belief, i) as f32));
-            let l = p.level(st.state.rover, i);
-            let ll: Vec<f64> = (0..NUM_CLASSES)
-                .map(|k| f64::from(p.level_model(l, k).log_density(&o)))
-                .collect();
-            let mx = ll.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if mx.is_finite() {
-                let mut z = 0.0;
-                for (m, l) in marg[i].iter_mut().zip(&ll) {
-                    *m *= (l - mx).exp();
-                    z += *m;
-                }
-                marg[i].iter_mut().for_each(|m| *m /= z);
-            }
-            factored_particles(&mut ws.belief, &st.state, &marg, cfg.particles, &mut agent);
-            out.ig += before - f64::from(binary_entropy(pchl(&ws.belief, i) as f32));
+        let sensed = p.sensed_rock(a).filter(|_| senses);
+        let obs = match sensed {
+            Some(_) => p.sample_observation(&st.state, a, &mut world),
+            None => p.null_observation(),
+        };
+        let before = sensed.map(|i| f64::from(binary_entropy(pchl(agent.belief(), i) as f32)));
+        // A refused observation leaves the belief as it was: no information gained.
+        let _ = agent.observe(p, a, &obs);
+        if let (Some(i), Some(before)) = (sensed, before) {
+            out.ig += before - f64::from(binary_entropy(pchl(agent.belief(), i) as f32));
             out.senses += 1;
             out.sense_cells.push(st.state.rover);
-        } else {
-            ws.belief.predict(p, a, &mut agent);
         }
         if st.state.rover != s.rover {
             out.cells.push(st.state.rover);
@@ -382,7 +305,7 @@ fn shm_trial(
         s = st.state;
         out.steps += 1;
     }
-    let finals: Vec<f64> = (0..NUM_ROCKS).map(|i| pchl(&ws.belief, i)).collect();
+    let finals: Vec<f64> = (0..NUM_ROCKS).map(|i| pchl(agent.belief(), i)).collect();
     let (present, det, fals) = count_detections(&truth, &finals);
     out.truth_gain = truth_score_gain(&truth, &finals);
     out.chlorite_present = present;
@@ -484,14 +407,14 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
     let results: Vec<Result<TrialResult, String>> = pool.install(|| {
         jobs.par_iter()
             .map_init(
-                || None::<Box<ShmWorkspace>>,
+                || None::<Box<HostShmAgent<Cuprite>>>,
                 |ws, &(t, k)| {
                     let seeds = trial_seeds(args.seed, t as u64);
                     let (p, truth) = instance(&model, seeds.0, args.other_weight)?;
                     let (name, kind, oracle) = PLANNERS[k];
                     let r = match kind {
                         None => {
-                            let w = ws.get_or_insert_with(|| Box::new(ShmWorkspace::new()));
+                            let w = ws.get_or_insert_with(|| Box::new(Agent::new(ShmBranching)));
                             shm_trial(&p, truth, w, &cfg, seeds, t)
                         }
                         Some(b) => {

@@ -1,0 +1,434 @@
+//! The agent: the one decision loop a mission runs, on the host and on the firmware.
+//!
+//! An [`Agent`] owns everything a mission's plan → act → observe → update loop holds: the
+//! execution belief, the search tree, the branching rule, the generator the planner and the
+//! filter draw from, the search parameters and the per-step budget. Its storage is a plain
+//! value with const capacities, so it can live in a zero-initialised `static` (its
+//! [`Agent::new`] is a `const fn` of all-zero placeholders), on the heap of a host, or on a
+//! thread's stack. No operation allocates, and none puts an array that grows with a capacity on
+//! the stack: the belief's reweighting and resampling work in place.
+//!
+//! ## Life cycle
+//! 1. [`Agent::configure`] validates and stores the [`SearchConfig`] and the [`Budget`];
+//! 2. [`Agent::start`] seeds the generator and fills the belief from the prior (or
+//!    [`Agent::load`] resumes from a checkpoint);
+//! 3. then, every step: [`Agent::decide`] plans and returns the action, the caller executes it,
+//!    and [`Agent::observe`] folds in what the sensor returned.
+//!
+//! Observations are validated exactly once, in [`Agent::observe`]; a refused observation leaves
+//! the agent's state unchanged. When planning cannot produce an action (the arena cannot hold
+//! the root, the budget allows no simulation, every particle is terminal), `decide` returns the
+//! scenario's declared [`Problem::safe_action`] and says why in [`Decision::fallback`].
+//!
+//! ## Checkpoints
+//! [`Agent::save`] writes the agent's mission state (belief, generator, step count, and for a
+//! simulation the world's state and generator) as a [`crate::checkpoint`] frame;
+//! [`Agent::load`] validates such a frame completely before it replaces anything. The search
+//! tree is not saved: it is rebuilt at every decision (see [`crate::planner`]).
+
+use core::marker::PhantomData;
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::belief::{BeliefError, ParticleBelief, UpdateEvent};
+use crate::checkpoint::{self, CheckpointError};
+use crate::planner::arena::Tree;
+use crate::planner::config::ConfigError;
+use crate::planner::search::{plan, Branching};
+use crate::planner::{
+    Budget, ContinuousBranching, PlanError, SearchConfig, SearchStats, ShmBranching, Ticks,
+};
+use crate::problem::{Action, ObservationError, Problem, Validated, MAX_ACTIONS};
+use crate::rng::{rng_from_seed, Rng};
+
+/// The SHM-POMDP agent: branches on inferred properties ([`ShmBranching`]); its tree stores no
+/// particles.
+pub type ShmAgent<P, const BN: usize, const N: usize, const E: usize> =
+    Agent<P, ShmBranching, BN, N, E, 0>;
+
+/// The POMCPOW baseline agent: branches on raw observations ([`ContinuousBranching`]).
+pub type PomcpowAgent<P, const BN: usize, const N: usize, const E: usize, const PT: usize> =
+    Agent<P, ContinuousBranching, BN, N, E, PT>;
+
+/// What [`Agent::decide`] decided and what it cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    /// The action to execute: argmax_a Q(b, a) at the root, or the scenario's safe action.
+    pub action: Action,
+    /// Its Q value (0 for the safe action).
+    pub q: f32,
+    /// Statistics of the search.
+    pub stats: SearchStats,
+    /// `None` when the action came from the search; otherwise why the search produced none
+    /// and [`Problem::safe_action`] was returned instead.
+    pub fallback: Option<Fallback>,
+}
+
+/// Why a decision is the scenario's safe action rather than the search's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Fallback {
+    /// The search refused to run (the arena cannot hold the root, for instance).
+    Search(PlanError),
+    /// The search ran but no simulation reached an action (a budget of zero simulations or
+    /// depth, a passed deadline, or a root whose every particle is terminal).
+    NoSimulation,
+}
+
+/// Why the agent refused an operation. The agent's state is unchanged by a refused operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum AgentError {
+    /// [`Agent::configure`] has not succeeded yet.
+    NotConfigured,
+    /// Neither [`Agent::start`] nor [`Agent::load`] has succeeded yet.
+    NotStarted,
+    /// The search configuration is invalid.
+    Config(ConfigError),
+    /// The belief could not be filled (no particles requested, or more than its capacity).
+    Belief(BeliefError),
+    /// The observation or the action was refused.
+    Observation(ObservationError),
+    /// The checkpoint was refused.
+    Checkpoint(CheckpointError),
+    /// The scenario declares no actions, more than [`MAX_ACTIONS`], or a safe action out of
+    /// range.
+    BadProblem,
+}
+
+impl core::fmt::Display for AgentError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::NotConfigured => f.write_str("agent is not configured"),
+            Self::NotStarted => f.write_str("agent has not started a mission"),
+            Self::Config(e) => write!(f, "search configuration refused: {e}"),
+            Self::Belief(e) => write!(f, "belief refused: {e}"),
+            Self::Observation(e) => write!(f, "observation refused: {e}"),
+            Self::Checkpoint(e) => write!(f, "checkpoint refused: {e}"),
+            Self::BadProblem => f.write_str("scenario action count or safe action out of range"),
+        }
+    }
+}
+
+impl core::error::Error for AgentError {}
+
+impl From<ObservationError> for AgentError {
+    fn from(e: ObservationError) -> Self {
+        Self::Observation(e)
+    }
+}
+
+impl From<CheckpointError> for AgentError {
+    fn from(e: CheckpointError) -> Self {
+        Self::Checkpoint(e)
+    }
+}
+
+/// Where the agent is in its life cycle. Zero is "unconfigured", so that a new agent is all
+/// zero bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Unconfigured = 0,
+    Configured,
+    Running,
+}
+
+/// The agent of one mission: belief of `BN` particles, a tree of `N` nodes, `E` edges and `PT`
+/// tree particles, and the branching rule `B` (see [`ShmAgent`] and [`PomcpowAgent`]).
+pub struct Agent<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
+where
+    P: Problem,
+    B: Branching<P>,
+{
+    tree: Tree<P::State, B::Payload, N, E, PT>,
+    belief: ParticleBelief<P::State, BN>,
+    branching: B,
+    rng: Rng,
+    search: SearchConfig,
+    budget: Budget,
+    steps: u32,
+    phase: Phase,
+    problem: PhantomData<fn(&P)>,
+}
+
+impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize> core::fmt::Debug
+    for Agent<P, B, BN, N, E, PT>
+where
+    P: Problem,
+    B: Branching<P>,
+{
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Agent")
+            .field("phase", &self.phase)
+            .field("steps", &self.steps)
+            .field("particles", &self.belief.len())
+            .field("search", &self.search)
+            .field("budget", &self.budget)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The all-zero search configuration of an unconfigured agent (never used to search).
+const UNSET_SEARCH: SearchConfig = SearchConfig {
+    ucb_c: 0.0,
+    k_a: 0.0,
+    alpha_a: 0.0,
+    k_o: 0.0,
+    alpha_o: 0.0,
+    epsilon: 0.0,
+    max_node_particles: 0,
+};
+
+/// The all-zero budget of an unconfigured agent.
+const UNSET_BUDGET: Budget = Budget {
+    max_simulations: 0,
+    max_depth: 0,
+    max_nodes: 0,
+    max_transitions: 0,
+    deadline: None,
+};
+
+impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
+    Agent<P, B, BN, N, E, PT>
+where
+    P: Problem,
+    B: Branching<P>,
+{
+    /// An unconfigured agent with the branching rule `branching`; usable in a `static`
+    /// initialiser (every field is a placeholder of zero bytes when the scenario's
+    /// `State::INIT` is).
+    pub const fn new(branching: B) -> Self {
+        Self {
+            tree: Tree::new(),
+            belief: ParticleBelief::new(),
+            branching,
+            rng: Rng::UNSEEDED,
+            search: UNSET_SEARCH,
+            budget: UNSET_BUDGET,
+            steps: 0,
+            phase: Phase::Unconfigured,
+            problem: PhantomData,
+        }
+    }
+
+    /// Validates and stores the search parameters and the per-step budget. May be called again
+    /// during a mission (to change the budget, say); the belief and the generator are kept.
+    ///
+    /// # Errors
+    /// [`AgentError::Config`] for an invalid configuration; the agent is then unchanged.
+    pub fn configure(&mut self, search: SearchConfig, budget: Budget) -> Result<(), AgentError> {
+        search.validate().map_err(AgentError::Config)?;
+        self.search = search;
+        self.budget = budget;
+        if self.phase == Phase::Unconfigured {
+            self.phase = Phase::Configured;
+        }
+        Ok(())
+    }
+
+    /// Starts a mission: seeds the generator from `seed` and fills the belief with `particles`
+    /// equally weighted states drawn by `prior` from that generator.
+    ///
+    /// # Errors
+    /// [`AgentError::NotConfigured`] before [`Self::configure`]; [`AgentError::Belief`] for
+    /// zero particles or more than the capacity `BN`. The agent is then unchanged.
+    pub fn start<F>(&mut self, seed: u64, particles: usize, prior: F) -> Result<(), AgentError>
+    where
+        F: FnMut(&mut Rng) -> P::State,
+    {
+        if self.phase == Phase::Unconfigured {
+            return Err(AgentError::NotConfigured);
+        }
+        if particles == 0 {
+            return Err(AgentError::Belief(BeliefError::Empty));
+        }
+        if particles > BN {
+            return Err(AgentError::Belief(BeliefError::Capacity));
+        }
+        let mut rng = rng_from_seed(seed);
+        self.belief
+            .fill_with(particles, &mut rng, prior)
+            .map_err(AgentError::Belief)?;
+        self.rng = rng;
+        self.steps = 0;
+        self.phase = Phase::Running;
+        Ok(())
+    }
+
+    /// Plans one step from the belief within the budget and returns the action to execute.
+    /// `ticks` is the caller's clock for the budget's deadline ([`crate::planner::NoTicks`]
+    /// without one).
+    ///
+    /// # Errors
+    /// [`AgentError::NotStarted`] before a mission has started; [`AgentError::BadProblem`] if
+    /// the scenario's action count or safe action is out of range. A search that cannot run is
+    /// not an error: the decision is then the safe action, with [`Decision::fallback`] set.
+    pub fn decide<T: Ticks>(&mut self, problem: &P, ticks: &mut T) -> Result<Decision, AgentError> {
+        if self.phase != Phase::Running {
+            return Err(AgentError::NotStarted);
+        }
+        let na = problem.num_actions();
+        if na == 0 || na > MAX_ACTIONS {
+            return Err(AgentError::BadProblem);
+        }
+        // The belief is never empty while running: `start` and `load` fill it and no update
+        // empties it.
+        let Some(here) = self.belief.states().first() else {
+            return Err(AgentError::NotStarted);
+        };
+        let safe = problem.safe_action(here);
+        if usize::from(safe) >= na {
+            return Err(AgentError::BadProblem);
+        }
+        let outcome = plan(
+            problem,
+            &self.branching,
+            &mut self.tree,
+            &self.belief,
+            &self.search,
+            &self.budget,
+            &mut self.rng,
+            ticks,
+        );
+        Ok(match outcome {
+            Ok(o) => match o.best {
+                Some((action, q)) => Decision {
+                    action,
+                    q,
+                    stats: o.stats,
+                    fallback: None,
+                },
+                None => Decision {
+                    action: safe,
+                    q: 0.0,
+                    stats: o.stats,
+                    fallback: Some(Fallback::NoSimulation),
+                },
+            },
+            Err(e) => Decision {
+                action: safe,
+                q: 0.0,
+                stats: SearchStats::default(),
+                fallback: Some(Fallback::Search(e)),
+            },
+        })
+    }
+
+    /// Folds in the outcome of executing `a`: validates `o` (the null observation for a
+    /// non-sensing action), then predicts every particle through the transition model,
+    /// reweights with the full observation likelihood and resamples.
+    ///
+    /// # Errors
+    /// [`AgentError::NotStarted`] before a mission has started; [`AgentError::Observation`]
+    /// for an action out of range or an observation the scenario refuses (wrong length, NaN,
+    /// out of the sensor's range, ...). The agent's state is then byte-identical.
+    pub fn observe(
+        &mut self,
+        problem: &P,
+        a: Action,
+        o: &P::Obs,
+    ) -> Result<UpdateEvent, AgentError> {
+        if self.phase != Phase::Running {
+            return Err(AgentError::NotStarted);
+        }
+        let o = Validated::check(problem, a, o)?;
+        let ev = self.belief.update_validated(problem, &o, &mut self.rng);
+        self.steps = self.steps.saturating_add(1);
+        Ok(ev)
+    }
+
+    /// The execution belief.
+    pub fn belief(&self) -> &ParticleBelief<P::State, BN> {
+        &self.belief
+    }
+
+    /// The search tree of the last decision (for inspection and tests).
+    pub fn tree(&self) -> &Tree<P::State, B::Payload, N, E, PT> {
+        &self.tree
+    }
+
+    /// The agent's generator, for a caller's own baseline policy that must draw from the same
+    /// stream as the agent (the host's uniformly random planner). Drawing from it changes the
+    /// decisions that follow.
+    pub fn rng_mut(&mut self) -> &mut Rng {
+        &mut self.rng
+    }
+
+    /// Steps observed since the mission started (restored by [`Self::load`]).
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Whether a mission is running (started or loaded).
+    pub fn is_running(&self) -> bool {
+        self.phase == Phase::Running
+    }
+
+    /// The search parameters.
+    pub fn search_config(&self) -> &SearchConfig {
+        &self.search
+    }
+
+    /// The per-step budget.
+    pub fn budget(&self) -> &Budget {
+        &self.budget
+    }
+}
+
+impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
+    Agent<P, B, BN, N, E, PT>
+where
+    P: Problem,
+    P::State: Serialize + DeserializeOwned,
+    B: Branching<P>,
+{
+    /// Writes the mission state as a checkpoint frame tagged `tag` at the start of `buf` and
+    /// returns its length: the belief, the generator and the step count, and for a
+    /// simulation the world's true state and generator. Reads only.
+    ///
+    /// # Errors
+    /// [`AgentError::NotStarted`] before a mission has started; [`AgentError::Checkpoint`] if
+    /// `buf` is too small (see [`checkpoint::max_len`]).
+    pub fn save(
+        &self,
+        tag: u32,
+        world: Option<(&P::State, &Rng)>,
+        buf: &mut [u8],
+    ) -> Result<usize, AgentError> {
+        if self.phase != Phase::Running {
+            return Err(AgentError::NotStarted);
+        }
+        let mission = checkpoint::Mission {
+            tag,
+            step: self.steps,
+            agent_rng: self.rng.clone(),
+            world: world.map(|(s, r)| (*s, r.clone())),
+        };
+        Ok(checkpoint::save(&self.belief, &mission, buf)?)
+    }
+
+    /// Resumes the mission saved in `buf` under `tag`: validates the frame completely, then
+    /// replaces the belief, the generator and the step count. Returns the world's state and
+    /// generator if the checkpoint holds them.
+    ///
+    /// # Errors
+    /// [`AgentError::NotConfigured`] before [`Self::configure`]; [`AgentError::Checkpoint`]
+    /// for a damaged frame, another mission's tag, more particles than `BN` or states that are
+    /// not this scenario's. The agent is then unchanged.
+    pub fn load(
+        &mut self,
+        problem: &P,
+        tag: u32,
+        buf: &[u8],
+    ) -> Result<Option<(P::State, Rng)>, AgentError> {
+        if self.phase == Phase::Unconfigured {
+            return Err(AgentError::NotConfigured);
+        }
+        let m = checkpoint::load(problem, tag, buf, &mut self.belief)?;
+        self.rng = m.agent_rng;
+        self.steps = m.step;
+        self.phase = Phase::Running;
+        Ok(m.world)
+    }
+}
