@@ -1,49 +1,32 @@
-//! Benchmarks of the core kernels: one SHM planning step on RS(7,8) at 1000 simulations, and the
-//! low-rank Gaussian log-density at d = 50, r = 5.
+//! Benchmarks of the core kernels: one SHM planning step (`Agent::decide`) on RS(7,8) at 1000
+//! simulations, and the low-rank Gaussian log-density at d = 50, r = 5.
 //!
 //! `cargo bench -p shm-core --bench kernels`
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use shm_core::belief::ParticleBelief;
+use criterion::{criterion_group, criterion_main, Criterion};
+use shm_core::agent::{Agent, ShmAgent};
 use shm_core::model::gaussian::LowRankGaussian;
-use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
+use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::rng::{rng_from_seed, standard_normal};
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_core::scenario::rocksample::RockSample;
 use std::hint::black_box;
 
 fn planning_step(c: &mut Criterion) {
     let p = RockSample::rs_7_8();
-    let mut rng = rng_from_seed(1);
-    let mut belief: Box<ParticleBelief<RsState, 1000>> = Box::default();
-    belief
-        .fill_with(1000, &mut rng, |r| p.sample_initial(r))
+    let mut agent: Box<ShmAgent<RockSample, 1000, 16384, 32768>> =
+        Box::new(Agent::new(ShmBranching));
+    agent
+        .configure(SearchConfig::DEFAULT, Budget::new(1000, 60))
         .unwrap();
-    let mut tree: Box<ShmTree<RsState, 16384, 32768>> = Box::default();
-    let budget = Budget::new(1000, 60);
-    let mut seed = 0u64;
+    agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+    // Deciding does not change the belief: every iteration searches from the same one, each
+    // with the generator where the previous search left it.
     c.bench_function("shm_plan_step_rs78_1000sims", |b| {
-        b.iter_batched(
-            || {
-                seed += 1;
-                rng_from_seed(seed)
-            },
-            |mut r| {
-                let d = plan(
-                    &p,
-                    &ShmBranching,
-                    &mut *tree,
-                    &*belief,
-                    &SearchConfig::DEFAULT,
-                    &budget,
-                    &mut r,
-                    &mut NoTicks,
-                )
-                .unwrap();
-                black_box(d.action)
-            },
-            BatchSize::SmallInput,
-        )
+        b.iter(|| {
+            let d = agent.decide(&p, &mut NoTicks).unwrap();
+            black_box(d.action)
+        })
     });
 }
 

@@ -28,11 +28,10 @@
 
 use core::marker::PhantomData;
 
-use serde::de::DeserializeOwned;
-use serde::Serialize;
-
-use crate::belief::{BeliefError, ParticleBelief, UpdateEvent};
-use crate::checkpoint::{self, CheckpointError};
+use crate::belief::{
+    Belief, BeliefError, FactoredBelief, FactoredProblem, ParticleBelief, UpdateEvent,
+};
+use crate::checkpoint::{self, CheckpointError, Checkpointed};
 use crate::planner::arena::Tree;
 use crate::planner::config::ConfigError;
 use crate::planner::search::{plan, Branching};
@@ -42,14 +41,18 @@ use crate::planner::{
 use crate::problem::{Action, ObservationError, Problem, Validated, MAX_ACTIONS};
 use crate::rng::{rng_from_seed, Rng};
 
-/// The SHM-POMDP agent: branches on inferred properties ([`ShmBranching`]); its tree stores no
-/// particles.
+/// The SHM-POMDP agent with a particle belief of `BN` states: branches on inferred properties
+/// ([`ShmBranching`]); its tree stores no particles.
 pub type ShmAgent<P, const BN: usize, const N: usize, const E: usize> =
-    Agent<P, ShmBranching, BN, N, E, 0>;
+    Agent<P, ShmBranching, ParticleBelief<<P as Problem>::State, BN>, N, E, 0>;
+
+/// The SHM-POMDP agent with the exact [`FactoredBelief`] of `F` factors of `K` values.
+pub type FactoredShmAgent<P, const F: usize, const K: usize, const N: usize, const E: usize> =
+    Agent<P, ShmBranching, FactoredBelief<<P as Problem>::State, F, K>, N, E, 0>;
 
 /// The POMCPOW baseline agent: branches on raw observations ([`ContinuousBranching`]).
 pub type PomcpowAgent<P, const BN: usize, const N: usize, const E: usize, const PT: usize> =
-    Agent<P, ContinuousBranching, BN, N, E, PT>;
+    Agent<P, ContinuousBranching, ParticleBelief<<P as Problem>::State, BN>, N, E, PT>;
 
 /// What [`Agent::decide`] decided and what it cost.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,15 +137,17 @@ enum Phase {
     Running,
 }
 
-/// The agent of one mission: belief of `BN` particles, a tree of `N` nodes, `E` edges and `PT`
-/// tree particles, and the branching rule `B` (see [`ShmAgent`] and [`PomcpowAgent`]).
-pub struct Agent<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
+/// The agent of one mission: the branching rule `B`, the belief `L`, and a tree of `N` nodes,
+/// `E` edges and `PT` tree particles (see [`ShmAgent`], [`FactoredShmAgent`] and
+/// [`PomcpowAgent`]).
+pub struct Agent<P, B, L, const N: usize, const E: usize, const PT: usize>
 where
     P: Problem,
     B: Branching<P>,
+    L: Belief<P>,
 {
     tree: Tree<P::State, B::Payload, N, E, PT>,
-    belief: ParticleBelief<P::State, BN>,
+    belief: L,
     branching: B,
     rng: Rng,
     search: SearchConfig,
@@ -152,17 +157,17 @@ where
     problem: PhantomData<fn(&P)>,
 }
 
-impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize> core::fmt::Debug
-    for Agent<P, B, BN, N, E, PT>
+impl<P, B, L, const N: usize, const E: usize, const PT: usize> core::fmt::Debug
+    for Agent<P, B, L, N, E, PT>
 where
     P: Problem,
     B: Branching<P>,
+    L: Belief<P>,
 {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Agent")
             .field("phase", &self.phase)
             .field("steps", &self.steps)
-            .field("particles", &self.belief.len())
             .field("search", &self.search)
             .field("budget", &self.budget)
             .finish_non_exhaustive()
@@ -189,11 +194,11 @@ const UNSET_BUDGET: Budget = Budget {
     deadline: None,
 };
 
-impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
-    Agent<P, B, BN, N, E, PT>
+impl<P, B, L, const N: usize, const E: usize, const PT: usize> Agent<P, B, L, N, E, PT>
 where
     P: Problem,
     B: Branching<P>,
+    L: Belief<P>,
 {
     /// An unconfigured agent with the branching rule `branching`; usable in a `static`
     /// initialiser (every field is a placeholder of zero bytes when the scenario's
@@ -201,7 +206,7 @@ where
     pub const fn new(branching: B) -> Self {
         Self {
             tree: Tree::new(),
-            belief: ParticleBelief::new(),
+            belief: L::EMPTY,
             branching,
             rng: Rng::UNSEEDED,
             search: UNSET_SEARCH,
@@ -227,35 +232,6 @@ where
         Ok(())
     }
 
-    /// Starts a mission: seeds the generator from `seed` and fills the belief with `particles`
-    /// equally weighted states drawn by `prior` from that generator.
-    ///
-    /// # Errors
-    /// [`AgentError::NotConfigured`] before [`Self::configure`]; [`AgentError::Belief`] for
-    /// zero particles or more than the capacity `BN`. The agent is then unchanged.
-    pub fn start<F>(&mut self, seed: u64, particles: usize, prior: F) -> Result<(), AgentError>
-    where
-        F: FnMut(&mut Rng) -> P::State,
-    {
-        if self.phase == Phase::Unconfigured {
-            return Err(AgentError::NotConfigured);
-        }
-        if particles == 0 {
-            return Err(AgentError::Belief(BeliefError::Empty));
-        }
-        if particles > BN {
-            return Err(AgentError::Belief(BeliefError::Capacity));
-        }
-        let mut rng = rng_from_seed(seed);
-        self.belief
-            .fill_with(particles, &mut rng, prior)
-            .map_err(AgentError::Belief)?;
-        self.rng = rng;
-        self.steps = 0;
-        self.phase = Phase::Running;
-        Ok(())
-    }
-
     /// Plans one step from the belief within the budget and returns the action to execute.
     /// `ticks` is the caller's clock for the budget's deadline ([`crate::planner::NoTicks`]
     /// without one).
@@ -274,7 +250,7 @@ where
         }
         // The belief is never empty while running: `start` and `load` fill it and no update
         // empties it.
-        let Some(here) = self.belief.states().first() else {
+        let Some(here) = self.belief.representative() else {
             return Err(AgentError::NotStarted);
         };
         let safe = problem.safe_action(here);
@@ -333,13 +309,13 @@ where
             return Err(AgentError::NotStarted);
         }
         let o = Validated::check(problem, a, o)?;
-        let ev = self.belief.update_validated(problem, &o, &mut self.rng);
+        let ev = self.belief.update_with(problem, &o, &mut self.rng);
         self.steps = self.steps.saturating_add(1);
         Ok(ev)
     }
 
     /// The execution belief.
-    pub fn belief(&self) -> &ParticleBelief<P::State, BN> {
+    pub fn belief(&self) -> &L {
         &self.belief
     }
 
@@ -376,12 +352,11 @@ where
     }
 }
 
-impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
-    Agent<P, B, BN, N, E, PT>
+impl<P, B, L, const N: usize, const E: usize, const PT: usize> Agent<P, B, L, N, E, PT>
 where
     P: Problem,
-    P::State: Serialize + DeserializeOwned,
     B: Branching<P>,
+    L: Checkpointed<P>,
 {
     /// Writes the mission state as a checkpoint frame tagged `tag` at the start of `buf` and
     /// returns its length: the belief, the generator and the step count, and for a
@@ -389,7 +364,7 @@ where
     ///
     /// # Errors
     /// [`AgentError::NotStarted`] before a mission has started; [`AgentError::Checkpoint`] if
-    /// `buf` is too small (see [`checkpoint::max_len`]).
+    /// `buf` is too small (see [`checkpoint::max_len`] and [`checkpoint::max_len_factored`]).
     pub fn save(
         &self,
         tag: u32,
@@ -405,7 +380,7 @@ where
             agent_rng: self.rng.clone(),
             world: world.map(|(s, r)| (*s, r.clone())),
         };
-        Ok(checkpoint::save(&self.belief, &mission, buf)?)
+        Ok(self.belief.save_to(&mission, buf)?)
     }
 
     /// Resumes the mission saved in `buf` under `tag`: validates the frame completely, then
@@ -414,8 +389,9 @@ where
     ///
     /// # Errors
     /// [`AgentError::NotConfigured`] before [`Self::configure`]; [`AgentError::Checkpoint`]
-    /// for a damaged frame, another mission's tag, more particles than `BN` or states that are
-    /// not this scenario's. The agent is then unchanged.
+    /// for a damaged frame, another mission's tag, another kind or shape of belief (more
+    /// particles than the capacity, other factor counts) or states that are not this
+    /// scenario's. The agent is then unchanged.
     pub fn load(
         &mut self,
         problem: &P,
@@ -425,10 +401,72 @@ where
         if self.phase == Phase::Unconfigured {
             return Err(AgentError::NotConfigured);
         }
-        let m = checkpoint::load(problem, tag, buf, &mut self.belief)?;
+        let m = self.belief.load_from(problem, tag, buf)?;
         self.rng = m.agent_rng;
         self.steps = m.step;
         self.phase = Phase::Running;
         Ok(m.world)
+    }
+}
+
+impl<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize>
+    Agent<P, B, ParticleBelief<P::State, BN>, N, E, PT>
+where
+    P: Problem,
+    B: Branching<P>,
+{
+    /// Starts a mission: seeds the generator from `seed` and fills the belief with `particles`
+    /// equally weighted states drawn by `prior` from that generator.
+    ///
+    /// # Errors
+    /// [`AgentError::NotConfigured`] before [`Self::configure`]; [`AgentError::Belief`] for
+    /// zero particles or more than the capacity `BN`. The agent is then unchanged.
+    pub fn start<F>(&mut self, seed: u64, particles: usize, prior: F) -> Result<(), AgentError>
+    where
+        F: FnMut(&mut Rng) -> P::State,
+    {
+        if self.phase == Phase::Unconfigured {
+            return Err(AgentError::NotConfigured);
+        }
+        if particles == 0 {
+            return Err(AgentError::Belief(BeliefError::Empty));
+        }
+        if particles > BN {
+            return Err(AgentError::Belief(BeliefError::Capacity));
+        }
+        let mut rng = rng_from_seed(seed);
+        self.belief
+            .fill_with(particles, &mut rng, prior)
+            .map_err(AgentError::Belief)?;
+        self.rng = rng;
+        self.steps = 0;
+        self.phase = Phase::Running;
+        Ok(())
+    }
+}
+
+impl<P, B, const F: usize, const K: usize, const N: usize, const E: usize, const PT: usize>
+    Agent<P, B, FactoredBelief<P::State, F, K>, N, E, PT>
+where
+    P: FactoredProblem<F, K>,
+    B: Branching<P>,
+{
+    /// Starts a mission: seeds the generator from `seed` and sets the belief to the scenario's
+    /// prior marginals, with the observable part of `initial`.
+    ///
+    /// # Errors
+    /// [`AgentError::NotConfigured`] before [`Self::configure`]; [`AgentError::Belief`] if the
+    /// scenario's prior is not a distribution. The agent is then unchanged.
+    pub fn start(&mut self, problem: &P, seed: u64, initial: P::State) -> Result<(), AgentError> {
+        if self.phase == Phase::Unconfigured {
+            return Err(AgentError::NotConfigured);
+        }
+        self.belief
+            .start(problem, initial)
+            .map_err(AgentError::Belief)?;
+        self.rng = rng_from_seed(seed);
+        self.steps = 0;
+        self.phase = Phase::Running;
+        Ok(())
     }
 }

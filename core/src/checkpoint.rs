@@ -44,7 +44,7 @@ use serde::de::DeserializeOwned;
 use serde::ser::SerializeTuple;
 use serde::{Deserialize, Serialize, Serializer};
 
-use crate::belief::ParticleBelief;
+use crate::belief::{check_marginals, Belief, FactoredBelief, FactoredProblem, ParticleBelief};
 use crate::codec::{self, BlobKind, CodecError};
 use crate::problem::{ConstInit, Problem};
 use crate::rng::Rng;
@@ -82,6 +82,9 @@ pub enum CheckpointError {
     InvalidState,
     /// A generator state is all zero (xoshiro128++ cannot be in that state).
     BadRng,
+    /// The checkpoint holds another kind of belief (particles where a factored belief was
+    /// expected).
+    OtherBelief,
 }
 
 impl fmt::Display for CheckpointError {
@@ -94,6 +97,7 @@ impl fmt::Display for CheckpointError {
             Self::BadWeights => f.write_str("checkpoint weights are not a distribution"),
             Self::InvalidState => f.write_str("checkpoint holds an invalid state"),
             Self::BadRng => f.write_str("checkpoint generator state is zero"),
+            Self::OtherBelief => f.write_str("checkpoint holds another kind of belief"),
         }
     }
 }
@@ -214,7 +218,13 @@ where
     P::State: DeserializeOwned,
 {
     let payload = codec::check_frame(BlobKind::Checkpoint, buf)?;
-    let (header, rest) = take::<Header<P::State>>(payload)?;
+    let (header, rest) = take::<Header<P::State>>(payload).map_err(|e| {
+        // A factored checkpoint has its marker (2) where this header has a bool.
+        match take::<FactoredHeader<P::State>>(payload) {
+            Ok((h, _)) if h.marker == FACTORED_MARKER => CheckpointError::OtherBelief,
+            _ => e,
+        }
+    })?;
     if header.tag != tag {
         return Err(CheckpointError::WrongTag);
     }
@@ -304,6 +314,229 @@ where
         return Err(CheckpointError::BadWeights);
     }
     Ok(weights_at)
+}
+
+/// A belief the agent can checkpoint: [`ParticleBelief`] (the format above) and
+/// [`FactoredBelief`] (see [`save_factored`]).
+pub trait Checkpointed<P: Problem>: Belief<P> {
+    /// Writes the belief and `mission` as a checkpoint frame at the start of `buf`; returns
+    /// the frame length.
+    ///
+    /// # Errors
+    /// As [`save`].
+    fn save_to(
+        &self,
+        mission: &Mission<P::State>,
+        buf: &mut [u8],
+    ) -> Result<usize, CheckpointError>;
+
+    /// Validates the checkpoint in `buf` for mission `tag` completely, then replaces the belief
+    /// and returns the rest of the mission; on any error the belief is untouched.
+    ///
+    /// # Errors
+    /// As [`load`].
+    fn load_from(
+        &mut self,
+        problem: &P,
+        tag: u32,
+        buf: &[u8],
+    ) -> Result<Mission<P::State>, CheckpointError>;
+}
+
+impl<P, const N: usize> Checkpointed<P> for ParticleBelief<P::State, N>
+where
+    P: Problem,
+    P::State: Serialize + DeserializeOwned,
+{
+    fn save_to(
+        &self,
+        mission: &Mission<P::State>,
+        buf: &mut [u8],
+    ) -> Result<usize, CheckpointError> {
+        save(self, mission, buf)
+    }
+
+    fn load_from(
+        &mut self,
+        problem: &P,
+        tag: u32,
+        buf: &[u8],
+    ) -> Result<Mission<P::State>, CheckpointError> {
+        load(problem, tag, buf, self)
+    }
+}
+
+/// The marker a factored checkpoint carries where a particle checkpoint has its `uniform`
+/// flag: postcard decodes a `bool` only from 0 or 1, so a particle loader refuses a factored
+/// checkpoint, and a factored loader refuses a particle one ([`CheckpointError::OtherBelief`]).
+const FACTORED_MARKER: u8 = 2;
+
+/// Largest factored checkpoint: frame, the header of [`max_len`], the observable state, two
+/// counts and `F·K` probabilities.
+pub const fn max_len_factored(state_max_bytes: usize, factors: usize, values: usize) -> usize {
+    // tag 5 + step 5 + rng 16 + option tag 1 + world rng 16 + marker 1 + counts 5 + 5 = 54.
+    codec::FRAME_OVERHEAD + 54 + 2 * state_max_bytes + 4 * factors * values
+}
+
+#[derive(Serialize, Deserialize)]
+struct FactoredHeader<S> {
+    tag: u32,
+    step: u32,
+    agent_rng: [u8; 16],
+    world: Option<(S, [u8; 16])>,
+    marker: u8,
+    observable: S,
+    factors: u32,
+    values: u32,
+}
+
+/// Writes a [`FactoredBelief`] and `mission` as a [`BlobKind::Checkpoint`] frame:
+///
+/// ```text
+/// tag | step | agent_rng: [u8; 16] | world: Option<(S, [u8; 16])> | marker: u8 = 2
+/// observable: S | F: u32 (varint) | K: u32 (varint) | F·K × f32 (row by row)
+/// ```
+///
+/// # Errors
+/// [`CheckpointError::Codec`]`(`[`CodecError::BufferTooSmall`]`)` if the frame does not fit
+/// (see [`max_len_factored`]); [`CheckpointError::Empty`] for a belief not started;
+/// [`CheckpointError::BadRng`] for an unseeded generator.
+pub fn save_factored<S, const F: usize, const K: usize>(
+    belief: &FactoredBelief<S, F, K>,
+    mission: &Mission<S>,
+    buf: &mut [u8],
+) -> Result<usize, CheckpointError>
+where
+    S: ConstInit + Serialize,
+{
+    if !belief.is_started() {
+        return Err(CheckpointError::Empty);
+    }
+    let world = match &mission.world {
+        Some((s, rng)) => Some((*s, rng_state(rng)?)),
+        None => None,
+    };
+    let header = FactoredHeader {
+        tag: mission.tag,
+        step: mission.step,
+        agent_rng: rng_state(&mission.agent_rng)?,
+        world,
+        marker: FACTORED_MARKER,
+        observable: *belief.observable(),
+        factors: F as u32,
+        values: K as u32,
+    };
+    let out = FactoredOut {
+        header,
+        marginals: belief.marginals(),
+    };
+    Ok(codec::encode(BlobKind::Checkpoint, &out, buf)?)
+}
+
+struct FactoredOut<'a, S, const F: usize, const K: usize> {
+    header: FactoredHeader<S>,
+    marginals: &'a [[f32; K]; F],
+}
+
+impl<S: Serialize, const F: usize, const K: usize> Serialize for FactoredOut<'_, S, F, K> {
+    fn serialize<Z: Serializer>(&self, ser: Z) -> Result<Z::Ok, Z::Error> {
+        let mut t = ser.serialize_tuple(1 + F)?;
+        t.serialize_element(&self.header)?;
+        for row in self.marginals {
+            t.serialize_element(&Elems(row))?;
+        }
+        t.end()
+    }
+}
+
+/// Reads a checkpoint written by [`save_factored`] for mission `tag`, validates it completely
+/// (frame, tag, marker, factor and value counts equal to `F` and `K`, valid states, finite
+/// non-negative marginals summing to one within
+/// [`crate::belief::MARGINAL_SUM_TOLERANCE`], non-zero generators, no trailing byte), and only
+/// then replaces `belief`.
+///
+/// # Errors
+/// See [`CheckpointError`]; the belief is untouched on every error.
+pub fn load_factored<P, const F: usize, const K: usize>(
+    problem: &P,
+    tag: u32,
+    buf: &[u8],
+    belief: &mut FactoredBelief<P::State, F, K>,
+) -> Result<Mission<P::State>, CheckpointError>
+where
+    P: FactoredProblem<F, K>,
+    P::State: DeserializeOwned,
+{
+    let payload = codec::check_frame(BlobKind::Checkpoint, buf)?;
+    // A particle checkpoint of the same state type decodes as far as the marker, where it has
+    // its `uniform` flag (0 or 1): refused below as another kind of belief.
+    let (header, mut rest) = take::<FactoredHeader<P::State>>(payload)?;
+    if header.tag != tag {
+        return Err(CheckpointError::WrongTag);
+    }
+    if header.marker != FACTORED_MARKER {
+        return Err(CheckpointError::OtherBelief);
+    }
+    if header.factors as usize != F || header.values as usize != K {
+        return Err(CheckpointError::Capacity);
+    }
+    let agent_rng = rng_from_state(header.agent_rng)?;
+    let world = match header.world {
+        Some((s, bytes)) => {
+            if !problem.is_valid_state(&s) {
+                return Err(CheckpointError::InvalidState);
+            }
+            Some((s, rng_from_state(bytes)?))
+        }
+        None => None,
+    };
+    if !problem.is_valid_state(&header.observable) {
+        return Err(CheckpointError::InvalidState);
+    }
+    let mut marginals = [[0.0f32; K]; F];
+    for row in marginals.iter_mut() {
+        for p in row.iter_mut() {
+            let (v, r) = take::<f32>(rest)?;
+            *p = v;
+            rest = r;
+        }
+    }
+    if !rest.is_empty() {
+        return Err(CheckpointError::Codec(CodecError::Malformed));
+    }
+    check_marginals(&marginals).map_err(|_| CheckpointError::BadWeights)?;
+    belief
+        .restore(header.observable, marginals)
+        .map_err(|_| CheckpointError::BadWeights)?;
+    Ok(Mission {
+        tag: header.tag,
+        step: header.step,
+        agent_rng,
+        world,
+    })
+}
+
+impl<P, const F: usize, const K: usize> Checkpointed<P> for FactoredBelief<P::State, F, K>
+where
+    P: FactoredProblem<F, K>,
+    P::State: Serialize + DeserializeOwned,
+{
+    fn save_to(
+        &self,
+        mission: &Mission<P::State>,
+        buf: &mut [u8],
+    ) -> Result<usize, CheckpointError> {
+        save_factored(self, mission, buf)
+    }
+
+    fn load_from(
+        &mut self,
+        problem: &P,
+        tag: u32,
+        buf: &[u8],
+    ) -> Result<Mission<P::State>, CheckpointError> {
+        load_factored(problem, tag, buf, self)
+    }
 }
 
 /// The generator for saved state bytes.

@@ -5,7 +5,7 @@
 //! trial index, so a trial's trajectory does not depend on which thread ran it or in what order.
 
 use shm_core::agent::{Agent, PomcpowAgent, ShmAgent};
-use shm_core::belief::UpdateEvent;
+use shm_core::belief::{ParticleBelief, UpdateEvent};
 use shm_core::planner::search::Branching;
 use shm_core::planner::{
     Budget, ContinuousBranching, NoTicks, SearchConfig, SearchStats, ShmBranching,
@@ -143,7 +143,7 @@ where
 /// the agent's generator instead of planned.
 fn run_with<P, B, F, const PT: usize>(
     problem: &P,
-    agent: &mut Agent<P, B, HOST_BELIEF, HOST_NODES, HOST_EDGES, PT>,
+    agent: &mut Agent<P, B, ParticleBelief<P::State, HOST_BELIEF>, HOST_NODES, HOST_EDGES, PT>,
     cfg: &EpisodeConfig,
     random: bool,
     truth: P::State,

@@ -22,7 +22,7 @@
 use super::arena::{EdgeId, Full, NodeId, Tree};
 use super::budget::{Budget, StopReason, Ticks};
 use super::config::{widening_limit, ConfigError, SearchConfig};
-use crate::belief::ParticleBelief;
+use crate::belief::Belief;
 use crate::problem::{all_actions, Action, ConstInit, Problem, MAX_ACTIONS, MAX_INFERRED};
 use crate::rng::below;
 use rand_core::RngCore;
@@ -149,11 +149,11 @@ struct PathStep {
 /// (see [`super::budget`]). Crate-private: the one caller outside the planner's own tests is
 /// [`crate::agent::Agent::decide`], which owns every argument.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn plan<P, B, R, T, const BN: usize, const N: usize, const E: usize, const PT: usize>(
+pub(crate) fn plan<P, B, L, R, T, const N: usize, const E: usize, const PT: usize>(
     problem: &P,
     branching: &B,
     tree: &mut Tree<P::State, B::Payload, N, E, PT>,
-    belief: &ParticleBelief<P::State, BN>,
+    belief: &L,
     cfg: &SearchConfig,
     budget: &Budget,
     rng: &mut R,
@@ -162,6 +162,7 @@ pub(crate) fn plan<P, B, R, T, const BN: usize, const N: usize, const E: usize, 
 where
     P: Problem,
     B: Branching<P>,
+    L: Belief<P>,
     R: RngCore,
     T: Ticks,
 {
@@ -170,7 +171,7 @@ where
     if na == 0 || na > MAX_ACTIONS {
         return Err(PlanError::BadProblem);
     }
-    if belief.is_empty() {
+    if Belief::is_empty(belief) {
         return Err(PlanError::EmptyBelief);
     }
     tree.clear(budget.max_nodes);
@@ -198,7 +199,7 @@ where
                 break;
             }
         }
-        let Some(mut s) = belief.sample(rng) else {
+        let Some(mut s) = belief.draw(problem, rng) else {
             return Err(PlanError::EmptyBelief);
         };
         if problem.is_terminal(&s) {

@@ -79,6 +79,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
+use crate::belief::FactoredProblem;
 use crate::codec::{self, BlobKind, ClassModelWire, CodecError};
 use crate::math::binary_entropy;
 use crate::model::{ClassConditional, LowRankGaussian, ModelError, Pca};
@@ -820,6 +821,37 @@ fn label_information(t: &LevelTable) -> f32 {
     (h0 - cond).max(0.0)
 }
 
+/// The ten rocks' minerals are independent under the prior and every reading bears on one
+/// rock given the rover's cell, so the posterior is a product of per-rock marginals: the
+/// agent's [`crate::belief::FactoredBelief`] keeps it exactly.
+impl FactoredProblem<NUM_ROCKS, NUM_CLASSES> for Cuprite {
+    fn prior_marginals(&self) -> [[f32; NUM_CLASSES]; NUM_ROCKS] {
+        [PRIOR; NUM_ROCKS]
+    }
+
+    fn with_factors(&self, s: &CupriteState, values: &[u8; NUM_ROCKS]) -> CupriteState {
+        CupriteState {
+            minerals: CupriteState::pack(&values.map(usize::from)),
+            ..*s
+        }
+    }
+
+    fn factor_log_likelihoods(
+        &self,
+        o: &Spectrum,
+        s_next: &CupriteState,
+        a: Action,
+        out: &mut [f32; NUM_CLASSES],
+    ) -> Option<usize> {
+        let (i, l) = self.sensing(s_next, a)?;
+        for (k, v) in out.iter_mut().enumerate() {
+            let ll = self.level_model(l, k).log_density(o);
+            *v = if ll.is_nan() { f32::NEG_INFINITY } else { ll };
+        }
+        Some(i)
+    }
+}
+
 impl Problem for Cuprite {
     type State = CupriteState;
     type Obs = Spectrum;
@@ -1123,6 +1155,36 @@ mod tests {
                 .sum();
             assert!((prior - 1.0).abs() < 1e-4);
         }
+    }
+
+    #[test]
+    fn factor_likelihoods_agree_with_the_joint_likelihood() {
+        let p = Cuprite::new(&synthetic_model(), 3).unwrap();
+        let mut rng = crate::rng::rng_from_seed(4);
+        for rock in 0..NUM_ROCKS {
+            let a = SENSE_BASE + rock as u8;
+            let mut s = p.initial_state(&[1; NUM_ROCKS]);
+            s.rover = p.rock((rock + 3) % NUM_ROCKS);
+            let o = p.sample_observation(&s, a, &mut rng);
+            let mut ll = [0.0f32; NUM_CLASSES];
+            assert_eq!(p.factor_log_likelihoods(&o, &s, a, &mut ll), Some(rock));
+            for (k, &l) in ll.iter().enumerate() {
+                let mut m = [1usize; NUM_ROCKS];
+                m[rock] = k;
+                let joint = p.with_factors(&s, &m.map(|x| x as u8));
+                assert_eq!(joint.mineral(rock), k);
+                assert_eq!(
+                    l.to_bits(),
+                    p.observation_log_likelihood(&o, &joint, a).to_bits()
+                );
+            }
+        }
+        let s = p.initial_state(&[0; NUM_ROCKS]);
+        let mut ll = [0.0f32; NUM_CLASSES];
+        assert_eq!(
+            p.factor_log_likelihoods(&[0.0; OBS_DIM], &s, 0, &mut ll),
+            None
+        );
     }
 
     #[test]

@@ -15,19 +15,19 @@
 
 use super::baselines::{self, Baseline};
 use super::svg::{self, PathTrace};
-use crate::episode::{pool, trial_seeds, EpisodeConfig, HostShmAgent, PlannerKind, HOST_BELIEF};
+use crate::episode::{pool, trial_seeds, EpisodeConfig, PlannerKind, HOST_EDGES, HOST_NODES};
 use crate::stats::{mean_ci, median, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use shm_core::agent::Agent;
-use shm_core::belief::ParticleBelief;
+use shm_core::agent::{Agent, FactoredShmAgent};
+use shm_core::belief::{FactoredBelief, FactoredProblem};
 use shm_core::math::binary_entropy;
 use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
 use shm_core::rng::{rng_from_seed, stream_seed};
 use shm_core::scenario::cuprite::{
-    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, CHLORITE, EPSILON, NUM_ROCKS,
-    PRIOR,
+    Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, CHLORITE, EPSILON, NUM_CLASSES,
+    NUM_ROCKS, PRIOR,
 };
 use shm_core::scenario::grid::Cell;
 use std::fmt::Write as _;
@@ -56,9 +56,6 @@ pub struct StudyArgs {
     /// plans with 10800 and at most 600 simulations). Default: no cap.
     #[arg(long)]
     pub max_transitions: Option<u32>,
-    /// SHM particles in the execution belief.
-    #[arg(long, default_value_t = 2000)]
-    pub particles: usize,
     /// UCB1 exploration constant.
     #[arg(long, default_value_t = 5.0)]
     pub ucb_c: f32,
@@ -171,8 +168,8 @@ pub struct Summary {
     /// SHM transition cap per step, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_transitions: Option<u32>,
-    /// SHM particles.
-    pub particles: usize,
+    /// SHM's execution belief.
+    pub belief: String,
     /// Rows.
     pub rows: Vec<Row>,
     /// Median SHM planning step, ms.
@@ -235,15 +232,22 @@ fn count_detections(truth: &CupriteState, pchl: &[f64]) -> (usize, usize, usize)
     (present, det, fals)
 }
 
-/// One SHM episode, run by the agent the firmware flies ([`HostShmAgent`]: the same
-/// `shm_core::agent::Agent`, particle belief and update, with host capacities): the agent
-/// decides, the world steps and samples the spectrum, the agent observes it (predict, reweight
-/// with the full spectral likelihood, resample). The information gain of a reading is the drop
-/// in the belief's binary entropy of the sensed rock's P(chlorite).
+/// The agent of the host study: the firmware's Cuprite agent type (SHM branching, the exact
+/// factored belief over the ten rocks' minerals) with host tree capacities.
+pub type CupriteAgent = FactoredShmAgent<Cuprite, NUM_ROCKS, NUM_CLASSES, HOST_NODES, HOST_EDGES>;
+
+/// How the report names SHM's execution belief.
+const BELIEF_NAME: &str = "exact factored (per-rock marginals)";
+
+/// One SHM episode, run by the agent the firmware flies ([`CupriteAgent`]: the same
+/// `shm_core::agent::Agent` and `FactoredBelief`, with host capacities): the agent decides, the
+/// world steps and samples the spectrum, the agent observes it (Bayes' rule on the sensed
+/// rock's marginal with the full spectral likelihood). The information gain of a reading is the
+/// drop in the binary entropy of the sensed rock's P(chlorite).
 fn shm_trial(
     p: &Cuprite,
     truth: CupriteState,
-    agent: &mut HostShmAgent<Cuprite>,
+    agent: &mut CupriteAgent,
     cfg: &EpisodeConfig,
     seeds: (u64, u64),
     trial: usize,
@@ -266,14 +270,14 @@ fn shm_trial(
         cells: vec![s.rover],
         sense_cells: Vec::new(),
     };
-    let pchl = |b: &ParticleBelief<CupriteState, HOST_BELIEF>, i: usize| {
-        f64::from(b.expectation(|x| if x.is_chlorite(i) { 1.0 } else { 0.0 }))
+    let pchl = |b: &FactoredBelief<CupriteState, NUM_ROCKS, NUM_CLASSES>, i: usize| {
+        f64::from(b.probability(i, CHLORITE))
     };
-    let started = agent.configure(cfg.search, cfg.budget).and_then(|()| {
-        agent.start(seeds.1, cfg.particles.clamp(1, HOST_BELIEF), |r| {
-            p.sample_initial(r)
-        })
-    });
+    // The belief starts from the prior marginals; of `truth` it takes only the observable part.
+    let observable = p.with_factors(&truth, &[0; NUM_ROCKS]);
+    let started = agent
+        .configure(cfg.search, cfg.budget)
+        .and_then(|()| agent.start(p, seeds.1, observable));
     if started.is_err() {
         return out;
     }
@@ -392,7 +396,8 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
             max_transitions: args.max_transitions.unwrap_or(u32::MAX),
             ..Budget::new(sims, args.depth)
         },
-        particles: args.particles,
+        // Unused: the factored belief holds no particles.
+        particles: 0,
         max_steps: usize::from(BUDGET) + 1,
     };
     let jobs: Vec<(usize, usize)> = (0..trials)
@@ -407,7 +412,7 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
     let results: Vec<Result<TrialResult, String>> = pool.install(|| {
         jobs.par_iter()
             .map_init(
-                || None::<Box<HostShmAgent<Cuprite>>>,
+                || None::<Box<CupriteAgent>>,
                 |ws, &(t, k)| {
                     let seeds = trial_seeds(args.seed, t as u64);
                     let (p, truth) = instance(&model, seeds.0, args.other_weight)?;
@@ -477,7 +482,7 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
         sims,
         depth: args.depth,
         max_transitions: args.max_transitions,
-        particles: args.particles,
+        belief: BELIEF_NAME.to_string(),
         rows,
         shm_median_step_ms: median(&times),
         ratio_to_best_baseline: if best_base > 0.0 {
@@ -549,8 +554,8 @@ fn markdown(s: &Summary) -> String {
         .unwrap_or_default();
     let _ = writeln!(
         m,
-        "{} trials, seed {}; SHM: {} simulations per step{cap}, horizon {}, {} particles, ε = 1e-6.\n",
-        s.trials, s.seed, s.sims, s.depth, s.particles
+        "{} trials, seed {}; SHM: {} simulations per step{cap}, horizon {}, {} belief, ε = 1e-6.\n",
+        s.trials, s.seed, s.sims, s.depth, s.belief
     );
     let _ = writeln!(
         m,

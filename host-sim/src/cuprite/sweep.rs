@@ -463,7 +463,7 @@ mod tests {
         assert_eq!(t.pixels.snr_vnir, PixelModel::DEFAULT.snr_vnir);
         assert_eq!(t.mc_samples, 20000);
         let s: StudyArgs = parse_args("cuprite", &["--trials".into(), "3".into()]).unwrap();
-        assert_eq!((s.trials, s.sims, s.particles), (3, 1000, 2000));
+        assert_eq!((s.trials, s.sims), (3, 1000));
         assert!(parse_args::<StudyArgs>("cuprite", &["--bogus".into()]).is_err());
     }
 }

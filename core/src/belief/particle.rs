@@ -12,56 +12,10 @@
 //! to a prediction), and report [`UpdateEvent::Deprived`]. The belief stays a proper distribution
 //! and the caller learns that the sensor and the model disagree.
 
-use crate::problem::{Action, ConstInit, ObservationError, Problem, Validated};
+use super::{Belief, BeliefError, UpdateEvent};
+use crate::problem::{Action, ConstInit, Problem, Validated};
 use crate::rng::uniform01;
 use rand_core::RngCore;
-
-/// What a belief update did besides the normal path.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum UpdateEvent {
-    /// Predicted, reweighted and resampled normally.
-    Normal,
-    /// Every particle gave the observation zero likelihood: the observation was ignored (the
-    /// update is a prediction only) and the belief kept its prior weights.
-    Deprived,
-}
-
-/// Why a belief operation was refused. The belief is left byte-identical.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum BeliefError {
-    /// The observation failed the scenario's validation.
-    Observation(ObservationError),
-    /// The belief holds no particles, or none were offered.
-    Empty,
-    /// The states and the weights offered differ in number.
-    LengthMismatch,
-    /// More particles were offered than the capacity `N`.
-    Capacity,
-    /// A weight was negative, NaN or infinite, or all weights were zero.
-    BadWeights,
-}
-
-impl core::fmt::Display for BeliefError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::Observation(e) => write!(f, "observation rejected: {e}"),
-            Self::Empty => f.write_str("belief has no particles"),
-            Self::LengthMismatch => f.write_str("states and weights differ in number"),
-            Self::Capacity => f.write_str("more particles than the belief capacity"),
-            Self::BadWeights => f.write_str("weights are not a proper distribution"),
-        }
-    }
-}
-
-impl core::error::Error for BeliefError {}
-
-impl From<ObservationError> for BeliefError {
-    fn from(e: ObservationError) -> Self {
-        Self::Observation(e)
-    }
-}
 
 /// A weighted particle set with at most `N` particles of state `S`.
 #[derive(Clone, Debug)]
@@ -486,10 +440,36 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
     }
 }
 
+impl<P: Problem, const N: usize> Belief<P> for ParticleBelief<P::State, N> {
+    const EMPTY: Self = Self::new();
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn draw<R: RngCore>(&self, _problem: &P, rng: &mut R) -> Option<P::State> {
+        self.sample(rng)
+    }
+
+    fn representative(&self) -> Option<&P::State> {
+        self.states().first()
+    }
+
+    fn update_with<R: RngCore>(
+        &mut self,
+        problem: &P,
+        o: &Validated<'_, P::Obs>,
+        rng: &mut R,
+    ) -> UpdateEvent {
+        self.update_validated(problem, o, rng)
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::problem::ObservationError;
     use crate::rng::{rng_from_seed, uniform01};
 
     const N: usize = 200;
