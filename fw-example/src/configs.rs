@@ -1,190 +1,83 @@
 //! The firmware configurations: scenario, planner capacities, budget, seeds.
 //!
-//! Each configuration is a module with the same items, so that a firmware binary, the host test
-//! and the memory-budget tool name one set of types and constants:
-//!
-//! * `NAME`: the name in traces, in `memory-budget/budget.toml` and in the binary `fw-NAME`;
-//! * `Agent`: the planner resources (the firmware keeps it in a `static`), and its parts `Tree`
-//!   and `Belief`, whose sizes the memory-budget tool reports;
-//! * `MISSION`: search parameters, per-step budget, particles, episode length;
-//! * `SEED`, `EPISODES`: the fixed seeds (episode `i` uses [`episode_seeds`]`(SEED, i)`);
-//! * `PLACEHOLDER`, `init_problem()`, `episode()`, `restart()`, `Job`: the scenario (built in
-//!   place), one episode through [`run_episode`], the checkpoint-and-restart check, and both
-//!   bundled for [`crate::trace::run_all`].
+//! Each configuration is a module of named capacities and settings with a `Config` type that
+//! implements [`Configuration`]; the firmware binary, the host test and the memory-budget tool
+//! all go through that trait ([`crate::config`]), and [`for_each`] lists the configurations for
+//! the tools that take a configuration's name.
 //!
 //! The capacities are chosen so that no pool runs out at the configured budget (the traces print
 //! `full=` and the cross-target test checks it stays 0) and the RAM budget holds.
 #![forbid(unsafe_code)]
 
+use crate::config::{self, Configuration, Sizes, Visit};
 use crate::line::Line;
-use crate::mission::{
-    episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionError,
-    RestartError, RestartReport,
-};
-use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching, Ticks};
+use crate::mission::Mission;
+use shm_core::agent::Agent as CoreAgent;
+use shm_core::planner::{Budget, SearchConfig, ShmBranching};
+use shm_core::rng::Rng;
 
-/// Every configuration's name, in the order the tools list them.
+/// Every configuration's name, in the order the tools list them ([`for_each`]'s order).
 pub const ALL: &[&str] = &[
-    rs78::NAME,
-    ext78::NAME,
-    ext1515::NAME,
-    ext78fx::NAME,
-    ext1515fx::NAME,
-    cuprite::NAME,
+    rs78::Config::NAME,
+    ext78::Config::NAME,
+    ext1515::Config::NAME,
+    ext78fx::Config::NAME,
+    ext1515fx::Config::NAME,
+    cuprite::Config::NAME,
+    vent::Config::NAME,
 ];
 
-/// The episode of every configuration that is checkpointed and restarted after the episodes.
-pub const RESTART_EPISODE: u64 = 0;
-/// The step after which that episode is checkpointed.
-pub const RESTART_AT: u16 = 10;
+/// Calls `v.visit::<C>()` for every configuration, in the order of [`ALL`].
+pub fn for_each<V: Visit>(v: &mut V) {
+    v.visit::<rs78::Config>();
+    v.visit::<ext78::Config>();
+    v.visit::<ext1515::Config>();
+    v.visit::<ext78fx::Config>();
+    v.visit::<ext1515fx::Config>();
+    v.visit::<cuprite::Config>();
+    v.visit::<vent::Config>();
+}
 
-/// Runs `episodes` episodes of configuration `name` with planner storage on the stack (a host
-/// convenience: the tree is large, so call it from a thread with a few MiB of stack) and hands
-/// every trace line, without instruction counts, to `emit`. `None` for an unknown name;
-/// otherwise whether every episode ran without error.
+/// [`config::run_on_host`] for the configuration named `name` (the tools take names from the
+/// command line and `budget.toml`). `None` for an unknown name or a scenario that could not be
+/// built; otherwise whether every episode ran and the restart was identical.
 pub fn run_by_name(name: &str, episodes: u64, emit: &mut dyn FnMut(&Line)) -> Option<bool> {
-    macro_rules! host_run {
-        ($m:ident) => {{
-            let mut ticks = NoTicks;
-            let mut agent = $m::Agent::new(ShmBranching);
-            let mut buf = [0u8; $m::CHECKPOINT_BYTES];
-            let mut p = $m::PLACEHOLDER;
-            if !$m::init_problem(&mut p) {
-                return None;
-            }
-            let mut job = $m::Job {
-                problem: &p,
-                agent: &mut agent,
-                buf: &mut buf,
-            };
-            let (ok, _) = crate::trace::run_all(name, episodes, &mut ticks, false, &mut job, emit);
-            Some(ok)
-        }};
+    struct Run<'a, 'b> {
+        name: &'a str,
+        episodes: u64,
+        emit: &'a mut (dyn FnMut(&Line) + 'b),
+        out: Option<bool>,
     }
-    match name {
-        rs78::NAME => host_run!(rs78),
-        ext78::NAME => host_run!(ext78),
-        ext1515::NAME => host_run!(ext1515),
-        ext78fx::NAME => host_run!(ext78fx),
-        ext1515fx::NAME => host_run!(ext1515fx),
-        cuprite::NAME => host_run!(cuprite),
-        _ => None,
-    }
-}
-
-/// `size_of` of a configuration's resources on the target this is compiled for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Sizes {
-    /// The agent (tree, belief, generator, configuration).
-    pub agent: usize,
-    /// The agent's tree.
-    pub tree: usize,
-    /// The agent's execution belief.
-    pub belief: usize,
-    /// One scenario state.
-    pub state: usize,
-    /// Tree capacities (nodes, edges) and belief capacity.
-    pub capacities: [usize; 3],
-}
-
-/// [`Sizes`] of configuration `name`.
-pub fn sizes(name: &str) -> Option<Sizes> {
-    macro_rules! sizes_of {
-        ($m:ident) => {
-            Sizes {
-                agent: core::mem::size_of::<$m::Agent>(),
-                tree: core::mem::size_of::<$m::Tree>(),
-                belief: core::mem::size_of::<$m::Belief>(),
-                state: core::mem::size_of::<$m::State>(),
-                capacities: [$m::NODES, $m::EDGES, $m::BELIEF],
-            }
-        };
-    }
-    match name {
-        rs78::NAME => Some(sizes_of!(rs78)),
-        ext78::NAME => Some(sizes_of!(ext78)),
-        ext1515::NAME => Some(sizes_of!(ext1515)),
-        ext78fx::NAME => Some(sizes_of!(ext78fx)),
-        ext1515fx::NAME => Some(sizes_of!(ext1515fx)),
-        cuprite::NAME => Some(sizes_of!(cuprite)),
-        _ => None,
-    }
-}
-
-/// Defines a configuration's `episode` and `restart` (truth and prior both drawn with the
-/// scenario's `sample_initial`) and `Job`, its resources borrowed for a run, implementing
-/// [`crate::trace::Runs`]. Expects `Scenario`, `Agent`, `MISSION`, `SEED` and
-/// `CHECKPOINT_BYTES` in the module.
-macro_rules! runs {
-    () => {
-        /// Episode `index` (seeds [`episode_seeds`]`(SEED, index)`): truth and prior drawn from
-        /// the scenario's initial distribution.
-        pub fn episode<T: Ticks, F: FnMut(&Event)>(
-            p: &Scenario,
-            agent: &mut Agent,
-            index: u64,
-            ticks: &mut T,
-            on_event: F,
-        ) -> Result<EpisodeSummary, MissionError> {
-            run_episode(
-                p,
-                agent,
-                &MISSION,
-                episode_seeds(SEED, index),
-                |w| p.sample_initial(w),
-                |r| p.sample_initial(r),
-                ticks,
-                on_event,
-            )
-        }
-
-        /// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step
-        /// [`RESTART_AT`] ([`restart_check`]).
-        pub fn restart<T: Ticks>(
-            p: &Scenario,
-            agent: &mut Agent,
-            buf: &mut [u8],
-            ticks: &mut T,
-        ) -> Result<RestartReport, RestartError> {
-            restart_check(
-                p,
-                agent,
-                &MISSION,
-                episode_seeds(SEED, RESTART_EPISODE),
-                |w| p.sample_initial(w),
-                |r| p.sample_initial(r),
-                RESTART_AT,
-                buf,
-                ticks,
-            )
-        }
-
-        /// The configuration's resources, borrowed for a run.
-        #[derive(Debug)]
-        pub struct Job<'a> {
-            /// The scenario.
-            pub problem: &'a Scenario,
-            /// The agent: tree, belief, generator, configuration.
-            pub agent: &'a mut Agent,
-            /// The checkpoint buffer (at least [`CHECKPOINT_BYTES`]).
-            pub buf: &'a mut [u8],
-        }
-
-        impl<T: Ticks> crate::trace::Runs<T> for Job<'_> {
-            fn episode(
-                &mut self,
-                ep: u64,
-                ticks: &mut T,
-                on_event: &mut dyn FnMut(&Event),
-            ) -> Result<EpisodeSummary, MissionError> {
-                episode(self.problem, self.agent, ep, ticks, on_event)
-            }
-
-            fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError> {
-                restart(self.problem, self.agent, self.buf, ticks)
+    impl Visit for Run<'_, '_> {
+        fn visit<C: Configuration>(&mut self) {
+            if C::NAME == self.name {
+                self.out = config::run_on_host::<C>(self.episodes, self.emit);
             }
         }
+    }
+    let mut r = Run {
+        name,
+        episodes,
+        emit,
+        out: None,
     };
+    for_each(&mut r);
+    r.out
+}
+
+/// [`Sizes`] of the configuration named `name`.
+pub fn sizes(name: &str) -> Option<Sizes> {
+    struct Find<'a>(&'a str, Option<Sizes>);
+    impl Visit for Find<'_> {
+        fn visit<C: Configuration>(&mut self) {
+            if C::NAME == self.0 {
+                self.1 = Some(config::sizes::<C>());
+            }
+        }
+    }
+    let mut f = Find(name, None);
+    for_each(&mut f);
+    f.1
 }
 
 /// Classic RockSample(7, 8) (Smith & Simmons): the end-to-end reference configuration.
@@ -214,7 +107,6 @@ pub mod rs78 {
     pub type Belief = ParticleBelief<State, BELIEF>;
     /// The agent: the SHM tree, the belief, the generator and the configuration.
     pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
-    runs!();
     /// Episode settings.
     pub const MISSION: Mission = Mission {
         search: SearchConfig::DEFAULT,
@@ -244,6 +136,33 @@ pub mod rs78 {
     pub fn init_problem(p: &mut Scenario) -> bool {
         *p = RockSample::rs_7_8();
         true
+    }
+
+    /// The configuration, for [`crate::config`].
+    #[derive(Debug)]
+    pub struct Config;
+
+    impl Configuration for Config {
+        const NAME: &'static str = NAME;
+        type Scenario = Scenario;
+        type Agent = Agent;
+        type Tree = Tree;
+        type Belief = Belief;
+        const CAPACITIES: [usize; 3] = [NODES, EDGES, BELIEF];
+        const MISSION: Mission = MISSION;
+        const SEED: u64 = SEED;
+        const EPISODES: u64 = EPISODES;
+        const CHECKPOINT_BYTES: usize = CHECKPOINT_BYTES;
+        const PLACEHOLDER: Scenario = PLACEHOLDER;
+        const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
+
+        fn init_problem(p: &mut Scenario) -> bool {
+            init_problem(p)
+        }
+
+        fn initial_state(p: &Scenario, rng: &mut Rng) -> State {
+            p.sample_initial(rng)
+        }
     }
 }
 
@@ -289,8 +208,7 @@ macro_rules! ext_config {
             pub type Belief = ParticleBelief<State, BELIEF>;
             /// The agent: the SHM tree, the belief, the generator and the configuration.
             pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
-            runs!();
-            /// Episode settings.
+                    /// Episode settings.
             pub const MISSION: Mission = Mission {
                 search: SearchConfig::DEFAULT,
                 budget: Budget {
@@ -324,6 +242,33 @@ macro_rules! ext_config {
                     && p.set_arithmetic(Arithmetic::$arith).is_ok()
             }
 
+
+            /// The configuration, for [`crate::config`].
+            #[derive(Debug)]
+            pub struct Config;
+
+            impl Configuration for Config {
+                const NAME: &'static str = NAME;
+                type Scenario = Scenario;
+                type Agent = Agent;
+                type Tree = Tree;
+                type Belief = Belief;
+                const CAPACITIES: [usize; 3] = [NODES, EDGES, BELIEF];
+                const MISSION: Mission = MISSION;
+                const SEED: u64 = SEED;
+                const EPISODES: u64 = EPISODES;
+                const CHECKPOINT_BYTES: usize = CHECKPOINT_BYTES;
+                const PLACEHOLDER: Scenario = PLACEHOLDER;
+                const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
+
+                fn init_problem(p: &mut Scenario) -> bool {
+                    init_problem(p)
+                }
+
+                fn initial_state(p: &Scenario, rng: &mut Rng) -> State {
+                    p.sample_initial(rng)
+                }
+            }
         }
     };
 }
@@ -362,10 +307,12 @@ ext_config!(
 /// through the checked constructors, noise scale, confusion tables), built in place.
 pub mod cuprite {
     use super::*;
-    use shm_core::agent::ShmAgent;
-    use shm_core::belief::ParticleBelief;
+    use shm_core::agent::FactoredShmAgent;
+    use shm_core::belief::FactoredBelief;
     use shm_core::planner::ShmTree;
-    use shm_core::scenario::cuprite::{Cuprite, CupriteState, BUDGET, EPSILON};
+    use shm_core::scenario::cuprite::{
+        Cuprite, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_ROCKS,
+    };
 
     /// Configuration name.
     pub const NAME: &str = "cuprite";
@@ -379,19 +326,20 @@ pub mod cuprite {
     /// Tree edge capacity: every edge the first step's 300 simulations open. Later steps, with
     /// up to 600 simulations, fill it and spend the rest refining the edges it holds (`full=`).
     pub const EDGES: usize = 320;
-    /// Execution belief capacity.
-    pub const BELIEF: usize = 256;
+    /// Execution belief "capacity" as the tools list it: the factored belief holds no
+    /// particles, only [`NUM_ROCKS`] × [`NUM_CLASSES`] marginal probabilities.
+    pub const BELIEF: usize = 0;
     /// The scenario.
     pub type Scenario = Cuprite;
     /// The scenario state.
     pub type State = CupriteState;
     /// The SHM tree.
     pub type Tree = ShmTree<State, NODES, EDGES>;
-    /// The execution belief.
-    pub type Belief = ParticleBelief<State, BELIEF>;
+    /// The execution belief: the exact per-rock posterior (see `shm_core::belief`), the belief
+    /// the host study runs too.
+    pub type Belief = FactoredBelief<State, NUM_ROCKS, NUM_CLASSES>;
     /// The agent: the SHM tree, the belief, the generator and the configuration.
-    pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
-    runs!();
+    pub type Agent = FactoredShmAgent<Scenario, NUM_ROCKS, NUM_CLASSES, NODES, EDGES>;
     /// Transitions per planning step: the first step's work, 300 simulations to the full
     /// 36-step horizon. With simulations alone a step's work follows the remaining horizon,
     /// so the first steps cost 1.65× the median; under this cap the shorter-horizon later
@@ -402,10 +350,10 @@ pub mod cuprite {
     /// overhead, which the transition cap does not count, stays bounded at short horizons.
     pub const MAX_SIMULATIONS: u32 = 600;
     /// Episode settings: at most [`MAX_SIMULATIONS`] simulations and [`MAX_TRANSITIONS`]
-    /// transitions to the 36-step horizon, ε = 10⁻⁶, a plain particle filter of 256 particles.
-    /// (The host study plans with 1000 simulations and a factored belief; here five ỹ branches
-    /// per sensing use ~4 nodes per simulation, and 128 KiB holds a 1536-node tree next to the
-    /// 24 KB scenario; see docs/firmware.md.)
+    /// transitions to the 36-step horizon, ε = 10⁻⁶, the exact factored belief. (The host study
+    /// plans with 1000 simulations and the same belief; here five ỹ branches per sensing use ~4
+    /// nodes per simulation, and 128 KiB holds a 1536-node tree next to the 24 KB scenario; see
+    /// docs/firmware.md.)
     pub const MISSION: Mission = Mission {
         search: SearchConfig {
             epsilon: EPSILON,
@@ -425,9 +373,9 @@ pub mod cuprite {
     pub const SEED: u64 = 0x5348_4D5F_4355_5052; // "SHM_CUPR"
     /// Episodes per firmware run.
     pub const EPISODES: u64 = 20;
-    /// Checkpoint buffer: the largest checkpoint of a full belief.
+    /// Checkpoint buffer: the largest checkpoint of the factored belief.
     pub const CHECKPOINT_BYTES: usize =
-        shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
+        shm_core::checkpoint::max_len_factored(State::MAX_ENCODED_LEN, NUM_ROCKS, NUM_CLASSES);
     /// Storage for the scenario before [`init_problem`].
     pub const PLACEHOLDER: Scenario = Cuprite::PLACEHOLDER;
 
@@ -435,5 +383,157 @@ pub mod cuprite {
     /// blob is refused).
     pub fn init_problem(p: &mut Scenario) -> bool {
         p.init_from_blob(MODEL_BLOB, LAYOUT_SEED).is_ok()
+    }
+
+    /// The configuration, for [`crate::config`].
+    #[derive(Debug)]
+    pub struct Config;
+
+    impl Configuration for Config {
+        const NAME: &'static str = NAME;
+        type Scenario = Scenario;
+        type Agent = Agent;
+        type Tree = Tree;
+        type Belief = Belief;
+        const CAPACITIES: [usize; 3] = [NODES, EDGES, BELIEF];
+        const MISSION: Mission = MISSION;
+        const SEED: u64 = SEED;
+        const EPISODES: u64 = EPISODES;
+        const CHECKPOINT_BYTES: usize = CHECKPOINT_BYTES;
+        const PLACEHOLDER: Scenario = PLACEHOLDER;
+        const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
+
+        fn init_problem(p: &mut Scenario) -> bool {
+            init_problem(p)
+        }
+
+        fn initial_state(p: &Scenario, rng: &mut Rng) -> State {
+            p.sample_initial(rng)
+        }
+    }
+}
+
+/// Hydrothermal vent prospecting (`shm_core::scenario::vent`): the worked example of a user's
+/// own problem, with its golden trace committed (`fw-example/golden/vent.txt`).
+pub mod vent {
+    use super::*;
+    use shm_core::agent::ShmAgent;
+    use shm_core::belief::ParticleBelief;
+    use shm_core::planner::ShmTree;
+    use shm_core::scenario::vent::{Vent, VentState};
+
+    /// Configuration name.
+    pub const NAME: &str = "vent";
+    /// Tree node capacity.
+    pub const NODES: usize = 768;
+    /// Tree edge capacity (≥ simulations + 1).
+    pub const EDGES: usize = 320;
+    /// Execution belief capacity.
+    pub const BELIEF: usize = 128;
+    /// The scenario.
+    pub type Scenario = Vent;
+    /// The scenario state.
+    pub type State = VentState;
+    /// The SHM tree.
+    pub type Tree = ShmTree<State, NODES, EDGES>;
+    /// The execution belief.
+    pub type Belief = ParticleBelief<State, BELIEF>;
+    /// The agent: the SHM tree, the belief, the generator and the configuration.
+    pub type Agent = ShmAgent<Scenario, BELIEF, NODES, EDGES>;
+    /// Episode settings: 300 simulations to a 20-step horizon.
+    pub const MISSION: Mission = Mission {
+        search: SearchConfig::DEFAULT,
+        budget: Budget {
+            max_simulations: 300,
+            max_depth: 20,
+            max_nodes: NODES as u32,
+            max_transitions: u32::MAX,
+            deadline: None,
+        },
+        particles: BELIEF,
+        max_steps: 40,
+    };
+    /// Run seed.
+    pub const SEED: u64 = 0x5348_4D5F_5645_4E54; // "SHM_VENT"
+    /// Episodes per firmware run.
+    pub const EPISODES: u64 = 20;
+    /// Checkpoint buffer: the largest checkpoint of a full belief.
+    pub const CHECKPOINT_BYTES: usize =
+        shm_core::checkpoint::max_len(State::MAX_ENCODED_LEN, BELIEF);
+    /// Storage for the scenario (it has no data).
+    pub const PLACEHOLDER: Scenario = Vent;
+
+    /// The scenario needs no building.
+    pub fn init_problem(_p: &mut Scenario) -> bool {
+        true
+    }
+
+    /// The configuration, for [`crate::config`].
+    #[derive(Debug)]
+    pub struct Config;
+
+    impl Configuration for Config {
+        const NAME: &'static str = NAME;
+        type Scenario = Scenario;
+        type Agent = Agent;
+        type Tree = Tree;
+        type Belief = Belief;
+        const CAPACITIES: [usize; 3] = [NODES, EDGES, BELIEF];
+        const MISSION: Mission = MISSION;
+        const SEED: u64 = SEED;
+        const EPISODES: u64 = EPISODES;
+        const CHECKPOINT_BYTES: usize = CHECKPOINT_BYTES;
+        const PLACEHOLDER: Scenario = PLACEHOLDER;
+        const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
+
+        fn init_problem(p: &mut Scenario) -> bool {
+            init_problem(p)
+        }
+
+        fn initial_state(p: &Scenario, rng: &mut Rng) -> State {
+            p.sample_initial(rng)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn for_each_visits_every_configuration_of_all_once_in_order() {
+        struct Names(heapless_names::Names);
+        impl Visit for Names {
+            fn visit<C: Configuration>(&mut self) {
+                self.0.push(C::NAME);
+            }
+        }
+        let mut n = Names(heapless_names::Names::default());
+        for_each(&mut n);
+        assert_eq!(n.0.as_slice(), ALL);
+        for name in ALL {
+            assert!(sizes(name).is_some(), "{name}");
+        }
+        assert!(sizes("nope").is_none());
+    }
+
+    /// A fixed-capacity list of names (the crate is `no_std` and has no `heapless`).
+    mod heapless_names {
+        #[derive(Default)]
+        pub struct Names {
+            items: [&'static str; 16],
+            len: usize,
+        }
+        impl Names {
+            pub fn push(&mut self, s: &'static str) {
+                if let Some(slot) = self.items.get_mut(self.len) {
+                    *slot = s;
+                    self.len += 1;
+                }
+            }
+            pub fn as_slice(&self) -> &[&'static str] {
+                &self.items[..self.len]
+            }
+        }
     }
 }

@@ -1,16 +1,19 @@
-//! A deterministic digest of a particle belief.
+//! A deterministic digest of a belief.
 //!
-//! The bytes are, in order: the particle count as `u32` little-endian, then for every particle
-//! its state in postcard encoding followed by its weight as the IEEE-754 bit pattern, `u32`
-//! little-endian. Postcard fixes the byte order and the integer encoding (varints), so the byte
+//! For a particle belief the bytes are, in order: the particle count as `u32` little-endian,
+//! then for every particle its state in postcard encoding followed by its weight as the IEEE-754
+//! bit pattern, `u32` little-endian. For a factored belief: the tag `FACT` (`u32` 0x5443_4146
+//! little-endian), the observable state in postcard encoding, then every marginal probability,
+//! factor by factor, as its bit pattern, `u32` little-endian. Postcard fixes the byte order and the integer encoding (varints), so the byte
 //! string, and hence its CRC-32 (the IEEE polynomial of [`shm_core::codec::crc32`]), is the same
 //! on every target whenever the belief is bit-identical.
 #![forbid(unsafe_code)]
 
 use postcard::ser_flavors::Flavor;
 use serde::Serialize;
-use shm_core::belief::ParticleBelief;
+use shm_core::belief::{FactoredBelief, ParticleBelief};
 pub use shm_core::codec::Crc32;
+use shm_core::problem::ConstInit;
 
 /// A postcard flavor that feeds the serialised bytes straight into a [`Crc32`]: no buffer.
 struct CrcFlavor<'a>(&'a mut Crc32);
@@ -39,8 +42,38 @@ pub fn feed_postcard<T: Serialize + ?Sized>(crc: &mut Crc32, value: &T) -> bool 
     postcard::serialize_with_flavor::<T, _, ()>(value, CrcFlavor(crc)).is_ok()
 }
 
-/// CRC-32 of the belief's canonical bytes (see the module documentation).
-pub fn belief_digest<S: Serialize + shm_core::problem::ConstInit, const N: usize>(
+/// A belief whose canonical bytes have a CRC-32 (see the module documentation).
+pub trait BeliefDigest {
+    /// CRC-32 of the belief's canonical bytes.
+    fn digest(&self) -> u32;
+}
+
+impl<S: Serialize + ConstInit, const N: usize> BeliefDigest for ParticleBelief<S, N> {
+    fn digest(&self) -> u32 {
+        belief_digest(self)
+    }
+}
+
+impl<S: Serialize + ConstInit, const F: usize, const K: usize> BeliefDigest
+    for FactoredBelief<S, F, K>
+{
+    fn digest(&self) -> u32 {
+        let mut crc = Crc32::new();
+        crc.extend(&0x5443_4146u32.to_le_bytes());
+        if !feed_postcard(&mut crc, self.observable()) {
+            crc.extend(&[0xFF; 4]);
+        }
+        for row in self.marginals() {
+            for p in row {
+                crc.extend(&p.to_bits().to_le_bytes());
+            }
+        }
+        crc.finish()
+    }
+}
+
+/// CRC-32 of a particle belief's canonical bytes (see the module documentation).
+pub fn belief_digest<S: Serialize + ConstInit, const N: usize>(
     belief: &ParticleBelief<S, N>,
 ) -> u32 {
     let mut crc = Crc32::new();
@@ -80,6 +113,18 @@ mod tests {
         let d1 = belief_digest(&b);
         assert!(b.set_weighted(&[1, 3], &[1.0, 3.0]).is_ok());
         let d2 = belief_digest(&b);
+        assert!(d0 != d1 && d1 != d2 && d0 != d2);
+    }
+
+    #[test]
+    fn factored_digest_sees_the_observable_part_and_every_marginal() {
+        let mut b: FactoredBelief<u8, 2, 2> = FactoredBelief::new();
+        assert!(b.restore(1, [[0.5, 0.5], [0.25, 0.75]]).is_ok());
+        let d0 = b.digest();
+        assert!(b.restore(2, [[0.5, 0.5], [0.25, 0.75]]).is_ok());
+        let d1 = b.digest();
+        assert!(b.restore(2, [[0.5, 0.5], [0.75, 0.25]]).is_ok());
+        let d2 = b.digest();
         assert!(d0 != d1 && d1 != d2 && d0 != d2);
     }
 }

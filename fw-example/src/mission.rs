@@ -12,17 +12,167 @@
 //! counter on firmware, [`NoTicks`] on the host); it is the only target-dependent number.
 #![forbid(unsafe_code)]
 
-use shm_core::agent::{AgentError, Fallback, ShmAgent};
-use shm_core::belief::UpdateEvent;
-use shm_core::checkpoint::CheckpointError;
+use shm_core::agent::{Agent, AgentError, Decision, Fallback};
+use shm_core::belief::{FactoredBelief, FactoredProblem, ParticleBelief, UpdateEvent};
+use shm_core::checkpoint::{CheckpointError, Checkpointed};
 use shm_core::codec::{self, Crc32};
+use shm_core::planner::ShmBranching;
 use shm_core::planner::{Budget, SearchConfig, SearchStats, Ticks};
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
 
 pub use shm_core::planner::NoTicks;
 
-use crate::digest::belief_digest;
+use crate::digest::BeliefDigest;
+
+/// What the mission loop needs of a configuration's agent: the core's [`Agent`] with SHM
+/// branching and either belief, started the way its belief starts. The compiler checks that a
+/// configuration's `Agent` type implements it.
+pub trait MissionAgent<P: Problem> {
+    /// Configures the agent with the mission's search parameters and budget and starts it from
+    /// the agent stream `seed`; `prior` draws a state of the initial belief from a generator.
+    ///
+    /// # Errors
+    /// The agent's refusal (an invalid configuration, zero particles).
+    fn begin<Pr: FnMut(&mut Rng) -> P::State>(
+        &mut self,
+        problem: &P,
+        mission: &Mission,
+        seed: u64,
+        prior: Pr,
+    ) -> Result<(), AgentError>;
+
+    /// [`Agent::decide`].
+    ///
+    /// # Errors
+    /// As [`Agent::decide`].
+    fn decide<T: Ticks>(&mut self, problem: &P, ticks: &mut T) -> Result<Decision, AgentError>;
+
+    /// [`Agent::observe`].
+    ///
+    /// # Errors
+    /// As [`Agent::observe`].
+    fn observe(&mut self, problem: &P, a: Action, o: &P::Obs) -> Result<UpdateEvent, AgentError>;
+
+    /// [`Agent::save`].
+    ///
+    /// # Errors
+    /// As [`Agent::save`].
+    fn save(
+        &self,
+        tag: u32,
+        world: Option<(&P::State, &Rng)>,
+        buf: &mut [u8],
+    ) -> Result<usize, AgentError>;
+
+    /// [`Agent::load`].
+    ///
+    /// # Errors
+    /// As [`Agent::load`].
+    fn load(
+        &mut self,
+        problem: &P,
+        tag: u32,
+        buf: &[u8],
+    ) -> Result<Option<(P::State, Rng)>, AgentError>;
+
+    /// [`Agent::steps`].
+    fn steps(&self) -> u32;
+
+    /// The digest of the agent's belief ([`crate::digest`]).
+    fn digest(&self) -> u32;
+}
+
+/// The parts of [`MissionAgent`] every belief shares.
+macro_rules! mission_agent_common {
+    () => {
+        fn decide<T: Ticks>(&mut self, problem: &P, ticks: &mut T) -> Result<Decision, AgentError> {
+            Agent::decide(self, problem, ticks)
+        }
+
+        fn observe(
+            &mut self,
+            problem: &P,
+            a: Action,
+            o: &P::Obs,
+        ) -> Result<UpdateEvent, AgentError> {
+            Agent::observe(self, problem, a, o)
+        }
+
+        fn save(
+            &self,
+            tag: u32,
+            world: Option<(&P::State, &Rng)>,
+            buf: &mut [u8],
+        ) -> Result<usize, AgentError> {
+            Agent::save(self, tag, world, buf)
+        }
+
+        fn load(
+            &mut self,
+            problem: &P,
+            tag: u32,
+            buf: &[u8],
+        ) -> Result<Option<(P::State, Rng)>, AgentError> {
+            Agent::load(self, problem, tag, buf)
+        }
+
+        fn steps(&self) -> u32 {
+            Agent::steps(self)
+        }
+
+        fn digest(&self) -> u32 {
+            self.belief().digest()
+        }
+    };
+}
+
+/// A particle-belief agent starts with `mission.particles` states drawn by `prior`.
+impl<P, const BN: usize, const N: usize, const E: usize> MissionAgent<P>
+    for Agent<P, ShmBranching, ParticleBelief<P::State, BN>, N, E, 0>
+where
+    P: Problem,
+    P::State: serde::Serialize + serde::de::DeserializeOwned,
+    ParticleBelief<P::State, BN>: Checkpointed<P> + BeliefDigest,
+{
+    fn begin<Pr: FnMut(&mut Rng) -> P::State>(
+        &mut self,
+        _problem: &P,
+        mission: &Mission,
+        seed: u64,
+        prior: Pr,
+    ) -> Result<(), AgentError> {
+        self.configure(mission.search, mission.budget)?;
+        self.start(seed, mission.particles.clamp(1, BN), prior)
+    }
+
+    mission_agent_common!();
+}
+
+/// A factored-belief agent starts from the scenario's prior marginals; of the prior it uses one
+/// draw (from a generator of its own, so the agent stream is untouched), for the observable part
+/// of the start state.
+impl<P, const F: usize, const K: usize, const N: usize, const E: usize> MissionAgent<P>
+    for Agent<P, ShmBranching, FactoredBelief<P::State, F, K>, N, E, 0>
+where
+    P: FactoredProblem<F, K>,
+    P::State: serde::Serialize + serde::de::DeserializeOwned,
+    FactoredBelief<P::State, F, K>: Checkpointed<P> + BeliefDigest,
+{
+    fn begin<Pr: FnMut(&mut Rng) -> P::State>(
+        &mut self,
+        problem: &P,
+        mission: &Mission,
+        seed: u64,
+        mut prior: Pr,
+    ) -> Result<(), AgentError> {
+        self.configure(mission.search, mission.budget)?;
+        let start = prior(&mut rng_from_seed(seed));
+        self.start(problem, seed, start)
+    }
+
+    mission_agent_common!();
+}
 
 /// Settings of the episodes of one firmware configuration.
 #[derive(Clone, Copy, Debug)]
@@ -106,9 +256,9 @@ pub use shm_core::rng::trial_seeds as episode_seeds;
 /// An episode in progress: the true state, both generators, and the running summary. Stepping
 /// it is the only way the loop advances, so an uninterrupted run and a run restored from a
 /// checkpoint execute the same code.
-struct Runner<'a, P: Problem, const BN: usize, const N: usize, const E: usize> {
+struct Runner<'a, P: Problem, A: MissionAgent<P>> {
     problem: &'a P,
-    agent: &'a mut ShmAgent<P, BN, N, E>,
+    agent: &'a mut A,
     mission: &'a Mission,
     state: P::State,
     world: Rng,
@@ -117,11 +267,7 @@ struct Runner<'a, P: Problem, const BN: usize, const N: usize, const E: usize> {
     sum: EpisodeSummary,
 }
 
-impl<P, const BN: usize, const N: usize, const E: usize> Runner<'_, P, BN, N, E>
-where
-    P: Problem,
-    P::State: serde::Serialize,
-{
+impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
     /// Whether the episode is over (terminal true state or the step limit).
     fn done(&self) -> bool {
         self.t >= self.mission.max_steps || self.problem.is_terminal(&self.state)
@@ -172,7 +318,7 @@ where
             t,
             action,
             reward: step.reward,
-            digest: belief_digest(self.agent.belief()),
+            digest: self.agent.digest(),
             plan_ticks,
             update_ticks,
             stats,
@@ -189,26 +335,24 @@ where
 
 /// Starts an episode: draws the truth from the world stream, configures the agent and starts
 /// its mission from the agent stream (the agent fills its belief from `prior`).
-fn start<'a, P, Tr, Pr, const BN: usize, const N: usize, const E: usize>(
+fn start<'a, P, A, Tr, Pr>(
     problem: &'a P,
-    agent: &'a mut ShmAgent<P, BN, N, E>,
+    agent: &'a mut A,
     mission: &'a Mission,
     seeds: (u64, u64),
     truth: Tr,
     prior: Pr,
-) -> Result<Runner<'a, P, BN, N, E>, MissionError>
+) -> Result<Runner<'a, P, A>, MissionError>
 where
     P: Problem,
+    A: MissionAgent<P>,
     Tr: FnOnce(&mut Rng) -> P::State,
     Pr: FnMut(&mut Rng) -> P::State,
 {
     let mut world = rng_from_seed(seeds.0);
     let state = truth(&mut world);
     agent
-        .configure(mission.search, mission.budget)
-        .map_err(MissionError::Agent)?;
-    agent
-        .start(seeds.1, mission.particles.clamp(1, BN), prior)
+        .begin(problem, mission, seeds.1, prior)
         .map_err(MissionError::Agent)?;
     Ok(Runner {
         problem,
@@ -225,9 +369,9 @@ where
 /// Runs one episode. `truth` draws the true start state from the world stream, `prior` draws a
 /// particle of the initial belief from the agent stream; `on_event` sees every step.
 #[allow(clippy::too_many_arguments)]
-pub fn run_episode<P, T, Tr, Pr, F, const BN: usize, const N: usize, const E: usize>(
+pub fn run_episode<P, A, T, Tr, Pr, F>(
     problem: &P,
-    agent: &mut ShmAgent<P, BN, N, E>,
+    agent: &mut A,
     mission: &Mission,
     seeds: (u64, u64),
     truth: Tr,
@@ -237,7 +381,7 @@ pub fn run_episode<P, T, Tr, Pr, F, const BN: usize, const N: usize, const E: us
 ) -> Result<EpisodeSummary, MissionError>
 where
     P: Problem,
-    P::State: serde::Serialize,
+    A: MissionAgent<P>,
     T: Ticks,
     Tr: FnOnce(&mut Rng) -> P::State,
     Pr: FnMut(&mut Rng) -> P::State,
@@ -245,7 +389,7 @@ where
 {
     let mut run = start(problem, agent, mission, seeds, truth, prior)?;
     on_event(&Event::Start {
-        digest: belief_digest(run.agent.belief()),
+        digest: run.agent.digest(),
     });
     while let Some(rec) = run.step(ticks) {
         on_event(&Event::Step(rec));
@@ -286,6 +430,11 @@ pub enum RestartError {
     Checkpoint(AgentError),
 }
 
+/// The episode of every configuration that is checkpointed and restarted after the episodes.
+pub const RESTART_EPISODE: u64 = 0;
+/// The step after which that episode is checkpointed.
+pub const RESTART_AT: u16 = 10;
+
 /// The mission identifier the firmware's checkpoints carry ("SHMC").
 pub const CHECKPOINT_TAG: u32 = 0x5348_4D43;
 
@@ -294,9 +443,9 @@ pub const CHECKPOINT_TAG: u32 = 0x5348_4D43;
 /// the end, then loads the checkpoint back into the agent, restores the world from it alone,
 /// and runs the rest again. The two continuations must be identical.
 #[allow(clippy::too_many_arguments)]
-pub fn restart_check<P, T, Tr, Pr, const BN: usize, const N: usize, const E: usize>(
+pub fn restart_check<P, A, T, Tr, Pr>(
     problem: &P,
-    agent: &mut ShmAgent<P, BN, N, E>,
+    agent: &mut A,
     mission: &Mission,
     seeds: (u64, u64),
     truth: Tr,
@@ -307,7 +456,7 @@ pub fn restart_check<P, T, Tr, Pr, const BN: usize, const N: usize, const E: usi
 ) -> Result<RestartReport, RestartError>
 where
     P: Problem,
-    P::State: serde::Serialize + serde::de::DeserializeOwned,
+    A: MissionAgent<P>,
     T: Ticks,
     Tr: FnOnce(&mut Rng) -> P::State,
     Pr: FnMut(&mut Rng) -> P::State,
@@ -352,13 +501,10 @@ where
 
 /// Runs an episode to its end; returns the steps run and the CRC-32 of their (action, reward
 /// bits, digest).
-fn continuation<P, T, const BN: usize, const N: usize, const E: usize>(
-    run: &mut Runner<'_, P, BN, N, E>,
-    ticks: &mut T,
-) -> (u16, u32)
+fn continuation<P, A, T>(run: &mut Runner<'_, P, A>, ticks: &mut T) -> (u16, u32)
 where
     P: Problem,
-    P::State: serde::Serialize,
+    A: MissionAgent<P>,
     T: Ticks,
 {
     let mut crc = Crc32::new();

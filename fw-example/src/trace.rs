@@ -131,6 +131,7 @@ pub fn agent_error_name(e: &AgentError) -> &'static str {
         AgentError::Checkpoint(CheckpointError::BadWeights) => "checkpoint_weights",
         AgentError::Checkpoint(CheckpointError::InvalidState) => "checkpoint_state",
         AgentError::Checkpoint(CheckpointError::BadRng) => "checkpoint_rng",
+        AgentError::Checkpoint(CheckpointError::OtherBelief) => "checkpoint_belief_kind",
         AgentError::BadProblem => "bad_problem",
     }
 }
@@ -248,7 +249,7 @@ pub fn run_all<T: Ticks, J: Runs<T>>(
     );
     let r = job.restart(counter);
     let mut l = Line::new();
-    restart_line(&mut l, cfg, crate::configs::RESTART_EPISODE, &r);
+    restart_line(&mut l, cfg, crate::mission::RESTART_EPISODE, &r);
     emit(&l);
     (ok && r.is_ok_and(|r| r.identical()), worst)
 }

@@ -13,8 +13,13 @@
 //!
 //! Each figure is checked against its limit; any excess is reported as
 //! `OVER BUDGET: <config> on <target>: <figure> = <value> > <limit>` and the tool exits 1.
-//! The figures are then compared with the committed baseline (`memory-budget/baseline.toml`);
-//! `--bless` rewrites it.
+//! The figures are then compared with the committed baseline (`memory-budget/baseline.toml`),
+//! the way RTIC's CI compares against expected size files: a gated figure (RAM, static RAM,
+//! flash, stack, median and worst instructions per step) that grows by more than
+//! `baseline_tolerance_percent` of `budget.toml` (5 % unless set) over its baseline value fails
+//! the run as `GREW: <config> on <target>: <figure> <old> -> <new> (+x% > 5%)`, even when it is
+//! still within its budget. A deliberate change is accepted by re-blessing the baseline
+//! explicitly: `--bless` rewrites it (and does not gate).
 //!
 //! The firmware is not built here: build it first (`cargo build --release -p fw-example
 //! --target <triple> --bins`). The traces come from running it under QEMU (the command is in
@@ -78,6 +83,9 @@ enum Cmd {
 struct BudgetFile {
     /// target triple → QEMU command line; the ELF path is appended.
     qemu: BTreeMap<String, Vec<String>>,
+    /// Largest growth of a gated figure over the baseline, percent (default
+    /// [`DEFAULT_TOLERANCE_PERCENT`]).
+    baseline_tolerance_percent: Option<f64>,
     config: Vec<ConfigBudget>,
 }
 
@@ -101,6 +109,19 @@ struct ConfigBudget {
 }
 
 type Figures = BTreeMap<String, u64>;
+
+/// Growth over the baseline that fails the run when `budget.toml` does not set one.
+const DEFAULT_TOLERANCE_PERCENT: f64 = 5.0;
+
+/// The figures whose growth over the baseline is gated.
+const GATED: &[&str] = &[
+    "ram",
+    "static_ram",
+    "flash",
+    "stack",
+    "instr_median",
+    "instr_worst",
+];
 type Baseline = BTreeMap<String, BTreeMap<String, Figures>>;
 
 fn main() -> ExitCode {
@@ -114,15 +135,16 @@ fn main() -> ExitCode {
 
 fn sizes() -> ExitCode {
     println!(
-        "{:<10} {:>12} {:>12} {:>8} {:>24}",
-        "config", "tree B", "belief B", "state B", "nodes/edges/belief"
+        "{:<10} {:>12} {:>12} {:>12} {:>8} {:>24}",
+        "config", "agent B", "tree B", "belief B", "state B", "nodes/edges/belief"
     );
     for name in fw_example::configs::ALL {
         if let Some(s) = fw_example::configs::sizes(name) {
             let [n, e, b] = s.capacities;
             println!(
-                "{:<10} {:>12} {:>12} {:>8} {:>24}",
+                "{:<10} {:>12} {:>12} {:>12} {:>8} {:>24}",
                 name,
+                s.agent,
                 s.tree,
                 s.belief,
                 s.state,
@@ -215,8 +237,8 @@ fn check(cli: &Cli) -> ExitCode {
         println!("== {} ({})", cfg.name, cfg.binary);
         if let Some(s) = host {
             println!(
-                "   size_of (host): tree {} B, belief {} B, state {} B; capacities nodes/edges/belief {:?}",
-                s.tree, s.belief, s.state, s.capacities
+                "   size_of (host): agent {} B (tree {} B, belief {} B), state {} B; capacities nodes/edges/belief {:?}",
+                s.agent, s.tree, s.belief, s.state, s.capacities
             );
         } else {
             errors.push(format!(
@@ -358,7 +380,19 @@ fn check(cli: &Cli) -> ExitCode {
         }
     }
 
-    diff_baseline(&cli.baseline, &measured);
+    let tolerance = budget
+        .baseline_tolerance_percent
+        .unwrap_or(DEFAULT_TOLERANCE_PERCENT);
+    if !(tolerance.is_finite() && tolerance >= 0.0) {
+        errors.push(format!(
+            "{}: baseline_tolerance_percent = {tolerance} is not a non-negative number",
+            cli.budget.display()
+        ));
+    }
+    let grew = diff_baseline(&cli.baseline, &measured, tolerance);
+    if !cli.bless {
+        over.extend(grew);
+    }
     if cli.bless {
         match basic_toml::to_string(&measured) {
             Ok(s) => {
@@ -387,19 +421,23 @@ fn check(cli: &Cli) -> ExitCode {
     }
 }
 
-fn diff_baseline(path: &Path, measured: &Baseline) {
+/// Prints every figure that differs from the baseline and returns a `GREW:` line for every
+/// gated figure that grew by more than `tolerance` percent.
+fn diff_baseline(path: &Path, measured: &Baseline, tolerance: f64) -> Vec<String> {
+    let mut grew = Vec::new();
     let base: Baseline = match std::fs::read_to_string(path).map(|t| basic_toml::from_str(&t)) {
         Ok(Ok(b)) => b,
         Ok(Err(e)) => {
             println!("baseline {}: unreadable ({e})", path.display());
-            return;
+            grew.push(format!("GREW: baseline {} is unreadable", path.display()));
+            return grew;
         }
         Err(_) => {
             println!(
                 "baseline {}: none yet (write one with --bless)",
                 path.display()
             );
-            return;
+            return grew;
         }
     };
     let mut changed = 0usize;
@@ -424,6 +462,12 @@ fn diff_baseline(path: &Path, measured: &Baseline) {
                             "   {cfg} on {target}: {k} {o} -> {v} ({:+}, {pct:+.2}%)",
                             v as i64 - o as i64
                         );
+                        if GATED.contains(&k.as_str()) && grew_beyond(o, v, tolerance) {
+                            grew.push(format!(
+                                "GREW: {cfg} on {target}: {k} {o} -> {v} ({pct:+.2}% > {tolerance}%); \
+                                 if intended, re-bless: cargo budget --bless"
+                            ));
+                        }
                     }
                     None => println!("   {cfg} on {target}: {k} = {v} (new figure)"),
                 }
@@ -432,5 +476,47 @@ fn diff_baseline(path: &Path, measured: &Baseline) {
     }
     if changed == 0 {
         println!("   no change");
+    }
+    grew
+}
+
+/// Whether `new` exceeds `old` by more than `tolerance` percent of `old`.
+fn grew_beyond(old: u64, new: u64, tolerance: f64) -> bool {
+    new as f64 > old as f64 * (1.0 + tolerance / 100.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn growth_beyond_the_tolerance_fails_and_within_it_passes() {
+        assert!(!grew_beyond(1000, 1050, 5.0));
+        assert!(grew_beyond(1000, 1051, 5.0));
+        assert!(!grew_beyond(1000, 900, 5.0));
+        assert!(grew_beyond(0, 1, 5.0));
+        assert!(!grew_beyond(1000, 1000, 0.0));
+    }
+
+    #[test]
+    fn a_gated_figure_that_grew_is_reported_and_an_ungated_one_is_not() {
+        let dir = std::env::temp_dir().join(format!("mb-gate-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_default();
+        let path = dir.join("baseline.toml");
+        std::fs::write(&path, "[a.t]\nram = 1000\nsteps = 10\nflash = 2000\n").unwrap_or_default();
+        let mut figs = Figures::new();
+        figs.insert("ram".into(), 1100);
+        figs.insert("steps".into(), 20);
+        figs.insert("flash".into(), 2050);
+        let mut m = Baseline::new();
+        m.entry("a".into()).or_default().insert("t".into(), figs);
+        let grew = diff_baseline(&path, &m, 5.0);
+        assert_eq!(grew.len(), 1, "{grew:?}");
+        assert!(
+            grew[0].starts_with("GREW: a on t: ram 1000 -> 1100"),
+            "{}",
+            grew[0]
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

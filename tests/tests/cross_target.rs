@@ -270,6 +270,11 @@ fn ext1515fx_identical_on_host_cortex_m4f_and_riscv() {
 }
 
 #[test]
+fn vent_identical_on_host_cortex_m4f_and_riscv() {
+    check("vent");
+}
+
+#[test]
 fn instr_field_is_stripped() {
     let t = "STEP cfg=x ep=0 t=0 a=1 digest=0x1 full=0 instr=12345 upd=678\nEPISODE cfg=x\nFW x\n\
              RESTART cfg=x ep=0 at=10 identical=1\n";

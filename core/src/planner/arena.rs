@@ -3,7 +3,7 @@
 //!
 //! The caller owns a [`Tree`] (a `static` on firmware, a `Box` on the host) and lends it to a
 //! planner for one step; the planner clears it at the start of every step. Nothing here
-//! allocates, and running out of any pool is an `Err(Full)` that the search turns into a rollout
+//! allocates, and running out of any pool is an `Err(ArenaError)` that the search turns into a rollout
 //! (it is counted in [`super::SearchStats`]).
 //!
 //! * A **node** is a belief node: the root, or the child reached through (action, branch key).
@@ -19,24 +19,40 @@ use crate::problem::{Action, ConstInit};
 /// The "no index" marker of the linked lists.
 pub const NIL: u32 = u32::MAX;
 
-/// A handle to a node of a [`Tree`].
+/// A handle to a node of a [`Tree`]: opaque, made only by the tree, valid until it is cleared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct NodeId(pub u32);
+pub struct NodeId(pub(crate) u32);
 
-/// A handle to an edge of a [`Tree`].
+impl NodeId {
+    /// The node's slot index (for inspection and traces).
+    pub const fn index(self) -> u32 {
+        self.0
+    }
+}
+
+/// A handle to an edge of a [`Tree`]: opaque, made only by the tree, valid until it is cleared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct EdgeId(pub u32);
+pub struct EdgeId(pub(crate) u32);
 
-/// A pool of the tree is exhausted.
+impl EdgeId {
+    /// The edge's slot index (for inspection and traces).
+    pub const fn index(self) -> u32 {
+        self.0
+    }
+}
+
+/// Why the tree refused to grow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Full {
+pub enum ArenaError {
     /// No node slot left (or the budget's node limit reached).
     Nodes,
     /// No edge slot left.
     Edges,
     /// No particle slot left.
     Particles,
+    /// The handle names no live node (stale after a clear, or from another tree).
+    StaleHandle,
 }
 
 /// A belief node.
@@ -250,16 +266,16 @@ impl<
     }
 
     /// Adds a fresh node with the given branch key and payload.
-    pub fn add_node(&mut self, key: u16, payload: X) -> Result<NodeId, Full> {
+    pub fn add_node(&mut self, key: u16, payload: X) -> Result<NodeId, ArenaError> {
         let id = self.num_nodes;
         if id >= self.node_limit() {
-            return Err(Full::Nodes);
+            return Err(ArenaError::Nodes);
         }
         let (Some(n), Some(p)) = (
             self.nodes.get_mut(id as usize),
             self.payload.get_mut(id as usize),
         ) else {
-            return Err(Full::Nodes);
+            return Err(ArenaError::Nodes);
         };
         *n = Node { key, ..Node::EMPTY };
         *p = payload;
@@ -313,13 +329,13 @@ impl<
     }
 
     /// Adds an edge for action `a` at `node` (prepended to the node's list).
-    pub fn add_edge(&mut self, node: NodeId, a: Action) -> Result<EdgeId, Full> {
+    pub fn add_edge(&mut self, node: NodeId, a: Action) -> Result<EdgeId, ArenaError> {
         let id = self.num_edges;
         if id as usize >= EDGES {
-            return Err(Full::Edges);
+            return Err(ArenaError::Edges);
         }
         let Some(n) = self.node_mut(node) else {
-            return Err(Full::Nodes);
+            return Err(ArenaError::StaleHandle);
         };
         let next = n.first_edge;
         n.first_edge = id;
@@ -385,21 +401,21 @@ impl<
         state: S,
         log_w: f32,
         cap: u32,
-    ) -> Result<(), Full> {
+    ) -> Result<(), ArenaError> {
         let id = self.num_particles;
         let Some(n) = self
             .nodes
             .get_mut(node.0 as usize)
             .filter(|_| node.0 < self.num_nodes)
         else {
-            return Err(Full::Nodes);
+            return Err(ArenaError::StaleHandle);
         };
         if !log_w.is_finite() || n.num_particles >= cap {
             // A zero-weight particle changes nothing; a full node stops growing.
             return Ok(());
         }
         if id as usize >= PARTICLES {
-            return Err(Full::Particles);
+            return Err(ArenaError::Particles);
         }
         if n.num_particles == 0 {
             n.log_w_ref = log_w;
@@ -483,19 +499,37 @@ mod tests {
     use super::*;
 
     #[test]
+    fn node_and_edge_records_keep_their_size() {
+        // The arena's RAM is NODES × Node + EDGES × Edge: a field added to either moves every
+        // firmware configuration's RAM figure, so their sizes are pinned here.
+        assert_eq!(core::mem::size_of::<Node>(), 44);
+        assert_eq!(core::mem::size_of::<Edge>(), 24);
+        assert_eq!(core::mem::size_of::<Particle<u32>>(), 12);
+    }
+
+    #[test]
     fn pools_report_full_instead_of_panicking() {
         let mut t: Tree<u8, (), 2, 1, 1> = Tree::new();
         t.clear(2);
         let a = t.add_node(0, ()).ok();
         let b = t.add_node(1, ()).ok();
         assert!(a.is_some() && b.is_some());
-        assert_eq!(t.add_node(2, ()), Err(Full::Nodes));
+        assert_eq!(t.add_node(2, ()), Err(ArenaError::Nodes));
         let e = t.add_edge(NodeId(0), 3);
         assert!(e.is_ok());
-        assert_eq!(t.add_edge(NodeId(0), 4), Err(Full::Edges));
+        assert_eq!(t.add_edge(NodeId(0), 4), Err(ArenaError::Edges));
         assert_eq!(t.add_particle(NodeId(0), 1, 0.0, 8), Ok(()));
-        assert_eq!(t.add_particle(NodeId(0), 2, 0.0, 8), Err(Full::Particles));
-        assert_eq!(t.add_edge(NodeId(7), 1), Err(Full::Edges));
+        assert_eq!(
+            t.add_particle(NodeId(0), 2, 0.0, 8),
+            Err(ArenaError::Particles)
+        );
+        assert_eq!(t.add_edge(NodeId(7), 1), Err(ArenaError::Edges));
+        t.clear(u32::MAX);
+        assert_eq!(t.add_edge(NodeId(0), 1), Err(ArenaError::StaleHandle));
+        assert_eq!(
+            t.add_particle(NodeId(3), 1, 0.0, 8),
+            Err(ArenaError::StaleHandle)
+        );
     }
 
     #[test]
@@ -509,7 +543,7 @@ mod tests {
         for k in 0..4 {
             assert!(t.add_node(k, ()).is_ok());
         }
-        assert_eq!(t.add_node(9, ()), Err(Full::Nodes));
+        assert_eq!(t.add_node(9, ()), Err(ArenaError::Nodes));
         // A slot freed by `clear` is hidden again, though it still holds the old record.
         let e = t.add_edge(NodeId(3), 2).ok();
         assert!(e.is_some());
@@ -528,7 +562,7 @@ mod tests {
         for k in 0..3 {
             assert!(t.add_node(k, ()).is_ok());
         }
-        assert_eq!(t.add_node(9, ()), Err(Full::Nodes));
+        assert_eq!(t.add_node(9, ()), Err(ArenaError::Nodes));
     }
 
     #[test]

@@ -17,7 +17,7 @@
 //! Memory: every node stores its raw observation, so the POMCPOW tree is the arena with an
 //! observation payload: [`PomcpowTree`].
 
-use super::arena::{EdgeId, Full, NodeId, Tree};
+use super::arena::{ArenaError, EdgeId, NodeId, Tree};
 use super::config::{widening_limit, SearchConfig};
 use super::search::Branching;
 use crate::problem::{Action, Problem};
@@ -43,7 +43,7 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         s_next: &P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), Full> {
+    ) -> Result<(NodeId, bool, P::State), ArenaError> {
         let e = *tree.edge(edge);
         let sensing = problem.is_sensing(a);
         let limit = if sensing {
@@ -82,7 +82,7 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
                     break;
                 }
             }
-            (pick.ok_or(Full::Nodes)?, false)
+            (pick.ok_or(ArenaError::Nodes)?, false)
         };
         if let Some(n) = tree.node_mut(child) {
             n.branch_weight += 1.0;

@@ -19,7 +19,7 @@
 //! branches (see [`super::shm`]); this is the same estimator in expectation and keeps the work of
 //! a simulation linear in depth, which is what lets the per-step work have a declared bound.
 
-use super::arena::{EdgeId, Full, NodeId, Tree};
+use super::arena::{ArenaError, EdgeId, NodeId, Tree};
 use super::budget::{Budget, StopReason, Ticks};
 use super::config::{widening_limit, ConfigError, SearchConfig};
 use crate::belief::Belief;
@@ -50,7 +50,7 @@ pub trait Branching<P: Problem> {
         s_next: &P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), Full>;
+    ) -> Result<(NodeId, bool, P::State), ArenaError>;
 
     /// The state the descent continues from at an existing `child`, given the state `deposited`
     /// that the transition brought there.

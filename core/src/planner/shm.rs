@@ -29,7 +29,7 @@
 //! Memory: a node needs no observation storage, so the SHM tree is the arena with a `()`
 //! payload: [`ShmTree`].
 
-use super::arena::{EdgeId, Full, NodeId, Tree};
+use super::arena::{ArenaError, EdgeId, NodeId, Tree};
 use super::config::SearchConfig;
 use super::search::{clean_probs, Branching};
 use crate::problem::{Action, Problem, MAX_INFERRED};
@@ -55,7 +55,7 @@ impl<P: Problem> Branching<P> for ShmBranching {
         s_next: &P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), Full> {
+    ) -> Result<(NodeId, bool, P::State), ArenaError> {
         let mut p = [0.0f32; MAX_INFERRED];
         let k = if problem.is_sensing(a) {
             problem.expected_inferred_posterior(s_next, a, &mut p);
@@ -127,7 +127,7 @@ impl<P: Problem> Branching<P> for ShmBranching {
             }
             last_kept = Some((child, is_new, deposited));
         }
-        chosen.or(last_kept).ok_or(Full::Nodes)
+        chosen.or(last_kept).ok_or(ArenaError::Nodes)
     }
 
     fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(

@@ -7,9 +7,11 @@
 //!   observations and the inferred property ỹ ∈ {good, bad, uncertain}.
 //! * [`ext_fixed`]: extended RockSample's fixed-point likelihood path, for targets without an FPU.
 //! * [`grid`]: the grid geometry the RockSample variants share.
+//! * [`vent`]: hydrothermal vent prospecting, the worked example of a user's own problem.
 
 pub mod cuprite;
 pub mod ext_fixed;
 pub mod ext_rocksample;
 pub mod grid;
 pub mod rocksample;
+pub mod vent;

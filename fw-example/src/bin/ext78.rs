@@ -2,4 +2,4 @@
 #![cfg_attr(target_os = "none", no_std, no_main)]
 #![forbid(unsafe_code)]
 
-fw_example::firmware_main!(fw_example::configs::ext78);
+fw_example::firmware_main!(fw_example::configs::ext78::Config);

@@ -88,6 +88,37 @@ pub struct Resources {
     pub belief: usize,
 }
 
+/// The firmware of configuration `C`, given its statics (each `None` if already taken): paints
+/// the stack, builds the scenario in place (no copy of it on the stack), runs the episodes and
+/// the restart check with the instruction counter, and exits through semihosting.
+pub fn main<C: crate::config::Configuration>(
+    agent: Option<&'static mut C::Agent>,
+    buf: Option<&'static mut [u8]>,
+    scenario: Option<&'static mut C::Scenario>,
+) -> ! {
+    stack::paint();
+    let Some(mut counter) = counter::Counter::take() else {
+        exit(false)
+    };
+    let (Some(agent), Some(buf), Some(p)) = (agent, buf, scenario) else {
+        exit(false)
+    };
+    if !C::init_problem(p) {
+        exit(false)
+    }
+    let res = Resources {
+        tree: size_of::<C::Tree>(),
+        belief: size_of::<C::Belief>(),
+    };
+    let mut job = crate::config::Job::<C> {
+        problem: p,
+        agent,
+        buf,
+    };
+    let ok = run(C::NAME, C::EPISODES, res, &mut counter, &mut job);
+    exit(ok)
+}
+
 /// Runs `episodes` episodes through `episode`, printing the trace (with the instruction counts of
 /// every planning step and belief update), then the checkpoint-and-restart check,
 /// then the stack high-water mark; returns whether every episode ran without error and the

@@ -1,0 +1,5 @@
+//! Firmware: hydrothermal vent prospecting (the worked example of a user's own problem), 20 fixed-seed episodes with the SHM planner, then a checkpoint-and-restart check.
+#![cfg_attr(target_os = "none", no_std, no_main)]
+#![forbid(unsafe_code)]
+
+fw_example::firmware_main!(fw_example::configs::vent::Config);

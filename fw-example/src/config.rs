@@ -1,0 +1,191 @@
+//! What a firmware configuration is, as a trait the compiler checks, and the generic code that
+//! runs any configuration: its episodes, its checkpoint-and-restart check, its sizes.
+//!
+//! A configuration ([`crate::configs`] holds the project's) names its scenario and agent types,
+//! its mission (search parameters, budget, particles, episode length), its seeds and its
+//! checkpoint buffer, and says how its scenario is built in place and how start states are
+//! drawn. Everything else (the host run, the firmware entry point, the memory-budget tool's
+//! sizes) is generic over [`Configuration`], so a configuration cannot be half-wired.
+#![forbid(unsafe_code)]
+
+use crate::line::Line;
+use crate::mission::{
+    episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionAgent,
+    MissionError, RestartError, RestartReport, RESTART_AT, RESTART_EPISODE,
+};
+use shm_core::planner::{NoTicks, Ticks};
+use shm_core::problem::Problem;
+use shm_core::rng::Rng;
+
+/// One firmware configuration.
+pub trait Configuration {
+    /// The name in traces, in `memory-budget/budget.toml` and in the binary `fw-NAME`.
+    const NAME: &'static str;
+    /// The scenario.
+    type Scenario: Problem;
+    /// The agent (tree, belief, generator, configuration) the firmware keeps in a `static`.
+    type Agent: MissionAgent<Self::Scenario>;
+    /// The agent's tree type, whose size the tools report.
+    type Tree;
+    /// The agent's belief type, whose size the tools report.
+    type Belief;
+    /// Tree nodes, tree edges and belief particles (0 for a factored belief).
+    const CAPACITIES: [usize; 3];
+    /// Search parameters, per-step budget, particles, episode length.
+    const MISSION: Mission;
+    /// Run seed: episode `i` uses [`episode_seeds`]`(SEED, i)`.
+    const SEED: u64;
+    /// Episodes per firmware run.
+    const EPISODES: u64;
+    /// Bytes of the checkpoint buffer: the largest checkpoint of this agent.
+    const CHECKPOINT_BYTES: usize;
+    /// Storage for the scenario before [`Configuration::init_problem`] (all zero bytes where
+    /// possible, so that a `static` of it costs no flash).
+    const PLACEHOLDER: Self::Scenario;
+    /// The unconfigured agent (`Agent::new`), for a `static` initialiser.
+    const EMPTY_AGENT: Self::Agent;
+
+    /// Builds the scenario into `p` in place; false if its data were refused.
+    fn init_problem(p: &mut Self::Scenario) -> bool;
+
+    /// Draws a start state: the truth from the world stream, and the initial belief's states
+    /// from the agent stream.
+    fn initial_state(p: &Self::Scenario, rng: &mut Rng) -> <Self::Scenario as Problem>::State;
+}
+
+/// Episode `index` of configuration `C` (seeds [`episode_seeds`]`(C::SEED, index)`).
+///
+/// # Errors
+/// [`MissionError`] if the agent refused its configuration or start.
+pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
+    p: &C::Scenario,
+    agent: &mut C::Agent,
+    index: u64,
+    ticks: &mut T,
+    on_event: F,
+) -> Result<EpisodeSummary, MissionError> {
+    run_episode(
+        p,
+        agent,
+        &C::MISSION,
+        episode_seeds(C::SEED, index),
+        |w| C::initial_state(p, w),
+        |r| C::initial_state(p, r),
+        ticks,
+        on_event,
+    )
+}
+
+/// The checkpoint-and-restart check of episode [`RESTART_EPISODE`] at step [`RESTART_AT`]
+/// ([`restart_check`]).
+///
+/// # Errors
+/// [`RestartError`] if the episode could not start or the checkpoint was refused.
+pub fn restart<C: Configuration, T: Ticks>(
+    p: &C::Scenario,
+    agent: &mut C::Agent,
+    buf: &mut [u8],
+    ticks: &mut T,
+) -> Result<RestartReport, RestartError> {
+    restart_check(
+        p,
+        agent,
+        &C::MISSION,
+        episode_seeds(C::SEED, RESTART_EPISODE),
+        |w| C::initial_state(p, w),
+        |r| C::initial_state(p, r),
+        RESTART_AT,
+        buf,
+        ticks,
+    )
+}
+
+/// A configuration's resources, borrowed for a run.
+pub struct Job<'a, C: Configuration> {
+    /// The scenario.
+    pub problem: &'a C::Scenario,
+    /// The agent.
+    pub agent: &'a mut C::Agent,
+    /// The checkpoint buffer (at least `C::CHECKPOINT_BYTES`).
+    pub buf: &'a mut [u8],
+}
+
+impl<C: Configuration> core::fmt::Debug for Job<'_, C> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Job").field("config", &C::NAME).finish()
+    }
+}
+
+impl<C: Configuration, T: Ticks> crate::trace::Runs<T> for Job<'_, C> {
+    fn episode(
+        &mut self,
+        ep: u64,
+        ticks: &mut T,
+        on_event: &mut dyn FnMut(&Event),
+    ) -> Result<EpisodeSummary, MissionError> {
+        episode::<C, T, _>(self.problem, self.agent, ep, ticks, on_event)
+    }
+
+    fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError> {
+        restart::<C, T>(self.problem, self.agent, self.buf, ticks)
+    }
+}
+
+/// Largest checkpoint buffer [`run_on_host`] provides (a configuration needing more is refused).
+pub const HOST_CHECKPOINT_BYTES: usize = 64 * 1024;
+
+/// Runs `episodes` episodes of `C` and its restart check with the agent and the checkpoint
+/// buffer on the stack (a host convenience: call it from a thread with a few MiB of stack),
+/// handing every trace line, without instruction counts, to `emit`. `None` if the scenario
+/// could not be built or the configuration's checkpoint exceeds [`HOST_CHECKPOINT_BYTES`];
+/// otherwise whether every episode ran without error and the restart was identical.
+pub fn run_on_host<C: Configuration>(episodes: u64, emit: &mut dyn FnMut(&Line)) -> Option<bool> {
+    if C::CHECKPOINT_BYTES > HOST_CHECKPOINT_BYTES {
+        return None;
+    }
+    let mut agent = C::EMPTY_AGENT;
+    let mut buf = [0u8; HOST_CHECKPOINT_BYTES];
+    let mut p = C::PLACEHOLDER;
+    if !C::init_problem(&mut p) {
+        return None;
+    }
+    let mut job = Job::<C> {
+        problem: &p,
+        agent: &mut agent,
+        buf: buf.get_mut(..C::CHECKPOINT_BYTES)?,
+    };
+    let (ok, _) = crate::trace::run_all(C::NAME, episodes, &mut NoTicks, false, &mut job, emit);
+    Some(ok)
+}
+
+/// `size_of` of a configuration's resources on the target this is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sizes {
+    /// The agent (tree, belief, generator, configuration).
+    pub agent: usize,
+    /// The agent's tree.
+    pub tree: usize,
+    /// The agent's execution belief.
+    pub belief: usize,
+    /// One scenario state.
+    pub state: usize,
+    /// Tree capacities (nodes, edges) and belief capacity.
+    pub capacities: [usize; 3],
+}
+
+/// [`Sizes`] of configuration `C`.
+pub fn sizes<C: Configuration>() -> Sizes {
+    Sizes {
+        agent: core::mem::size_of::<C::Agent>(),
+        tree: core::mem::size_of::<C::Tree>(),
+        belief: core::mem::size_of::<C::Belief>(),
+        state: core::mem::size_of::<<C::Scenario as Problem>::State>(),
+        capacities: C::CAPACITIES,
+    }
+}
+
+/// Something done to every configuration in turn ([`crate::configs::for_each`]).
+pub trait Visit {
+    /// Called once per configuration.
+    fn visit<C: Configuration>(&mut self);
+}
