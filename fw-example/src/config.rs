@@ -45,8 +45,12 @@ pub trait Configuration {
     /// The unconfigured agent (`Agent::new`), for a `static` initialiser.
     const EMPTY_AGENT: Self::Agent;
 
-    /// Builds the scenario into `p` in place; false if its data were refused.
-    fn init_problem(p: &mut Self::Scenario) -> bool;
+    /// Builds the scenario into `p` in place.
+    ///
+    /// # Errors
+    /// The trace name of the scenario's typed error (see [`crate::trace`]) if its data were
+    /// refused, such as `blob_crc` for a model blob whose CRC-32 does not match.
+    fn init_problem(p: &mut Self::Scenario) -> Result<(), &'static str>;
 
     /// Draws a start state: the truth from the world stream, and the initial belief's states
     /// from the agent stream.
@@ -146,7 +150,10 @@ pub fn run_on_host<C: Configuration>(episodes: u64, emit: &mut dyn FnMut(&Line))
     let mut agent = C::EMPTY_AGENT;
     let mut buf = [0u8; HOST_CHECKPOINT_BYTES];
     let mut p = C::PLACEHOLDER;
-    if !C::init_problem(&mut p) {
+    if let Err(e) = C::init_problem(&mut p) {
+        let mut l = Line::new();
+        crate::trace::init_error_line(&mut l, C::NAME, e);
+        emit(&l);
         return None;
     }
     let mut job = Job::<C> {

@@ -133,9 +133,9 @@ pub mod rs78 {
     pub const PLACEHOLDER: Scenario = RockSample::PLACEHOLDER;
 
     /// Makes `p` the scenario.
-    pub fn init_problem(p: &mut Scenario) -> bool {
+    pub fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
         *p = RockSample::rs_7_8();
-        true
+        Ok(())
     }
 
     /// The configuration, for [`crate::config`].
@@ -156,7 +156,7 @@ pub mod rs78 {
         const PLACEHOLDER: Scenario = PLACEHOLDER;
         const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
 
-        fn init_problem(p: &mut Scenario) -> bool {
+        fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
             init_problem(p)
         }
 
@@ -237,9 +237,11 @@ macro_rules! ext_config {
             /// invalid), evaluating observation likelihoods in the configuration's arithmetic.
             /// In place because the instance holds the geometry table: each by-value move of
             /// it would be another table on the stack.
-            pub fn init_problem(p: &mut Scenario) -> bool {
-                p.init_map(MapId::$map, SensorParams::DEFAULT).is_ok()
-                    && p.set_arithmetic(Arithmetic::$arith).is_ok()
+            pub fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
+                p.init_map(MapId::$map, SensorParams::DEFAULT)
+                    .map_err(|_| "map")?;
+                p.set_arithmetic(Arithmetic::$arith)
+                    .map_err(|_| "arithmetic")
             }
 
 
@@ -261,7 +263,7 @@ macro_rules! ext_config {
                 const PLACEHOLDER: Scenario = PLACEHOLDER;
                 const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
 
-                fn init_problem(p: &mut Scenario) -> bool {
+                fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
                     init_problem(p)
                 }
 
@@ -379,10 +381,11 @@ pub mod cuprite {
     /// Storage for the scenario before [`init_problem`].
     pub const PLACEHOLDER: Scenario = Cuprite::PLACEHOLDER;
 
-    /// Validates the embedded blob and builds the scenario into `p` in place (false if the
-    /// blob is refused).
-    pub fn init_problem(p: &mut Scenario) -> bool {
-        p.init_from_blob(MODEL_BLOB, LAYOUT_SEED).is_ok()
+    /// Validates the embedded blob and builds the scenario into `p` in place; the error names
+    /// what was refused ([`crate::trace::cuprite_error_name`]).
+    pub fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
+        p.init_from_blob(MODEL_BLOB, LAYOUT_SEED)
+            .map_err(|e| crate::trace::cuprite_error_name(&e))
     }
 
     /// The configuration, for [`crate::config`].
@@ -403,7 +406,7 @@ pub mod cuprite {
         const PLACEHOLDER: Scenario = PLACEHOLDER;
         const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
 
-        fn init_problem(p: &mut Scenario) -> bool {
+        fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
             init_problem(p)
         }
 
@@ -464,8 +467,8 @@ pub mod vent {
     pub const PLACEHOLDER: Scenario = Vent;
 
     /// The scenario needs no building.
-    pub fn init_problem(_p: &mut Scenario) -> bool {
-        true
+    pub fn init_problem(_p: &mut Scenario) -> Result<(), &'static str> {
+        Ok(())
     }
 
     /// The configuration, for [`crate::config`].
@@ -486,7 +489,7 @@ pub mod vent {
         const PLACEHOLDER: Scenario = PLACEHOLDER;
         const EMPTY_AGENT: Agent = CoreAgent::new(ShmBranching);
 
-        fn init_problem(p: &mut Scenario) -> bool {
+        fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
             init_problem(p)
         }
 

@@ -22,7 +22,9 @@ use crate::line::Line;
 use crate::mission::{EpisodeSummary, Event, MissionError, RestartError, RestartReport};
 use shm_core::agent::{AgentError, Fallback};
 use shm_core::checkpoint::CheckpointError;
+use shm_core::codec::CodecError;
 use shm_core::planner::{PlanError, Ticks};
+use shm_core::scenario::cuprite::CupriteError;
 
 /// Formats an [`Event`] (without the instruction count).
 pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
@@ -134,6 +136,32 @@ pub fn agent_error_name(e: &AgentError) -> &'static str {
         AgentError::Checkpoint(CheckpointError::OtherBelief) => "checkpoint_belief_kind",
         AgentError::BadProblem => "bad_problem",
     }
+}
+
+/// The trace name of a refused Cuprite model blob or layout (`init=` on an ERROR line).
+pub fn cuprite_error_name(e: &CupriteError) -> &'static str {
+    match e {
+        CupriteError::Model(_) => "model",
+        CupriteError::Layout(_) => "layout",
+        CupriteError::Blob(c) => match c {
+            CodecError::BufferTooSmall => "blob_buffer_too_small",
+            CodecError::Truncated => "blob_truncated",
+            CodecError::BadMagic => "blob_magic",
+            CodecError::UnsupportedVersion => "blob_version",
+            CodecError::WrongKind => "blob_kind",
+            CodecError::LengthMismatch => "blob_length",
+            CodecError::BadChecksum => "blob_crc",
+            CodecError::Malformed => "blob_malformed",
+            CodecError::Invalid(_) => "blob_invalid_model",
+        },
+    }
+}
+
+/// The line a configuration prints when its scenario could not be built:
+/// `ERROR cfg=<name> init=<error>`.
+pub fn init_error_line(line: &mut Line, cfg: &str, error: &str) {
+    line.clear();
+    line.str("ERROR").key("cfg").str(cfg).key("init").str(error);
 }
 
 /// Formats an episode summary.

@@ -593,7 +593,7 @@ impl Cuprite {
         rewards: CupriteRewards,
     ) -> Result<(), CupriteError> {
         if rocks.len() != NUM_ROCKS {
-            return Err(CupriteError::Layout(LayoutError::TooManyRocks));
+            return Err(CupriteError::Layout(LayoutError::WrongRockCount));
         }
         if rocks.contains(&START) || rocks.contains(&GOAL) {
             return Err(CupriteError::Layout(LayoutError::Duplicate));

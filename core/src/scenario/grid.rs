@@ -105,12 +105,15 @@ pub enum LayoutError {
     OutOfGrid,
     /// Two rocks share a cell.
     Duplicate,
+    /// Another number of rocks than the scenario needs (Cuprite has exactly ten).
+    WrongRockCount,
 }
 
 impl core::fmt::Display for LayoutError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(match self {
             Self::TooManyRocks => "too many rocks",
+            Self::WrongRockCount => "wrong number of rocks for the scenario",
             Self::BadSize => "grid size out of range",
             Self::OutOfGrid => "cell outside the grid",
             Self::Duplicate => "two rocks share a cell",

@@ -103,7 +103,10 @@ pub fn main<C: crate::config::Configuration>(
     let (Some(agent), Some(buf), Some(p)) = (agent, buf, scenario) else {
         exit(false)
     };
-    if !C::init_problem(p) {
+    if let Err(e) = C::init_problem(p) {
+        let mut l = Line::new();
+        crate::trace::init_error_line(&mut l, C::NAME, e);
+        emit(&l);
         exit(false)
     }
     let res = Resources {
