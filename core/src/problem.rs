@@ -149,7 +149,8 @@ pub trait Problem {
     /// The action the agent executes when planning cannot produce one (an arena too small for
     /// the root, a budget that allows no simulation, a root whose every particle is terminal):
     /// an action that is always legal in `s` and never harmful, such as heading for the exit.
-    /// It must be below [`Problem::num_actions`]; the agent refuses to start otherwise.
+    /// It must be below [`Problem::num_actions`]; otherwise every `decide` is refused with
+    /// `AgentError::BadProblem`.
     fn safe_action(&self, s: &Self::State) -> Action;
 
     /// Whether `s` is terminal (no further reward).

@@ -7,14 +7,13 @@
 
 use std::sync::OnceLock;
 
-use rand_core::RngCore;
+use shm_core::agent::{Agent, AgentError, Fallback, PomcpowAgent, ShmAgent};
 use shm_core::belief::{BeliefError, ParticleBelief, UpdateEvent};
 use shm_core::checkpoint::{self, Mission};
 use shm_core::codec;
-use shm_core::planner::search::MAX_SEARCH_DEPTH;
+use shm_core::planner::search::{Branching, MAX_SEARCH_DEPTH};
 use shm_core::planner::{
-    plan, Budget, ContinuousBranching, PlanError, PomcpowTree, SearchConfig, ShmBranching, ShmTree,
-    StopReason, Ticks,
+    Budget, ContinuousBranching, PlanError, SearchConfig, ShmBranching, StopReason, Ticks,
 };
 use shm_core::problem::{all_actions, ConstInit, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
@@ -502,39 +501,69 @@ const PN: usize = 48;
 const PE: usize = 96;
 const PP: usize = 128;
 
+/// The planning agents of `plan_step`: a belief of 16 particles and a tiny arena (48 nodes,
+/// 96 edges, 128 tree particles for POMCPOW).
+type FuzzAgent<P, B, const PT: usize> =
+    Agent<P, B, ParticleBelief<<P as Problem>::State, 16>, PN, PE, PT>;
+
+/// Configures `agent` (the configuration may be invalid), starts it with `n` particles drawn
+/// by `prior` from the generator seeded with `seed`, decides once and checks the decision.
 fn check_plan<P, B, const PT: usize>(
     p: &P,
-    br: &B,
-    tree: &mut shm_core::planner::arena::Tree<P::State, B::Payload, PN, PE, PT>,
-    b: &ParticleBelief<P::State, 16>,
+    agent: &mut FuzzAgent<P, B, PT>,
     cfg: &SearchConfig,
     budget: &Budget,
+    n: usize,
     seed: u64,
+    prior: impl FnMut(&mut Rng) -> P::State,
 ) where
     P: Problem,
-    B: shm_core::planner::search::Branching<P>,
+    B: Branching<P>,
 {
-    let mut rng = rng_from_seed(seed);
-    let mut ticks = Counter::default();
-    let r = plan(p, br, tree, b, cfg, budget, &mut rng, &mut ticks);
+    // A refused configuration is refused whole, before anything else.
+    let configured = agent.configure(*cfg, *budget);
     if let Err(e) = cfg.validate() {
-        assert_eq!(r, Err(PlanError::Config(e)));
+        assert_eq!(configured, Err(AgentError::Config(e)));
+        assert_eq!(agent.start(seed, n, prior), Err(AgentError::NotConfigured));
         return;
     }
-    if budget.max_nodes == 0 {
-        assert_eq!(r, Err(PlanError::NoRoom));
-        return;
-    }
-    let d = r.unwrap();
+    assert_eq!(configured, Ok(()));
+    agent.start(seed, n, prior).unwrap();
+    let s0 = agent.belief().states()[0];
+    let mut ticks = Counter::default();
+    // The scenarios' action counts and safe actions are in range: decide never refuses.
+    let d = agent.decide(p, &mut ticks).unwrap();
     let na = p.num_actions();
     assert!(usize::from(d.action) < na, "action {} of {na}", d.action);
-    let s0 = b.states()[0];
+    let safe = p.safe_action(&s0);
+    if budget.max_nodes == 0 {
+        assert_eq!(d.fallback, Some(Fallback::Search(PlanError::NoRoom)));
+    }
+    match d.fallback {
+        None => assert!(
+            d.stats.edges > 0,
+            "a search action without a root edge: {d:?}"
+        ),
+        Some(Fallback::Search(e)) => {
+            // The only refusal left to the search: no room for the root.
+            assert_eq!(e, PlanError::NoRoom);
+            assert_eq!(budget.max_nodes, 0);
+        }
+        Some(Fallback::NoSimulation) => assert!(budget.max_nodes > 0),
+    }
+    if d.fallback.is_some() {
+        assert_eq!(
+            d.action, safe,
+            "a fallback that is not the safe action: {d:?}"
+        );
+        assert_eq!(d.q, 0.0);
+    }
     let legal = match p.legal_actions(&s0) & all_actions(na) {
         0 => all_actions(na),
         m => m,
     };
-    // Every returned action is legal, including the no-simulation fallback (a bug this target
-    // found: regression input fuzz/regressions/plan_step/, test
+    // Every returned action is legal, including the fallback (a bug this target found when
+    // the fallback was a random move: regression input fuzz/regressions/plan_step/, test
     // `hostile_budgets::fallback_action_is_legal`).
     if !p.is_terminal(&s0) {
         assert!(
@@ -549,6 +578,9 @@ fn check_plan<P, B, const PT: usize>(
     assert!(st.simulations <= budget.max_simulations);
     assert!(st.nodes <= budget.max_nodes.min(PN as u32) && st.edges <= PE as u32);
     assert!(st.particles <= PT as u32);
+    let tree = agent.tree();
+    assert!(tree.nodes_used() as usize <= PN && tree.edges_used() as usize <= PE);
+    assert!(tree.particles_used() as usize <= PT);
     let depth = u32::from(budget.max_depth).min(MAX_SEARCH_DEPTH as u32);
     assert!(
         st.transitions <= st.simulations * depth,
@@ -575,8 +607,8 @@ fn check_plan<P, B, const PT: usize>(
     }
 }
 
-/// One planning step of SHM or POMCPOW on RS(7,8) or Cuprite under a configuration and budget
-/// from the input, in a tiny arena (48 nodes, 96 edges, 128 particles).
+/// One decision of the SHM or POMCPOW agent on RS(7,8) or Cuprite under a configuration and
+/// budget from the input, in a tiny arena (48 nodes, 96 edges, 128 particles).
 pub fn plan_step(data: &[u8]) {
     let mut inp = Input::new(data);
     let sel = inp.u8();
@@ -584,70 +616,42 @@ pub fn plan_step(data: &[u8]) {
     let mut budget = budget(&mut inp);
     let n = usize::from(inp.u8() % 16) + 1;
     let seed = inp.u64();
-    let mut rng = rng_from_seed(seed);
     if sel & 1 == 0 {
         let p = RockSample::rs_7_8();
         let rover = Cell::new(inp.u8() % 7, inp.u8() % 7);
         budget.max_transitions = transition_cap(&mut inp);
-        let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
-        b.fill_with(n, &mut rng, |r| {
+        let prior = |r: &mut Rng| {
             let mut s = p.sample_initial(r);
             s.rover = rover;
             s
-        })
-        .unwrap();
+        };
         if sel & 2 == 0 {
-            let mut t: Box<ShmTree<RsState, PN, PE>> = Box::new(ShmTree::new());
-            check_plan(
-                &p,
-                &ShmBranching,
-                &mut *t,
-                &b,
-                &cfg,
-                &budget,
-                rng.next_u64(),
-            );
+            let mut a: Box<ShmAgent<RockSample, 16, PN, PE>> = Box::new(Agent::new(ShmBranching));
+            check_plan(&p, &mut *a, &cfg, &budget, n, seed, prior);
         } else {
-            let mut t: Box<PomcpowTree<RsState, u8, PN, PE, PP>> = Box::new(PomcpowTree::new());
-            check_plan(
-                &p,
-                &ContinuousBranching,
-                &mut *t,
-                &b,
-                &cfg,
-                &budget,
-                rng.next_u64(),
-            );
+            let mut a: Box<PomcpowAgent<RockSample, 16, PN, PE, PP>> =
+                Box::new(Agent::new(ContinuousBranching));
+            check_plan(&p, &mut *a, &cfg, &budget, n, seed, prior);
         }
     } else {
         let p = cuprite_problem();
         let rover = Cell::new(inp.u8() % cuprite::GRID, inp.u8() % cuprite::GRID);
         let t0 = inp.u8() % (cuprite::BUDGET + 1);
         budget.max_transitions = transition_cap(&mut inp);
-        let mut b: ParticleBelief<CupriteState, 16> = ParticleBelief::new();
-        b.fill_with(n, &mut rng, |r| {
+        let prior = |r: &mut Rng| {
             let mut s = p.sample_initial(r);
             s.rover = rover;
             s.t = t0;
             s.done = rover == cuprite::GOAL;
             s
-        })
-        .unwrap();
+        };
         if sel & 2 == 0 {
-            let mut t: Box<ShmTree<CupriteState, PN, PE>> = Box::new(ShmTree::new());
-            check_plan(p, &ShmBranching, &mut *t, &b, &cfg, &budget, rng.next_u64());
+            let mut a: Box<ShmAgent<Cuprite, 16, PN, PE>> = Box::new(Agent::new(ShmBranching));
+            check_plan(p, &mut *a, &cfg, &budget, n, seed, prior);
         } else {
-            let mut t: Box<PomcpowTree<CupriteState, Spectrum, PN, PE, PP>> =
-                Box::new(PomcpowTree::new());
-            check_plan(
-                p,
-                &ContinuousBranching,
-                &mut *t,
-                &b,
-                &cfg,
-                &budget,
-                rng.next_u64(),
-            );
+            let mut a: Box<PomcpowAgent<Cuprite, 16, PN, PE, PP>> =
+                Box::new(Agent::new(ContinuousBranching));
+            check_plan(p, &mut *a, &cfg, &budget, n, seed, prior);
         }
     }
 }

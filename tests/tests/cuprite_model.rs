@@ -1,11 +1,11 @@
 //! The shipped Cuprite model blob: it decodes and validates, a corrupted copy is refused, and a
-//! short SHM episode on it is well behaved and deterministic.
+//! short episode of the SHM agent on it is well behaved and deterministic.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use shm_core::belief::ParticleBelief;
+use shm_core::agent::{Agent, ShmAgent};
 use shm_core::codec::CodecError;
 use shm_core::model::ModelError;
-use shm_core::planner::{plan, Budget, NoTicks, SearchConfig, ShmBranching, ShmTree};
+use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::{Problem, MAX_INFERRED};
 use shm_core::rng::rng_from_seed;
 use shm_core::scenario::cuprite::{
@@ -79,38 +79,40 @@ fn in_place_construction_from_the_blob_equals_the_two_step_one() {
     );
 }
 
-/// Runs a short SHM episode; returns the actions and the final state.
+/// Runs `f` on a thread with a stack large enough to build the agent (its constructor
+/// produces the value before it is boxed).
+fn big_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap()
+}
+
+/// Runs a short episode of the SHM agent; returns the actions and the final state.
 fn episode(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
+    big_stack(move || episode_body(seed, sims))
+}
+
+fn episode_body(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
     let model = CupriteModel::from_blob(&blob()).unwrap();
     let p = Cuprite::new(&model, seed).unwrap();
     let mut world = rng_from_seed(seed ^ 1);
-    let mut agent = rng_from_seed(seed ^ 2);
     let truth = p.sample_initial(&mut world);
-    let mut belief: Box<ParticleBelief<CupriteState, 512>> = Box::new(ParticleBelief::new());
-    belief
-        .fill_with(512, &mut agent, |r| p.sample_initial(r))
-        .unwrap();
-    let mut tree: Box<ShmTree<CupriteState, 8192, 16384>> = Box::new(ShmTree::new());
+    let mut agent: Box<ShmAgent<Cuprite, 512, 8192, 16384>> = Box::new(Agent::new(ShmBranching));
     let cfg = SearchConfig {
         ucb_c: 5.0,
         epsilon: EPSILON,
         ..SearchConfig::DEFAULT
     };
-    let budget = Budget::new(sims, 36);
+    agent.configure(cfg, Budget::new(sims, 36)).unwrap();
+    agent.start(seed ^ 2, 512, |r| p.sample_initial(r)).unwrap();
     let mut s = truth;
     let mut actions = Vec::new();
     while !p.is_terminal(&s) {
-        let d = plan(
-            &p,
-            &ShmBranching,
-            &mut *tree,
-            &belief,
-            &cfg,
-            &budget,
-            &mut agent,
-            &mut NoTicks,
-        )
-        .unwrap();
+        let d = agent.decide(&p, &mut NoTicks).unwrap();
+        assert_eq!(d.fallback, None, "the search produced no action: {d:?}");
         assert!(usize::from(d.action) < p.num_actions());
         assert!(d.q.is_finite());
         let st = p.step(&s, d.action, &mut world);
@@ -126,7 +128,7 @@ fn episode(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
         let mut post = [0.0; MAX_INFERRED];
         p.inferred_posterior(&o, &st.state, d.action, &mut post);
         assert!((post.iter().sum::<f32>() - 1.0).abs() < 1e-4);
-        belief.update(&p, d.action, &o, &mut agent).unwrap();
+        agent.observe(&p, d.action, &o).unwrap();
         actions.push(d.action);
         s = st.state;
     }

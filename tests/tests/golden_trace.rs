@@ -4,6 +4,7 @@
 //! a committed file, so that a change that moves all three targets at once is seen. Regenerate
 //! the file (and say why in the commit) with
 //! `cargo run --release -p fw-example --example vent > fw-example/golden/vent.txt`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
 

@@ -5,15 +5,14 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use proptest::prelude::*;
+use shm_core::agent::{Agent, Decision, Fallback, PomcpowAgent, ShmAgent};
 use shm_core::belief::ParticleBelief;
-use shm_core::planner::arena::Tree;
 use shm_core::planner::search::{Branching, MAX_SEARCH_DEPTH};
 use shm_core::planner::{
-    plan, Budget, ContinuousBranching, Decision, NoTicks, PomcpowTree, SearchConfig, ShmBranching,
-    ShmTree, StopReason, Ticks,
+    Budget, ContinuousBranching, NoTicks, PlanError, SearchConfig, ShmBranching, StopReason, Ticks,
 };
 use shm_core::problem::{all_actions, Problem};
-use shm_core::rng::rng_from_seed;
+use shm_core::rng::{rng_from_seed, Rng};
 use shm_core::scenario::cuprite::{Cuprite, CupriteModel, CupriteState, SENSE_BASE};
 use shm_core::scenario::grid::Cell;
 use shm_core::scenario::rocksample::{RockSample, RsState};
@@ -68,12 +67,13 @@ prop_compose! {
     }
 }
 
-/// Plans once and checks the budget, the arena and the action.
+/// Configures `agent`, starts it with `n` particles drawn by `prior` from the generator
+/// seeded with `seed`, decides once and checks the budget, the arena and the action.
 fn check<P, B, const N: usize, const E: usize, const PT: usize>(
     p: &P,
-    br: &B,
-    tree: &mut Tree<P::State, B::Payload, N, E, PT>,
-    b: &ParticleBelief<P::State, 16>,
+    agent: &mut Agent<P, B, ParticleBelief<P::State, 16>, N, E, PT>,
+    prior: impl FnMut(&mut Rng) -> P::State,
+    n: usize,
     cfg: &SearchConfig,
     budget: &Budget,
     seed: u64,
@@ -83,9 +83,11 @@ where
     B: Branching<P>,
 {
     prop_assert_eq!(cfg.validate(), Ok(()));
-    let mut rng = rng_from_seed(seed);
+    prop_assert_eq!(agent.configure(*cfg, *budget), Ok(()));
+    prop_assert_eq!(agent.start(seed, n, prior), Ok(()));
+    let s0 = agent.belief().states()[0];
     let mut ticks = Counter(0);
-    let d = plan(p, br, tree, b, cfg, budget, &mut rng, &mut ticks).unwrap();
+    let d = agent.decide(p, &mut ticks).unwrap();
     let st = d.stats;
     let na = p.num_actions();
     prop_assert!(usize::from(d.action) < na);
@@ -97,6 +99,7 @@ where
     if st.stop == StopReason::Transitions {
         prop_assert!(st.transitions + depth > budget.max_transitions, "{:?}", st);
     }
+    let tree = agent.tree();
     prop_assert!(st.nodes <= budget.max_nodes.min(N as u32));
     prop_assert!(st.nodes == tree.nodes_used() && tree.nodes_used() as usize <= N);
     prop_assert!(tree.edges_used() as usize <= E && tree.particles_used() as usize <= PT);
@@ -106,13 +109,24 @@ where
             prop_assert_eq!(u64::from(st.simulations), dl);
         }
     }
-    // Legal whenever the search created a root edge (see `fallback_action_is_legal`).
-    let s0 = b.states()[0];
+    match d.fallback {
+        // The search's action: some simulation went through a root edge.
+        None => prop_assert!(st.edges > 0, "{:?}", d),
+        // No action from the search: the scenario's safe action (see
+        // `fallback_action_is_legal`).
+        Some(f) => {
+            prop_assert_eq!(d.action, p.safe_action(&s0), "{:?}", d);
+            prop_assert_eq!(d.q, 0.0);
+            // Every arena here holds the root and the node limit is at least one.
+            prop_assert_eq!(f, Fallback::NoSimulation, "{:?}", d);
+        }
+    }
+    // Every action is legal, the search's and the safe one.
     let legal = match p.legal_actions(&s0) & all_actions(na) {
         0 => all_actions(na),
         m => m,
     };
-    if st.edges > 0 && !p.is_terminal(&s0) {
+    if !p.is_terminal(&s0) {
         prop_assert!(
             legal & (1 << d.action) != 0,
             "illegal {} mask {:#b}",
@@ -123,28 +137,29 @@ where
     Ok(d)
 }
 
-fn rs_belief(seed: u64, n: usize, rover: Cell) -> ParticleBelief<RsState, 16> {
-    let p = RockSample::rs_7_8();
-    let mut b = ParticleBelief::new();
-    b.fill_with(n, &mut rng_from_seed(seed), |r| {
-        let mut s = p.sample_initial(r);
+/// The initial-state distribution of RS(7,8) with the rover at `rover`.
+fn rs_prior(rover: Cell) -> impl FnMut(&mut Rng) -> RsState + Copy {
+    move |r| {
+        let mut s = RockSample::rs_7_8().sample_initial(r);
         s.rover = rover;
         s
-    })
-    .unwrap();
-    b
+    }
 }
 
-fn cu_belief(seed: u64, n: usize, rover: Cell, t: u8) -> ParticleBelief<CupriteState, 16> {
-    let p = cuprite();
-    let mut b = ParticleBelief::new();
-    b.fill_with(n, &mut rng_from_seed(seed), |r| {
-        let mut s = p.sample_initial(r);
+/// The initial-state distribution of Cuprite with the rover at `rover` after `t` steps.
+fn cu_prior(rover: Cell, t: u8) -> impl FnMut(&mut Rng) -> CupriteState + Copy {
+    move |r| {
+        let mut s = cuprite().sample_initial(r);
         s.rover = rover;
         s.t = t;
         s
-    })
-    .unwrap();
+    }
+}
+
+fn cu_belief(seed: u64, n: usize, rover: Cell, t: u8) -> ParticleBelief<CupriteState, 16> {
+    let mut b = ParticleBelief::new();
+    b.fill_with(n, &mut rng_from_seed(seed), cu_prior(rover, t))
+        .unwrap();
     b
 }
 
@@ -157,16 +172,17 @@ proptest! {
         n in 1usize..=16, x in 0u8..7, y in 0u8..7, pomcpow in any::<bool>(),
     ) {
         let p = RockSample::rs_7_8();
-        let b = rs_belief(seed, n, Cell::new(x, y));
+        let prior = rs_prior(Cell::new(x, y));
         if pomcpow {
-            let mut t: Box<PomcpowTree<RsState, u8, 4, 4, 4>> = Box::new(PomcpowTree::new());
-            check(&p, &ContinuousBranching, &mut *t, &b, &cfg, &budget, seed)?;
+            let mut a: Box<PomcpowAgent<RockSample, 16, 4, 4, 4>> =
+                Box::new(Agent::new(ContinuousBranching));
+            check(&p, &mut *a, prior, n, &cfg, &budget, seed)?;
         } else {
             // The tiniest arena: one node (the root) and one edge.
-            let mut t: Box<ShmTree<RsState, 1, 1>> = Box::new(ShmTree::new());
-            check(&p, &ShmBranching, &mut *t, &b, &cfg, &budget, seed)?;
-            let mut t: Box<ShmTree<RsState, 64, 128>> = Box::new(ShmTree::new());
-            check(&p, &ShmBranching, &mut *t, &b, &cfg, &budget, seed)?;
+            let mut a: Box<ShmAgent<RockSample, 16, 1, 1>> = Box::new(Agent::new(ShmBranching));
+            check(&p, &mut *a, prior, n, &cfg, &budget, seed)?;
+            let mut a: Box<ShmAgent<RockSample, 16, 64, 128>> = Box::new(Agent::new(ShmBranching));
+            check(&p, &mut *a, prior, n, &cfg, &budget, seed)?;
         }
     }
 
@@ -176,24 +192,24 @@ proptest! {
         n in 1usize..=16, x in 0u8..10, y in 0u8..10, t in 0u8..=36, pomcpow in any::<bool>(),
     ) {
         let p = cuprite();
-        let b = cu_belief(seed, n, Cell::new(x, y), t);
+        let prior = cu_prior(Cell::new(x, y), t);
         if pomcpow {
-            let mut tr: Box<PomcpowTree<CupriteState, [f32; 8], 8, 8, 8>> = Box::new(PomcpowTree::new());
-            check(p, &ContinuousBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+            let mut a: Box<PomcpowAgent<Cuprite, 16, 8, 8, 8>> =
+                Box::new(Agent::new(ContinuousBranching));
+            check(p, &mut *a, prior, n, &cfg, &budget, seed)?;
         } else {
-            let mut tr: Box<ShmTree<CupriteState, 2, 2>> = Box::new(ShmTree::new());
-            check(p, &ShmBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+            let mut a: Box<ShmAgent<Cuprite, 16, 2, 2>> = Box::new(Agent::new(ShmBranching));
+            check(p, &mut *a, prior, n, &cfg, &budget, seed)?;
         }
     }
 
     #[test]
     fn epsilon_zero_keeps_every_branch_and_the_budget(seed in any::<u64>(), sims in 1u32..300) {
         let p = cuprite();
-        let b = cu_belief(seed, 16, Cell::new(0, 9), 0);
         let cfg = SearchConfig { epsilon: 0.0, ..SearchConfig::DEFAULT };
         let budget = Budget::new(sims, 36);
-        let mut tr: Box<ShmTree<CupriteState, 512, 1024>> = Box::new(ShmTree::new());
-        let d = check(p, &ShmBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+        let mut a: Box<ShmAgent<Cuprite, 16, 512, 1024>> = Box::new(Agent::new(ShmBranching));
+        let d = check(p, &mut *a, cu_prior(Cell::new(0, 9), 0), 16, &cfg, &budget, seed)?;
         prop_assert_eq!(d.stats.simulations, sims);
     }
 
@@ -234,25 +250,25 @@ proptest! {
         seed in any::<u64>(), sims in 1u32..400, max_nodes in 1u32..200,
     ) {
         let p = cuprite();
-        let b = cu_belief(seed, 16, Cell::new(2, 7), 4);
         let cfg = SearchConfig { k_o: 1e30, alpha_o: 1.0, k_a: 1e30, epsilon: 0.0, ..SearchConfig::DEFAULT };
         let budget = Budget { max_nodes, ..Budget::new(sims, 36) };
-        let mut tr: Box<PomcpowTree<CupriteState, [f32; 8], 32, 32, 32>> = Box::new(PomcpowTree::new());
-        let d = check(p, &ContinuousBranching, &mut *tr, &b, &cfg, &budget, seed)?;
+        let mut a: Box<PomcpowAgent<Cuprite, 16, 32, 32, 32>> =
+            Box::new(Agent::new(ContinuousBranching));
+        let d = check(p, &mut *a, cu_prior(Cell::new(2, 7), 4), 16, &cfg, &budget, seed)?;
         prop_assert!(d.stats.nodes <= 32 && d.stats.edges <= 32 && d.stats.particles <= 32);
     }
 }
 
 /// Regression test for the first plan_step fuzz finding (fuzz/regressions/): with no root
-/// edge (depth budget 0, zero simulations, or a deadline already passed) `plan` falls back to
-/// the rollout policy, whose random moves ignore `legal_actions`: at (0, 3) it can return West,
-/// which RockSample's mask excludes. Ignored until planner/search.rs masks the fallback.
+/// edge (depth budget 0, zero simulations, or a deadline already passed) the planner used to
+/// fall back to the rollout policy, whose random moves ignore `legal_actions`: at (0, 3) it
+/// could return West, which RockSample's mask excludes. The agent now returns the scenario's
+/// safe action (East, always legal), whatever its generator, and says why.
 #[test]
 fn fallback_action_is_legal() {
     let p = RockSample::rs_7_8();
-    let b = rs_belief(1, 8, p.start());
-    let legal = p.legal_actions(&b.states()[0]);
-    let mut t: Box<ShmTree<RsState, 64, 64>> = Box::new(ShmTree::new());
+    let prior = rs_prior(p.start());
+    let mut agent: Box<ShmAgent<RockSample, 16, 64, 64>> = Box::new(Agent::new(ShmBranching));
     for seed in 0..64 {
         for budget in [
             Budget::new(0, 40),
@@ -262,24 +278,48 @@ fn fallback_action_is_legal() {
                 ..Budget::new(64, 40)
             },
         ] {
-            let d = plan(
-                &p,
-                &ShmBranching,
-                &mut *t,
-                &b,
-                &SearchConfig::DEFAULT,
-                &budget,
-                &mut rng_from_seed(seed),
-                &mut NoTicks,
-            )
-            .unwrap();
+            agent.configure(SearchConfig::DEFAULT, budget).unwrap();
+            agent.start(seed, 8, prior).unwrap();
+            let s0 = agent.belief().states()[0];
+            let legal = p.legal_actions(&s0);
+            let d = agent.decide(&p, &mut NoTicks).unwrap();
             assert_eq!(d.stats.edges, 0);
+            assert_eq!(d.fallback, Some(Fallback::NoSimulation), "{budget:?}");
+            assert_eq!(d.action, p.safe_action(&s0), "seed {seed} {budget:?}");
             assert!(
                 legal & (1 << d.action) != 0,
                 "seed {seed} {budget:?}: illegal action {} (mask {legal:#b})",
                 d.action
             );
         }
+    }
+}
+
+/// A step whose node limit leaves no room for the root: the search refuses and the agent
+/// returns the safe action. (An arena of no node at all does not compile: `Tree` requires
+/// at least one node and one edge.)
+#[test]
+fn no_room_for_the_root_gives_the_safe_action() {
+    let p = RockSample::rs_7_8();
+    let prior = rs_prior(Cell::new(0, 3));
+    let budget = Budget {
+        max_nodes: 0,
+        ..Budget::new(64, 40)
+    };
+    let mut tiny: Box<ShmAgent<RockSample, 16, 1, 1>> = Box::new(Agent::new(ShmBranching));
+    let mut roomy: Box<PomcpowAgent<RockSample, 16, 64, 64, 64>> =
+        Box::new(Agent::new(ContinuousBranching));
+    tiny.configure(SearchConfig::DEFAULT, budget).unwrap();
+    roomy.configure(SearchConfig::DEFAULT, budget).unwrap();
+    tiny.start(3, 8, prior).unwrap();
+    roomy.start(3, 8, prior).unwrap();
+    for d in [
+        tiny.decide(&p, &mut NoTicks).unwrap(),
+        roomy.decide(&p, &mut NoTicks).unwrap(),
+    ] {
+        assert_eq!(d.fallback, Some(Fallback::Search(PlanError::NoRoom)));
+        assert_eq!(d.action, p.safe_action(&tiny.belief().states()[0]));
+        assert_eq!(d.stats.simulations, 0);
     }
 }
 

@@ -2,17 +2,16 @@
 //! "Configurations"), and exhaustive single- and double-bit corruption of a small model blob.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use shm_core::belief::ParticleBelief;
+use shm_core::agent::{Agent, AgentError, Fallback, ShmAgent};
+use shm_core::belief::BeliefError;
 use shm_core::codec::{
     self, BlobKind, ClassModelWire, CodecError, GaussianWire, PcaWire, FORMAT_VERSION, HEADER_LEN,
 };
 use shm_core::model::{ClassConditional, LowRankGaussian, ModelError, Pca};
-use shm_core::planner::{
-    plan, Budget, ConfigError, NoTicks, PlanError, SearchConfig, ShmBranching, ShmTree,
-};
-use shm_core::rng::rng_from_seed;
+use shm_core::planner::{Budget, ConfigError, NoTicks, PlanError, SearchConfig, ShmBranching};
+use shm_core::problem::Problem;
 use shm_core::scenario::cuprite::{CupriteModel, CupriteModelWire};
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_core::scenario::rocksample::RockSample;
 
 type G = LowRankGaussian<8, 4>;
 
@@ -447,54 +446,51 @@ fn search_configurations_are_validated() {
         ),
     ];
     let p = RockSample::rs_7_8();
-    let mut rng = rng_from_seed(1);
-    let mut b: ParticleBelief<RsState, 8> = ParticleBelief::new();
-    b.fill_with(8, &mut rng, |r| p.sample_initial(r)).unwrap();
-    let mut tree: Box<ShmTree<RsState, 64, 64>> = Box::new(ShmTree::new());
+    let prior = |r: &mut shm_core::rng::Rng| p.sample_initial(r);
+    let mut agent: Box<ShmAgent<RockSample, 8, 64, 64>> = Box::new(Agent::new(ShmBranching));
+    // Refused before the agent was ever configured: it stays unconfigured.
     for (cfg, e) in cases {
         assert_eq!(cfg.validate(), Err(e), "{cfg:?}");
-        let r = plan(
-            &p,
-            &ShmBranching,
-            &mut *tree,
-            &b,
-            &cfg,
-            &Budget::new(10, 10),
-            &mut rng,
-            &mut NoTicks,
+        assert_eq!(
+            agent.configure(cfg, Budget::new(10, 10)),
+            Err(AgentError::Config(e))
         );
-        assert_eq!(r, Err(PlanError::Config(e)));
+        assert_eq!(agent.start(1, 8, prior), Err(AgentError::NotConfigured));
     }
-    // A node limit of zero leaves no room for the root; an empty belief cannot be planned on.
+    // Refused during a mission: the agent keeps its configuration and its belief.
+    let budget = Budget::new(10, 10);
+    agent.configure(d, budget).unwrap();
+    agent.start(1, 8, prior).unwrap();
+    let states = agent.belief().states().to_vec();
+    for (cfg, e) in cases {
+        assert_eq!(
+            agent.configure(cfg, Budget::new(99, 99)),
+            Err(AgentError::Config(e))
+        );
+        assert_eq!(*agent.search_config(), d);
+        assert_eq!(*agent.budget(), budget);
+        assert_eq!(agent.belief().states(), &states[..]);
+    }
+    assert_eq!(agent.decide(&p, &mut NoTicks).unwrap().fallback, None);
+    // A node limit of zero leaves no room for the root: the search refuses and the agent
+    // returns the safe action.
     let no_room = Budget {
         max_nodes: 0,
         ..Budget::new(10, 10)
     };
+    agent.configure(d, no_room).unwrap();
+    let s0 = agent.belief().states()[0];
+    let dec = agent.decide(&p, &mut NoTicks).unwrap();
+    assert_eq!(dec.fallback, Some(Fallback::Search(PlanError::NoRoom)));
+    assert_eq!(dec.action, p.safe_action(&s0));
+    // An empty belief cannot be planned on: the agent cannot be started with one, and does
+    // not decide before it has started.
+    let mut empty: Box<ShmAgent<RockSample, 8, 64, 64>> = Box::new(Agent::new(ShmBranching));
+    empty.configure(d, Budget::new(10, 10)).unwrap();
     assert_eq!(
-        plan(
-            &p,
-            &ShmBranching,
-            &mut *tree,
-            &b,
-            &d,
-            &no_room,
-            &mut rng,
-            &mut NoTicks
-        ),
-        Err(PlanError::NoRoom)
+        empty.start(1, 0, prior),
+        Err(AgentError::Belief(BeliefError::Empty))
     );
-    let empty: ParticleBelief<RsState, 8> = ParticleBelief::new();
-    assert_eq!(
-        plan(
-            &p,
-            &ShmBranching,
-            &mut *tree,
-            &empty,
-            &d,
-            &Budget::new(10, 10),
-            &mut rng,
-            &mut NoTicks
-        ),
-        Err(PlanError::EmptyBelief)
-    );
+    assert!(empty.belief().is_empty() && !empty.is_running());
+    assert_eq!(empty.decide(&p, &mut NoTicks), Err(AgentError::NotStarted));
 }

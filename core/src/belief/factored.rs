@@ -139,7 +139,8 @@ pub(crate) fn check_marginals<const F: usize, const K: usize>(
             }
             total += p;
         }
-        if !((total - 1.0).abs() <= MARGINAL_SUM_TOLERANCE) {
+        // Written so that a NaN total (impossible here, the terms are finite) is refused too.
+        if (total - 1.0).abs().is_nan() || (total - 1.0).abs() > MARGINAL_SUM_TOLERANCE {
             return Err(BeliefError::BadWeights);
         }
     }
