@@ -338,9 +338,18 @@ fn invalid_models_are_rejected_through_the_constructor() {
         Err(CodecError::Invalid(ModelError::Empty))
     );
 
-    // A factor so large that the capacitance overflows f32.
+    // A factor so large that the capacitance would overflow f32 is beyond the parameter bound.
     let mut w = base.clone();
     w.factor = HVec::from_slice(&[hvec(&[1e30]), hvec(&[1e30])]).unwrap();
+    assert_eq!(
+        decode_gaussian::<4, 2>(&encode_wire(&w)),
+        Err(CodecError::Invalid(ModelError::OutOfRange))
+    );
+    // Within the bounds: two parallel columns huge against the diagonal make the capacitance
+    // numerically singular.
+    let mut w = base.clone();
+    w.diag = hvec(&[1e-12, 1e-12]);
+    w.factor = HVec::from_slice(&[hvec(&[1e6, 1e6]), hvec(&[1e6, 1e6])]).unwrap();
     assert_eq!(
         decode_gaussian::<4, 2>(&encode_wire(&w)),
         Err(CodecError::Invalid(ModelError::SingularFactor))

@@ -124,9 +124,42 @@ pub fn assert_proper<P: Problem, const N: usize>(p: &P, b: &ParticleBelief<P::St
 // ---------------------------------------------------------------------------------------------
 // Model blobs
 
+/// Deterministic probe inputs of dimension `dim` (entries beyond it zero) within ±`bound`: zero,
+/// every active entry at +bound and at −bound, alternating signs both ways, and each of
+/// `centres` (clamped into the bound) together with the centre moved by +1 and −1 in every
+/// entry.
+pub fn probe_points<const D: usize>(dim: usize, bound: f32, centres: &[&[f32]]) -> Vec<[f32; D]> {
+    let dim = dim.min(D);
+    let mut out = vec![[0.0f32; D]];
+    for sign in [1.0f32, -1.0] {
+        let mut all = [0.0f32; D];
+        let mut alternating = [0.0f32; D];
+        for i in 0..dim {
+            all[i] = sign * bound;
+            alternating[i] = if i % 2 == 0 { sign } else { -sign } * bound;
+        }
+        out.extend([all, alternating]);
+    }
+    for c in centres {
+        for shift in [0.0f32, 1.0, -1.0] {
+            let mut x = [0.0f32; D];
+            for (xi, &ci) in x.iter_mut().zip(c.iter()).take(dim) {
+                *xi = (ci + shift).clamp(-bound, bound);
+            }
+            out.push(x);
+        }
+    }
+    out
+}
+
 /// Decodes `data[1..]` as the blob kind selected by `data[0]`; a decoded model must be usable
-/// (finite density at its mean) and re-encode to an identical model.
+/// and re-encode to an identical model. "Usable" means finite log-densities (and projections)
+/// at every probe point within [`shm_core::model::MAX_PARAMETER_MAGNITUDE`] (for Cuprite:
+/// within the observation range, at every distance level), which the decoder's range checks
+/// guarantee (see `MAX_PARAMETER_MAGNITUDE`); an accepted model with a NaN or infinite
+/// log-density is a finding.
 pub fn model_blob(data: &[u8]) {
+    let bound = shm_core::model::MAX_PARAMETER_MAGNITUDE;
     let Some((&sel, blob)) = data.split_first() else {
         return;
     };
@@ -142,7 +175,10 @@ pub fn model_blob(data: &[u8]) {
                     "{ld} vs {}",
                     g.log_norm()
                 );
-                assert!(!g.log_density(&[0.0; 8]).is_nan());
+                for x in probe_points::<8>(g.dim(), bound, &[g.mean()]) {
+                    let ld = g.log_density(&x);
+                    assert!(ld.is_finite(), "log-density {ld} at {x:?}");
+                }
                 let n = codec::encode_gaussian(&g, &mut buf).unwrap();
                 assert_eq!(codec::decode_gaussian::<8, 4>(&buf[..n]).unwrap(), g);
             }
@@ -154,6 +190,10 @@ pub fn model_blob(data: &[u8]) {
                 let mut out = [1.0f32; 4];
                 p.project(&raw, &mut out);
                 assert!(out.iter().all(|x| *x == 0.0), "{out:?}");
+                for x in probe_points::<16>(p.raw_dim(), bound, &[p.mean()]) {
+                    p.project(&x, &mut out);
+                    assert!(out.iter().all(|v| v.is_finite()), "{out:?} at {x:?}");
+                }
                 let n = codec::encode_pca(&p, &mut buf).unwrap();
                 assert_eq!(codec::decode_pca::<16, 4>(&buf[..n]).unwrap(), p);
             }
@@ -164,9 +204,18 @@ pub fn model_blob(data: &[u8]) {
                 let n = codec::encode_class_model(&p, &c, &mut buf).unwrap();
                 let (p2, c2) = codec::decode_class_model::<3, 16, 4, 2>(&buf[..n]).unwrap();
                 assert!(p2 == p && c2 == c);
+                let means: Vec<&[f32]> = c
+                    .classes()
+                    .iter()
+                    .filter_map(|m| m.component(0))
+                    .map(|g| g.mean())
+                    .collect();
                 let mut ll = [0.0f32; 3];
-                c.log_likelihoods(&[0.0; 4], &mut ll);
-                assert!(ll.iter().all(|x| !x.is_nan()), "{ll:?}");
+                for x in probe_points::<4>(c.dim(), bound, &means) {
+                    c.log_likelihoods(&x, &mut ll);
+                    let active = &ll[..c.num_classes()];
+                    assert!(active.iter().all(|v| v.is_finite()), "{ll:?} at {x:?}");
+                }
             }
         }
         _ => {
@@ -186,7 +235,22 @@ pub fn model_blob(data: &[u8]) {
                 let mut out = vec![0u8; 32768];
                 let n = m.encode(&mut out).unwrap();
                 assert_eq!(CupriteModel::from_blob(&out[..n]).unwrap(), m);
+                // Building adds the distance noise; its variances were checked at decode, but a
+                // numerically singular capacitance could still be refused then, as a typed error.
                 if let Ok(p) = Cuprite::new(&m, u64::from(sel)) {
+                    let means: Vec<&[f32]> = (0..cuprite::NUM_CLASSES)
+                        .map(|y| p.level_model(0, y).mean())
+                        .collect();
+                    let points =
+                        probe_points::<{ cuprite::OBS_DIM }>(p.dim(), cuprite::OBS_RANGE, &means);
+                    for l in 0..cuprite::NUM_LEVELS {
+                        for y in 0..cuprite::NUM_CLASSES {
+                            for x in &points {
+                                let ld = p.level_model(l, y).log_density(x);
+                                assert!(ld.is_finite(), "level {l} class {y}: {ld} at {x:?}");
+                            }
+                        }
+                    }
                     let mut rng = rng_from_seed(u64::from(sel));
                     let mut s = p.sample_initial(&mut rng);
                     for i in 0..cuprite::NUM_ROCKS {

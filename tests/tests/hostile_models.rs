@@ -128,20 +128,29 @@ fn non_finite_means_and_factors() {
 
 #[test]
 fn singular_factor() {
-    // U so large relative to d that the capacitance I + Uᵀ D⁻¹ U overflows f32.
+    // U so large relative to d that the capacitance I + Uᵀ D⁻¹ U would overflow f32: those
+    // values are beyond the parameter bounds, which are checked first.
     assert_eq!(
         G::new(&[0.0, 0.0], &[1e-30, 1e-30], &[1e20, 1e20], 1),
-        Err(ModelError::SingularFactor)
+        Err(ModelError::OutOfRange)
     );
     assert_eq!(
         G::new(&[0.0, 0.0], &[1.0, 1.0], &[3e38, 3e38], 1),
+        Err(ModelError::OutOfRange)
+    );
+    // Within the bounds: two parallel columns at the largest magnitude over the smallest
+    // variance; the identity in I + Uᵀ D⁻¹ U is lost to rounding and the factorisation fails.
+    assert_eq!(
+        G::new(&[0.0, 0.0], &[1e-12, 1e-12], &[1e6, 1e6, 1e6, 1e6], 2),
         Err(ModelError::SingularFactor)
     );
     let mut w = wire(&small_gaussian());
-    w.diag[0] = 1e-30;
-    w.diag[1] = 1e-30;
-    w.factor[0][0] = 1e20;
-    w.factor[1][0] = 1e20;
+    w.diag[0] = 1e-12;
+    w.diag[1] = 1e-12;
+    w.factor[0][0] = 1e6;
+    w.factor[1][0] = 1e6;
+    w.factor[0].push(1e6).unwrap();
+    w.factor[1].push(1e6).unwrap();
     let b = frame(BlobKind::LowRankGaussian, &w);
     assert_eq!(
         codec::decode_gaussian::<8, 4>(&b),

@@ -17,7 +17,7 @@
 
 use rand_core::RngCore;
 
-use super::{prefix, ModelError};
+use super::{prefix, within_magnitude, ModelError, MAX_VARIANCE, MIN_VARIANCE};
 use crate::math::{self, LN_2PI};
 use crate::rng::standard_normal;
 
@@ -87,8 +87,12 @@ impl<const D: usize, const R: usize> LowRankGaussian<D, R> {
     /// - [`ModelError::LengthMismatch`] for a `diag` or `factor_row_major` of the wrong length;
     /// - [`ModelError::NonFinite`] for any NaN/∞ entry;
     /// - [`ModelError::NonPositiveVariance`] if some dᵢ is ≤ 0 or subnormal;
-    /// - [`ModelError::SingularFactor`] if the capacitance cannot be factored in `f32`
-    ///   (e.g. U so large relative to d that Uᵀ D⁻¹ U overflows).
+    /// - [`ModelError::OutOfRange`] for a mean or factor entry of magnitude above
+    ///   [`super::MAX_PARAMETER_MAGNITUDE`] or a variance outside
+    ///   [[`MIN_VARIANCE`], [`MAX_VARIANCE`]];
+    /// - [`ModelError::SingularFactor`] if the capacitance cannot be factored in `f32` (within
+    ///   the bounds above this takes a numerically rank-deficient U, e.g. two nearly parallel
+    ///   columns large against d).
     pub fn new(
         mean: &[f32],
         diag: &[f32],
@@ -212,6 +216,17 @@ impl<const D: usize, const R: usize> LowRankGaussian<D, R> {
             }
             *inv = 1.0 / d;
             log_det_d += libm::logf(d);
+        }
+        // The bounds that keep every density finite (see MAX_PARAMETER_MAGNITUDE); padding is
+        // zero, so checking whole arrays is checking the active block.
+        let in_range = mean.iter().all(|&x| within_magnitude(x))
+            && factor.iter().flatten().all(|&x| within_magnitude(x))
+            && diag
+                .iter()
+                .take(dim)
+                .all(|&d| (MIN_VARIANCE..=MAX_VARIANCE).contains(&d));
+        if !in_range {
+            return Err(ModelError::OutOfRange);
         }
         // C = I + Uᵀ D⁻¹ U, only the lower triangle is needed by the factorisation.
         let mut c = [[0.0f32; R]; R];
@@ -359,7 +374,8 @@ impl<const D: usize, const R: usize> LowRankGaussian<D, R> {
     ///
     /// # Errors
     /// [`ModelError::NonFinite`] if δ is not finite, otherwise as for the constructors
-    /// (notably [`ModelError::NonPositiveVariance`] if some dᵢ + δ ≤ 0).
+    /// (notably [`ModelError::NonPositiveVariance`] if some dᵢ + δ ≤ 0 and
+    /// [`ModelError::OutOfRange`] if some dᵢ + δ leaves [[`MIN_VARIANCE`], [`MAX_VARIANCE`]]).
     pub fn with_added_diagonal(&self, delta: f32) -> Result<Self, ModelError> {
         if !delta.is_finite() {
             return Err(ModelError::NonFinite);
@@ -552,11 +568,72 @@ mod tests {
             G3::new(&ok_mean, &[1.0, 1e-40], &[], 0),
             Err(ModelError::NonPositiveVariance)
         );
-        // Uᵀ D⁻¹ U overflows f32.
+        // A factor that would overflow Uᵀ D⁻¹ U is beyond the parameter bound first.
         assert_eq!(
             G3::new(&ok_mean, &ok_diag, &[1e30, 1e30], 1),
+            Err(ModelError::OutOfRange)
+        );
+        // Within the bounds, two parallel columns huge against d lose the identity of
+        // I + Uᵀ D⁻¹ U to rounding: numerically singular.
+        assert_eq!(
+            G3::new(&ok_mean, &[1e-12, 1e-12], &[1e6, 1e6, 1e6, 1e6], 2),
             Err(ModelError::SingularFactor)
         );
+    }
+
+    #[test]
+    fn constructor_enforces_the_bounds() {
+        use crate::model::{MAX_PARAMETER_MAGNITUDE, MAX_VARIANCE, MIN_VARIANCE};
+        let m = MAX_PARAMETER_MAGNITUDE;
+        let above = f32::from_bits(m.to_bits() + 1);
+        for mean in [[above, 0.0], [0.0, -above], [1e30, 0.0], [0.0, -f32::MAX]] {
+            assert_eq!(
+                G3::new(&mean, &[1.0, 1.0], &[], 0),
+                Err(ModelError::OutOfRange),
+                "{mean:?}"
+            );
+        }
+        assert_eq!(
+            G3::new(&[0.0, 0.0], &[1.0, 1.0], &[0.0, -above], 1),
+            Err(ModelError::OutOfRange)
+        );
+        let below_min = f32::from_bits(MIN_VARIANCE.to_bits() - 1);
+        let above_max = f32::from_bits(MAX_VARIANCE.to_bits() + 1);
+        for d in [
+            below_min,
+            1e-30,
+            f32::MIN_POSITIVE,
+            above_max,
+            1e30,
+            f32::MAX,
+        ] {
+            assert_eq!(
+                G3::new(&[0.0, 0.0], &[1.0, d], &[], 0),
+                Err(ModelError::OutOfRange),
+                "{d}"
+            );
+        }
+        // Non-positive before out of range.
+        assert_eq!(
+            G3::new(&[2e6, 0.0], &[1.0, -1.0], &[], 0),
+            Err(ModelError::NonPositiveVariance)
+        );
+        // Adding noise past the largest variance is refused the same way.
+        let g = G3::new(&[0.0, 0.0], &[1.0, 2.0], &[1.0, 1.0], 1).unwrap();
+        assert_eq!(
+            g.with_added_diagonal(2.0 * MAX_VARIANCE),
+            Err(ModelError::OutOfRange)
+        );
+        // Every parameter at its bound: the log-density is finite at every input within the
+        // magnitude bound, including the farthest corner.
+        let e = G3::new(&[m, -m], &[MIN_VARIANCE, MIN_VARIANCE], &[m, 0.0], 1).unwrap();
+        let f = G3::new(&[m, -m], &[MAX_VARIANCE, MIN_VARIANCE], &[m, -m], 1).unwrap();
+        for g in [e, f] {
+            for x in [[m, -m], [-m, m], [0.0, 0.0], [-m, -m], [m, m]] {
+                let ld = g.log_density(&[x[0], x[1], 0.0, 0.0]);
+                assert!(ld.is_finite(), "{g:?} at {x:?}: {ld}");
+            }
+        }
     }
 
     #[test]

@@ -7,7 +7,9 @@
 //!   per-class likelihoods P_θ(o | y) and class posteriors.
 //! - [`shm`]: the Science Hypothesis Map H → Y → O, P(h, y, o) = P(h) P(y | h) P_θ(o | y).
 //!
-//! Every model has a checked constructor that validates its inputs once; after that, the
+//! Every model has a checked constructor that validates its inputs once (finiteness, sizes,
+//! positivity, and the documented bounds [`MAX_PARAMETER_MAGNITUDE`], [`MIN_VARIANCE`],
+//! [`MAX_VARIANCE`] and [`ORTHONORMALITY_TOLERANCE`]); after that, the
 //! evaluation methods are total (no panics, no errors) on anything their types admit, because
 //! the flight planner evaluates them in its inner loop and must not stop there. Capacities are
 //! const generics with compile-time checks; the active sizes (`dim`, `rank`, counts) are runtime
@@ -33,6 +35,49 @@ pub use shm::Hierarchy;
 /// Loose enough for weights written out in decimal by the training tools, tight enough that a
 /// missing or duplicated entry is caught.
 pub const PROBABILITY_SUM_TOLERANCE: f32 = 1e-4;
+
+/// Largest magnitude accepted for an entry of a Gaussian mean, of a low-rank factor U, of a PCA
+/// mean or of a PCA projection W.
+///
+/// The class models live in a whitened space of unit variance per component (the shipped
+/// Cuprite model's largest class mean is 1.7, its largest factor entry 1.5, its largest
+/// projection entry 3.0 and its raw mean at most 0.56), and Cuprite refuses observations
+/// beyond 10⁴; 10⁶ is two orders of magnitude above anything a sane model needs, so only
+/// absurd values (a unit error, garbage, a diverged fit) are refused. It is also what keeps
+/// every density finite together with [`MIN_VARIANCE`]: for an input x with every active
+/// |xᵢ| ≤ 10⁶, one band contributes at most (2·10⁶)² / 10⁻¹² = 4·10²⁴ to the Mahalanobis term,
+/// 14 orders of magnitude below `f32::MAX`, so an accepted model has a finite log-density at
+/// every such x (the `model_blob` fuzz target asserts this).
+pub const MAX_PARAMETER_MAGNITUDE: f32 = 1.0e6;
+
+/// Smallest variance (diagonal entry dᵢ of Σ) accepted.
+///
+/// Twelve orders of magnitude below the unit variance of the whitened model space (the shipped
+/// model's smallest is 3.6·10⁻³): a smaller variance is a degenerate fit, not a measurement.
+/// The bound keeps 1/dᵢ ≤ 10¹² and, with [`MAX_PARAMETER_MAGNITUDE`], the Mahalanobis term and
+/// the capacitance I + Uᵀ D⁻¹ U finite (see there). Zero, negative and subnormal variances are
+/// [`ModelError::NonPositiveVariance`]; positive normal ones below this bound are
+/// [`ModelError::OutOfRange`].
+pub const MIN_VARIANCE: f32 = 1.0e-12;
+
+/// Largest variance (diagonal entry dᵢ of Σ) accepted, also after a scenario adds its noise
+/// (Cuprite's δ(ℓ) = η ℓ²).
+///
+/// [`MAX_PARAMETER_MAGNITUDE`]²: a standard deviation larger than the largest parameter the
+/// model may hold says nothing about the data (the shipped model's largest is 0.11, 45 with the
+/// largest distance noise). log det Σ stays within d · ln 10¹² ≈ 27.6 d.
+pub const MAX_VARIANCE: f32 = 1.0e12;
+
+/// Tolerance on |⟨uᵢ, uⱼ⟩ − δᵢⱼ| for the row directions uᵢ = wᵢ / ‖wᵢ‖ of a PCA projection W.
+///
+/// Only the directions are checked, not the lengths: a whitened PCA divides each principal axis
+/// by the square root of its variance (the shipped rows have lengths 0.41 … 11.8), which is a
+/// valid projection; so the test is |⟨wᵢ, wⱼ⟩| ≤ tol · ‖wᵢ‖ ‖wⱼ‖ for i ≠ j and ‖wᵢ‖² positive
+/// and normal. Rounding unit vectors of 224 entries to `f32` leaves cosines of order
+/// √224 · 2⁻²⁴ ≈ 10⁻⁶ (the shipped model's largest is 1.2·10⁻⁷ in `f32` arithmetic); 10⁻³ leaves
+/// three orders of margin for a training tool that works in `f32`, and still refuses a
+/// projection in which one component leaks into another by 0.1 %.
+pub const ORTHONORMALITY_TOLERANCE: f32 = 1.0e-3;
 
 /// Why a model could not be built (or why outside data was refused).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,6 +112,15 @@ pub enum ModelError {
     IndexOutOfRange,
     /// A covariance scale factor is not positive, finite and normal.
     InvalidScale,
+    /// A finite parameter is beyond its documented bound: a mean, factor or projection entry
+    /// of magnitude above [`MAX_PARAMETER_MAGNITUDE`], a positive variance outside
+    /// [[`MIN_VARIANCE`], [`MAX_VARIANCE`]] (also once a scenario's noise is added), or a
+    /// scenario's own bound (Cuprite: a class mean beyond the observation range).
+    OutOfRange,
+    /// The rows of a PCA projection are not orthonormal directions: a row of zero (or
+    /// subnormal) length, or two rows whose normalised inner product exceeds
+    /// [`ORTHONORMALITY_TOLERANCE`] in magnitude.
+    NotOrthonormal,
 }
 
 impl fmt::Display for ModelError {
@@ -85,6 +139,8 @@ impl fmt::Display for ModelError {
             Self::BadProbabilities => "probability vector is invalid",
             Self::IndexOutOfRange => "index out of range",
             Self::InvalidScale => "covariance scale is not positive and finite",
+            Self::OutOfRange => "parameter outside its accepted range",
+            Self::NotOrthonormal => "projection rows are not orthonormal directions",
         };
         f.write_str(s)
     }
@@ -131,6 +187,11 @@ pub(crate) fn check_probabilities(p: &[f32]) -> Result<(), ModelError> {
         return Err(ModelError::BadProbabilities);
     }
     Ok(())
+}
+
+/// True if `x` is within [`MAX_PARAMETER_MAGNITUDE`] in magnitude (false for NaN).
+pub(crate) fn within_magnitude(x: f32) -> bool {
+    x.abs() <= MAX_PARAMETER_MAGNITUDE
 }
 
 /// Writes the fallback of a posterior into `out`: the prior normalised, or uniform if the prior

@@ -5,9 +5,10 @@
 //! shipped as a model blob; on board it is one pass of d dot products. `Pca<RAW, D>` stores the
 //! mean `m` (`RAW` capacity) and the `dim` component rows of W (`D` capacity).
 
-use super::{prefix, ModelError};
+use super::{prefix, within_magnitude, ModelError, ORTHONORMALITY_TOLERANCE};
 
-/// A linear projection y = W (x − m), W of size dim × raw_dim with rows the principal axes.
+/// A linear projection y = W (x − m), W of size dim × raw_dim with rows the principal axes
+/// (mutually orthogonal, each of any positive length: a whitened PCA scales axis j by 1/√λⱼ).
 ///
 /// Built only through checked constructors; [`Pca::project`] is then total. Entries beyond
 /// `raw_dim` in inputs are ignored and entries beyond `dim` in outputs are written as zero.
@@ -31,7 +32,11 @@ impl<const RAW: usize, const D: usize> Pca<RAW, D> {
     /// - [`ModelError::Empty`] if `raw_dim` or `dim` is zero;
     /// - [`ModelError::DimensionTooLarge`] if `raw_dim > RAW`, `dim > D` or `dim > raw_dim`;
     /// - [`ModelError::LengthMismatch`] if the components have the wrong length;
-    /// - [`ModelError::NonFinite`] for any NaN/∞ entry.
+    /// - [`ModelError::NonFinite`] for any NaN/∞ entry;
+    /// - [`ModelError::OutOfRange`] for an entry of magnitude above
+    ///   [`super::MAX_PARAMETER_MAGNITUDE`];
+    /// - [`ModelError::NotOrthonormal`] unless the rows of W are orthonormal directions (any
+    ///   positive lengths, so a whitened PCA is accepted; see [`ORTHONORMALITY_TOLERANCE`]).
     pub fn new(mean: &[f32], components_row_major: &[f32], dim: usize) -> Result<Self, ModelError> {
         const {
             assert!(
@@ -110,6 +115,18 @@ impl<const RAW: usize, const D: usize> Pca<RAW, D> {
         if !finite {
             return Err(ModelError::NonFinite);
         }
+        let in_range = mean.iter().all(|&x| within_magnitude(x))
+            && components.iter().flatten().all(|&x| within_magnitude(x));
+        if !in_range {
+            return Err(ModelError::OutOfRange);
+        }
+        check_orthonormal_rows::<D, _>(dim, |i| {
+            components
+                .get(i)
+                .into_iter()
+                .flat_map(move |row| row.iter().take(raw_dim))
+                .copied()
+        })?;
         Ok(Self {
             mean,
             components,
@@ -182,6 +199,51 @@ impl<const RAW: usize, const D: usize> Pca<RAW, D> {
     }
 }
 
+/// Σ aₖ bₖ, accumulated in order in `f32` (so that every caller that feeds the same values gets
+/// the same bits: the two Cuprite decoders must refuse exactly the same projections).
+fn ordered_dot(a: impl Iterator<Item = f32>, b: impl Iterator<Item = f32>) -> f32 {
+    let mut s = 0.0f32;
+    for (x, y) in a.zip(b) {
+        s += x * y;
+    }
+    s
+}
+
+/// Checks that the `dim ≤ D` rows produced by `row(i)` (each a finite iterator over one row of
+/// W, entries already checked finite and within [`super::MAX_PARAMETER_MAGNITUDE`]) are
+/// orthonormal directions: every ‖wᵢ‖² positive and normal, and
+/// |⟨wᵢ, wⱼ⟩| ≤ [`ORTHONORMALITY_TOLERANCE`] · ‖wᵢ‖ ‖wⱼ‖ for i ≠ j.
+///
+/// Takes the rows as iterators so that the firmware's streaming decoder can feed them straight
+/// from the payload bytes without holding the projection; O(dim² · raw_dim), once per model.
+///
+/// # Errors
+/// [`ModelError::NotOrthonormal`].
+pub(crate) fn check_orthonormal_rows<const D: usize, I: Iterator<Item = f32>>(
+    dim: usize,
+    row: impl Fn(usize) -> I,
+) -> Result<(), ModelError> {
+    let mut norms = [0.0f32; D];
+    for (i, ni) in norms.iter_mut().enumerate().take(dim) {
+        let n2 = ordered_dot(row(i), row(i));
+        // Entries are at most 1e6, so n2 ≤ raw_dim · 1e12 cannot overflow; zero or subnormal
+        // is a row with no usable direction.
+        if !n2.is_normal() {
+            return Err(ModelError::NotOrthonormal);
+        }
+        *ni = libm::sqrtf(n2);
+    }
+    for (i, &ni) in norms.iter().enumerate().take(dim) {
+        for (j, &nj) in norms.iter().enumerate().take(i) {
+            let d = ordered_dot(row(i), row(j));
+            if d.is_nan() || d.abs() > ORTHONORMALITY_TOLERANCE * ni * nj {
+                return Err(ModelError::NotOrthonormal);
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
@@ -240,10 +302,55 @@ mod tests {
             p.project_checked(&[1.0, f32::NAN]),
             Err(ModelError::NonFinite)
         );
-        let big = P::new(&[0.0; 2], &[1e30, 1e30], 1).unwrap();
+        // Entries at the bound, a finite input far beyond it: the projection overflows.
+        let big = P::new(&[0.0; 2], &[1e6, 1e6], 1).unwrap();
         assert_eq!(
-            big.project_checked(&[1e30, 1e30]),
+            big.project_checked(&[3e38, 3e38]),
             Err(ModelError::NonFinite)
+        );
+    }
+
+    #[test]
+    fn rejects_out_of_range_and_non_orthonormal_projections() {
+        type P = Pca<3, 2>;
+        let eye = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        assert!(P::new(&[1e6, -1e6, 0.5], &eye, 2).is_ok());
+        assert_eq!(
+            P::new(&[0.0, 1.5e6, 0.0], &eye, 2),
+            Err(ModelError::OutOfRange)
+        );
+        assert_eq!(
+            P::new(&[0.0; 3], &[1.0, 0.0, -2e6, 0.0, 1.0, 0.0], 2),
+            Err(ModelError::OutOfRange)
+        );
+        // Non-finite before out of range.
+        assert_eq!(
+            P::new(&[f32::INFINITY, 2e6, 0.0], &eye, 2),
+            Err(ModelError::NonFinite)
+        );
+        // Orthogonal rows of any positive length (whitening) are accepted...
+        assert!(P::new(&[0.0; 3], &[0.01, 0.0, 0.0, 0.0, 300.0, 0.0], 2).is_ok());
+        assert!(P::new(&[0.0; 3], &[0.6, 0.8, 0.0, -8.0, 6.0, 0.0], 2).is_ok());
+        // ...a zero row, parallel rows or a sheared row are not.
+        for rows in [
+            [0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [1e-30, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0, 2.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 0.5, 1.0, 0.0],
+            [1.0, 0.0, 0.0, 0.002, 1.0, 0.0],
+        ] {
+            assert_eq!(
+                P::new(&[0.0; 3], &rows, 2),
+                Err(ModelError::NotOrthonormal),
+                "{rows:?}"
+            );
+        }
+        // Just inside the tolerance.
+        assert!(P::new(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0005, 1.0, 0.0], 2).is_ok());
+        // A single row needs only a length.
+        assert_eq!(
+            Pca::<3, 1>::new(&[0.0; 3], &[0.0; 3], 1),
+            Err(ModelError::NotOrthonormal)
         );
     }
 

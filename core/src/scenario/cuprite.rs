@@ -81,7 +81,10 @@ use serde::{Deserialize, Serialize};
 use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
 use crate::codec::{self, BlobKind, ClassModelWire, CodecError};
 use crate::math::binary_entropy;
-use crate::model::{ClassConditional, LowRankGaussian, ModelError, Pca};
+use crate::model::pca::check_orthonormal_rows;
+use crate::model::{
+    within_magnitude, ClassConditional, LowRankGaussian, ModelError, Pca, MAX_VARIANCE,
+};
 use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
 use crate::rng::{below, bernoulli};
 use rand_core::RngCore;
@@ -166,7 +169,13 @@ impl CupriteModel {
     /// [`ModelError::LengthMismatch`] unless there are exactly [`NUM_CLASSES`] classes and
     /// [`NUM_LEVELS`] tables; [`ModelError::DimensionMismatch`] if the class dimension differs
     /// from the PCA's; [`ModelError::InvalidScale`] for a negative or non-finite η;
-    /// [`ModelError::BadProbabilities`] for a confusion row that is not a probability vector.
+    /// [`ModelError::BadProbabilities`] for a confusion row that is not a probability vector;
+    /// [`ModelError::OutOfRange`] for a class mean entry beyond [`OBS_RANGE`] (its expected
+    /// spectrum could never be observed) or a class variance that the largest distance noise
+    /// δ(L − 1) = η (L − 1)² takes beyond [`crate::model::MAX_VARIANCE`] (so that
+    /// [`Cuprite::new`] cannot fail on a validated model for that reason). The parts themselves
+    /// were validated by their constructors (non-finite, out-of-range and non-positive values,
+    /// a projection that is not orthonormal).
     pub fn new(
         pca: CupritePca,
         classes: ClassModel,
@@ -179,7 +188,7 @@ impl CupriteModel {
         if classes.dim() != pca.dim() {
             return Err(ModelError::DimensionMismatch);
         }
-        let tables = checked_noise_and_confusion(noise_per_cell2, confusion)?;
+        let tables = checked_tables(&classes, noise_per_cell2, confusion)?;
         Ok(Self {
             pca,
             classes,
@@ -264,9 +273,11 @@ impl CupriteModel {
     }
 }
 
-/// The checks of [`CupriteModel::new`] on the noise scale and the confusion tables; the tables
-/// as an array.
-fn checked_noise_and_confusion(
+/// The checks of [`CupriteModel::new`] on the noise scale, the confusion tables and the class
+/// models against the scenario's ranges (shared by both decoders, so that they refuse alike);
+/// the tables as an array.
+fn checked_tables(
+    classes: &ClassModel,
     noise_per_cell2: f32,
     confusion: &[LevelTable],
 ) -> Result<[LevelTable; NUM_LEVELS], ModelError> {
@@ -283,14 +294,64 @@ fn checked_noise_and_confusion(
         }
         *dst = *src;
     }
+    // The variance of the farthest level, computed as `with_added_diagonal` will compute it
+    // (d + δ is monotone in δ, so the other levels are within it too).
+    let delta_max = noise_at(noise_per_cell2, NUM_LEVELS - 1);
+    for g in classes.classes().iter().filter_map(|m| m.component(0)) {
+        if g.mean().iter().any(|x| x.abs() > OBS_RANGE) {
+            return Err(ModelError::OutOfRange);
+        }
+        // δ = +∞ (η near f32::MAX) is refused too; NaN cannot occur (d and η are finite).
+        if g.diag().iter().any(|&d| d + delta_max > MAX_VARIANCE) {
+            return Err(ModelError::OutOfRange);
+        }
+    }
     Ok(tables)
+}
+
+/// The `f32` entries of one `heapless::Vec<f32, _>` as postcard wrote it (a varint length, then
+/// each entry), read straight from the payload: the streaming decoder checks the projection's
+/// orthonormality without holding its rows.
+#[derive(Debug)]
+struct WireRow<'a> {
+    rest: &'a [u8],
+    left: usize,
+}
+
+impl<'a> WireRow<'a> {
+    /// The row starting at `bytes` (an already validated row: a bad one reads as empty).
+    fn new(bytes: &'a [u8]) -> Self {
+        match postcard::take_from_bytes::<u32>(bytes) {
+            Ok((n, rest)) => Self {
+                rest,
+                left: n as usize,
+            },
+            Err(_) => Self { rest: &[], left: 0 },
+        }
+    }
+}
+
+impl Iterator for WireRow<'_> {
+    type Item = f32;
+
+    fn next(&mut self) -> Option<f32> {
+        if self.left == 0 {
+            return None;
+        }
+        let (x, rest) = postcard::take_from_bytes::<f32>(self.rest).ok()?;
+        self.rest = rest;
+        self.left -= 1;
+        Some(x)
+    }
 }
 
 /// Decodes a [`CupriteModelWire`] payload field by field, in postcard's order (the
 /// projection's mean, its component rows one at a time, the classes, η, the confusion
 /// tables), checking what [`CupriteModel::from_wire`] checks but holding at most one 224-float
 /// row of the projection at a time: decoding the whole wire form (11 KB) by value kept several
-/// copies of it on the stack (49 KB on RV32). `init_from_blob` against the two-step path is
+/// copies of it on the stack (49 KB on RV32). The orthonormality check of the projection
+/// ([`check_orthonormal_rows`], the same function `Pca`'s constructor uses, so the same bits
+/// decide) reads the rows a second time straight from the payload bytes. `init_from_blob` against the two-step path is
 /// tested on the shipped blob and fuzzed (`model_blob`).
 fn decode_model_streaming(
     payload: &[u8],
@@ -302,6 +363,7 @@ fn decode_model_streaming(
     let (mean, rest) = take::<heapless::Vec<f32, RAW_BANDS>>(payload)?;
     let raw_dim = mean.len();
     let mut finite = mean.iter().all(|x| x.is_finite());
+    let mut in_range = mean.iter().all(|&x| within_magnitude(x));
     // The component count: a heapless::Vec<_, OBS_DIM> length, a varint.
     let (rows, mut rest) = take::<u32>(rest)?;
     let rows = rows as usize;
@@ -309,10 +371,14 @@ fn decode_model_streaming(
         return Err(CupriteError::Blob(CodecError::Malformed));
     }
     let mut lengths_ok = true;
-    for _ in 0..rows {
+    // Where each row starts in the payload, for the orthonormality check after this pass.
+    let mut row_bytes: [&[u8]; OBS_DIM] = [&[]; OBS_DIM];
+    for start in row_bytes.iter_mut().take(rows) {
+        *start = rest;
         let (row, r) = take::<heapless::Vec<f32, RAW_BANDS>>(rest)?;
         lengths_ok &= row.len() == raw_dim;
         finite &= row.iter().all(|x| x.is_finite());
+        in_range &= row.iter().all(|&x| within_magnitude(x));
         rest = r;
     }
     let (gaussians, rest) =
@@ -331,12 +397,19 @@ fn decode_model_streaming(
     if !finite {
         return Err(invalid(ModelError::NonFinite));
     }
+    if !in_range {
+        return Err(invalid(ModelError::OutOfRange));
+    }
+    check_orthonormal_rows::<OBS_DIM, _>(rows, |i| {
+        WireRow::new(row_bytes.get(i).copied().unwrap_or(&[]))
+    })
+    .map_err(invalid)?;
     let classes: ClassModel =
         crate::codec::class_model_from_wires(&gaussians, rows).map_err(invalid)?;
     if classes.num_classes() != NUM_CLASSES {
         return Err(invalid(ModelError::LengthMismatch));
     }
-    let confusion = checked_noise_and_confusion(noise_per_cell2, &confusion).map_err(invalid)?;
+    let confusion = checked_tables(&classes, noise_per_cell2, &confusion).map_err(invalid)?;
     Ok((classes, noise_per_cell2, confusion))
 }
 
@@ -535,8 +608,8 @@ impl Cuprite {
 
     /// [`Cuprite::new`]`(&`[`CupriteModel::from_blob`]`(blob)?, layout_seed)` built in place,
     /// for a microcontroller: the blob is checked completely (frame, CRC-32, the projection's
-    /// sizes and finiteness, every class model through its checked constructor, the noise scale
-    /// and the confusion tables), but the projection is never materialised (the planner works
+    /// sizes, finiteness, magnitudes and orthonormality, every class model through its checked
+    /// constructor, the noise scale, the confusion tables and the scenario's ranges), but the projection is never materialised (the planner works
     /// in model space) and no copy of the 24 KB instance is made, so it can live in a `static`
     /// initialised with [`Self::PLACEHOLDER`]. The result equals the two-step construction
     /// (tested).
