@@ -7,14 +7,13 @@
 //!
 //! ## Layout
 //! - [`math`]: dot products, small Cholesky, log-sum-exp, entropies (`f32` + `libm`).
-//! - [`model`]: the low-rank Gaussian, PCA, per-class mixtures and the SHM hierarchy H → Y → O.
+//! - [`model`]: the low-rank Gaussian, PCA and per-class mixtures.
 //! - [`belief`]: a fixed-size particle belief with systematic resampling and deprivation recovery.
 //! - [`problem`]: the trait every scenario implements.
 //! - [`agent`]: the agent a mission embeds (belief, tree, generator, configuration, budget):
 //!   `decide`, `observe`, checkpoint `save` and `load`.
 //! - [`planner`]: the SHM planner (Algorithm 1 of the paper) and the POMCPOW baseline, sharing one
 //!   arena, one budget and one action-selection rule.
-//! - [`scenario`]: standard RockSample, extended multi-modal RockSample, Cuprite exploration.
 //! - [`codec`]: framed postcard blobs (magic, version, length, CRC-32) for models and checkpoints.
 //!
 //! ## Your own problem, end to end
@@ -174,7 +173,6 @@ pub mod model;
 pub mod planner;
 pub mod problem;
 pub mod rng;
-pub mod scenario;
 
 pub use agent::{Agent, AgentError, Decision, Fallback, PomcpowAgent, ShmAgent};
 pub use belief::{ParticleBelief, UpdateEvent};

@@ -17,9 +17,9 @@ use shm_core::planner::{
 };
 use shm_core::problem::{all_actions, ConstInit, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
-use shm_core::scenario::cuprite::{self, Cuprite, CupriteModel, CupriteState, Spectrum};
-use shm_core::scenario::grid::Cell;
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_scenarios::cuprite::{self, Cuprite, CupriteModel, CupriteState, Spectrum};
+use shm_scenarios::grid::Cell;
+use shm_scenarios::rocksample::{RockSample, RsState};
 
 /// The shipped Cuprite model blob.
 pub const CUPRITE_BLOB: &[u8] = include_bytes!("../../data/cuprite/model.bin");

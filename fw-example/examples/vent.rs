@@ -1,5 +1,5 @@
 //! The worked example of a user's own problem on the host: hydrothermal vent prospecting
-//! (`shm_core::scenario::vent`), 20 fixed-seed episodes through the very mission loop, agent and
+//! (`shm_scenarios::vent`), 20 fixed-seed episodes through the very mission loop, agent and
 //! trace format the firmware runs, then the checkpoint-and-restart check.
 //!
 //! `cargo run --release -p fw-example --example vent` prints the trace; it must equal the

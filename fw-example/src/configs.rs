@@ -86,7 +86,7 @@ pub mod rs78 {
     use shm_core::agent::ShmAgent;
     use shm_core::belief::ParticleBelief;
     use shm_core::planner::ShmTree;
-    use shm_core::scenario::rocksample::{RockSample, RsState};
+    use shm_scenarios::rocksample::{RockSample, RsState};
 
     /// Configuration name.
     pub const NAME: &str = "rs78";
@@ -180,7 +180,7 @@ macro_rules! ext_config {
             use shm_core::belief::ParticleBelief;
             use shm_core::agent::ShmAgent;
     use shm_core::planner::ShmTree;
-            use shm_core::scenario::ext_rocksample::{
+            use shm_scenarios::ext_rocksample::{
                 Arithmetic, ExtRockSample, ExtRsState, MapId, SensorParams,
             };
 
@@ -312,9 +312,7 @@ pub mod cuprite {
     use shm_core::agent::FactoredShmAgent;
     use shm_core::belief::FactoredBelief;
     use shm_core::planner::ShmTree;
-    use shm_core::scenario::cuprite::{
-        Cuprite, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_ROCKS,
-    };
+    use shm_scenarios::cuprite::{Cuprite, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_ROCKS};
 
     /// Configuration name.
     pub const NAME: &str = "cuprite";
@@ -416,14 +414,14 @@ pub mod cuprite {
     }
 }
 
-/// Hydrothermal vent prospecting (`shm_core::scenario::vent`): the worked example of a user's
+/// Hydrothermal vent prospecting (`shm_scenarios::vent`): the worked example of a user's
 /// own problem, with its golden trace committed (`fw-example/golden/vent.txt`).
 pub mod vent {
     use super::*;
     use shm_core::agent::ShmAgent;
     use shm_core::belief::ParticleBelief;
     use shm_core::planner::ShmTree;
-    use shm_core::scenario::vent::{Vent, VentState};
+    use shm_scenarios::vent::{Vent, VentState};
 
     /// Configuration name.
     pub const NAME: &str = "vent";

@@ -24,7 +24,7 @@ use shm_core::agent::{AgentError, Fallback};
 use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::CodecError;
 use shm_core::planner::{PlanError, Ticks};
-use shm_core::scenario::cuprite::CupriteError;
+use shm_scenarios::cuprite::CupriteError;
 
 /// Formats an [`Event`] (without the instruction count).
 pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {

@@ -16,7 +16,7 @@ use shm_core::planner::search::Branching;
 use shm_core::planner::{Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
 use shm_core::rng::rng_from_seed;
-use shm_core::scenario::ext_rocksample::{ExtRockSample, ExtRsState, MapId, SensorParams};
+use shm_scenarios::ext_rocksample::{ExtRockSample, ExtRsState, MapId, SensorParams};
 
 const D: usize = 50;
 type P = ExtRockSample<D>;

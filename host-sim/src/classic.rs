@@ -16,8 +16,8 @@ use crate::stats::{max, mean_ci, median, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use shm_core::planner::{Budget, SearchConfig};
-use shm_core::scenario::grid::Cell;
-use shm_core::scenario::rocksample::RockSample;
+use shm_scenarios::grid::Cell;
+use shm_scenarios::rocksample::RockSample;
 use std::path::PathBuf;
 
 /// The canonical instances.

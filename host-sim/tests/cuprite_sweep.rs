@@ -2,7 +2,7 @@
 //! runs the study, and the summary applies the pre-registered paper-matched rule.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use shm_core::scenario::cuprite::CupriteModel;
+use shm_scenarios::cuprite::CupriteModel;
 use std::process::Command;
 
 fn sweep(dir: &std::path::Path, divisors: &str, extra: &[&str]) -> std::process::Output {

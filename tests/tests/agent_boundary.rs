@@ -27,12 +27,12 @@ use shm_core::planner::{
 };
 use shm_core::problem::{Action, ObservationError, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     Cuprite, CupriteModel, CupriteState, Spectrum, GOAL, OBS_DIM, OBS_RANGE, SENSE_BASE, START,
 };
-use shm_core::scenario::ext_rocksample::{self, ExtRockSample, MapId, SensorParams};
-use shm_core::scenario::grid::Cell;
-use shm_core::scenario::rocksample::{RockSample, RsState, BAD, CHECK_BASE, GOOD, NONE};
+use shm_scenarios::ext_rocksample::{self, ExtRockSample, MapId, SensorParams};
+use shm_scenarios::grid::Cell;
+use shm_scenarios::rocksample::{RockSample, RsState, BAD, CHECK_BASE, GOOD, NONE};
 
 /// An agent with a belief of `BN` particles.
 type PAgent<P, B, const BN: usize, const N: usize, const E: usize, const PT: usize> =
@@ -55,7 +55,7 @@ fn cuprite() -> Cuprite {
 fn cu_config() -> SearchConfig {
     SearchConfig {
         ucb_c: 5.0,
-        epsilon: shm_core::scenario::cuprite::EPSILON,
+        epsilon: shm_scenarios::cuprite::EPSILON,
         ..SearchConfig::DEFAULT
     }
 }

@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use shm_core::belief::{ParticleBelief, UpdateEvent};
 use shm_core::problem::Problem;
 use shm_core::rng::rng_from_seed;
-use shm_core::scenario::rocksample::{RockSample, RsState, BAD, CHECK_BASE, GOOD};
+use shm_scenarios::rocksample::{RockSample, RsState, BAD, CHECK_BASE, GOOD};
 
 fn belief(n: usize, seed: u64) -> ParticleBelief<RsState, 256> {
     let p = RockSample::rs_7_8();

@@ -7,7 +7,7 @@ use shm_core::belief::ParticleBelief;
 use shm_core::checkpoint::{self, CheckpointError, Mission};
 use shm_core::codec::{self, BlobKind, CodecError, HEADER_LEN};
 use shm_core::rng::rng_from_seed;
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_scenarios::rocksample::{RockSample, RsState};
 
 const TAG: u32 = 77;
 
@@ -237,7 +237,7 @@ fn invalid_states_and_generators_are_refused() {
     assert_eq!(load(&buf[..n]), Err(CheckpointError::InvalidState));
     // A sampled rock that is still good.
     let mut s = p.initial_state(0b1);
-    s.evidence[0] = shm_core::scenario::rocksample::SAMPLED;
+    s.evidence[0] = shm_scenarios::rocksample::SAMPLED;
     bad.fill_with(2, &mut rng_from_seed(1), |_| s).unwrap();
     let n = checkpoint::save(&bad, &m, &mut buf).unwrap();
     assert_eq!(load(&buf[..n]), Err(CheckpointError::InvalidState));

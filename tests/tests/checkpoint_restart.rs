@@ -12,8 +12,8 @@ use shm_core::planner::search::Branching;
 use shm_core::planner::{Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
 use shm_core::rng::{rng_from_seed, stream_seed, Rng};
-use shm_core::scenario::cuprite::{Cuprite, CupriteModel, EPSILON};
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_scenarios::cuprite::{Cuprite, CupriteModel, EPSILON};
+use shm_scenarios::rocksample::{RockSample, RsState};
 
 const BN: usize = 128;
 const NODES: usize = 4096;

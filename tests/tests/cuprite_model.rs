@@ -8,7 +8,7 @@ use shm_core::model::ModelError;
 use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::{Problem, MAX_INFERRED};
 use shm_core::rng::rng_from_seed;
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     Cuprite, CupriteError, CupriteModel, CupriteState, BUDGET, EPSILON, GOAL, NUM_CLASSES,
     NUM_LEVELS,
 };

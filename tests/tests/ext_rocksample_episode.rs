@@ -10,9 +10,7 @@ use shm_core::planner::search::Branching;
 use shm_core::planner::{Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{below, rng_from_seed};
-use shm_core::scenario::ext_rocksample::{
-    ExtRockSample, ExtRsState, MapId, SensorParams, SENSE_BASE,
-};
+use shm_scenarios::ext_rocksample::{ExtRockSample, ExtRsState, MapId, SensorParams, SENSE_BASE};
 
 const N: usize = 8192;
 const PT: usize = 16384;

@@ -13,9 +13,9 @@ use shm_core::planner::{
 };
 use shm_core::problem::{all_actions, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
-use shm_core::scenario::cuprite::{Cuprite, CupriteModel, CupriteState, SENSE_BASE};
-use shm_core::scenario::grid::Cell;
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_scenarios::cuprite::{Cuprite, CupriteModel, CupriteState, SENSE_BASE};
+use shm_scenarios::grid::Cell;
+use shm_scenarios::rocksample::{RockSample, RsState};
 use std::sync::OnceLock;
 
 fn cuprite() -> &'static Cuprite {

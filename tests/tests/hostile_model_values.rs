@@ -11,7 +11,7 @@ use shm_core::model::{
     ModelError, MAX_PARAMETER_MAGNITUDE, MAX_VARIANCE, MIN_VARIANCE, ORTHONORMALITY_TOLERANCE,
 };
 use shm_core::problem::Problem;
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     Cuprite, CupriteError, CupriteModel, CupriteModelWire, NUM_CLASSES, NUM_LEVELS, NUM_ROCKS,
     OBS_DIM, OBS_RANGE, SENSE_BASE,
 };

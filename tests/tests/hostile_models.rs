@@ -10,8 +10,8 @@ use shm_core::codec::{
 use shm_core::model::{ClassConditional, LowRankGaussian, ModelError, Pca};
 use shm_core::planner::{Budget, ConfigError, NoTicks, PlanError, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
-use shm_core::scenario::cuprite::{CupriteModel, CupriteModelWire};
-use shm_core::scenario::rocksample::RockSample;
+use shm_scenarios::cuprite::{CupriteModel, CupriteModelWire};
+use shm_scenarios::rocksample::RockSample;
 
 type G = LowRankGaussian<8, 4>;
 

@@ -9,11 +9,11 @@ use shm_core::belief::{BeliefError, ParticleBelief, UpdateEvent};
 use shm_core::model::{LowRankGaussian, ModelError, Pca};
 use shm_core::problem::{ObservationError, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     Cuprite, CupriteModel, CupriteState, Spectrum, BUDGET, GOAL, OBS_DIM, OBS_RANGE, SENSE_BASE,
     START,
 };
-use shm_core::scenario::rocksample::{RockSample, RsState, BAD, CHECK_BASE, GOOD, NONE};
+use shm_scenarios::rocksample::{RockSample, RsState, BAD, CHECK_BASE, GOOD, NONE};
 
 fn snapshot<S: shm_core::problem::ConstInit + core::fmt::Debug, const N: usize>(
     b: &ParticleBelief<S, N>,

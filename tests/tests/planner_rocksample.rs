@@ -9,7 +9,7 @@ use shm_core::planner::search::Branching;
 use shm_core::planner::{Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching, Ticks};
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{below, rng_from_seed};
-use shm_core::scenario::rocksample::{RockSample, RsState};
+use shm_scenarios::rocksample::{RockSample, RsState};
 
 const N: usize = 8192;
 const BELIEF: usize = 512;

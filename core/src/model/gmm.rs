@@ -4,7 +4,7 @@
 //! log space by log-sum-exp so that far-away observations give a very negative log density
 //! instead of an underflowed zero. A [`ClassConditional`] holds one mixture per class y and is
 //! the learned observation model P_θ(o | y) of the SHM: [`ClassConditional::log_likelihoods`]
-//! gives the vector the hierarchy ([`super::shm`]) and the particle beliefs consume, and
+//! gives the vector the beliefs and the scenarios' posteriors consume, and
 //! [`ClassConditional::posterior`] turns it into P(y | o) for a given prior.
 
 use rand_core::RngCore;

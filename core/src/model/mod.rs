@@ -5,7 +5,6 @@
 //! - [`pca`]: the fixed linear projection from raw spectra to the model space.
 //! - [`gmm`]: weighted mixtures of low-rank Gaussians and one mixture per class, giving the
 //!   per-class likelihoods P_θ(o | y) and class posteriors.
-//! - [`shm`]: the Science Hypothesis Map H → Y → O, P(h, y, o) = P(h) P(y | h) P_θ(o | y).
 //!
 //! Every model has a checked constructor that validates its inputs once (finiteness, sizes,
 //! positivity, and the documented bounds [`MAX_PARAMETER_MAGNITUDE`], [`MIN_VARIANCE`],
@@ -23,12 +22,10 @@ use rand_core::RngCore;
 pub mod gaussian;
 pub mod gmm;
 pub mod pca;
-pub mod shm;
 
 pub use gaussian::LowRankGaussian;
 pub use gmm::{ClassConditional, Mixture};
 pub use pca::Pca;
-pub use shm::Hierarchy;
 
 /// Tolerance on |Σ p − 1| accepted for probability vectors and mixture weights.
 ///
@@ -175,7 +172,7 @@ impl PosteriorStatus {
 
 /// Checks that `p` is a probability vector: every entry finite and ≥ 0, sum within
 /// [`PROBABILITY_SUM_TOLERANCE`] of one.
-pub(crate) fn check_probabilities(p: &[f32]) -> Result<(), ModelError> {
+pub fn check_probabilities(p: &[f32]) -> Result<(), ModelError> {
     let mut s = 0.0f32;
     for &x in p {
         if !x.is_finite() || x < 0.0 {
@@ -190,7 +187,7 @@ pub(crate) fn check_probabilities(p: &[f32]) -> Result<(), ModelError> {
 }
 
 /// True if `x` is within [`MAX_PARAMETER_MAGNITUDE`] in magnitude (false for NaN).
-pub(crate) fn within_magnitude(x: f32) -> bool {
+pub fn within_magnitude(x: f32) -> bool {
     x.abs() <= MAX_PARAMETER_MAGNITUDE
 }
 

@@ -94,7 +94,9 @@ impl<const RAW: usize, const D: usize> Pca<RAW, D> {
         Self::build(m, w, raw_dim, dim)
     }
 
-    pub(crate) fn check_sizes(raw_dim: usize, dim: usize) -> Result<(), ModelError> {
+    /// Checks a raw dimension and a reduced dimension against the capacities `RAW` and `D`
+    /// (both at least 1, `dim ≤ raw_dim`), as every constructor does.
+    pub fn check_sizes(raw_dim: usize, dim: usize) -> Result<(), ModelError> {
         if raw_dim == 0 || dim == 0 {
             return Err(ModelError::Empty);
         }
@@ -219,7 +221,7 @@ fn ordered_dot(a: impl Iterator<Item = f32>, b: impl Iterator<Item = f32>) -> f3
 ///
 /// # Errors
 /// [`ModelError::NotOrthonormal`].
-pub(crate) fn check_orthonormal_rows<const D: usize, I: Iterator<Item = f32>>(
+pub fn check_orthonormal_rows<const D: usize, I: Iterator<Item = f32>>(
     dim: usize,
     row: impl Fn(usize) -> I,
 ) -> Result<(), ModelError> {

@@ -33,11 +33,11 @@ use super::train::ml_label;
 use shm_core::math::binary_entropy;
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{below, Rng};
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     Cuprite, CupriteState, LevelTable, BUDGET, CHLORITE, GOAL, NUM_CLASSES, NUM_ROCKS, PRIOR,
     SENSE_BASE, START,
 };
-use shm_core::scenario::grid::Cell;
+use shm_scenarios::grid::Cell;
 
 /// Greedy senses a rock only if the expected information exceeds this (nats).
 pub const SENSE_THRESHOLD: f64 = 0.02;

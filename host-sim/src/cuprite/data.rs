@@ -31,7 +31,7 @@
 //! SMR-13.a–e, are separate library spectra and may fall on both sides.)
 
 use shm_core::rng::{below, rng_from_seed, standard_normal, uniform01, Rng};
-use shm_core::scenario::cuprite::{CLASS_NAMES, NUM_CLASSES, RAW_BANDS};
+use shm_scenarios::cuprite::{CLASS_NAMES, NUM_CLASSES, RAW_BANDS};
 use std::path::{Path, PathBuf};
 
 /// Background minerals mixed into the pixels.

@@ -8,7 +8,7 @@
 
 use super::train::{dataset, table};
 use nalgebra::{DMatrix, DVector};
-use shm_core::scenario::cuprite::{CLASS_NAMES, NUM_CLASSES};
+use shm_scenarios::cuprite::{CLASS_NAMES, NUM_CLASSES};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 

@@ -18,7 +18,7 @@ pub mod svg;
 pub mod sweep;
 pub mod train;
 
-use shm_core::scenario::cuprite::CupriteModel;
+use shm_scenarios::cuprite::CupriteModel;
 use std::path::{Path, PathBuf};
 
 /// The default results directory: `results/cuprite` of the workspace.

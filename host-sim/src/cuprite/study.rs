@@ -25,11 +25,11 @@ use shm_core::math::binary_entropy;
 use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
 use shm_core::rng::{rng_from_seed, stream_seed};
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     Cuprite, CupriteModel, CupriteRewards, CupriteState, BUDGET, CHLORITE, EPSILON, NUM_CLASSES,
     NUM_ROCKS, PRIOR,
 };
-use shm_core::scenario::grid::Cell;
+use shm_scenarios::grid::Cell;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -60,7 +60,7 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = 5.0)]
     pub ucb_c: f32,
     /// Weight of a non-chlorite rock's information in the SHM reward (see the scenario docs).
-    #[arg(long, default_value_t = shm_core::scenario::cuprite::CupriteRewards::DEFAULT.other)]
+    #[arg(long, default_value_t = shm_scenarios::cuprite::CupriteRewards::DEFAULT.other)]
     pub other_weight: f32,
     /// Greedy detour weight λ (nats per detour step).
     #[arg(long, default_value_t = 0.1)]

@@ -1,8 +1,8 @@
 //! Hand-written SVG figures: the confusion heatmap and the path map, and the opening and
 //! escaping every figure of the study shares (the sweep figure is in `sweep/figure.rs`).
 
-use shm_core::scenario::cuprite::{CLASS_NAMES, GRID};
-use shm_core::scenario::grid::Cell;
+use shm_scenarios::cuprite::{CLASS_NAMES, GRID};
+use shm_scenarios::grid::Cell;
 use std::fmt::Write as _;
 
 /// Mineral colours, in class order.

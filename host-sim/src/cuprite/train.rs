@@ -19,7 +19,7 @@ use super::data::{self, Library, PixelArgs, PixelModel, Pixels, Side, Split};
 use nalgebra::{DMatrix, SymmetricEigen};
 use shm_core::model::LowRankGaussian;
 use shm_core::rng::rng_from_seed;
-use shm_core::scenario::cuprite::{
+use shm_scenarios::cuprite::{
     ClassModel, CupriteModel, CupritePca, LevelTable, CLASS_NAMES, NUM_CLASSES, NUM_LEVELS,
     OBS_DIM, RANK, RAW_BANDS,
 };

@@ -31,7 +31,7 @@ use crate::stats::{mean_ci, paired_t_p, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};
 use shm_core::planner::{Budget, SearchConfig};
 use shm_core::rng::rng_from_seed;
-use shm_core::scenario::ext_rocksample::{ExtRockSample, MapId, SensorParams};
+use shm_scenarios::ext_rocksample::{ExtRockSample, MapId, SensorParams};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -26,10 +26,10 @@
 //! left, walk east to the exit. Every other action (probability ½) is a uniformly random move, for diversity (measured best of ¼, ⅓, ½, ⅛ and 0 on RS(7,8) at 1000 simulations: 18.5, 18.8, 19.1, 17.9, 17.1 over 100 episodes).
 //! The tree also tries the policy's action first among untried actions.
 
-use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
-use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
-use crate::rng::{below, bernoulli};
+use crate::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
 use rand_core::RngCore;
+use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use shm_core::rng::{below, bernoulli};
 
 /// Observation of a non-check action.
 pub const NONE: u8 = 0;
@@ -76,7 +76,7 @@ impl ConstInit for RsState {
 
 impl RsState {
     /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
-    /// [`crate::checkpoint::max_len`]). Cell 2 + rocks ≤ 5 (varint) + exited 1 + 16 evidence bytes.
+    /// [`shm_core::checkpoint::max_len`]). Cell 2 + rocks ≤ 5 (varint) + exited 1 + 16 evidence bytes.
     pub const MAX_ENCODED_LEN: usize = 2 + 5 + 1 + MAX_ROCKS;
 
     /// Whether rock `i` is good.
@@ -170,7 +170,7 @@ impl RockSample {
 
     /// RS(15, 15): 15 rocks at a layout drawn from `seed`, start (0, 7).
     pub fn rs_15_15(seed: u64) -> Self {
-        let mut rng = crate::rng::rng_from_seed(seed);
+        let mut rng = shm_core::rng::rng_from_seed(seed);
         let start = Cell::new(0, 7);
         match RockLayout::random(15, 15, 15, start, &mut rng) {
             Ok(layout) => Self {
@@ -499,7 +499,7 @@ pub fn inferred_of(o: u8) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::rng_from_seed;
+    use shm_core::rng::rng_from_seed;
 
     #[test]
     fn canonical_layouts_are_valid() {

@@ -20,9 +20,9 @@
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
 
-use crate::math::normal_cdf;
-use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
-use crate::rng::{bernoulli, standard_normal};
+use shm_core::math::normal_cdf;
+use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use shm_core::rng::{bernoulli, standard_normal};
 
 /// Cells of the transect.
 pub const LENGTH: u8 = 8;
@@ -341,7 +341,7 @@ impl Problem for Vent {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::rng::rng_from_seed;
+    use shm_core::rng::rng_from_seed;
 
     #[test]
     fn sampling_pays_once_and_forward_off_the_end_ends_the_survey() {

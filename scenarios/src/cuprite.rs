@@ -78,17 +78,17 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
-use crate::belief::FactoredProblem;
-use crate::codec::{self, BlobKind, ClassModelWire, CodecError};
-use crate::math::binary_entropy;
-use crate::model::pca::check_orthonormal_rows;
-use crate::model::{
+use crate::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
+use rand_core::RngCore;
+use shm_core::belief::FactoredProblem;
+use shm_core::codec::{self, BlobKind, ClassModelWire, CodecError};
+use shm_core::math::binary_entropy;
+use shm_core::model::pca::check_orthonormal_rows;
+use shm_core::model::{
     within_magnitude, ClassConditional, LowRankGaussian, ModelError, Pca, MAX_VARIANCE,
 };
-use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
-use crate::rng::{below, bernoulli};
-use rand_core::RngCore;
+use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use shm_core::rng::{below, bernoulli};
 
 /// Number of mineral classes |Y| = |Ỹ|.
 pub const NUM_CLASSES: usize = 5;
@@ -173,7 +173,7 @@ impl CupriteModel {
     /// [`ModelError::BadProbabilities`] for a confusion row that is not a probability vector;
     /// [`ModelError::OutOfRange`] for a class mean entry beyond [`OBS_RANGE`] (its expected
     /// spectrum could never be observed) or a class variance that the largest distance noise
-    /// δ(L − 1) = η (L − 1)² takes beyond [`crate::model::MAX_VARIANCE`] (so that
+    /// δ(L − 1) = η (L − 1)² takes beyond [`shm_core::model::MAX_VARIANCE`] (so that
     /// [`Cuprite::new`] cannot fail on a validated model for that reason). The parts themselves
     /// were validated by their constructors (non-finite, out-of-range and non-positive values,
     /// a projection that is not orthonormal).
@@ -199,7 +199,7 @@ impl CupriteModel {
     }
 
     /// Decodes and validates a [`BlobKind::Scenario`] frame written by `shm-sim train`.
-    /// Allocation-free; the frame is checked completely first (see [`crate::codec`]).
+    /// Allocation-free; the frame is checked completely first (see [`shm_core::codec`]).
     ///
     /// # Errors
     /// The frame errors of [`codec::decode`], and [`CodecError::Invalid`] for a well-formed but
@@ -291,7 +291,7 @@ fn checked_tables(
     let mut tables = [[[0.0f32; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS];
     for (dst, src) in tables.iter_mut().zip(confusion) {
         for row in src {
-            crate::model::check_probabilities(row)?;
+            shm_core::model::check_probabilities(row)?;
         }
         *dst = *src;
     }
@@ -383,7 +383,7 @@ fn decode_model_streaming(
         rest = r;
     }
     let (gaussians, rest) =
-        take::<heapless::Vec<crate::codec::GaussianWire<OBS_DIM, RANK>, NUM_CLASSES>>(rest)?;
+        take::<heapless::Vec<shm_core::codec::GaussianWire<OBS_DIM, RANK>, NUM_CLASSES>>(rest)?;
     let (noise_per_cell2, rest) = take::<f32>(rest)?;
     let (confusion, rest) = take::<heapless::Vec<LevelTable, NUM_LEVELS>>(rest)?;
     if !rest.is_empty() {
@@ -406,7 +406,7 @@ fn decode_model_streaming(
     })
     .map_err(invalid)?;
     let classes: ClassModel =
-        crate::codec::class_model_from_wires(&gaussians, rows).map_err(invalid)?;
+        shm_core::codec::class_model_from_wires(&gaussians, rows).map_err(invalid)?;
     if classes.num_classes() != NUM_CLASSES {
         return Err(invalid(ModelError::LengthMismatch));
     }
@@ -416,7 +416,7 @@ fn decode_model_streaming(
 
 /// The rock cells drawn from `layout_seed`: distinct, never the start or the goal.
 fn layout_cells(layout_seed: u64) -> [Cell; NUM_ROCKS] {
-    let mut rng = crate::rng::rng_from_seed(layout_seed);
+    let mut rng = shm_core::rng::rng_from_seed(layout_seed);
     let mut cells = [Cell::new(0, 0); NUM_ROCKS];
     let mut n = 0usize;
     while n < NUM_ROCKS {
@@ -489,7 +489,7 @@ impl ConstInit for CupriteState {
 
 impl CupriteState {
     /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
-    /// [`crate::checkpoint::max_len`]). Cell 2 + t 1 + minerals ≤ 5 (varint) + one byte per rock + forced 1 + done 1.
+    /// [`shm_core::checkpoint::max_len`]). Cell 2 + t 1 + minerals ≤ 5 (varint) + one byte per rock + forced 1 + done 1.
     pub const MAX_ENCODED_LEN: usize = 2 + 1 + 5 + NUM_ROCKS + 1 + 1;
 
     /// The mineral class of rock `i` (0 for an index out of range).
@@ -700,7 +700,7 @@ impl Cuprite {
                     };
                     *lg = level_models[l][k].log_density(&mu) + lp;
                 }
-                if crate::math::softmax_in_place(&mut logits).is_err() {
+                if shm_core::math::softmax_in_place(&mut logits).is_err() {
                     logits = [0.0; NUM_CLASSES];
                     logits[y] = 1.0;
                 }
@@ -809,7 +809,7 @@ impl Cuprite {
     pub fn sample_initial<R: RngCore>(&self, rng: &mut R) -> CupriteState {
         let mut m = [0usize; NUM_ROCKS];
         for x in m.iter_mut() {
-            *x = crate::model::sample_categorical(rng, &PRIOR);
+            *x = shm_core::model::sample_categorical(rng, &PRIOR);
         }
         self.initial_state(&m)
     }
@@ -896,7 +896,7 @@ fn label_information(t: &LevelTable) -> f32 {
 
 /// The ten rocks' minerals are independent under the prior and every reading bears on one
 /// rock given the rover's cell, so the posterior is a product of per-rock marginals: the
-/// agent's [`crate::belief::FactoredBelief`] keeps it exactly.
+/// agent's [`shm_core::belief::FactoredBelief`] keeps it exactly.
 impl FactoredProblem<NUM_ROCKS, NUM_CLASSES> for Cuprite {
     fn prior_marginals(&self) -> [[f32; NUM_CLASSES]; NUM_ROCKS] {
         [PRIOR; NUM_ROCKS]
@@ -1141,7 +1141,7 @@ impl Problem for Cuprite {
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;
-    use crate::rng::rng_from_seed;
+    use shm_core::rng::rng_from_seed;
 
     /// A synthetic model: five classes at distance 4 along the axes of a 3-d space, unit
     /// variance, η = 0.5, confusion decaying from 0.98 on the diagonal to uniform.
@@ -1233,7 +1233,7 @@ mod tests {
     #[test]
     fn factor_likelihoods_agree_with_the_joint_likelihood() {
         let p = Cuprite::new(&synthetic_model(), 3).unwrap();
-        let mut rng = crate::rng::rng_from_seed(4);
+        let mut rng = shm_core::rng::rng_from_seed(4);
         for rock in 0..NUM_ROCKS {
             let a = SENSE_BASE + rock as u8;
             let mut s = p.initial_state(&[1; NUM_ROCKS]);

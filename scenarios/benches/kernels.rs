@@ -1,7 +1,7 @@
 //! Benchmarks of the core kernels: one SHM planning step (`Agent::decide`) on RS(7,8) at 1000
 //! simulations, and the low-rank Gaussian log-density at d = 50, r = 5.
 //!
-//! `cargo bench -p shm-core --bench kernels`
+//! `cargo bench -p shm-scenarios --bench kernels`
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -9,7 +9,7 @@ use shm_core::agent::{Agent, ShmAgent};
 use shm_core::model::gaussian::LowRankGaussian;
 use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::rng::{rng_from_seed, standard_normal};
-use shm_core::scenario::rocksample::RockSample;
+use shm_scenarios::rocksample::RockSample;
 use std::hint::black_box;
 
 fn planning_step(c: &mut Criterion) {

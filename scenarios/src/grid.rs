@@ -172,8 +172,8 @@ impl RockLayout {
         let mut out = [Cell::default(); MAX_ROCKS];
         let mut n = 0usize;
         while n < k {
-            let x = crate::rng::below(rng, usize::from(width)) as u8;
-            let y = crate::rng::below(rng, usize::from(height)) as u8;
+            let x = shm_core::rng::below(rng, usize::from(width)) as u8;
+            let y = shm_core::rng::below(rng, usize::from(height)) as u8;
             let c = Cell::new(x, y);
             if c != avoid && !out[..n].contains(&c) {
                 out[n] = c;

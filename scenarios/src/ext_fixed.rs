@@ -5,12 +5,12 @@
 //! dominates the belief update. This path keeps the observation and the class signatures in
 //! fixed point and does the per-channel work in integers; only the few per-modality results
 //! (five per evaluation) are converted back to `f32` and finished exactly as the float path
-//! does. It is selected with [`super::ext_rocksample::ExtRockSample::set_arithmetic`].
+//! does. It is selected with [`crate::ext_rocksample::ExtRockSample::set_arithmetic`].
 //!
 //! ## Formats (the `fixed` crate)
 //! * Observations, class means and the midpoint: [`I12F20`] (range ±2048, resolution 2⁻²⁰ ≈
 //!   9.5·10⁻⁷). Validated observations are bounded by
-//!   [`super::ext_rocksample::SENSOR_RANGE`] = 10³ < 2048, so quantising them never saturates.
+//!   [`crate::ext_rocksample::SENSOR_RANGE`] = 10³ < 2048, so quantising them never saturates.
 //!   Rounding is to nearest, so a quantised value is within 2⁻²¹ of the float.
 //! * The llr weights v = C⁻¹δ: [`I4F28`] (|v| < 8, checked at construction; the shipped
 //!   signatures have |v| < 1).
@@ -202,13 +202,11 @@ impl<const D: usize> FixedSignature<D> {
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;
-    use crate::problem::Problem;
-    use crate::rng::rng_from_seed;
-    use crate::scenario::ext_rocksample::{
-        ExtRockSample, MapId, SensorParams, SENSE_BASE, SENSOR_RANGE,
-    };
-    use crate::scenario::grid::Cell;
+    use crate::ext_rocksample::{ExtRockSample, MapId, SensorParams, SENSE_BASE, SENSOR_RANGE};
+    use crate::grid::Cell;
     use proptest::prelude::*;
+    use shm_core::problem::Problem;
+    use shm_core::rng::rng_from_seed;
 
     #[test]
     fn quantise_rounds_to_nearest_and_saturates() {

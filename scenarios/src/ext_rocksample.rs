@@ -24,7 +24,7 @@
 //!   s_m(dist) = σ_m · (1 + dist / r_m): each block is exactly diagonal plus rank one, so Σ is
 //!   diagonal plus rank 5 (U = [s_m √ρ_m 1_block m]). The code exploits the block structure
 //!   directly (Sherman–Morrison per block) instead of a general
-//!   [`crate::model::gaussian::LowRankGaussian`]`<D, 5>`: a density costs one pass over the D
+//!   [`shm_core::model::gaussian::LowRankGaussian`]`<D, 5>`: a density costs one pass over the D
 //!   channels and no r × r solve; a unit test checks both agree.
 //! * dist is the Euclidean rover-to-rock distance; r_m is the modality's range, so far sensing
 //!   is ambiguous and each modality fades at its own rate.
@@ -68,13 +68,13 @@
 //! nearest unsampled rock with positive log-odds; when there is none, walk east to the exit.
 //! A rollout never senses: it cannot observe, so the value of sensing is for the tree to find.
 
-use super::ext_fixed::FixedSignature;
-pub use super::ext_fixed::{Arithmetic, FixedError};
-use super::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
-use crate::math::{normal_cdf, LN_2PI};
-use crate::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
-use crate::rng::{below, standard_normal};
+use crate::ext_fixed::FixedSignature;
+pub use crate::ext_fixed::{Arithmetic, FixedError};
+use crate::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
 use rand_core::RngCore;
+use shm_core::math::{normal_cdf, LN_2PI};
+use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use shm_core::rng::{below, standard_normal};
 
 /// Number of sensing modalities.
 pub const MODALITIES: usize = 5;
@@ -136,7 +136,7 @@ impl ConstInit for ExtRsState {
 
 impl ExtRsState {
     /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
-    /// [`crate::checkpoint::max_len`]). Cell 2 + rocks ≤ 5 (varint) + exited 1 + sampled ≤ 5 + 16 evidence values ≤ 3 each (zigzag varint).
+    /// [`shm_core::checkpoint::max_len`]). Cell 2 + rocks ≤ 5 (varint) + exited 1 + sampled ≤ 5 + 16 evidence values ≤ 3 each (zigzag varint).
     pub const MAX_ENCODED_LEN: usize = 2 + 5 + 1 + 5 + 3 * MAX_ROCKS;
 
     /// Whether rock `i` is good (hidden).
@@ -511,7 +511,7 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
         let () = Self::CHECK;
         let (n, k, seed) = id.spec();
         let start = Cell::new(0, n / 2);
-        let mut rng = crate::rng::rng_from_seed(seed);
+        let mut rng = shm_core::rng::rng_from_seed(seed);
         let layout = RockLayout::random(k, n, n, start, &mut rng).map_err(ExtError::Layout)?;
         self.init_with_layout(n, start, layout, params)
     }
@@ -1173,8 +1173,8 @@ impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;
-    use crate::model::gaussian::LowRankGaussian;
-    use crate::rng::rng_from_seed;
+    use shm_core::model::gaussian::LowRankGaussian;
+    use shm_core::rng::rng_from_seed;
 
     fn map<const D: usize>(id: MapId) -> ExtRockSample<D> {
         ExtRockSample::<D>::map(id, SensorParams::DEFAULT).unwrap()

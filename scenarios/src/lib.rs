@@ -1,4 +1,8 @@
-//! Scenarios: each implements [`crate::problem::Problem`].
+//! # shm-scenarios: the benchmark scenarios of the SHM-POMDP project
+//!
+//! Kept apart from the library (`shm-core`), so that the core holds only what a user's own
+//! problem needs; each scenario here implements [`shm_core::Problem`] the way a user's would.
+//! `no_std`, no `alloc`, `forbid(unsafe_code)`, like the core.
 //!
 //! * [`rocksample`]: standard RockSample (Smith & Simmons 2004), to check the search against
 //!   published numbers; its discrete check outcome is the inferred property.
@@ -8,6 +12,10 @@
 //! * [`ext_fixed`]: extended RockSample's fixed-point likelihood path, for targets without an FPU.
 //! * [`grid`]: the grid geometry the RockSample variants share.
 //! * [`vent`]: hydrothermal vent prospecting, the worked example of a user's own problem.
+
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod cuprite;
 pub mod ext_fixed;
