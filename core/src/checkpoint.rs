@@ -182,10 +182,7 @@ where
         return Err(CheckpointError::Empty);
     }
     let len = u32::try_from(belief.len()).map_err(|_| CheckpointError::Capacity)?;
-    let world = match &mission.world {
-        Some((s, rng)) => Some((*s, rng_state(rng)?)),
-        None => None,
-    };
+    let world = world_bytes(mission)?;
     let header = Header {
         tag: mission.tag,
         step: mission.step,
@@ -236,15 +233,7 @@ where
         return Err(CheckpointError::Capacity);
     }
     let agent_rng = rng_from_state(header.agent_rng)?;
-    let world = match header.world {
-        Some((s, bytes)) => {
-            if !problem.is_valid_state(&s) {
-                return Err(CheckpointError::InvalidState);
-            }
-            Some((s, rng_from_state(bytes)?))
-        }
-        None => None,
-    };
+    let world = world_from_bytes(problem, header.world)?;
     // Two passes over the particles, so that no second copy of the belief is ever held (on a
     // microcontroller that copy would double the belief's RAM, on the stack): the first decodes
     // and validates everything, the second decodes the same bytes again into the belief. The
@@ -412,10 +401,7 @@ where
     if !belief.is_started() {
         return Err(CheckpointError::Empty);
     }
-    let world = match &mission.world {
-        Some((s, rng)) => Some((*s, rng_state(rng)?)),
-        None => None,
-    };
+    let world = world_bytes(mission)?;
     let header = FactoredHeader {
         tag: mission.tag,
         step: mission.step,
@@ -481,15 +467,7 @@ where
         return Err(CheckpointError::Capacity);
     }
     let agent_rng = rng_from_state(header.agent_rng)?;
-    let world = match header.world {
-        Some((s, bytes)) => {
-            if !problem.is_valid_state(&s) {
-                return Err(CheckpointError::InvalidState);
-            }
-            Some((s, rng_from_state(bytes)?))
-        }
-        None => None,
-    };
+    let world = world_from_bytes(problem, header.world)?;
     if !problem.is_valid_state(&header.observable) {
         return Err(CheckpointError::InvalidState);
     }
@@ -536,6 +514,30 @@ where
         buf: &[u8],
     ) -> Result<Mission<P::State>, CheckpointError> {
         load_factored(problem, tag, buf, self)
+    }
+}
+
+/// The world of `mission` as saved: its state and its generator's state bytes.
+fn world_bytes<S: Copy>(mission: &Mission<S>) -> Result<Option<(S, [u8; 16])>, CheckpointError> {
+    match &mission.world {
+        Some((s, rng)) => Ok(Some((*s, rng_state(rng)?))),
+        None => Ok(None),
+    }
+}
+
+/// The saved world, vetted: a valid state of the scenario and a non-zero generator.
+fn world_from_bytes<P: Problem>(
+    problem: &P,
+    world: Option<(P::State, [u8; 16])>,
+) -> Result<Option<(P::State, Rng)>, CheckpointError> {
+    match world {
+        Some((s, bytes)) => {
+            if !problem.is_valid_state(&s) {
+                return Err(CheckpointError::InvalidState);
+            }
+            Ok(Some((s, rng_from_state(bytes)?)))
+        }
+        None => Ok(None),
     }
 }
 

@@ -93,6 +93,52 @@ pub struct RockLayout {
     len: u8,
 }
 
+/// The action both RockSamples give to sampling the rock under the rover (actions 0–3 are the
+/// moves of [`Move::from_action`]).
+pub const SAMPLE_ACTION: u8 = 4;
+
+/// What a move or the sample action does on the grid, before any scenario's rewards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridAction {
+    /// The rover moved to this cell.
+    Moved(Cell),
+    /// The rover stepped off the east edge: the exit.
+    Exited,
+    /// A move into the north, south or west edge: the rover stays.
+    Blocked,
+    /// The sample action, on the rock with this index if the rover stands on one.
+    Sample(Option<usize>),
+    /// Any other action (sensing): the grid does not change.
+    Other,
+}
+
+/// The grid dynamics both RockSamples share, written once: action `a` of a rover at `rover` on
+/// a `size` × `size` grid whose rocks are `layout`.
+pub fn grid_action(layout: &RockLayout, rover: Cell, a: u8, size: u8) -> GridAction {
+    if let Some(m) = Move::from_action(a) {
+        return match apply_move(rover, m, size, size) {
+            MoveOutcome::To(c) => GridAction::Moved(c),
+            MoveOutcome::Exit => GridAction::Exited,
+            MoveOutcome::Blocked => GridAction::Blocked,
+        };
+    }
+    if a == SAMPLE_ACTION {
+        return GridAction::Sample(layout.rock_at(rover));
+    }
+    GridAction::Other
+}
+
+/// Sampling rock `i` with the quality bits `good` (bit i set: good): the bits after (a sampled
+/// good rock turns bad) and the reward, +`reward` for a good rock and −`reward` for a bad one.
+pub fn sample_rock(good: u32, i: usize, reward: f32) -> (u32, f32) {
+    let bit = 1u32.checked_shl(i as u32).unwrap_or(0);
+    if good & bit != 0 {
+        (good & !bit, reward)
+    } else {
+        (good, -reward)
+    }
+}
+
 /// A layout or map description was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -209,5 +255,40 @@ impl RockLayout {
     /// Cell of rock `i`.
     pub fn cell(&self, i: usize) -> Option<Cell> {
         self.cells().get(i).copied()
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_actions_move_exit_block_and_sample() {
+        let layout = RockLayout::new(&[Cell::new(1, 1)], 3, 3).unwrap();
+        let at = |x, y| Cell::new(x, y);
+        assert_eq!(
+            grid_action(&layout, at(1, 1), 0, 3),
+            GridAction::Moved(at(1, 2))
+        );
+        assert_eq!(grid_action(&layout, at(1, 0), 1, 3), GridAction::Blocked);
+        assert_eq!(grid_action(&layout, at(2, 1), 2, 3), GridAction::Exited);
+        assert_eq!(grid_action(&layout, at(0, 1), 3, 3), GridAction::Blocked);
+        assert_eq!(
+            grid_action(&layout, at(1, 1), SAMPLE_ACTION, 3),
+            GridAction::Sample(Some(0))
+        );
+        assert_eq!(
+            grid_action(&layout, at(0, 0), SAMPLE_ACTION, 3),
+            GridAction::Sample(None)
+        );
+        assert_eq!(grid_action(&layout, at(0, 0), 9, 3), GridAction::Other);
+    }
+
+    #[test]
+    fn sampling_a_good_rock_pays_and_turns_it_bad() {
+        assert_eq!(sample_rock(0b101, 2, 10.0), (0b001, 10.0));
+        assert_eq!(sample_rock(0b101, 1, 10.0), (0b101, -10.0));
+        assert_eq!(sample_rock(0b101, 40, 10.0), (0b101, -10.0));
     }
 }

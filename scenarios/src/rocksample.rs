@@ -26,7 +26,7 @@
 //! left, walk east to the exit. Every other action (probability ½) is a uniformly random move, for diversity (measured best of ¼, ⅓, ½, ⅛ and 0 on RS(7,8) at 1000 simulations: 18.5, 18.8, 19.1, 17.9, 17.1 over 100 episodes).
 //! The tree also tries the policy's action first among untried actions.
 
-use crate::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout, MAX_ROCKS};
+use crate::grid::{grid_action, sample_rock, Cell, GridAction, LayoutError, RockLayout, MAX_ROCKS};
 use rand_core::RngCore;
 use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
 use shm_core::rng::{below, bernoulli};
@@ -279,43 +279,34 @@ impl Problem for RockSample {
                 reward: 0.0,
             };
         }
-        let mv = Move::from_action(a);
-        let reward = if let Some(m) = mv {
-            match apply_move(s.rover, m, self.size, self.size) {
-                MoveOutcome::To(c) => {
-                    next.rover = c;
-                    0.0
-                }
-                MoveOutcome::Exit => {
-                    next.exited = true;
-                    10.0
-                }
-                MoveOutcome::Blocked => 0.0,
+        let reward = match grid_action(&self.layout, s.rover, a, self.size) {
+            GridAction::Moved(c) => {
+                next.rover = c;
+                0.0
             }
-        } else if a == SAMPLE {
-            match self.layout.rock_at(s.rover) {
-                Some(i) => {
-                    if let Some(e) = next.evidence.get_mut(i) {
-                        *e = SAMPLED;
+            GridAction::Exited => {
+                next.exited = true;
+                10.0
+            }
+            GridAction::Blocked | GridAction::Sample(None) => 0.0,
+            GridAction::Sample(Some(i)) => {
+                if let Some(e) = next.evidence.get_mut(i) {
+                    *e = SAMPLED;
+                }
+                let (rocks, r) = sample_rock(s.rocks, i, 10.0);
+                next.rocks = rocks;
+                r
+            }
+            GridAction::Other => {
+                if let Some(i) = self.check_rock(a) {
+                    if self.layout.cell(i) == Some(s.rover) {
+                        // An exact check: its only possible outcome is the truth.
+                        let o = if s.is_good(i) { GOOD } else { BAD };
+                        self.observe_into_state(&mut next, a, &o);
                     }
-                    if s.is_good(i) {
-                        next.rocks &= !(1u32 << i);
-                        10.0
-                    } else {
-                        -10.0
-                    }
                 }
-                None => 0.0,
+                0.0
             }
-        } else {
-            if let Some(i) = self.check_rock(a) {
-                if self.layout.cell(i) == Some(s.rover) {
-                    // An exact check: its only possible outcome is the truth.
-                    let o = if s.is_good(i) { GOOD } else { BAD };
-                    self.observe_into_state(&mut next, a, &o);
-                }
-            }
-            0.0
         };
         Step {
             state: next,

@@ -39,15 +39,8 @@ struct StepRecord {
     truth: String,
 }
 
-/// Runs `f` on a thread with a stack large enough to build the agents (their constructors
-/// produce the value before it is boxed).
 fn big_stack(f: fn()) {
-    std::thread::Builder::new()
-        .stack_size(256 << 20)
-        .spawn(f)
-        .unwrap()
-        .join()
-        .unwrap();
+    shm_tests::on_big_stack(f);
 }
 
 /// The agent's checkpoint of the mission, with the world, as it stands.

@@ -81,14 +81,7 @@ fn in_place_construction_from_the_blob_equals_the_two_step_one() {
 
 /// Runs `f` on a thread with a stack large enough to build the agent (its constructor
 /// produces the value before it is boxed).
-fn big_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
-    std::thread::Builder::new()
-        .stack_size(256 << 20)
-        .spawn(f)
-        .unwrap()
-        .join()
-        .unwrap()
-}
+use shm_tests::on_big_stack as big_stack;
 
 /// Runs a short episode of the SHM agent; returns the actions and the final state.
 fn episode(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {

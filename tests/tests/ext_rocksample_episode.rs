@@ -80,15 +80,8 @@ fn episode<const D: usize, B: Branching<ExtRockSample<D>>, const P: usize>(
     (g, actions)
 }
 
-/// Runs `f` on a thread with a stack large enough to build the agents (their constructors
-/// produce the value before it is boxed).
 fn big_stack(f: fn()) {
-    std::thread::Builder::new()
-        .stack_size(256 << 20)
-        .spawn(f)
-        .unwrap()
-        .join()
-        .unwrap();
+    shm_tests::on_big_stack(f);
 }
 
 /// The SHM agent (its tree stores no particles).

@@ -35,12 +35,7 @@ fn config() -> (SearchConfig, Budget) {
 }
 
 fn big_stack(f: fn()) {
-    std::thread::Builder::new()
-        .stack_size(256 << 20)
-        .spawn(f)
-        .unwrap()
-        .join()
-        .unwrap();
+    shm_tests::on_big_stack(f);
 }
 
 fn started(p: &Cuprite, seed: u64) -> Box<Factored> {

@@ -17,15 +17,8 @@ const BELIEF: usize = 512;
 /// An agent of 512 particles on RS(7,8) with a tree of `N` nodes, `N` edges and `PT` particles.
 type RsAgent<B, const PT: usize> = Agent<RockSample, B, ParticleBelief<RsState, BELIEF>, N, N, PT>;
 
-/// Runs `f` on a thread with a stack large enough to build the agents (their constructors
-/// produce the value before it is boxed).
 fn big_stack(f: fn()) {
-    std::thread::Builder::new()
-        .stack_size(256 << 20)
-        .spawn(f)
-        .unwrap()
-        .join()
-        .unwrap();
+    shm_tests::on_big_stack(f);
 }
 
 /// One episode; `plan = false` is the random policy (drawing from the agent's generator).

@@ -90,9 +90,9 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         Ok(())
     }
 
-    /// Replaces the belief by the given weighted particles (validated: finite, non-negative,
-    /// positive total); the weights are normalised.
-    pub fn set_weighted(&mut self, states: &[S], weights: &[f32]) -> Result<(), BeliefError> {
+    /// Validates particles offered from outside: as many weights as states, at least one and at
+    /// most `N`, every weight finite and non-negative, a finite positive total (returned).
+    fn check_offered(states: &[S], weights: &[f32]) -> Result<f32, BeliefError> {
         if states.len() != weights.len() {
             return Err(BeliefError::LengthMismatch);
         }
@@ -112,6 +112,13 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         if !(total > 0.0 && total.is_finite()) {
             return Err(BeliefError::BadWeights);
         }
+        Ok(total)
+    }
+
+    /// Replaces the belief by the given weighted particles (validated: finite, non-negative,
+    /// positive total); the weights are normalised.
+    pub fn set_weighted(&mut self, states: &[S], weights: &[f32]) -> Result<(), BeliefError> {
+        let total = Self::check_offered(states, weights)?;
         for (i, (s, w)) in states.iter().zip(weights).enumerate() {
             self.states[i] = *s;
             self.weights[i] = *w / total;
@@ -137,25 +144,7 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         weights: &[f32],
         uniform: bool,
     ) -> Result<(), BeliefError> {
-        if states.len() != weights.len() {
-            return Err(BeliefError::LengthMismatch);
-        }
-        if states.is_empty() {
-            return Err(BeliefError::Empty);
-        }
-        if states.len() > N {
-            return Err(BeliefError::Capacity);
-        }
-        let mut total = 0.0f32;
-        for &w in weights {
-            if !w.is_finite() || w < 0.0 {
-                return Err(BeliefError::BadWeights);
-            }
-            total += w;
-        }
-        if !(total > 0.0 && total.is_finite()) {
-            return Err(BeliefError::BadWeights);
-        }
+        Self::check_offered(states, weights)?;
         if uniform && weights.iter().any(|w| w.to_bits() != weights[0].to_bits()) {
             return Err(BeliefError::BadWeights);
         }
