@@ -170,3 +170,175 @@ impl<P: Problem> Branching<P> for ShmBranching {
         }
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use crate::problem::{ObservationError, Step};
+    use crate::rng::rng_from_seed;
+
+    /// One sensing action (1) with three inferred properties of fixed probabilities
+    /// P(ỹ | o_exp, s', a) = [0.6, 0.3, 0.1], and one move (0).
+    struct Three;
+
+    impl Problem for Three {
+        type State = u8;
+        type Obs = u8;
+        fn num_actions(&self) -> usize {
+            2
+        }
+        fn safe_action(&self, _s: &u8) -> Action {
+            0
+        }
+        fn discount(&self) -> f32 {
+            0.5
+        }
+        fn is_terminal(&self, _s: &u8) -> bool {
+            false
+        }
+        fn step<R: RngCore>(&self, s: &u8, _a: Action, _rng: &mut R) -> Step<u8> {
+            Step {
+                state: *s,
+                reward: 0.0,
+            }
+        }
+        fn is_sensing(&self, a: Action) -> bool {
+            a == 1
+        }
+        fn sample_observation<R: RngCore>(&self, _s: &u8, _a: Action, _rng: &mut R) -> u8 {
+            0
+        }
+        fn observation_log_likelihood(&self, _o: &u8, _s: &u8, _a: Action) -> f32 {
+            0.0
+        }
+        fn validate_observation(&self, _o: &u8, _a: Action) -> Result<(), ObservationError> {
+            Ok(())
+        }
+        fn num_inferred(&self, a: Action) -> usize {
+            if a == 1 {
+                3
+            } else {
+                1
+            }
+        }
+        fn expected_observation(&self, _s: &u8, _a: Action) -> u8 {
+            0
+        }
+        fn inferred_posterior(&self, _o: &u8, _s: &u8, _a: Action, out: &mut [f32; MAX_INFERRED]) {
+            out[..3].copy_from_slice(&[0.6, 0.3, 0.1]);
+        }
+        fn inferred_prior(&self, _s: &u8, _a: Action, _y: usize) -> f32 {
+            1.0 / 3.0
+        }
+    }
+
+    type T = ShmTree<u8, 16, 8>;
+
+    /// One branching call of the sensing edge under ε; returns the tree and the edge.
+    fn branch_once(epsilon: f32, seed: u64) -> (T, EdgeId, NodeId) {
+        let mut t = T::new();
+        t.clear(u32::MAX);
+        let root = t.add_node(0, ()).unwrap();
+        let e = t.add_edge(root, 1).unwrap();
+        let cfg = SearchConfig {
+            epsilon,
+            ..SearchConfig::DEFAULT
+        };
+        let (child, is_new, _) = ShmBranching
+            .branch(&mut t, &Three, &cfg, e, &0, 1, &mut rng_from_seed(seed))
+            .unwrap();
+        assert!(is_new);
+        (t, e, child)
+    }
+
+    /// (ỹ key, branch weight) of every child of `e`, sorted by key.
+    fn children(t: &T, e: EdgeId) -> [(u16, f32); 3] {
+        let mut out = [(u16::MAX, 0.0); 3];
+        let mut n = 0;
+        for (_, c) in t.children_of(e) {
+            out[n] = (c.key, c.branch_weight);
+            n += 1;
+        }
+        out[..n].sort_by_key(|x| x.0);
+        out
+    }
+
+    #[test]
+    fn epsilon_prunes_improbable_branches_and_renormalises_the_rest() {
+        let (t, e, _) = branch_once(0.2, 1);
+        let c = children(&t, e);
+        // ỹ = 2 (p = 0.1 ≤ ε) gets no child; 0.6 and 0.3 renormalise to 2/3 and 1/3.
+        assert_eq!((c[0].0, c[1].0, c[2].0), (0, 1, u16::MAX));
+        assert!((c[0].1 - 0.6 / 0.9).abs() < 1e-6, "{c:?}");
+        assert!((c[1].1 - 0.3 / 0.9).abs() < 1e-6, "{c:?}");
+    }
+
+    #[test]
+    fn epsilon_zero_keeps_every_branch_with_its_probability() {
+        let (t, e, _) = branch_once(0.0, 1);
+        let c = children(&t, e);
+        assert_eq!((c[0].0, c[1].0, c[2].0), (0, 1, 2));
+        for (got, want) in c.iter().zip([0.6f32, 0.3, 0.1]) {
+            assert!((got.1 - want).abs() < 1e-6, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn an_epsilon_above_every_branch_keeps_the_most_probable_one_alone() {
+        let (t, e, child) = branch_once(0.9, 1);
+        let c = children(&t, e);
+        assert_eq!((c[0].0, c[1].0), (0, u16::MAX), "{c:?}");
+        assert!((c[0].1 - 1.0).abs() < 1e-6, "{c:?}");
+        assert_eq!(t.node(child).key, 0);
+    }
+
+    #[test]
+    fn the_descent_draws_branches_in_proportion_to_their_probability() {
+        let mut counts = [0u32; 3];
+        for seed in 0..3000 {
+            let (t, _, child) = branch_once(0.0, seed);
+            counts[usize::from(t.node(child).key)] += 1;
+        }
+        for (n, p) in counts.iter().zip([0.6f64, 0.3, 0.1]) {
+            let f = f64::from(*n) / 3000.0;
+            assert!((f - p).abs() < 0.03, "{counts:?}");
+        }
+    }
+
+    #[test]
+    fn the_backup_is_mean_reward_plus_discounted_branch_weighted_child_values() {
+        let (mut t, e, _) = branch_once(0.0, 1);
+        // Edge: 4 visits, rewards summing to 2 (R̄ = 0.5). Children: ỹ0 weight 0.6, mean value
+        // 10 (2 visits); ỹ1 weight 0.3, mean value 4 (1 visit); ỹ2 weight 0.1, never visited.
+        {
+            let em = t.edge_mut(e).unwrap();
+            em.visits = 4;
+            em.reward_sum = 2.0;
+        }
+        let ids: [NodeId; 3] = {
+            let mut ids = [NodeId(0); 3];
+            for (id, c) in t.children_of(e) {
+                ids[usize::from(c.key)] = id;
+            }
+            ids
+        };
+        for (id, (visits, value_sum)) in ids.iter().zip([(2u32, 20.0f32), (1, 4.0), (0, 0.0)]) {
+            let n = t.node_mut(*id).unwrap();
+            n.visits = visits;
+            n.value_sum = value_sum;
+        }
+        <ShmBranching as Branching<Three>>::update_q(&ShmBranching, &mut t, e, 99.0, 0.5);
+        // Q = 0.5 + 0.5 · (0.6·10 + 0.3·4) / (0.6 + 0.3) = 0.5 + 0.5 · 8 = 4.5.
+        let q = t.edge(e).q;
+        assert!((q - 4.5).abs() < 1e-5, "{q}");
+        // With no child visited, Q is the running mean of the returns g.
+        for id in ids {
+            t.node_mut(id).unwrap().visits = 0;
+        }
+        t.edge_mut(e).unwrap().q = 1.0;
+        <ShmBranching as Branching<Three>>::update_q(&ShmBranching, &mut t, e, 9.0, 0.5);
+        // 1 + (9 − 1) / 4 = 3.
+        assert!((t.edge(e).q - 3.0).abs() < 1e-6);
+    }
+}
