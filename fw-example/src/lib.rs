@@ -31,7 +31,7 @@ pub mod fw;
 
 /// The complete firmware of one configuration type (a [`config::Configuration`]): its agent,
 /// checkpoint buffer and scenario as `static`s (Rust has no generic statics, hence this one
-/// macro), and an entry point that hands them to the generic [`fw::main`]. On the host the
+/// macro), and an entry point that hands them to the generic `fw::main` (firmware targets only). On the host the
 /// binary is a stub that says what it is. Every `src/bin/*.rs` is this macro applied to one
 /// configuration, so the binaries cannot drift.
 #[macro_export]

@@ -196,7 +196,7 @@ pub struct StepRecord {
     pub action: Action,
     /// The immediate reward.
     pub reward: f32,
-    /// [`belief_digest`] of the belief after the update.
+    /// The digest of the belief after the update ([`MissionAgent::digest`]).
     pub digest: u32,
     /// Ticks of the caller's counter spent in `plan` (instructions on firmware).
     pub plan_ticks: u64,
@@ -215,7 +215,7 @@ pub struct StepRecord {
 pub enum Event {
     /// The belief was filled from the prior; its digest.
     Start {
-        /// [`belief_digest`] of the initial belief.
+        /// The digest of the initial belief ([`MissionAgent::digest`]).
         digest: u32,
     },
     /// A step was executed.
