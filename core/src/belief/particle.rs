@@ -337,43 +337,57 @@ impl<S: ConstInit, const N: usize> ParticleBelief<S, N> {
         if n == 0 {
             return;
         }
+        // Indexing goes through `get`/`get_mut` (every index is below n ≤ N, but the compiler
+        // cannot prove it for indices read back from the counts, and a bounds check would leave
+        // a panic path in the firmware).
         let step = 1.0 / n as f32;
         let mut u = uniform01(rng) * step;
-        let mut acc = self.weights[0];
+        let mut acc = self.weights.first().copied().unwrap_or(0.0);
         let mut j = 0usize;
         let mut count = 0u32;
         for _ in 0..n {
             while u >= acc && j + 1 < n {
                 // weights[j] has been summed: it now holds particle j's copy count.
-                self.weights[j] = f32::from_bits(count);
+                if let Some(w) = self.weights.get_mut(j) {
+                    *w = f32::from_bits(count);
+                }
                 count = 0;
                 j += 1;
-                acc += self.weights[j];
+                acc += self.weights.get(j).copied().unwrap_or(0.0);
             }
             count += 1;
             u += step;
         }
-        self.weights[j] = f32::from_bits(count);
+        if let Some(w) = self.weights.get_mut(j) {
+            *w = f32::from_bits(count);
+        }
         for w in self.weights.iter_mut().take(n).skip(j + 1) {
             *w = f32::from_bits(0);
         }
+        let copies = |w: &[f32], i: usize| w.get(i).map_or(0, |c| c.to_bits() as usize);
         // Slots with their source to the left, from the right end.
         let mut hi = n;
         for i in (0..n).rev() {
-            let c = self.weights[i].to_bits() as usize;
-            let lo = hi.saturating_sub(c);
-            for k in (lo.max(i + 1)..hi).rev() {
-                self.states[k] = self.states[i];
+            let lo = hi.saturating_sub(copies(&self.weights, i));
+            if let Some(&src) = self.states.get(i) {
+                for k in (lo.max(i + 1)..hi).rev() {
+                    if let Some(d) = self.states.get_mut(k) {
+                        *d = src;
+                    }
+                }
             }
             hi = lo;
         }
         // Slots with their source at or to the right, from the left end.
         let mut lo = 0usize;
         for i in 0..n {
-            let c = self.weights[i].to_bits() as usize;
-            let end = (lo + c).min(n);
-            for k in lo..end.min(i) {
-                self.states[k] = self.states[i];
+            let end = lo.saturating_add(copies(&self.weights, i)).min(n);
+            if let Some(&src) = self.states.get(i) {
+                for k in lo..end.min(i) {
+                    if let Some(d) = self.states.get_mut(k) {
+                        *d = src;
+                    }
+                }
             }
             lo = end;
         }
