@@ -9,6 +9,8 @@
 //! `size` is the grid side n, `start` and `rocks` are 0-indexed (x, y) cells (x east, y north),
 //! and `good[i]` is the true quality of rock i. Trial i replays map i mod (number of maps).
 
+use crate::cli::values::{count_u32, count_usize, depth, f32_of, non_negative, threads, usize_in};
+use crate::episode::HOST_BELIEF;
 use crate::episode::{
     run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind, Workspace,
 };
@@ -41,10 +43,10 @@ pub struct ClassicArgs {
     #[arg(long, value_enum, default_value = "7x8")]
     pub instance: Instance,
     /// Episodes.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = count_usize())]
     pub trials: usize,
     /// Simulations per planning step; several values give a sweep.
-    #[arg(long, value_delimiter = ',', default_value = "1000")]
+    #[arg(long, value_delimiter = ',', default_value = "1000", value_parser = count_u32())]
     pub sims: Vec<u32>,
     /// Planner.
     #[arg(long, value_enum, default_value = "shm")]
@@ -53,24 +55,26 @@ pub struct ClassicArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Search horizon.
-    #[arg(long, default_value_t = 60)]
+    #[arg(long, default_value_t = 60, value_parser = depth())]
     pub depth: u16,
     /// Particles in the execution belief.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = usize_in(1, HOST_BELIEF))]
     pub particles: usize,
     /// UCB1 exploration constant.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c)]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative))]
     pub ucb_c: f32,
     /// Episode step limit.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = count_usize())]
     pub max_steps: usize,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// Replay maps from a JSON file (format in the module docs).
     #[arg(long)]
     pub instances: Option<PathBuf>,
-    /// Print the action sequence of the first few trials.
+    /// Print the action sequence of the first five trials: N, S, E, W move one cell (y grows
+    /// northwards), X samples the rock under the rover, Ci checks rock i (0-based); moving east
+    /// off the map exits.
     #[arg(long)]
     pub trace: bool,
     /// Also write the summary as JSON to this file.
@@ -131,14 +135,15 @@ fn load_maps(path: &PathBuf) -> Result<Vec<(RockSample, u32)>, String> {
         .map(|(i, m)| {
             if m.good.len() != m.rocks.len() {
                 return Err(format!(
-                    "map {i}: {} rocks but {} qualities",
+                    "{}: map {i}: {} rocks but {} qualities",
+                    path.display(),
                     m.rocks.len(),
                     m.good.len()
                 ));
             }
             let rocks: Vec<Cell> = m.rocks.iter().map(|&(x, y)| Cell::new(x, y)).collect();
             let p = RockSample::new(m.size, Cell::new(m.start.0, m.start.1), &rocks)
-                .map_err(|e| format!("map {i}: {e}"))?;
+                .map_err(|e| format!("{}: map {i}: {e}", path.display()))?;
             let bits = m
                 .good
                 .iter()
@@ -168,6 +173,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
     };
     let pool = crate::episode::pool(args.threads);
     let mut out = Vec::new();
+    let mut files = crate::cli::Outputs::new();
     println!(
         "{:<12} {:<8} {:>7} {:>16} {:>7} {:>10} {:>10} {:>12}",
         "instance", "planner", "sims", "disc. return", "steps", "med ms", "max ms", "sims/s"
@@ -260,10 +266,25 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
         out.push(s);
     }
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?;
-        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        files.add_json(path, &out)?;
+        files.commit()?;
+        println!("wrote {}", path.display());
     }
     Ok(out)
+}
+
+impl ClassicArgs {
+    /// The checks that need more than one value, before any work: the `--json` path and the
+    /// `--instances` file (read and validated here, so a bad map costs no episode).
+    pub fn check(&self) -> Result<(), String> {
+        if let Some(p) = &self.json {
+            crate::cli::prepare_file(p, "--json", false)?;
+        }
+        if let Some(p) = &self.instances {
+            load_maps(p).map_err(|e| format!("--instances {e}"))?;
+        }
+        Ok(())
+    }
 }
 
 /// A short name for a RockSample action (N, S, E, W, X for sample, Ci for check i).

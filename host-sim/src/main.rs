@@ -4,9 +4,10 @@
 //! models offline and benchmarks the planners. Every study runs its trials in parallel with
 //! results that do not depend on the number of threads.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 mod classic;
+mod cli;
 mod cuprite;
 mod episode;
 mod rocksample_study;
@@ -42,26 +43,77 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Some(Command::RocksampleClassic(a)) => classic::run(&a).map(|_| ()),
-        Some(Command::Train(a)) => cuprite::train::run(&a, &cuprite::command_line()).map(|_| ()),
-        Some(Command::Lda(a)) => cuprite::lda::run(&a, &cuprite::command_line()).map(|_| ()),
-        Some(Command::Cuprite(a)) => cuprite::study::run(&a).map(|_| ()),
-        Some(Command::CupriteSweep(a)) => cuprite::sweep::run(&a).map(|_| ()),
-        Some(Command::Rocksample(a)) => rocksample_study::run(&a),
-        Some(Command::RocksampleMerge(a)) => rocksample_study::merge(&a),
-        Some(Command::RocksamplePlot(a)) => rocksample_study::plot_cmd(&a),
-        None => {
-            // The main job: the quick Cuprite study on the shipped model.
-            match Cli::parse_from(["shm-sim", "cuprite", "--quick"]).command {
-                Some(Command::Cuprite(a)) => cuprite::study::run(&a).map(|_| ()),
-                Some(Command::CupriteSweep(a)) => cuprite::sweep::run(&a).map(|_| ()),
-                _ => Err("internal: default command did not parse".into()),
-            }
+    let command = cli.command.unwrap_or_else(main_job);
+    // Every argument and output path is checked before any work: a refusal names the flag,
+    // the value and the rule, exits with clap's usage code 2 and writes nothing.
+    if let Err(e) = check(&command) {
+        let mut cmd = Cli::command();
+        let name = command.name();
+        let sub = cmd.find_subcommand_mut(name).cloned();
+        let mut sub = sub.unwrap_or(cmd).bin_name(format!("shm-sim {name}"));
+        sub.error(clap::error::ErrorKind::ValueValidation, e).exit();
+    }
+    let result = match command {
+        Command::RocksampleClassic(a) => classic::run(&a).map(|_| ()),
+        Command::Train(a) => cuprite::train::run(&a, &cuprite::command_line()).map(|_| ()),
+        Command::Lda(a) => cuprite::lda::run(&a, &cuprite::command_line()).map(|_| ()),
+        Command::Cuprite(a) => {
+            cuprite::study::run(&a).map(|s| cuprite::study::compare_with_committed(&s, &a))
         }
+        Command::CupriteSweep(a) => cuprite::sweep::run(&a).map(|_| ()),
+        Command::Rocksample(a) => rocksample_study::run(&a),
+        Command::RocksampleMerge(a) => rocksample_study::merge(&a),
+        Command::RocksamplePlot(a) => rocksample_study::plot_cmd(&a),
     };
     if let Err(e) = result {
         eprintln!("shm-sim: {e}");
         std::process::exit(1);
+    }
+}
+
+/// The main job, run when no subcommand is given: the full Cuprite study (Table II, 100
+/// trials, a few seconds on two cores) on the shipped model, into `results/cuprite/latest/`
+/// so that the committed table is not overwritten.
+fn main_job() -> Command {
+    match Cli::parse_from(["shm-sim", "cuprite", "--results", MAIN_JOB_RESULTS]).command {
+        Some(c) => c,
+        None => unreachable_command(),
+    }
+}
+
+/// Where the main job writes (ignored by git).
+const MAIN_JOB_RESULTS: &str = "results/cuprite/latest";
+
+fn unreachable_command() -> ! {
+    eprintln!("shm-sim: internal: the main job's arguments did not parse");
+    std::process::exit(1)
+}
+
+impl Command {
+    /// The subcommand's name on the command line.
+    fn name(&self) -> &'static str {
+        match self {
+            Command::RocksampleClassic(_) => "rocksample-classic",
+            Command::Train(_) => "train",
+            Command::Lda(_) => "lda",
+            Command::Cuprite(_) => "cuprite",
+            Command::CupriteSweep(_) => "cuprite-sweep",
+            Command::Rocksample(_) => "rocksample",
+            Command::RocksampleMerge(_) => "rocksample-merge",
+            Command::RocksamplePlot(_) => "rocksample-plot",
+        }
+    }
+}
+
+fn check(c: &Command) -> Result<(), String> {
+    match c {
+        Command::RocksampleClassic(a) => a.check(),
+        Command::Train(a) => a.check(),
+        Command::Lda(a) => a.check(),
+        Command::Cuprite(a) => a.check(),
+        Command::CupriteSweep(a) => a.check(),
+        Command::Rocksample(a) => a.check(),
+        Command::RocksampleMerge(a) => a.check(),
+        Command::RocksamplePlot(a) => a.check(),
     }
 }

@@ -49,6 +49,16 @@ fn t_quantile(p: f64, dof: f64) -> f64 {
         .unwrap_or(1.96)
 }
 
+/// A p-value as the tables print it: three decimals, or one significant digit in scientific
+/// notation below 0.001.
+pub fn p_text(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
 /// Two-sided p-value of a paired t-test of `a` against `b` (1 when undefined).
 pub fn paired_t_p(a: &[f64], b: &[f64]) -> f64 {
     let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();

@@ -7,6 +7,7 @@
 //! confusion matrix and the accuracy, and draws it as an SVG heatmap.
 
 use super::train::{dataset, table};
+use crate::cli::values::count_usize;
 use nalgebra::{DMatrix, DVector};
 use shm_scenarios::cuprite::{CLASS_NAMES, NUM_CLASSES};
 use std::fmt::Write as _;
@@ -19,16 +20,16 @@ pub struct LdaArgs {
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Directory for the outputs (default results/cuprite).
-    #[arg(long)]
-    pub results: Option<PathBuf>,
+    #[arg(long, default_value = "results/cuprite")]
+    pub results: PathBuf,
     /// Seed (the same as `train` gives the same pixels).
     #[arg(long, default_value_t = 2024)]
     pub seed: u64,
     /// Training pixels per class.
-    #[arg(long, default_value_t = 1500)]
+    #[arg(long, default_value_t = 1500, value_parser = count_usize())]
     pub train_per_class: usize,
     /// Held-out pixels per class.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, default_value_t = 600, value_parser = count_usize())]
     pub test_per_class: usize,
     /// The pixel model (the same as `train`'s gives the same pixels).
     #[command(flatten)]
@@ -46,6 +47,14 @@ pub struct LdaReport {
     pub confusion: Vec<Vec<f64>>,
     /// Training accuracy.
     pub train_accuracy: f64,
+}
+
+impl LdaArgs {
+    /// The checks before any work: the pixel model and the output directory.
+    pub fn check(&self) -> Result<(), String> {
+        self.pixels.model()?;
+        crate::cli::prepare_dir(&self.results, "--results", false).map(|_| ())
+    }
 }
 
 /// Runs the command.
@@ -125,26 +134,23 @@ pub fn run(args: &LdaArgs, command: &str) -> Result<LdaReport, String> {
     );
     table(&mut md, &confusion);
     print!("{md}");
-    let dir = args
-        .results
-        .clone()
-        .unwrap_or_else(super::default_results_dir);
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    std::fs::write(dir.join("lda.md"), &md).map_err(|e| e.to_string())?;
+    let dir = &args.results;
     let report = LdaReport {
         command: command.to_string(),
         accuracy,
         confusion,
         train_accuracy,
     };
-    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-    std::fs::write(dir.join("lda.json"), json).map_err(|e| e.to_string())?;
     let svg = super::svg::heatmap(
         &report.confusion,
         &CLASS_NAMES,
         &format!("LDA held-out confusion, accuracy {:.1} %", accuracy * 100.0),
     );
-    std::fs::write(dir.join("lda_confusion.svg"), svg).map_err(|e| e.to_string())?;
+    let mut files = crate::cli::Outputs::new();
+    files.add(dir.join("lda.md"), md);
+    files.add_json(dir.join("lda.json"), &report)?;
+    files.add(dir.join("lda_confusion.svg"), svg);
+    files.commit()?;
     println!(
         "wrote {}/lda.md, lda.json, lda_confusion.svg",
         dir.display()

@@ -19,15 +19,7 @@ pub mod sweep;
 pub mod train;
 
 use shm_scenarios::cuprite::CupriteModel;
-use std::path::{Path, PathBuf};
-
-/// The default results directory: `results/cuprite` of the workspace.
-pub fn default_results_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("results")
-        .join("cuprite")
-}
+use std::path::Path;
 
 /// Loads and validates the model blob at `path` (default `data/cuprite/model.bin`).
 pub fn load_model(path: Option<&Path>) -> Result<CupriteModel, String> {
@@ -40,8 +32,13 @@ pub fn load_model(path: Option<&Path>) -> Result<CupriteModel, String> {
     CupriteModel::from_blob(&bytes).map_err(|e| format!("{}: {e}", p.display()))
 }
 
-/// The command line as typed, for the reports.
+/// The command line as typed, for the reports (the main job, typed as a bare `shm-sim`, is
+/// recorded with the subcommand it runs).
 pub fn command_line() -> String {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    format!("shm-sim {}", args.join(" "))
+    if args.is_empty() {
+        "shm-sim (the main job: shm-sim cuprite --results results/cuprite/latest)".into()
+    } else {
+        format!("shm-sim {}", args.join(" "))
+    }
 }

@@ -15,8 +15,10 @@
 
 use super::baselines::{self, Baseline};
 use super::svg::{self, PathTrace};
+use crate::cli::values::{count_u32, count_usize, depth, f32_of, non_negative, threads};
+use crate::cli::Outputs;
 use crate::episode::{pool, trial_seeds, EpisodeConfig, PlannerKind, HOST_EDGES, HOST_NODES};
-use crate::stats::{mean_ci, median, MeanCi};
+use crate::stats::{mean_ci, median, paired_t_p, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use shm_core::agent::{Agent, FactoredShmAgent};
@@ -38,45 +40,77 @@ use std::time::Instant;
 #[derive(Clone, Debug, clap::Args)]
 pub struct StudyArgs {
     /// Trials per planner.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = count_usize(), conflicts_with = "quick")]
     pub trials: usize,
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// A quick run: 10 trials and 300 simulations per step.
+    /// A quick run: 10 trials and 300 simulations per step, into `table_quick.*` (cannot be
+    /// combined with `--trials` or `--sims`; 10 trials cannot rank the planners).
     #[arg(long)]
     pub quick: bool,
     /// SHM simulations per planning step.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = count_u32(), conflicts_with = "quick")]
     pub sims: u32,
     /// SHM search horizon.
-    #[arg(long, default_value_t = 36)]
+    #[arg(long, default_value_t = 36, value_parser = depth())]
     pub depth: u16,
     /// Cap on SHM's transitions per planning step (`Budget::max_transitions`; the firmware
     /// plans with 10800 and at most 600 simulations). Default: no cap.
-    #[arg(long)]
+    #[arg(long, value_parser = count_u32())]
     pub max_transitions: Option<u32>,
     /// UCB1 exploration constant.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = f32_of(non_negative))]
     pub ucb_c: f32,
     /// Weight of a non-chlorite rock's information in the SHM reward (see the scenario docs).
-    #[arg(long, default_value_t = shm_scenarios::cuprite::CupriteRewards::DEFAULT.other)]
+    #[arg(long, default_value_t = shm_scenarios::cuprite::CupriteRewards::DEFAULT.other, value_parser = f32_of(non_negative))]
     pub other_weight: f32,
     /// Greedy detour weight λ (nats per detour step).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, value_parser = non_negative)]
     pub lambda: f64,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// Model blob (default data/cuprite/model.bin).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Output directory (default results/cuprite).
-    #[arg(long)]
-    pub results: Option<PathBuf>,
-    /// Trial drawn in the path figure.
+    /// Output directory.
+    #[arg(long, default_value = "results/cuprite")]
+    pub results: PathBuf,
+    /// Trial drawn in the path figure (below the number of trials).
     #[arg(long, default_value_t = 0)]
     pub figure_trial: usize,
+}
+
+/// Trials and simulations of a `--quick` run.
+pub const QUICK: (usize, u32) = (10, 300);
+
+impl StudyArgs {
+    /// Trials and SHM simulations per step this run uses (after `--quick`).
+    pub fn trials_and_sims(&self) -> (usize, u32) {
+        if self.quick {
+            QUICK
+        } else {
+            (self.trials, self.sims)
+        }
+    }
+
+    /// The checks that need more than one value or the file system, before any work: the
+    /// figure trial below the trials, the model blob readable and valid, the output directory
+    /// writable.
+    pub fn check(&self) -> Result<(), String> {
+        let (trials, _) = self.trials_and_sims();
+        if self.figure_trial >= trials {
+            return Err(format!(
+                "--figure-trial {}: the run has {trials} trials (0 … {})",
+                self.figure_trial,
+                trials - 1
+            ));
+        }
+        super::load_model(self.model.as_deref()).map_err(|e| format!("--model {e}"))?;
+        crate::cli::prepare_dir(&self.results, "--results", false)?;
+        Ok(())
+    }
 }
 
 /// The planners of the table, in row order.
@@ -178,6 +212,10 @@ pub struct Summary {
     pub ratio_to_best_baseline: f64,
     /// SHM IG / best oracle IG.
     pub ratio_to_best_oracle: f64,
+    /// The non-oracle baseline with the highest mean IG.
+    pub best_baseline: String,
+    /// Two-sided paired t-test p of SHM's IG against [`Summary::best_baseline`]'s.
+    pub p_vs_best_baseline: f64,
     /// Per-trial results.
     pub per_trial: Vec<TrialResult>,
 }
@@ -379,11 +417,7 @@ pub fn run(args: &StudyArgs) -> Result<Summary, String> {
 /// Runs the study, recording `command` as the command that produced it, and writes its
 /// outputs; returns the summary.
 pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, String> {
-    let (trials, sims) = if args.quick {
-        (args.trials.min(10), args.sims.min(300))
-    } else {
-        (args.trials, args.sims)
-    };
+    let (trials, sims) = args.trials_and_sims();
     let model = super::load_model(args.model.as_deref())?;
     let cfg = EpisodeConfig {
         planner: PlannerKind::Shm,
@@ -495,20 +529,21 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
         } else {
             0.0
         },
+        best_baseline: String::new(),
+        p_vs_best_baseline: 1.0,
         per_trial: results.clone(),
     };
+    let mut summary = summary;
+    summary.best_baseline = best_baseline(&summary);
+    summary.p_vs_best_baseline = paired_p(&summary.per_trial, &summary.best_baseline);
     let md = markdown(&summary);
     print!("{md}");
-    let dir = args
-        .results
-        .clone()
-        .unwrap_or_else(super::default_results_dir);
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let dir = &args.results;
     let stem = if args.quick { "table_quick" } else { "table" };
-    std::fs::write(dir.join(format!("{stem}.md")), &md).map_err(|e| e.to_string())?;
-    std::fs::write(dir.join(format!("{stem}.csv")), csv(&summary)).map_err(|e| e.to_string())?;
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    std::fs::write(dir.join(format!("{stem}.json")), json).map_err(|e| e.to_string())?;
+    let mut files = Outputs::new();
+    files.add(dir.join(format!("{stem}.md")), md.as_str());
+    files.add(dir.join(format!("{stem}.csv")), csv(&summary));
+    files.add_json(dir.join(format!("{stem}.json")), &summary)?;
     // Path figure of one trial.
     let ft = args.figure_trial.min(trials.saturating_sub(1));
     let seeds = trial_seeds(args.seed, ft as u64);
@@ -535,12 +570,130 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
     } else {
         "paths.svg"
     };
-    std::fs::write(dir.join(fig_name), fig).map_err(|e| e.to_string())?;
+    files.add(dir.join(fig_name), fig);
+    files.commit()?;
     println!(
         "wrote {}/{stem}.{{md,csv,json}} and {fig_name}",
         dir.display()
     );
     Ok(summary)
+}
+
+/// The committed Table II that [`compare_with_committed`] checks a run against.
+pub const COMMITTED_TABLE: &str = "results/cuprite/table.json";
+
+/// Prints whether this run's per-trial results equal the committed Table II's
+/// ([`COMMITTED_TABLE`], relative to the current directory), timings aside, when the run used
+/// its settings and wrote somewhere else. Silent when there is nothing to compare.
+pub fn compare_with_committed(s: &Summary, args: &StudyArgs) {
+    if args.results == std::path::Path::new("results/cuprite") {
+        return;
+    }
+    let Ok(text) = std::fs::read_to_string(COMMITTED_TABLE) else {
+        return;
+    };
+    let Ok(committed) = serde_json::from_str::<serde_json::Value>(&text) else {
+        println!("{COMMITTED_TABLE} does not parse; not compared");
+        return;
+    };
+    let Ok(mine) = serde_json::to_value(s) else {
+        return;
+    };
+    let setting = |v: &serde_json::Value| {
+        [
+            "trials",
+            "seed",
+            "sims",
+            "depth",
+            "max_transitions",
+            "belief",
+        ]
+        .map(|k| v.get(k).cloned())
+    };
+    if setting(&committed) != setting(&mine) {
+        println!("(settings differ from {COMMITTED_TABLE}'s; not compared)");
+        return;
+    }
+    let trials = |v: &serde_json::Value| -> Vec<serde_json::Value> {
+        v.get("per_trial")
+            .and_then(|t| t.as_array())
+            .map(|a| {
+                a.iter()
+                    .map(|t| {
+                        let mut t = t.clone();
+                        if let Some(o) = t.as_object_mut() {
+                            o.remove("step_ms");
+                        }
+                        t
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    if trials(&committed) == trials(&mine) {
+        println!("Every per-trial result equals the committed {COMMITTED_TABLE} (timings aside).");
+    } else {
+        println!(
+            "The per-trial results DIFFER from the committed {COMMITTED_TABLE}: the code or the model changed since it was made."
+        );
+    }
+}
+
+/// The best non-oracle baseline of `s` by mean realised IG.
+pub fn best_baseline(s: &Summary) -> String {
+    s.rows
+        .iter()
+        .filter(|r| NON_ORACLE_BASELINES.contains(&r.planner.as_str()))
+        .max_by(|a, b| a.ig.mean.total_cmp(&b.ig.mean))
+        .map(|r| r.planner.clone())
+        .unwrap_or_default()
+}
+
+/// Two-sided paired t-test p of SHM's per-trial IG against planner `other`'s, on the same
+/// trials.
+pub fn paired_p(per_trial: &[TrialResult], other: &str) -> f64 {
+    let igs = |name: &str| {
+        let mut v: Vec<(usize, f64)> = per_trial
+            .iter()
+            .filter(|t| t.planner == name)
+            .map(|t| (t.trial, t.ig))
+            .collect();
+        v.sort_by_key(|x| x.0);
+        v.into_iter().map(|x| x.1).collect::<Vec<_>>()
+    };
+    paired_t_p(&igs("SHM-POMDP"), &igs(other))
+}
+
+/// The sentence under the table that says whether it ranks SHM against its best baseline.
+fn significance(s: &Summary) -> String {
+    let verdict = if s.p_vs_best_baseline < 0.05 {
+        format!(
+            "significant at the 5 % level: SHM {} {}",
+            if s.ratio_to_best_baseline >= 1.0 {
+                "leads"
+            } else {
+                "trails"
+            },
+            s.best_baseline
+        )
+    } else {
+        format!(
+            "not significant: {} trials cannot rank SHM and {}{}",
+            s.trials,
+            s.best_baseline,
+            if s.trials < 100 {
+                "; the full table (`shm-sim cuprite`, 100 trials, a few seconds) can"
+            } else {
+                ""
+            }
+        )
+    };
+    format!(
+        "SHM against {} (paired t-test over the {} trials): p = {}, {verdict}.",
+        s.best_baseline,
+        s.trials,
+        crate::stats::p_text(s.p_vs_best_baseline)
+    )
 }
 
 fn markdown(s: &Summary) -> String {
@@ -595,6 +748,11 @@ fn markdown(s: &Summary) -> String {
         s.ratio_to_best_baseline,
         s.ratio_to_best_oracle * 100.0,
         s.shm_median_step_ms
+    );
+    let _ = writeln!(m, "\n{}", significance(s));
+    let _ = writeln!(
+        m,
+        "\n± is the half-width of the 95 % confidence interval of the mean over the trials (Student t)."
     );
     m
 }

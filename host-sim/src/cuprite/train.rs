@@ -16,6 +16,7 @@
 //!    `results/cuprite/train.md` and `.json`.
 
 use super::data::{self, Library, PixelArgs, PixelModel, Pixels, Side, Split};
+use crate::cli::values::{positive, usize_in};
 use nalgebra::{DMatrix, SymmetricEigen};
 use shm_core::model::LowRankGaussian;
 use shm_core::rng::rng_from_seed;
@@ -32,32 +33,36 @@ pub struct TrainArgs {
     /// Directory with the library and band CSVs.
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// Where to write the model blob (default data/cuprite/model.bin).
+    /// Where to write the model blob. The shipped `data/cuprite/model.bin` is replaced only
+    /// with `--replace-shipped`.
+    #[arg(long, default_value = "results/cuprite/model.bin")]
+    pub out: PathBuf,
+    /// Allow `--out` inside the shipped data directory (to regenerate the shipped model).
     #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Directory for the report (default results/cuprite).
-    #[arg(long)]
-    pub results: Option<PathBuf>,
+    pub replace_shipped: bool,
+    /// Directory for the report.
+    #[arg(long, default_value = "results/cuprite")]
+    pub results: PathBuf,
     /// Seed of the split, the pixels and the Monte Carlo.
     #[arg(long, default_value_t = 2024)]
     pub seed: u64,
     /// Training pixels per class.
-    #[arg(long, default_value_t = 1500)]
+    #[arg(long, default_value_t = 1500, value_parser = usize_in(MIN_PIXELS_PER_CLASS, 1_000_000))]
     pub train_per_class: usize,
     /// Held-out pixels per class.
-    #[arg(long, default_value_t = 600)]
+    #[arg(long, default_value_t = 600, value_parser = usize_in(1, 1_000_000))]
     pub test_per_class: usize,
     /// Force the PCA dimension instead of choosing it (2 … 8).
-    #[arg(long)]
+    #[arg(long, value_parser = usize_in(2, OBS_DIM))]
     pub dims: Option<usize>,
-    /// Rank of the low-rank covariance part.
-    #[arg(long, default_value_t = 3)]
+    /// Rank of the low-rank covariance part (0 … 4, and below the PCA dimension).
+    #[arg(long, default_value_t = 3, value_parser = usize_in(0, RANK))]
     pub rank: usize,
     /// Distance (cells) at which the distance noise equals the mean within-class variance.
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, value_parser = positive)]
     pub noise_ref_cells: f64,
-    /// Monte Carlo draws per class and level for the confusion tables.
-    #[arg(long, default_value_t = 20000)]
+    /// Monte Carlo draws per class and level for the confusion tables (100 … 10 000 000).
+    #[arg(long, default_value_t = 20000, value_parser = usize_in(100, 10_000_000))]
     pub mc_samples: usize,
     /// The pixel model.
     #[command(flatten)]
@@ -382,6 +387,28 @@ pub struct TrainReport {
     pub blob_bytes: usize,
 }
 
+/// Fewest training pixels per class: the class covariance of an 8-dimensional score needs
+/// more samples than dimensions, with room to spare.
+pub const MIN_PIXELS_PER_CLASS: usize = 20;
+
+impl TrainArgs {
+    /// The checks before any work: `--rank` below `--dims`, the pixel model, the outputs.
+    pub fn check(&self) -> Result<(), String> {
+        if let Some(d) = self.dims {
+            if self.rank >= d {
+                return Err(format!(
+                    "--rank {}: must be below --dims {d} (a rank-k part needs k < dimension)",
+                    self.rank
+                ));
+            }
+        }
+        self.pixels.model()?;
+        crate::cli::prepare_file(&self.out, "--out", self.replace_shipped)?;
+        crate::cli::prepare_dir(&self.results, "--results", false)?;
+        Ok(())
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
     let ds = dataset(
@@ -448,15 +475,9 @@ pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
     if back != model {
         return Err("decode check: the decoded model differs".into());
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| data::default_data_dir().join("model.bin"));
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
-    }
-    std::fs::write(&out, &buf).map_err(|e| format!("{}: {e}", out.display()))?;
-    println!("wrote {} ({n} bytes)", out.display());
+    let out = &args.out;
+    let mut files = crate::cli::Outputs::new();
+    files.add(out, buf);
     let spectra = (0..NUM_CLASSES)
         .map(|k| {
             let (tr, te) = &ds.split.classes[k];
@@ -485,14 +506,15 @@ pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
         confusion,
         blob_bytes: n,
     };
-    let dir = args
-        .results
-        .clone()
-        .unwrap_or_else(super::default_results_dir);
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-    std::fs::write(dir.join("train.json"), json).map_err(|e| e.to_string())?;
-    std::fs::write(dir.join("train.md"), markdown(&report)).map_err(|e| e.to_string())?;
+    let dir = &args.results;
+    files.add_json(dir.join("train.json"), &report)?;
+    files.add(dir.join("train.md"), markdown(&report));
+    files.commit()?;
+    println!(
+        "wrote {} ({n} bytes) and {}/train.{{json,md}}",
+        out.display(),
+        dir.display()
+    );
     print_levels(&report);
     Ok(report)
 }

@@ -1,6 +1,11 @@
 //! The command-line arguments of `rocksample`, `rocksample-merge` and `rocksample-plot`.
 
 use super::*;
+use crate::cli::values::{
+    count_u32, count_u64, count_usize, depth, f32_of, non_negative, positive, threads, unit_closed,
+    unit_half_open, usize_in,
+};
+use crate::episode::HOST_BELIEF;
 
 /// Observation dimensions the study can run (each is a separate instantiation of the scenario).
 pub const SUPPORTED_DIMS: [usize; 6] = [5, 10, 20, 30, 40, 50];
@@ -33,7 +38,7 @@ impl MapArg {
 #[derive(Clone, Debug, clap::Args)]
 pub struct StudyArgs {
     /// Paired seeds (episodes per planner and configuration).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = count_u64(), conflicts_with = "quick")]
     pub trials: u64,
     /// Maps to run.
     #[arg(
@@ -44,46 +49,48 @@ pub struct StudyArgs {
     )]
     pub maps: Vec<MapArg>,
     /// Observation dimensions to run (from 5, 10, 20, 30, 40, 50).
-    #[arg(long, value_delimiter = ',', default_value = "5,10,30,50")]
+    #[arg(long, value_delimiter = ',', default_value = "5,10,30,50", value_parser = supported_dim, conflicts_with = "quick")]
     pub dims: Vec<usize>,
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Simulations per planning step (both planners).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = count_u32(), conflicts_with = "quick")]
     pub sims: u32,
     /// Search horizon: tree depth plus rollout steps (both planners).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, value_parser = depth())]
     pub depth: u16,
     /// Particles in the execution belief (both planners).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = usize_in(1, HOST_BELIEF))]
     pub particles: usize,
     /// Most particles a POMCPOW observation node keeps (the SHM tree keeps none).
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.max_node_particles)]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.max_node_particles, value_parser = count_u32())]
     pub node_particles: u32,
     /// UCB1 exploration constant.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c)]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative))]
     pub ucb_c: f32,
     /// SHM branching threshold ε.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.epsilon)]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.epsilon, value_parser = f32_of(unit_half_open))]
     pub epsilon: f32,
     /// POMCPOW observation widening k_o.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.k_o)]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.k_o, value_parser = f32_of(positive))]
     pub k_o: f32,
     /// POMCPOW observation widening exponent α_o.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.alpha_o)]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.alpha_o, value_parser = f32_of(unit_closed))]
     pub alpha_o: f32,
     /// Episode step limit.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = count_usize(), conflicts_with = "quick")]
     pub max_steps: usize,
     /// Worker threads (default: all cores). Only the timings depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// Run shard i of n (1-based), e.g. `--shard 2/4`; writes `raw-shard-i-of-n.json` only.
-    #[arg(long)]
-    pub shard: Option<String>,
+    /// n may not exceed `--trials` (every shard gets at least one trial).
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(u64, u64)>,
     /// A small smoke run: 3 trials, 200 simulations, 30 steps, dimensions 5 and 50, into
-    /// `<out>/quick` (explicit flags for those settings are overridden).
+    /// `<out>/quick` (`--trials`, `--sims`, `--max-steps` and `--dims` cannot be combined
+    /// with it).
     #[arg(long)]
     pub quick: bool,
     /// Output directory.
@@ -100,6 +107,9 @@ pub struct MergeArgs {
     /// Output directory.
     #[arg(long, default_value = "results/rocksample")]
     pub out: PathBuf,
+    /// Merge even when some shards of a sharded run are missing (with a warning per shard).
+    #[arg(long)]
+    pub allow_missing: bool,
 }
 
 /// Arguments of `rocksample-plot`.
@@ -113,8 +123,58 @@ pub struct PlotArgs {
     pub out: PathBuf,
 }
 
+/// `--dims` values: one of [`SUPPORTED_DIMS`].
+fn supported_dim(s: &str) -> Result<usize, String> {
+    let d: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a dimension (one of {SUPPORTED_DIMS:?})"))?;
+    if SUPPORTED_DIMS.contains(&d) {
+        Ok(d)
+    } else {
+        Err(format!("{d} is not one of {SUPPORTED_DIMS:?}"))
+    }
+}
+
+impl StudyArgs {
+    /// The rules between flags, checked before any work (the value rules are in the parsers).
+    pub fn check(&self) -> Result<(), String> {
+        if let Some((i, n)) = self.shard {
+            let trials = if self.quick {
+                QUICK_TRIALS
+            } else {
+                self.trials
+            };
+            if n > trials {
+                return Err(format!(
+                    "--shard {i}/{n}: {n} shards of {trials} trials would leave shards without episodes (use n ≤ --trials)"
+                ));
+            }
+        }
+        crate::cli::prepare_dir(&self.out, "--out", false)?;
+        Ok(())
+    }
+}
+
+impl MergeArgs {
+    /// Checks the output directory before any work.
+    pub fn check(&self) -> Result<(), String> {
+        crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
+    }
+}
+
+impl PlotArgs {
+    /// Checks the output file before any work.
+    pub fn check(&self) -> Result<(), String> {
+        crate::cli::prepare_file(&self.out, "--out", false).map(|_| ())
+    }
+}
+
+/// Trials of a `--quick` run.
+pub const QUICK_TRIALS: u64 = 3;
+
 pub(crate) fn parse_shard(s: &str) -> Result<(u64, u64), String> {
-    let err = || format!("--shard {s}: expected i/n with 1 <= i <= n");
+    let err = || format!("'{s}': expected i/n with 1 <= i <= n");
     let (i, n) = s.split_once('/').ok_or_else(err)?;
     let i: u64 = i.trim().parse().map_err(|_| err())?;
     let n: u64 = n.trim().parse().map_err(|_| err())?;

@@ -9,20 +9,84 @@ pub fn merge(args: &MergeArgs) -> Result<(), String> {
         .iter()
         .map(|p| read_raw(p))
         .collect::<Result<_, _>>()?;
-    let merged = merge_raw(raws)?;
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let names: Vec<String> = args
+        .inputs
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let missing = missing_shards(&raws);
+    if !missing.is_empty() && !args.allow_missing {
+        return Err(format!(
+            "shards missing: {} (of the runs in {}); pass them too, or --allow-missing to merge a partial table",
+            missing.join(", "),
+            names.join(", ")
+        ));
+    }
+    for m in &missing {
+        eprintln!("shm-sim: warning: shard {m} missing; the table covers only the trials given");
+    }
+    let merged = merge_raw_named(raws, &names)?;
     write_outputs(&merged, &args.out)
 }
 
+/// The shards `i/n` absent from `raws`, for every n that some input names.
+pub fn missing_shards(raws: &[RawFile]) -> Vec<String> {
+    let mut seen: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
+    for r in raws {
+        for m in &r.runs {
+            if let Some((i, n)) = m.shard.as_deref().and_then(|s| parse_shard(s).ok()) {
+                seen.entry(n).or_default().push(i);
+            }
+        }
+    }
+    let mut missing = Vec::new();
+    for (n, have) in seen {
+        for i in 1..=n {
+            if !have.contains(&i) {
+                missing.push(format!("{i}/{n}"));
+            }
+        }
+    }
+    missing
+}
+
+/// The settings fields in which `a` and `b` differ, as `name: a vs b`.
+fn settings_diff(a: &Settings, b: &Settings) -> Vec<String> {
+    let (Ok(serde_json::Value::Object(x)), Ok(serde_json::Value::Object(y))) =
+        (serde_json::to_value(a), serde_json::to_value(b))
+    else {
+        return vec!["settings".into()];
+    };
+    x.iter()
+        .filter(|(k, v)| y.get(*k) != Some(*v))
+        .map(|(k, v)| {
+            format!(
+                "{k}: {v} vs {}",
+                y.get(k).unwrap_or(&serde_json::Value::Null)
+            )
+        })
+        .collect()
+}
+
 /// Merges raw files that share their settings; duplicate episodes must agree (timings aside).
+#[cfg(test)]
 pub fn merge_raw(raws: Vec<RawFile>) -> Result<RawFile, String> {
-    let mut it = raws.into_iter();
-    let Some(mut acc) = it.next() else {
+    let names: Vec<String> = (1..=raws.len()).map(|k| format!("input {k}")).collect();
+    merge_raw_named(raws, &names)
+}
+
+/// [`merge_raw`], naming the inputs `names` in its errors.
+fn merge_raw_named(raws: Vec<RawFile>, names: &[String]) -> Result<RawFile, String> {
+    let mut it = raws.into_iter().zip(names);
+    let Some((mut acc, first)) = it.next() else {
         return Err("no input".into());
     };
-    for r in it {
+    for (r, name) in it {
         if r.settings != acc.settings {
-            return Err("inputs were run with different settings".into());
+            return Err(format!(
+                "{name} was run with other settings than {first} ({})",
+                settings_diff(&r.settings, &acc.settings).join("; ")
+            ));
         }
         acc.runs.extend(r.runs);
         acc.records.extend(r.records);
@@ -55,11 +119,9 @@ pub fn plot_cmd(args: &PlotArgs) -> Result<(), String> {
         .collect::<Result<_, _>>()?;
     let records: Vec<Record> = raws.into_iter().flat_map(|r| r.records).collect();
     let rows = summarise(&records);
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    }
-    std::fs::write(&args.out, plot::svg(&rows))
-        .map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let mut files = Outputs::new();
+    files.add(&args.out, plot::svg(&rows));
+    files.commit()?;
     println!("wrote {}", args.out.display());
     Ok(())
 }
@@ -69,26 +131,24 @@ pub(crate) fn read_raw(path: &Path) -> Result<RawFile, String> {
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-pub(crate) fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> Result<(), String> {
-    let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())?;
-    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
 pub(crate) fn write_outputs(raw: &RawFile, out: &Path) -> Result<(), String> {
     let rows = summarise(&raw.records);
     let md = markdown(raw, &rows);
     print!("{}", table_text(&rows));
-    write_json(&out.join("raw.json"), raw)?;
-    write_json(&out.join("summary.json"), &rows)?;
-    std::fs::write(out.join("table.md"), md).map_err(|e| e.to_string())?;
-    std::fs::write(out.join("table.csv"), csv(&rows)).map_err(|e| e.to_string())?;
+    let mut files = Outputs::new();
+    files.add_json(out.join("raw.json"), raw)?;
+    files.add_json(out.join("summary.json"), &rows)?;
+    files.add(out.join("table.md"), md);
+    files.add(out.join("table.csv"), csv(&rows));
     let dims: std::collections::BTreeSet<usize> = rows.iter().map(|r| r.dim).collect();
     if dims.len() >= 2 {
-        std::fs::write(out.join("plot.svg"), plot::svg(&rows)).map_err(|e| e.to_string())?;
+        files.add(out.join("plot.svg"), plot::svg(&rows));
     }
-    println!(
-        "wrote {}/{{raw.json,summary.json,table.md,table.csv}}",
-        out.display()
-    );
+    let written = files.commit()?;
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    println!("wrote {}/{{{}}}", out.display(), names.join(","));
     Ok(())
 }

@@ -26,6 +26,7 @@
 //! runs one episode at a time on its own planner storage, so with `--threads 2` on two cores
 //! every planning step has one core to itself (other load on the machine aside).
 
+use crate::cli::Outputs;
 use crate::episode::{pool, run_episode, trial_seeds, EpisodeConfig, PlannerKind, Workspace};
 use crate::stats::{mean_ci, paired_t_p, MeanCi};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -128,14 +128,6 @@ pub fn summarise(records: &[Record]) -> Vec<Row> {
     rows
 }
 
-pub(crate) fn fmt_p(p: f64) -> String {
-    if p < 1e-3 {
-        format!("{p:.1e}")
-    } else {
-        format!("{p:.3}")
-    }
-}
-
 /// The table as fixed-width text for the terminal.
 pub fn table_text(rows: &[Row]) -> String {
     let mut s = format!(
@@ -164,7 +156,7 @@ pub fn table_text(rows: &[Row]) -> String {
             format!("{}D", r.dim),
             r.cont.reward.to_string(),
             r.shm.reward.to_string(),
-            fmt_p(r.p_value),
+            crate::stats::p_text(r.p_value),
             r.cont.ms_per_step,
             r.shm.ms_per_step,
             r.time_ratio,
@@ -202,7 +194,7 @@ pub fn markdown(raw: &RawFile, rows: &[Row]) -> String {
             r.dim,
             r.cont.reward,
             r.shm.reward,
-            fmt_p(r.p_value),
+            crate::stats::p_text(r.p_value),
             r.cont.ms_per_step,
             r.shm.ms_per_step,
             r.time_ratio,

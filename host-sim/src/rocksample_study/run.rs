@@ -44,7 +44,7 @@ pub(crate) fn plan_run(
     let mut dims = args.dims.clone();
     let mut out = args.out.clone();
     if args.quick {
-        s.trials = 3;
+        s.trials = QUICK_TRIALS;
         s.sims = 200;
         s.max_steps = 30;
         dims = vec![5, 50];
@@ -195,7 +195,7 @@ pub(crate) fn progress(total: u64) -> ProgressBar {
 /// Runs `shm-sim rocksample`.
 pub fn run(args: &StudyArgs) -> Result<(), String> {
     let (settings, maps, dims, out) = plan_run(args)?;
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let shard = args.shard;
     let trials: Vec<u64> = (0..settings.trials)
         .filter(|t| shard.is_none_or(|(i, n)| t % n == i - 1))
         .collect();
@@ -211,7 +211,7 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
         command: command_line(),
         machine: machine(),
         threads,
-        shard: args.shard.clone(),
+        shard: shard.map(|(i, n)| format!("{i}/{n}")),
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     let raw = RawFile {
@@ -219,11 +219,12 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
         runs: vec![meta],
         records,
     };
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     match shard {
         Some((i, n)) => {
             let path = out.join(format!("raw-shard-{i}-of-{n}.json"));
-            write_json(&path, &raw)?;
+            let mut files = Outputs::new();
+            files.add_json(&path, &raw)?;
+            files.commit()?;
             println!(
                 "shard {i}/{n}: {} episodes written to {}",
                 raw.records.len(),

@@ -19,9 +19,9 @@ mod report;
 pub use report::{csv, markdown, Level, PlannerIg, SweepReport};
 
 use super::data::PixelModel;
-use super::study::{self, StudyArgs, Summary};
+use super::study::{self, StudyArgs};
 use super::train::{self, TrainArgs};
-use crate::stats::paired_t_p;
+use crate::cli::values::{count_u32, count_usize, positive, threads, usize_in};
 use clap::Parser;
 use std::path::{Path, PathBuf};
 
@@ -34,29 +34,41 @@ pub const MAX_DIVISOR: f64 = 1024.0;
 #[derive(Clone, Debug, clap::Args)]
 pub struct SweepArgs {
     /// SNR divisors f (comma-separated): the sensor's SNR is 150/f (VNIR) and 50/f (SWIR).
-    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0])]
+    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0], value_parser = positive)]
     pub snr_divisors: Vec<f64>,
     /// Do not extend the sweep (by doubling f up to 1024) while pSPIEL's IG is above 0.305.
     #[arg(long)]
     pub no_extend: bool,
     /// Trials per planner and level.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = count_usize())]
     pub trials: usize,
     /// Run seed of the studies.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// SHM simulations per planning step.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = count_u32())]
     pub sims: u32,
     /// Monte Carlo draws per class and level for each model's confusion tables.
-    #[arg(long, default_value_t = 20000)]
+    #[arg(long, default_value_t = 20000, value_parser = usize_in(100, 10_000_000))]
     pub mc_samples: usize,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
-    /// Output directory (default results/cuprite/snr-sweep).
-    #[arg(long)]
-    pub results: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "results/cuprite/snr-sweep")]
+    pub results: PathBuf,
+}
+
+impl SweepArgs {
+    /// The checks before any work: divisors up to the cap, the output directory.
+    pub fn check(&self) -> Result<(), String> {
+        if let Some(f) = self.snr_divisors.iter().find(|f| **f > MAX_DIVISOR) {
+            return Err(format!(
+                "--snr-divisors {f}: above the largest divisor {MAX_DIVISOR}"
+            ));
+        }
+        crate::cli::prepare_dir(&self.results, "--results", false).map(|_| ())
+    }
 }
 
 /// The extension rule: the next divisor to run after `last` whose pSPIEL IG was `pspiel_ig`,
@@ -173,43 +185,17 @@ fn run_level(args: &SweepArgs, root: &Path, f: f64) -> Result<Level, String> {
                 ig: r.ig,
             })
             .collect(),
-        best_baseline: best_baseline(&sum),
+        best_baseline: sum.best_baseline.clone(),
         ratio_to_best_baseline: sum.ratio_to_best_baseline,
         ratio_to_best_oracle: sum.ratio_to_best_oracle,
-        p_shm_vs_best_baseline: paired_p(&sum, &best_baseline(&sum)),
+        p_shm_vs_best_baseline: sum.p_vs_best_baseline,
         shm_median_step_ms: sum.shm_median_step_ms,
     })
 }
 
-fn best_baseline(s: &Summary) -> String {
-    s.rows
-        .iter()
-        .filter(|r| study::NON_ORACLE_BASELINES.contains(&r.planner.as_str()))
-        .max_by(|a, b| a.ig.mean.total_cmp(&b.ig.mean))
-        .map(|r| r.planner.clone())
-        .unwrap_or_default()
-}
-
-fn paired_p(s: &Summary, other: &str) -> f64 {
-    let igs = |name: &str| {
-        let mut v: Vec<(usize, f64)> = s
-            .per_trial
-            .iter()
-            .filter(|t| t.planner == name)
-            .map(|t| (t.trial, t.ig))
-            .collect();
-        v.sort_by_key(|x| x.0);
-        v.into_iter().map(|x| x.1).collect::<Vec<_>>()
-    };
-    paired_t_p(&igs("SHM-POMDP"), &igs(other))
-}
-
 /// Runs the sweep.
 pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
-    let root = args
-        .results
-        .clone()
-        .unwrap_or_else(|| super::default_results_dir().join("snr-sweep"));
+    let root = args.results.clone();
     let mut divisors: Vec<f64> = args.snr_divisors.clone();
     divisors.sort_by(f64::total_cmp);
     divisors.dedup();
@@ -241,17 +227,12 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     };
     let md = markdown(&report);
     print!("{md}");
-    std::fs::create_dir_all(&root).map_err(|e| format!("{}: {e}", root.display()))?;
-    let write = |name: &str, text: &str| {
-        std::fs::write(root.join(name), text).map_err(|e| format!("{name}: {e}"))
-    };
-    write("sweep.md", &md)?;
-    write("sweep.csv", &csv(&report))?;
-    write(
-        "sweep.json",
-        &serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?,
-    )?;
-    write("sweep.svg", &figure::svg(&report))?;
+    let mut files = crate::cli::Outputs::new();
+    files.add(root.join("sweep.md"), md.as_str());
+    files.add(root.join("sweep.csv"), csv(&report));
+    files.add_json(root.join("sweep.json"), &report)?;
+    files.add(root.join("sweep.svg"), figure::svg(&report));
+    files.commit()?;
     println!("wrote {}/sweep.{{md,csv,json,svg}}", root.display());
     Ok(report)
 }

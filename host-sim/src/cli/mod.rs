@@ -1,0 +1,8 @@
+//! The command line's boundary: value rules for the flags ([`values`]) and the output rule
+//! ([`output`]). Every command checks its arguments and its output paths with these before
+//! any work starts, so a bad input costs nothing and leaves nothing behind.
+
+pub mod output;
+pub mod values;
+
+pub use output::{prepare_dir, prepare_file, Outputs};

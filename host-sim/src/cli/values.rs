@@ -1,0 +1,154 @@
+//! Value parsers for the command-line flags: every number is checked when clap parses it, so a
+//! bad value is refused (with the flag, the value and the allowed range in the message, exit
+//! code 2) before any work starts.
+//!
+//! Integer counts use clap's own ranged parsers ([`count_u32`], [`count_usize`], …); clap has
+//! none for floats, so the float rules are the small functions below, each the rule its name
+//! says. A rule that depends on two flags (`--rank` below `--dims`, say) cannot live in a value
+//! parser and is checked by the command's `check` method, also before any work.
+
+use clap::builder::{RangedU64ValueParser, TypedValueParser};
+
+/// A count of at least one, as `u32` (simulations, trials).
+pub fn count_u32() -> RangedU64ValueParser<u32> {
+    RangedU64ValueParser::<u32>::new().range(1..=u64::from(u32::MAX))
+}
+
+/// A count of at least one, as `u64` (at most 2³² − 1: no study runs more).
+pub fn count_u64() -> RangedU64ValueParser<u64> {
+    RangedU64ValueParser::<u64>::new().range(1..=u64::from(u32::MAX))
+}
+
+/// A count of at least one, as `usize` (at most 2³² − 1).
+pub fn count_usize() -> RangedU64ValueParser<usize> {
+    RangedU64ValueParser::<usize>::new().range(1..=u64::from(u32::MAX))
+}
+
+/// An integer in `lo..=hi`, as `usize`.
+pub fn usize_in(lo: usize, hi: usize) -> RangedU64ValueParser<usize> {
+    RangedU64ValueParser::<usize>::new().range(lo as u64..=hi as u64)
+}
+
+/// A search horizon of at least one step, as `u16`.
+pub fn depth() -> RangedU64ValueParser<u16> {
+    RangedU64ValueParser::<u16>::new().range(1..=u64::from(u16::MAX))
+}
+
+/// A worker-thread count: 1 to 1024 (rayon would take 0 as "all cores"; we refuse it so that
+/// `--threads 0` is not silently something else).
+pub fn threads() -> RangedU64ValueParser<usize> {
+    RangedU64ValueParser::<usize>::new().range(1..=1024)
+}
+
+fn real(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("{s} is not finite (NaN and ±inf are refused)"));
+    }
+    Ok(v)
+}
+
+/// A finite real ≥ 0.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    let v = real(s)?;
+    if v < 0.0 {
+        return Err(format!("{s} is negative (allowed: a finite real ≥ 0)"));
+    }
+    Ok(v)
+}
+
+/// A finite real > 0.
+pub fn positive(s: &str) -> Result<f64, String> {
+    let v = real(s)?;
+    if v <= 0.0 {
+        return Err(format!("{s} is not positive (allowed: a finite real > 0)"));
+    }
+    Ok(v)
+}
+
+/// A finite real in [0, 1].
+pub fn unit_closed(s: &str) -> Result<f64, String> {
+    let v = real(s)?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(format!("{s} is outside [0, 1]"));
+    }
+    Ok(v)
+}
+
+/// A finite real in [0, 1).
+pub fn unit_half_open(s: &str) -> Result<f64, String> {
+    let v = real(s)?;
+    if !(0.0..1.0).contains(&v) {
+        return Err(format!("{s} is outside [0, 1)"));
+    }
+    Ok(v)
+}
+
+/// An `f64` rule as an `f32` flag. A value that is finite as `f64` but not as `f32` (above
+/// 3.4e38) is refused too.
+pub fn f32_of(rule: fn(&str) -> Result<f64, String>) -> impl TypedValueParser<Value = f32> {
+    move |s: &str| -> Result<f32, String> {
+        let v = rule(s)? as f32;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{s} does not fit a 32-bit float"))
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn float_rules_refuse_what_their_names_exclude() {
+        for bad in ["NaN", "nan", "inf", "-inf", "x", ""] {
+            assert!(non_negative(bad).is_err(), "{bad}");
+            assert!(positive(bad).is_err(), "{bad}");
+            assert!(unit_closed(bad).is_err(), "{bad}");
+        }
+        assert_eq!(non_negative("0"), Ok(0.0));
+        assert!(non_negative("-0.1").is_err());
+        assert!(positive("0").is_err());
+        assert_eq!(positive("2.5"), Ok(2.5));
+        assert!(unit_closed("1.01").is_err());
+        assert_eq!(unit_closed("1"), Ok(1.0));
+        assert!(unit_half_open("1").is_err());
+        assert_eq!(unit_half_open("0"), Ok(0.0));
+    }
+
+    #[test]
+    fn integer_parsers_refuse_zero_and_overflow() {
+        let cmd = clap::Command::new("t")
+            .arg(clap::Arg::new("n").long("n").value_parser(count_u32()))
+            .arg(clap::Arg::new("d").long("d").value_parser(depth()));
+        assert!(cmd.clone().try_get_matches_from(["t", "--n", "0"]).is_err());
+        assert!(cmd
+            .clone()
+            .try_get_matches_from(["t", "--n", "4294967296"])
+            .is_err());
+        assert!(cmd.clone().try_get_matches_from(["t", "--d", "0"]).is_err());
+        let m = cmd.try_get_matches_from(["t", "--n", "7"]).unwrap();
+        assert_eq!(m.get_one::<u32>("n"), Some(&7));
+    }
+
+    #[test]
+    fn f32_flags_refuse_values_beyond_f32() {
+        let cmd = clap::Command::new("t").arg(
+            clap::Arg::new("c")
+                .long("c")
+                .value_parser(f32_of(non_negative)),
+        );
+        assert!(cmd
+            .clone()
+            .try_get_matches_from(["t", "--c", "1e39"])
+            .is_err());
+        let m = cmd.try_get_matches_from(["t", "--c", "5"]).unwrap();
+        assert_eq!(m.get_one::<f32>("c"), Some(&5.0));
+    }
+}
