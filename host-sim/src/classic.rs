@@ -61,7 +61,7 @@ pub struct ClassicArgs {
     #[arg(long, default_value_t = 1000, value_parser = usize_in(1, HOST_BELIEF))]
     pub particles: usize,
     /// UCB1 exploration constant.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative))]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative), allow_negative_numbers = true)]
     pub ucb_c: f32,
     /// Episode step limit.
     #[arg(long, default_value_t = 200, value_parser = count_usize())]

@@ -60,13 +60,13 @@ pub struct StudyArgs {
     #[arg(long, value_parser = count_u32())]
     pub max_transitions: Option<u32>,
     /// UCB1 exploration constant.
-    #[arg(long, default_value_t = 5.0, value_parser = f32_of(non_negative))]
+    #[arg(long, default_value_t = 5.0, value_parser = f32_of(non_negative), allow_negative_numbers = true)]
     pub ucb_c: f32,
     /// Weight of a non-chlorite rock's information in the SHM reward (see the scenario docs).
-    #[arg(long, default_value_t = shm_scenarios::cuprite::CupriteRewards::DEFAULT.other, value_parser = f32_of(non_negative))]
+    #[arg(long, default_value_t = shm_scenarios::cuprite::CupriteRewards::DEFAULT.other, value_parser = f32_of(non_negative), allow_negative_numbers = true)]
     pub other_weight: f32,
     /// Greedy detour weight λ (nats per detour step).
-    #[arg(long, default_value_t = 0.1, value_parser = non_negative)]
+    #[arg(long, default_value_t = 0.1, value_parser = non_negative, allow_negative_numbers = true)]
     pub lambda: f64,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = threads())]
@@ -688,8 +688,13 @@ fn significance(s: &Summary) -> String {
             }
         )
     };
+    let few = if s.trials < 30 {
+        " With fewer than 30 trials the t-test leans on normality it cannot check: take the full table (100 trials) for a ranking."
+    } else {
+        ""
+    };
     format!(
-        "SHM against {} (paired t-test over the {} trials): p = {}, {verdict}.",
+        "SHM against {} (paired t-test over the {} trials): p = {}, {verdict}.{few}",
         s.best_baseline,
         s.trials,
         crate::stats::p_text(s.p_vs_best_baseline)

@@ -59,7 +59,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 3, value_parser = usize_in(0, RANK))]
     pub rank: usize,
     /// Distance (cells) at which the distance noise equals the mean within-class variance.
-    #[arg(long, default_value_t = 1.5, value_parser = positive)]
+    #[arg(long, default_value_t = 1.5, value_parser = positive, allow_negative_numbers = true)]
     pub noise_ref_cells: f64,
     /// Monte Carlo draws per class and level for the confusion tables (100 … 10 000 000).
     #[arg(long, default_value_t = 20000, value_parser = usize_in(100, 10_000_000))]

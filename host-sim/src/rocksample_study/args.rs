@@ -67,16 +67,16 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = SearchConfig::DEFAULT.max_node_particles, value_parser = count_u32())]
     pub node_particles: u32,
     /// UCB1 exploration constant.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative))]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative), allow_negative_numbers = true)]
     pub ucb_c: f32,
     /// SHM branching threshold ε.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.epsilon, value_parser = f32_of(unit_half_open))]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.epsilon, value_parser = f32_of(unit_half_open), allow_negative_numbers = true)]
     pub epsilon: f32,
     /// POMCPOW observation widening k_o.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.k_o, value_parser = f32_of(positive))]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.k_o, value_parser = f32_of(positive), allow_negative_numbers = true)]
     pub k_o: f32,
     /// POMCPOW observation widening exponent α_o.
-    #[arg(long, default_value_t = SearchConfig::DEFAULT.alpha_o, value_parser = f32_of(unit_closed))]
+    #[arg(long, default_value_t = SearchConfig::DEFAULT.alpha_o, value_parser = f32_of(unit_closed), allow_negative_numbers = true)]
     pub alpha_o: f32,
     /// Episode step limit.
     #[arg(long, default_value_t = 100, value_parser = count_usize(), conflicts_with = "quick")]

@@ -34,7 +34,7 @@ pub const MAX_DIVISOR: f64 = 1024.0;
 #[derive(Clone, Debug, clap::Args)]
 pub struct SweepArgs {
     /// SNR divisors f (comma-separated): the sensor's SNR is 150/f (VNIR) and 50/f (SWIR).
-    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0], value_parser = positive)]
+    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0], value_parser = positive, allow_negative_numbers = true)]
     pub snr_divisors: Vec<f64>,
     /// Do not extend the sweep (by doubling f up to 1024) while pSPIEL's IG is above 0.305.
     #[arg(long)]
@@ -60,13 +60,9 @@ pub struct SweepArgs {
 }
 
 impl SweepArgs {
-    /// The checks before any work: divisors up to the cap, the output directory.
+    /// The checks before any work: the output directory (the divisors are checked by their
+    /// parser).
     pub fn check(&self) -> Result<(), String> {
-        if let Some(f) = self.snr_divisors.iter().find(|f| **f > MAX_DIVISOR) {
-            return Err(format!(
-                "--snr-divisors {f}: above the largest divisor {MAX_DIVISOR}"
-            ));
-        }
         crate::cli::prepare_dir(&self.results, "--results", false).map(|_| ())
     }
 }

@@ -1,0 +1,195 @@
+//! Every bad command line of `docs/hostile-inputs.md` ("The command line") against the real
+//! binary: the exit code, the message, and that nothing was written. The cases are read from
+//! the doc's table, so a row without a passing test cannot exist.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_shm-sim");
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shm-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every path under `d`, relative to it.
+fn tree(d: &Path) -> BTreeSet<PathBuf> {
+    let mut out = BTreeSet::new();
+    let mut stack = vec![d.to_path_buf()];
+    while let Some(p) = stack.pop() {
+        for e in std::fs::read_dir(&p).unwrap() {
+            let path = e.unwrap().path();
+            out.insert(path.strip_prefix(d).unwrap().to_path_buf());
+            if path.is_dir() {
+                stack.push(path);
+            }
+        }
+    }
+    out
+}
+
+fn run(cwd: &Path, args: &[String]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+struct Case {
+    command: String,
+    exit: i32,
+    message: String,
+}
+
+/// The rows between the `cli-cases` markers of the doc.
+fn cases() -> Vec<Case> {
+    let doc = std::fs::read_to_string(workspace().join("docs/hostile-inputs.md")).unwrap();
+    let start = doc.find("<!-- cli-cases: begin -->").expect("begin marker");
+    let end = doc.find("<!-- cli-cases: end -->").expect("end marker");
+    let tick = |cell: &str| cell.trim().trim_matches('`').to_string();
+    doc[start..end]
+        .lines()
+        .filter(|l| l.starts_with("| `shm-sim"))
+        .map(|l| {
+            let cells: Vec<&str> = l.trim().trim_matches('|').split(" | ").collect();
+            assert_eq!(cells.len(), 3, "row {l}");
+            Case {
+                command: tick(cells[0]),
+                exit: cells[1].trim().parse().unwrap(),
+                message: tick(cells[2]),
+            }
+        })
+        .collect()
+}
+
+/// The fixtures the rows name, made in `d`: `{file}`, `{dir}`, `{shipped}`, `{shard1}`,
+/// `{shard2x}`.
+fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
+    std::fs::write(d.join("garbage.bin"), b"not a model, not JSON").unwrap();
+    std::fs::create_dir_all(d.join("adir")).unwrap();
+    let tiny = |shard: &str, sims: &str, out: &str| {
+        let args: Vec<String> = [
+            "rocksample",
+            "--trials",
+            "2",
+            "--maps",
+            "5x5",
+            "--dims",
+            "5",
+            "--max-steps",
+            "2",
+            "--particles",
+            "50",
+            "--sims",
+            sims,
+            "--shard",
+            shard,
+            "--out",
+            out,
+        ]
+        .iter()
+        .map(|s| (*s).to_string())
+        .collect();
+        let o = run(d, &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    tiny("1/2", "5", "s1");
+    tiny("2/2", "6", "s2x");
+    let shipped = workspace().join("data/cuprite/model.bin");
+    vec![
+        ("{file}", "garbage.bin".into()),
+        ("{dir}", "adir".into()),
+        ("{shipped}", shipped.display().to_string()),
+        ("{shard1}", "s1/raw-shard-1-of-2.json".into()),
+        ("{shard2x}", "s2x/raw-shard-2-of-2.json".into()),
+    ]
+}
+
+#[test]
+fn every_bad_command_line_of_the_doc_is_refused_with_its_message_and_writes_nothing() {
+    let d = scratch("refusals");
+    let subs = fixtures(&d);
+    let fill = |s: &str| {
+        subs.iter()
+            .fold(s.to_string(), |acc, (k, v)| acc.replace(k, v))
+    };
+    let before = tree(&d);
+    let cases = cases();
+    assert!(cases.len() >= 40, "only {} rows found", cases.len());
+    let mut failures = Vec::new();
+    for c in &cases {
+        let line = fill(&c.command);
+        let args: Vec<String> = line.split_whitespace().skip(1).map(String::from).collect();
+        let o = run(&d, &args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let want = fill(&c.message);
+        if o.status.code() != Some(c.exit) {
+            failures.push(format!(
+                "{line}: exit {:?}, want {}: {stderr}",
+                o.status.code(),
+                c.exit
+            ));
+        } else if !stderr.contains(&want) {
+            failures.push(format!("{line}: message lacks `{want}`: {stderr}"));
+        } else if stderr.contains("panicked") {
+            failures.push(format!("{line}: panicked: {stderr}"));
+        }
+        let after = tree(&d);
+        if after != before {
+            let new: Vec<_> = after.difference(&before).collect();
+            failures.push(format!("{line}: wrote {new:?}"));
+            for p in new {
+                let _ =
+                    std::fs::remove_file(d.join(p)).or_else(|_| std::fs::remove_dir_all(d.join(p)));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_good_command_line_writes_its_outputs_relative_to_the_current_directory() {
+    // The control of the test above: the same binary, fixtures and scratch directory accept a
+    // valid run and write where the rule says, so the refusals are not a broken binary.
+    let d = scratch("accepts");
+    let subs = fixtures(&d);
+    let shard1 = &subs.iter().find(|(k, _)| *k == "{shard1}").unwrap().1;
+    let args: Vec<String> = ["cuprite", "--trials", "2", "--sims", "20"]
+        .iter()
+        .map(|s| (*s).to_string())
+        .collect();
+    let o = run(&d, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["table.md", "table.csv", "table.json", "paths.svg"] {
+        assert!(d.join("results/cuprite").join(f).is_file(), "{f}");
+    }
+    let md = std::fs::read_to_string(d.join("results/cuprite/table.md")).unwrap();
+    assert!(
+        md.contains("Command: `shm-sim cuprite --trials 2 --sims 20`"),
+        "{md}"
+    );
+    assert!(md.contains("paired t-test over the 2 trials"), "{md}");
+    assert!(md.contains("take the full table (100 trials)"), "{md}");
+    // A merge with --allow-missing warns and writes.
+    let args: Vec<String> = ["rocksample-merge", shard1, "--allow-missing", "--out", "m"]
+        .iter()
+        .map(|s| (*s).to_string())
+        .collect();
+    let o = run(&d, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: shard 2/2 missing"));
+    assert!(d.join("m/raw.json").is_file() && d.join("m/table.md").is_file());
+    let _ = std::fs::remove_dir_all(&d);
+}
