@@ -21,10 +21,12 @@
 //! still within its budget. A deliberate change is accepted by re-blessing the baseline
 //! explicitly: `--bless` rewrites it (and does not gate).
 //!
-//! The firmware is not built here: build it first (`cargo build --release -p fw-example
-//! --target <triple> --bins`). The traces come from running it under QEMU (the command is in
-//! `budget.toml`), or from `--traces DIR` holding `DIR/<target>/<binary>.txt` (what
-//! tests/tests/cross_target.rs writes).
+//! The firmware is built first (`cargo build --release -p fw-example --target <triple> --bins`
+//! for every target `budget.toml` lists; `--no-build` skips it, and so does `--traces`). The
+//! traces come from running each binary under QEMU (the command is in `budget.toml`; one
+//! progress line per run), or from `--traces DIR` holding `DIR/<target>/<binary>.txt` (what
+//! tests/tests/cross_target.rs writes). Default paths are the workspace's, wherever the tool
+//! runs from; paths given on the command line are relative to the current directory.
 
 mod elf;
 mod trace;
@@ -41,15 +43,19 @@ use std::process::{Command, ExitCode};
     about = "firmware RAM, flash, stack and instructions per step against budget.toml"
 )]
 struct Cli {
-    /// The budget file.
-    #[arg(long, default_value = "memory-budget/budget.toml")]
-    budget: PathBuf,
-    /// The committed baseline.
-    #[arg(long, default_value = "memory-budget/baseline.toml")]
-    baseline: PathBuf,
-    /// Cargo's target directory (where the firmware ELFs are); default $CARGO_TARGET_DIR or ./target.
+    /// The budget file (default: the workspace's `memory-budget/budget.toml`).
+    #[arg(long)]
+    budget: Option<PathBuf>,
+    /// The committed baseline (default: the workspace's `memory-budget/baseline.toml`).
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// Cargo's target directory (where the firmware ELFs are); default $CARGO_TARGET_DIR or
+    /// the workspace's `target/`.
     #[arg(long)]
     target_dir: Option<PathBuf>,
+    /// Do not build the firmware first (use the ELFs already in the target directory).
+    #[arg(long)]
+    no_build: bool,
     /// Read traces from `DIR/<target>/<binary>.txt` instead of running QEMU.
     #[arg(long)]
     traces: Option<PathBuf>,
@@ -182,11 +188,56 @@ fn host_trace(config: &str, episodes: Option<u64>) -> ExitCode {
     }
 }
 
+/// The workspace root, wherever the tool runs from.
+fn workspace_root() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    root.canonicalize().unwrap_or(root)
+}
+
 fn target_dir(cli: &Cli) -> PathBuf {
     cli.target_dir
         .clone()
         .or_else(|| std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from))
-        .unwrap_or_else(|| PathBuf::from("target"))
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+fn budget_path(cli: &Cli) -> PathBuf {
+    cli.budget
+        .clone()
+        .unwrap_or_else(|| workspace_root().join("memory-budget/budget.toml"))
+}
+
+fn baseline_path(cli: &Cli) -> PathBuf {
+    cli.baseline
+        .clone()
+        .unwrap_or_else(|| workspace_root().join("memory-budget/baseline.toml"))
+}
+
+/// Builds the firmware binaries for `target` into `tdir`, printing what it runs.
+fn build_firmware(target: &str, tdir: &Path) -> Result<(), String> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    println!("-- building the firmware for {target} (cargo build --release -p fw-example --bins --target {target})");
+    let status = Command::new(&cargo)
+        .args([
+            "build",
+            "--release",
+            "-p",
+            "fw-example",
+            "--bins",
+            "--target",
+            target,
+        ])
+        .env("CARGO_TARGET_DIR", tdir)
+        .current_dir(workspace_root())
+        .status()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "building the firmware for {target} failed ({status}); is the target installed? rustup target add {target}"
+        ))
+    }
 }
 
 fn run_qemu(argv: &[String], elf: &Path) -> Result<String, String> {
@@ -210,21 +261,41 @@ fn run_qemu(argv: &[String], elf: &Path) -> Result<String, String> {
 }
 
 fn check(cli: &Cli) -> ExitCode {
-    let text = match std::fs::read_to_string(&cli.budget) {
+    let budget_file = budget_path(cli);
+    let baseline_file = baseline_path(cli);
+    let text = match std::fs::read_to_string(&budget_file) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("cannot read {}: {e}", cli.budget.display());
+            eprintln!("cannot read {}: {e}", budget_file.display());
             return ExitCode::from(2);
         }
     };
     let budget: BudgetFile = match basic_toml::from_str(&text) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("{}: {e}", cli.budget.display());
+            eprintln!("{}: {e}", budget_file.display());
             return ExitCode::from(2);
         }
     };
     let tdir = target_dir(cli);
+    if cli.traces.is_none() && !cli.no_build {
+        let mut targets: Vec<&String> = budget.config.iter().flat_map(|c| &c.targets).collect();
+        targets.sort();
+        targets.dedup();
+        for t in targets {
+            if let Err(e) = build_firmware(t, &tdir) {
+                eprintln!("ERROR: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    let runs = budget
+        .config
+        .iter()
+        .filter(|c| cli.only.as_ref().is_none_or(|o| o == &c.name))
+        .map(|c| c.targets.len())
+        .sum::<usize>();
+    let mut run_no = 0usize;
     let mut measured: Baseline = BTreeMap::new();
     let mut over: Vec<String> = Vec::new();
     let mut errors: Vec<String> = Vec::new();
@@ -273,7 +344,18 @@ fn check(cli: &Cli) -> ExitCode {
                         .map_err(|e| format!("cannot read {}: {e}", p.display()))
                 }
                 None => match budget.qemu.get(target) {
-                    Some(argv) => run_qemu(argv, &elf_path),
+                    Some(argv) => {
+                        run_no += 1;
+                        print!(
+                            "   [{run_no}/{runs}] running {} on {target} under QEMU …",
+                            cfg.binary
+                        );
+                        let _ = std::io::Write::flush(&mut std::io::stdout());
+                        let t0 = std::time::Instant::now();
+                        let r = run_qemu(argv, &elf_path);
+                        println!(" {:.0} s", t0.elapsed().as_secs_f64());
+                        r
+                    }
                     None => Err(format!("no [qemu] command for {target} in budget.toml")),
                 },
             };
@@ -320,7 +402,7 @@ fn check(cli: &Cli) -> ExitCode {
                 groups.text, groups.rodata, groups.data, groups.bss, groups.flash(), cfg.flash, groups.static_ram()
             );
             println!(
-                "     tree {} B, belief {} B (target size_of); stack high-water {} / {} B of a {} B region; RAM {} / {} B",
+                "     tree {} B, belief {} B (target size_of); stack used {} B (limit {} B; the linker gives the stack {} B); RAM static + stack {} B (limit {} B)",
                 tr.tree_bytes.unwrap_or(0),
                 tr.belief_bytes.unwrap_or(0),
                 stack,
@@ -386,10 +468,10 @@ fn check(cli: &Cli) -> ExitCode {
     if !(tolerance.is_finite() && tolerance >= 0.0) {
         errors.push(format!(
             "{}: baseline_tolerance_percent = {tolerance} is not a non-negative number",
-            cli.budget.display()
+            budget_file.display()
         ));
     }
-    let grew = diff_baseline(&cli.baseline, &measured, tolerance);
+    let grew = diff_baseline(&baseline_file, &measured, tolerance);
     if !cli.bless {
         over.extend(grew);
     }
@@ -398,10 +480,10 @@ fn check(cli: &Cli) -> ExitCode {
             Ok(s) => {
                 let header = "# Measured by `cargo budget --bless` (memory-budget); compared on every run.\n\
                               # Instruction counts are exact under QEMU -icount shift=0 (Cortex-M: 40-instruction quantum).\n";
-                if let Err(e) = std::fs::write(&cli.baseline, format!("{header}{s}")) {
-                    errors.push(format!("cannot write {}: {e}", cli.baseline.display()));
+                if let Err(e) = std::fs::write(&baseline_file, format!("{header}{s}")) {
+                    errors.push(format!("cannot write {}: {e}", baseline_file.display()));
                 } else {
-                    println!("wrote {}", cli.baseline.display());
+                    println!("wrote {}", baseline_file.display());
                 }
             }
             Err(e) => errors.push(format!("cannot serialise the baseline: {e}")),
