@@ -92,6 +92,21 @@ fn class_of(name: &str) -> Option<(bool, usize)> {
         .map(|k| (false, k))
 }
 
+/// Checks, before any work, that `--data` (default: the shipped folder) holds both CSVs.
+pub fn check_data_dir(dir: Option<&PathBuf>) -> Result<(), String> {
+    let dir = dir.cloned().unwrap_or_else(default_data_dir);
+    for f in [LIBRARY_FILE, BANDS_FILE] {
+        let p = dir.join(f);
+        if !p.is_file() {
+            return Err(format!(
+                "--data {}: no file {f} there (the shipped copy is in data/cuprite/)",
+                dir.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Loads the library from `dir`.
 pub fn load(dir: &Path) -> Result<Library, String> {
     let read = |f: &str| {

@@ -53,6 +53,7 @@ impl LdaArgs {
     /// The checks before any work: the pixel model and the output directory.
     pub fn check(&self) -> Result<(), String> {
         self.pixels.model()?;
+        super::data::check_data_dir(self.data.as_ref())?;
         crate::cli::prepare_dir(&self.results, "--results", false).map(|_| ())
     }
 }

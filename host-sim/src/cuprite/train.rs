@@ -403,6 +403,7 @@ impl TrainArgs {
             }
         }
         self.pixels.model()?;
+        data::check_data_dir(self.data.as_ref())?;
         crate::cli::prepare_file(&self.out, "--out", self.replace_shipped)?;
         crate::cli::prepare_dir(&self.results, "--results", false)?;
         Ok(())
