@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod classic;
 mod cuprite;
 mod episode;
+mod figure;
 mod rocksample_study;
 mod stats;
 

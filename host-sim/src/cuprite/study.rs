@@ -74,8 +74,10 @@ pub struct StudyArgs {
     /// Output directory (default results/cuprite).
     #[arg(long)]
     pub results: Option<PathBuf>,
-    /// Trial drawn in the path figure.
-    #[arg(long, default_value_t = 0)]
+    /// Trial drawn in the path figure (default 3, chosen from the table's run: SHM senses next
+    /// to rocks of four classes, detects three of the four chlorite rocks, and every planner
+    /// takes a different path).
+    #[arg(long, default_value_t = 3)]
     pub figure_trial: usize,
 }
 

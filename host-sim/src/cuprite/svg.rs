@@ -1,94 +1,96 @@
-//! Hand-written SVG figures: the confusion heatmap and the path map, and the opening and
-//! escaping every figure of the study shares (the sweep figure is in `sweep/figure.rs`).
+//! The study's figures other than the sweep's: the LDA confusion heatmap and the path map
+//! (plotters, SVG backend; shared pieces in `crate::figure`).
 
-use shm_scenarios::cuprite::{CLASS_NAMES, GRID};
+use crate::figure::{
+    bold, err, font, legend, render, title, Area, Drawn, LegendItem, Marker, LABEL_SIZE, TICK_SIZE,
+};
+use plotters::prelude::*;
+use plotters::style::text_anchor;
+use shm_scenarios::cuprite::{CHLORITE, CLASS_NAMES, GOAL, GRID, START};
 use shm_scenarios::grid::Cell;
-use std::fmt::Write as _;
 
-/// Mineral colours, in class order.
-pub const MINERAL_COLOURS: [&str; 5] = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#a6761d"];
-/// Planner colours.
-pub const PLANNER_COLOURS: [&str; 6] = [
-    "#e41a1c", "#377eb8", "#4daf4a", "#984ea3", "#ff7f00", "#555555",
+/// Mineral colours, in class order (ColorBrewer Set2: lighter than the planners' Set1, so a
+/// path drawn across a rock stays visible).
+pub const MINERAL_COLOURS: [RGBColor; 5] = [
+    RGBColor(0x66, 0xc2, 0xa5),
+    RGBColor(0xfc, 0x8d, 0x62),
+    RGBColor(0x8d, 0xa0, 0xcb),
+    RGBColor(0xe7, 0x8a, 0xc3),
+    RGBColor(0xe5, 0xc4, 0x94),
 ];
+/// Planner colours, in table order (ColorBrewer Set1 and a grey).
+pub const PLANNER_COLOURS: [RGBColor; 6] = [
+    RGBColor(0xe4, 0x1a, 0x1c),
+    RGBColor(0x37, 0x7e, 0xb8),
+    RGBColor(0x4d, 0xaf, 0x4a),
+    RGBColor(0x98, 0x4e, 0xa3),
+    RGBColor(0xff, 0x7f, 0x00),
+    RGBColor(0x55, 0x55, 0x55),
+];
+/// Side of a grid cell, metres (the scenario's 10 × 10 cells of 100 m, `scenarios/src/cuprite`).
+pub const CELL_METRES: f64 = 100.0;
 
-pub(super) fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
-/// The opening of a `w` × `h` figure: the `<svg>` element, a white background and `title`
-/// centred at (`title_x`, `title_y`).
-pub(super) fn begin(w: f64, h: f64, title_x: f64, title_y: f64, title: &str) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{title_x}" y="{title_y}" font-size="14" text-anchor="middle">{}</text>"#,
-        esc(title)
-    );
-    s
-}
-
-/// A row-normalised confusion matrix as a heatmap (white → dark blue), values printed in cells.
-pub fn heatmap(m: &[Vec<f64>], names: &[&str], title: &str) -> String {
-    let n = m.len();
-    let cell = 70.0;
-    let left = 130.0;
-    let top = 60.0;
-    let w = left + cell * n as f64 + 20.0;
-    let h = top + cell * n as f64 + 110.0;
-    let mut s = begin(w, h, w / 2.0, 24.0, title);
-    for (i, row) in m.iter().enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            let v = v.clamp(0.0, 1.0);
-            let r = (255.0 * (1.0 - 0.85 * v)) as u8;
-            let g = (255.0 * (1.0 - 0.7 * v)) as u8;
-            let b = (255.0 * (1.0 - 0.3 * v)) as u8;
-            let x = left + cell * j as f64;
-            let y = top + cell * i as f64;
-            let _ = writeln!(
-                s,
-                r##"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="rgb({r},{g},{b})" stroke="#999"/>"##
-            );
-            let fill = if v > 0.55 { "white" } else { "black" };
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}" text-anchor="middle" fill="{fill}">{v:.2}</text>"#,
-                x + cell / 2.0,
-                y + cell / 2.0 + 4.0
-            );
+/// A row-normalised confusion matrix as a heatmap (white → dark blue), values printed in cells,
+/// true class down the side, predicted class along the bottom.
+pub fn heatmap(m: &[Vec<f64>], names: &[&str], title_text: &str) -> String {
+    let n = m.len().max(1);
+    let cell = 118u32;
+    let (left, bottom, top) = (170u32, 64u32, 60u32);
+    let (w, h) = (left + cell * n as u32 + 30, top + cell * n as u32 + bottom);
+    render(w, h, |root| {
+        title(root, title_text)?;
+        let name = |i: usize| names.get(i).copied().unwrap_or("?").to_string();
+        let body = root.margin(top, 0, 0, 30);
+        let mut c = ChartBuilder::on(&body)
+            .x_label_area_size(bottom)
+            .y_label_area_size(left)
+            .build_cartesian_2d(-0.5..n as f64 - 0.5, -0.5..n as f64 - 0.5)
+            .map_err(err)?;
+        // Cell (row i, column j) is centred at (j, n - 1 - i): the ticks fall on the centres.
+        let at = |v: f64| v.round().clamp(0.0, (n - 1) as f64) as usize;
+        let xf = |v: &f64| name(at(*v));
+        let yf = |v: &f64| name(n - 1 - at(*v));
+        c.configure_mesh()
+            .disable_mesh()
+            .x_labels(n)
+            .y_labels(n)
+            .x_label_formatter(&xf)
+            .y_label_formatter(&yf)
+            .x_label_style(font(TICK_SIZE))
+            .y_label_style(font(TICK_SIZE))
+            .axis_desc_style(font(LABEL_SIZE))
+            .x_desc("predicted class")
+            .y_desc("true class")
+            .draw()
+            .map_err(err)?;
+        for (i, row) in m.iter().enumerate() {
+            let y = (n - 1 - i) as f64;
+            for (j, &v) in row.iter().enumerate() {
+                let v = v.clamp(0.0, 1.0);
+                let fill = RGBColor(
+                    (255.0 * (1.0 - 0.85 * v)) as u8,
+                    (255.0 * (1.0 - 0.7 * v)) as u8,
+                    (255.0 * (1.0 - 0.3 * v)) as u8,
+                );
+                let x = j as f64;
+                let corners = [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)];
+                c.draw_series([
+                    Rectangle::new(corners, fill.filled()),
+                    Rectangle::new(corners, RGBColor(150, 150, 150)),
+                ])
+                .map_err(err)?;
+                let ink = if v > 0.55 { WHITE } else { BLACK };
+                let style = font(LABEL_SIZE).color(&ink).pos(centre());
+                c.draw_series([Text::new(format!("{v:.2}"), (x, y), style)])
+                    .map_err(err)?;
+            }
         }
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="end">{}</text>"#,
-            left - 6.0,
-            top + cell * i as f64 + cell / 2.0 + 4.0,
-            esc(names.get(i).copied().unwrap_or("?"))
-        );
-    }
-    for j in 0..n {
-        let x = left + cell * j as f64 + cell / 2.0;
-        let y = top + cell * n as f64 + 10.0;
-        let _ = writeln!(
-            s,
-            r#"<text x="{x}" y="{y}" text-anchor="end" transform="rotate(-40 {x} {y})">{}</text>"#,
-            esc(names.get(j).copied().unwrap_or("?"))
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">predicted label (rows: true class)</text>"#,
-        left + cell * n as f64 / 2.0,
-        h - 10.0
-    );
-    s.push_str("</svg>\n");
-    s
+        Ok(())
+    })
+}
+
+fn centre() -> text_anchor::Pos {
+    text_anchor::Pos::new(text_anchor::HPos::Center, text_anchor::VPos::Center)
 }
 
 /// One planner's trajectory for the path figure.
@@ -102,101 +104,229 @@ pub struct PathTrace {
     pub senses: Vec<Cell>,
 }
 
-/// The grid with rocks coloured by mineral and every planner's path (slightly offset so
-/// overlapping paths stay visible). y grows to the north (up).
-pub fn paths(rocks: &[(Cell, usize)], traces: &[PathTrace], title: &str) -> String {
-    let cell = 56.0;
-    let margin = 40.0;
-    let side = cell * f64::from(GRID);
-    let legend = 190.0;
-    let w = margin * 2.0 + side + legend;
-    let h = margin * 2.0 + side + 20.0;
-    let cx = |c: Cell| margin + cell * (f64::from(c.x) + 0.5);
-    let cy = |c: Cell| margin + 20.0 + cell * (f64::from(GRID - 1 - c.y) + 0.5);
-    let mut s = begin(w, h, margin + side / 2.0, 22.0, title);
-    for i in 0..=GRID {
-        let p = cell * f64::from(i);
-        let _ = writeln!(
-            s,
-            r##"<line x1="{m}" y1="{a}" x2="{b}" y2="{a}" stroke="#ddd"/><line x1="{c}" y1="{t}" x2="{c}" y2="{bt}" stroke="#ddd"/>"##,
-            m = margin,
-            a = margin + 20.0 + p,
-            b = margin + side,
-            c = margin + p,
-            t = margin + 20.0,
-            bt = margin + 20.0 + side
-        );
-    }
-    for (c, m) in rocks {
-        let col = MINERAL_COLOURS.get(*m).copied().unwrap_or("#000");
-        let _ = writeln!(
-            s,
-            r##"<circle cx="{}" cy="{}" r="{}" fill="{col}" stroke="#333"/>"##,
-            cx(*c),
-            cy(*c),
-            cell * 0.3
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle" font-weight="bold">S</text><text x="{}" y="{}" text-anchor="middle" font-weight="bold">G</text>"#,
-        cx(Cell::new(0, GRID - 1)),
-        cy(Cell::new(0, GRID - 1)) + 4.0,
-        cx(Cell::new(GRID - 1, 0)),
-        cy(Cell::new(GRID - 1, 0)) + 4.0
-    );
-    let n = traces.len().max(1) as f64;
-    for (k, t) in traces.iter().enumerate() {
-        let col = PLANNER_COLOURS[k % PLANNER_COLOURS.len()];
-        let off = (k as f64 - (n - 1.0) / 2.0) * 4.0;
-        let pts: Vec<String> = t
-            .cells
+/// Map side, px (the plotting area is square: one cell is `MAP_PX / GRID` px).
+const MAP_PX: u32 = 600;
+/// Legend column width, px.
+const LEGEND_PX: u32 = 330;
+
+/// The grid with rocks coloured by mineral and every planner's path (each offset a little so
+/// that shared stretches stay visible), sensing positions as squares, start and goal as large
+/// labelled squares. Axes count grid cells (x east, y north); the scale bar and legend sit in a
+/// column right of the map, so nothing covers the map.
+pub fn paths(rocks: &[(Cell, usize)], traces: &[PathTrace], title_text: &str) -> String {
+    let (left, bottom, top) = (64u32, 64u32, 60u32);
+    let w = left + MAP_PX + 30 + LEGEND_PX;
+    let h = top + MAP_PX + bottom + 10;
+    render(w, h, |root| {
+        title(root, title_text)?;
+        let body = root.margin(top, 10, 0, 0);
+        let (map, side) = body.split_horizontally(left + MAP_PX + 20);
+        let g = f64::from(GRID);
+        let mut c = ChartBuilder::on(&map)
+            .margin_right(20)
+            .x_label_area_size(bottom)
+            .y_label_area_size(left)
+            .build_cartesian_2d(-0.5..g - 0.5, -0.5..g - 0.5)
+            .map_err(err)?;
+        c.configure_mesh()
+            .disable_mesh()
+            .x_labels(GRID as usize)
+            .y_labels(GRID as usize)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_style(font(TICK_SIZE))
+            .y_label_style(font(TICK_SIZE))
+            .axis_desc_style(font(LABEL_SIZE))
+            .x_desc("x (grid cell, east)")
+            .y_desc("y (grid cell, north)")
+            .draw()
+            .map_err(err)?;
+        let grey = RGBColor(205, 205, 205);
+        c.draw_series((0..=GRID).flat_map(|i| {
+            let p = f64::from(i) - 0.5;
+            [
+                PathElement::new(vec![(p, -0.5), (p, g - 0.5)], grey),
+                PathElement::new(vec![(-0.5, p), (g - 0.5, p)], grey),
+            ]
+        }))
+        .map_err(err)?;
+        let px_per_cell = {
+            let (a, b) = (c.backend_coord(&(0.0, 0.0)), c.backend_coord(&(1.0, 0.0)));
+            b.0 - a.0
+        };
+        let r_px = (0.3 * f64::from(px_per_cell)) as i32;
+        c.draw_series(rocks.iter().flat_map(|(cell, m)| {
+            let col = MINERAL_COLOURS.get(*m).copied().unwrap_or(BLACK);
+            let at = (f64::from(cell.x), f64::from(cell.y));
+            // The target mineral gets a heavy ring: it must stand out from the planners' colours.
+            let ring = if *m == CHLORITE { 4 } else { 1 };
+            [
+                Circle::new(at, r_px, col.filled()),
+                Circle::new(at, r_px, RGBColor(40, 40, 40).stroke_width(ring)),
+            ]
+        }))
+        .map_err(err)?;
+        let n = traces.len().max(1) as f64;
+        for (k, t) in traces.iter().enumerate() {
+            let col = PLANNER_COLOURS[k % PLANNER_COLOURS.len()];
+            let off = (k as f64 - (n - 1.0) / 2.0) * 0.07;
+            let at = |c: &Cell| (f64::from(c.x) + off, f64::from(c.y) - off);
+            c.draw_series([PathElement::new(
+                t.cells.iter().map(at).collect::<Vec<_>>(),
+                col.stroke_width(3),
+            )])
+            .map_err(err)?;
+            c.draw_series(t.senses.iter().map(|s| {
+                EmptyElement::at(at(s))
+                    + Rectangle::new([(-4, -4), (4, 4)], col.filled())
+                    + Rectangle::new([(-4, -4), (4, 4)], WHITE.stroke_width(1))
+            }))
+            .map_err(err)?;
+        }
+        // Start and goal last, over the paths' ends, so that they are never hidden.
+        for (cell, label) in [(START, "S"), (GOAL, "G")] {
+            let (x, y) = (f64::from(cell.x), f64::from(cell.y));
+            let corners = [(x - 0.36, y - 0.36), (x + 0.36, y + 0.36)];
+            c.draw_series([
+                Rectangle::new(corners, WHITE.filled()),
+                Rectangle::new(corners, BLACK.stroke_width(3)),
+            ])
+            .map_err(err)?;
+            c.draw_series([Text::new(label, (x, y), bold(30.0).pos(centre()))])
+                .map_err(err)?;
+        }
+        path_legend(&side, traces, px_per_cell)
+    })
+}
+
+/// The path map's legend column: planners, minerals, markers and a 200 m scale bar.
+fn path_legend(side: &Area<'_>, traces: &[PathTrace], px_per_cell: i32) -> Drawn {
+    let mut items: Vec<LegendItem> = traces
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            LegendItem::new(
+                t.name.clone(),
+                PLANNER_COLOURS[k % PLANNER_COLOURS.len()],
+                Marker::Square,
+            )
+        })
+        .collect();
+    items.extend(
+        CLASS_NAMES
             .iter()
-            .map(|&c| format!("{:.1},{:.1}", cx(c) + off, cy(c) + off))
-            .collect();
-        let _ = writeln!(
-            s,
-            r#"<polyline points="{}" fill="none" stroke="{col}" stroke-width="2.5" stroke-opacity="0.8"/>"#,
-            pts.join(" ")
-        );
-        for &c in &t.senses {
-            let _ = writeln!(
-                s,
-                r#"<rect x="{}" y="{}" width="6" height="6" fill="{col}"/>"#,
-                cx(c) + off - 3.0,
-                cy(c) + off - 3.0
+            .zip(MINERAL_COLOURS)
+            .map(|(n, c)| LegendItem {
+                label: if n == &CLASS_NAMES[CHLORITE] {
+                    format!("rock: {n} (heavy ring)")
+                } else {
+                    format!("rock: {n}")
+                },
+                color: c,
+                marker: Marker::Circle,
+                line: false,
+                dashed: false,
+            }),
+    );
+    let rows = items.len() as i32;
+    legend(side, &items, 1)?;
+    let y = 28 * rows + 20;
+    let hint = font(LABEL_SIZE).pos(text_anchor::Pos::new(
+        text_anchor::HPos::Left,
+        text_anchor::VPos::Center,
+    ));
+    side.draw(&Text::new(
+        "squares on a path: sensing",
+        (10, y),
+        hint.clone(),
+    ))
+    .map_err(err)?;
+    side.draw(&Text::new("S start, G goal", (10, y + 28), hint.clone()))
+        .map_err(err)?;
+    let cells = 2;
+    let len = px_per_cell * cells;
+    let yb = y + 72;
+    side.draw(&PathElement::new(
+        vec![(10, yb - 6), (10, yb), (10 + len, yb), (10 + len, yb - 6)],
+        BLACK.stroke_width(3),
+    ))
+    .map_err(err)?;
+    side.draw(&Text::new(
+        format!("{:.0} m ({cells} cells)", CELL_METRES * f64::from(cells)),
+        (20 + len, yb - 4),
+        hint,
+    ))
+    .map_err(err)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use crate::figure::parse::elements;
+
+    fn trace() -> PathTrace {
+        PathTrace {
+            name: "A".into(),
+            cells: vec![START, Cell::new(1, GRID - 1), Cell::new(1, GRID - 2)],
+            senses: vec![Cell::new(1, GRID - 1)],
+        }
+    }
+
+    #[test]
+    fn path_map_has_cell_ticks_a_scale_bar_and_big_start_goal_markers() {
+        let svg = paths(&[(Cell::new(3, 3), 0)], &[trace()], "t");
+        let texts = elements(&svg, "text");
+        for k in 0..GRID {
+            let label = k.to_string();
+            assert!(
+                texts.iter().filter(|t| t.text == label).count() >= 2,
+                "tick {k} on both axes"
             );
         }
-        let ly = margin + 30.0 + 18.0 * k as f64;
-        let lx = margin * 1.5 + side;
-        let _ = writeln!(
-            s,
-            r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{col}" stroke-width="3"/><text x="{}" y="{}">{}</text>"#,
-            lx + 24.0,
-            lx + 30.0,
-            ly + 4.0,
-            esc(&t.name)
-        );
+        assert!(texts.iter().any(|t| t.text.starts_with("200 m")));
+        let s = texts.iter().find(|t| t.text == "S").unwrap();
+        assert!(s.num("font-size") >= 20.0);
+        // Start and goal boxes: squares of most of a cell, with a heavy outline.
+        let boxes = elements(&svg, "rect")
+            .into_iter()
+            .filter(|r| r.get("fill") == Some("none") && r.num("width") > 30.0)
+            .count();
+        assert!(boxes >= 2, "{boxes}");
     }
-    let base = margin + 50.0 + 18.0 * traces.len() as f64;
-    for (m, name) in CLASS_NAMES.iter().enumerate() {
-        let ly = base + 18.0 * m as f64;
-        let lx = margin * 1.5 + side;
-        let _ = writeln!(
-            s,
-            r##"<circle cx="{}" cy="{ly}" r="6" fill="{}" stroke="#333"/><text x="{}" y="{}">{name}</text>"##,
-            lx + 12.0,
-            MINERAL_COLOURS[m],
-            lx + 30.0,
-            ly + 4.0
-        );
+
+    #[test]
+    fn legend_is_right_of_the_map() {
+        let svg = paths(&[(Cell::new(9, 9), 1)], &[trace()], "t");
+        let map_right = 64.0 + f64::from(MAP_PX) + 20.0;
+        let legend = elements(&svg, "text")
+            .into_iter()
+            .find(|t| t.text.starts_with("rock: chlorite"))
+            .unwrap();
+        assert!(legend.num("x") > map_right);
+        // Every rock and path point is left of it.
+        for c in elements(&svg, "circle") {
+            if c.num("r") > 8.0 {
+                assert!(c.num("cx") + c.num("r") < map_right);
+            }
+        }
     }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}">small squares: sensing</text>"#,
-        margin * 1.5 + side,
-        base + 18.0 * CLASS_NAMES.len() as f64 + 6.0
-    );
-    s.push_str("</svg>\n");
-    s
+
+    #[test]
+    fn heatmap_prints_every_value_and_labels_both_axes() {
+        let m = vec![vec![0.9, 0.1], vec![0.25, 0.75]];
+        let svg = heatmap(&m, &["chlorite", "other"], "t");
+        let texts: Vec<String> = elements(&svg, "text").into_iter().map(|t| t.text).collect();
+        for v in [
+            "0.90",
+            "0.10",
+            "0.25",
+            "0.75",
+            "true class",
+            "predicted class",
+        ] {
+            assert!(texts.iter().any(|t| t == v), "{v}");
+        }
+        assert_eq!(texts.iter().filter(|t| *t == "chlorite").count(), 2);
+    }
 }

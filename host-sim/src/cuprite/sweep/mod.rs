@@ -57,6 +57,10 @@ pub struct SweepArgs {
     /// Output directory (default results/cuprite/snr-sweep).
     #[arg(long)]
     pub results: Option<PathBuf>,
+    /// Only redraw `sweep.svg` from the `sweep.json` already in the output directory (no
+    /// training, no studies): the figure can change without re-running the sweep.
+    #[arg(long)]
+    pub redraw: bool,
 }
 
 /// The extension rule: the next divisor to run after `last` whose pSPIEL IG was `pspiel_ig`,
@@ -210,6 +214,9 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
         .results
         .clone()
         .unwrap_or_else(|| super::default_results_dir().join("snr-sweep"));
+    if args.redraw {
+        return redraw(&root);
+    }
     let mut divisors: Vec<f64> = args.snr_divisors.clone();
     divisors.sort_by(f64::total_cmp);
     divisors.dedup();
@@ -253,6 +260,18 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     )?;
     write("sweep.svg", &figure::svg(&report))?;
     println!("wrote {}/sweep.{{md,csv,json,svg}}", root.display());
+    Ok(report)
+}
+
+/// `--redraw`: reads `<root>/sweep.json` and writes `<root>/sweep.svg` from it.
+fn redraw(root: &Path) -> Result<SweepReport, String> {
+    let path = root.join("sweep.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let report: SweepReport =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let out = root.join("sweep.svg");
+    std::fs::write(&out, figure::svg(&report)).map_err(|e| format!("{}: {e}", out.display()))?;
+    println!("wrote {}", out.display());
     Ok(report)
 }
 

@@ -4,7 +4,7 @@ use crate::stats::MeanCi;
 use std::fmt::Write as _;
 
 /// One planner's IG at one level.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct PlannerIg {
     /// Planner name.
     pub planner: String,
@@ -13,7 +13,7 @@ pub struct PlannerIg {
 }
 
 /// One sensor level of the sweep.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Level {
     /// SNR divisor f.
     pub divisor: f64,
@@ -54,7 +54,7 @@ impl Level {
 }
 
 /// The sweep's summary.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SweepReport {
     /// Command line.
     pub command: String,
