@@ -10,6 +10,7 @@ mod classic;
 mod cli;
 mod cuprite;
 mod episode;
+mod figure;
 mod rocksample_study;
 mod stats;
 

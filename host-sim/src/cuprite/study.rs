@@ -77,10 +77,16 @@ pub struct StudyArgs {
     /// Output directory.
     #[arg(long, default_value = "results/cuprite")]
     pub results: PathBuf,
-    /// Trial drawn in the path figure (below the number of trials).
-    #[arg(long, default_value_t = 0)]
-    pub figure_trial: usize,
+    /// Trial drawn in the path figure, below the number of trials. Default 3 (or the last
+    /// trial of a shorter run), chosen from the table's run: SHM senses next to rocks of four
+    /// classes, detects three of the four chlorite rocks, and every planner takes a different
+    /// path.
+    #[arg(long)]
+    pub figure_trial: Option<usize>,
 }
+
+/// The path figure's trial when `--figure-trial` is not given.
+pub const DEFAULT_FIGURE_TRIAL: usize = 3;
 
 /// Trials and simulations of a `--quick` run.
 pub const QUICK: (usize, u32) = (10, 300);
@@ -100,10 +106,9 @@ impl StudyArgs {
     /// writable.
     pub fn check(&self) -> Result<(), String> {
         let (trials, _) = self.trials_and_sims();
-        if self.figure_trial >= trials {
+        if let Some(ft) = self.figure_trial.filter(|&ft| ft >= trials) {
             return Err(format!(
-                "--figure-trial {}: the run has {trials} trials (0 … {})",
-                self.figure_trial,
+                "--figure-trial {ft}: the run has {trials} trials (0 … {})",
                 trials - 1
             ));
         }
@@ -545,7 +550,10 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
     files.add(dir.join(format!("{stem}.csv")), csv(&summary));
     files.add_json(dir.join(format!("{stem}.json")), &summary)?;
     // Path figure of one trial.
-    let ft = args.figure_trial.min(trials.saturating_sub(1));
+    let ft = args
+        .figure_trial
+        .unwrap_or(DEFAULT_FIGURE_TRIAL)
+        .min(trials.saturating_sub(1));
     let seeds = trial_seeds(args.seed, ft as u64);
     let (p, truth) = instance(&model, seeds.0, args.other_weight)?;
     let rocks: Vec<(Cell, usize)> = (0..NUM_ROCKS)

@@ -57,12 +57,22 @@ pub struct SweepArgs {
     /// Output directory.
     #[arg(long, default_value = "results/cuprite/snr-sweep")]
     pub results: PathBuf,
+    /// Only redraw `sweep.svg` from the `sweep.json` already in the output directory (no
+    /// training, no studies): the figure can change without re-running the sweep.
+    #[arg(long)]
+    pub redraw: bool,
 }
 
 impl SweepArgs {
     /// The checks before any work: the output directory (the divisors are checked by their
-    /// parser).
+    /// parser), and for `--redraw` the `sweep.json` to draw from.
     pub fn check(&self) -> Result<(), String> {
+        if self.redraw && !self.results.join("sweep.json").is_file() {
+            return Err(format!(
+                "--redraw: no {} to redraw from",
+                self.results.join("sweep.json").display()
+            ));
+        }
         crate::cli::prepare_dir(&self.results, "--results", false).map(|_| ())
     }
 }
@@ -192,6 +202,9 @@ fn run_level(args: &SweepArgs, root: &Path, f: f64) -> Result<Level, String> {
 /// Runs the sweep.
 pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     let root = args.results.clone();
+    if args.redraw {
+        return redraw(&root);
+    }
     let mut divisors: Vec<f64> = args.snr_divisors.clone();
     divisors.sort_by(f64::total_cmp);
     divisors.dedup();
@@ -230,6 +243,20 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     files.add(root.join("sweep.svg"), figure::svg(&report));
     files.commit()?;
     println!("wrote {}/sweep.{{md,csv,json,svg}}", root.display());
+    Ok(report)
+}
+
+/// `--redraw`: reads `<root>/sweep.json` and writes `<root>/sweep.svg` from it.
+fn redraw(root: &Path) -> Result<SweepReport, String> {
+    let path = root.join("sweep.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let report: SweepReport =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let out = root.join("sweep.svg");
+    let mut files = crate::cli::Outputs::new();
+    files.add(&out, figure::svg(&report));
+    files.commit()?;
+    println!("wrote {}", out.display());
     Ok(report)
 }
 
