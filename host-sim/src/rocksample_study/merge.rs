@@ -75,7 +75,8 @@ pub fn merge_raw(raws: Vec<RawFile>) -> Result<RawFile, String> {
     merge_raw_named(raws, &names)
 }
 
-/// [`merge_raw`], naming the inputs `names` in its errors.
+/// Merges raw files that share their settings, naming the inputs `names` in its errors;
+/// duplicate episodes must agree (timings aside).
 fn merge_raw_named(raws: Vec<RawFile>, names: &[String]) -> Result<RawFile, String> {
     let mut it = raws.into_iter().zip(names);
     let Some((mut acc, first)) = it.next() else {
