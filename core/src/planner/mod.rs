@@ -9,6 +9,10 @@
 //! * [`pomcpow::ContinuousBranching`] branches over sampled raw observations with observation
 //!   progressive widening and likelihood-weighted particles.
 //!
+//! The rule also fixes the descent (SHM continues from the state that generated the branch,
+//! POMCPOW draws it from the node's stored particles); [`descent`] has wrappers that swap only
+//! the descent, for the 2 × 2 ablation of branching × descent.
+//!
 //! ## Tree policy between real steps
 //! The tree is **discarded** after every real step and rebuilt from the updated particle belief.
 //! Reusing the subtree would require mapping the real observation to a branch, and the child's
@@ -20,12 +24,14 @@
 pub mod arena;
 pub mod budget;
 pub mod config;
+pub mod descent;
 pub mod pomcpow;
 pub mod search;
 pub mod shm;
 
 pub use budget::{Budget, NoTicks, StopReason, Ticks};
 pub use config::{ConfigError, SearchConfig};
+pub use descent::{ContinueDescent, ParticleDescent};
 pub use pomcpow::{ContinuousBranching, PomcpowTree};
 pub use search::{PlanError, SearchStats};
 pub use shm::{ShmBranching, ShmTree};

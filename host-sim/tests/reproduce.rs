@@ -1,0 +1,347 @@
+//! The reproduction check: re-runs a small deterministic slice of every committed study with
+//! the committed settings, through the real `shm-sim` binary, and requires the per-episode
+//! records to be bit-identical to the committed raw files (timings excluded: they depend on the
+//! machine and its load).
+//!
+//! * Table I (`results/rocksample/raw.json`) and its companion `results/rocksample/dims-20-40/`:
+//!   the first trials of every configuration, with the file's own `settings` block.
+//! * Standard RockSample (`results/rocksample-classic/`): every `.json` there must be written by
+//!   a line of `run.sh`; that line is re-run for each of the file's rows (simulation counts) on
+//!   the first episodes, whose discounted returns must equal the file's `returns`.
+//! * Cuprite Table II (`results/cuprite/`, `mixed/` and every level of `snr-sweep/`): the
+//!   command recorded in each `table.json` is re-run on the first trials, whose per-trial
+//!   records must equal the committed ones.
+//!
+//! A trial's random streams depend only on the run seed and the trial index, so `--trials k`
+//! runs exactly trials 0..k of the committed run. Everything is written to a temporary
+//! directory, never into `results/`. A change that moves any committed result fails here until
+//! the results are regenerated and committed.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shm-repro-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn read_json(p: &Path) -> Value {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Runs `shm-sim ARGS` from the workspace root (so the committed relative paths resolve).
+fn shm_sim(args: &[String]) {
+    let t = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_shm-sim"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "shm-sim {} failed:\n{}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    eprintln!("shm-sim {}: {:.1} s", args.join(" "), t.elapsed().as_secs_f64());
+}
+
+/// `v` without the fields that are timings.
+fn strip(v: &Value, timing: &[&str]) -> Value {
+    let mut v = v.clone();
+    if let Some(o) = v.as_object_mut() {
+        for k in timing {
+            o.remove(*k);
+        }
+    }
+    v
+}
+
+/// Asserts two lists of records are identical, naming the first difference.
+fn same_records(what: &str, committed: &[Value], rerun: &[Value]) {
+    assert_eq!(
+        committed.len(),
+        rerun.len(),
+        "{what}: {} committed records against {} re-run",
+        committed.len(),
+        rerun.len()
+    );
+    for (c, r) in committed.iter().zip(rerun) {
+        assert_eq!(
+            c, r,
+            "{what}: a re-run record differs from the committed one; regenerate and commit the \
+             results if the change is intended"
+        );
+    }
+}
+
+/// Trials of each extended-RockSample configuration re-run.
+const TABLE_TRIALS: u64 = 2;
+const ROCKSAMPLE_TIMING: [&str; 3] = ["plan_seconds", "max_step_seconds", "cpu_seconds"];
+
+fn check_rocksample_raw(rel: &str) {
+    let file = root().join(rel);
+    let raw = read_json(&file.join("raw.json"));
+    let s = &raw["settings"];
+    let records = raw["records"].as_array().unwrap();
+    let mut maps: Vec<String> = Vec::new();
+    let mut dims: Vec<u64> = Vec::new();
+    for r in records {
+        let m = r["map"].as_str().unwrap().to_string();
+        if !maps.contains(&m) {
+            maps.push(m);
+        }
+        let d = r["dim"].as_u64().unwrap();
+        if !dims.contains(&d) {
+            dims.push(d);
+        }
+    }
+    let k = TABLE_TRIALS.min(s["trials"].as_u64().unwrap());
+    let out = tmp(&rel.replace('/', "-"));
+    let flag = |name: &str, key: &str| [format!("--{name}"), s[key].to_string()];
+    let mut args = vec!["rocksample".to_string(), "--trials".into(), k.to_string()];
+    for (name, key) in [
+        ("seed", "seed"),
+        ("sims", "sims"),
+        ("depth", "depth"),
+        ("particles", "particles"),
+        ("node-particles", "node_particles"),
+        ("ucb-c", "ucb_c"),
+        ("epsilon", "epsilon"),
+        ("k-o", "k_o"),
+        ("alpha-o", "alpha_o"),
+        ("max-steps", "max_steps"),
+    ] {
+        args.extend(flag(name, key));
+    }
+    let list = |v: Vec<String>| v.join(",");
+    args.extend([
+        "--maps".into(),
+        list(maps),
+        "--dims".into(),
+        list(dims.iter().map(u64::to_string).collect()),
+        "--threads".into(),
+        "1".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ]);
+    shm_sim(&args);
+    let rerun = read_json(&out.join("raw.json"));
+    let mut expect_settings = s.clone();
+    expect_settings["trials"] = Value::from(k);
+    assert_eq!(rerun["settings"], expect_settings, "{rel}: settings");
+    let committed: Vec<Value> = records
+        .iter()
+        .filter(|r| r["trial"].as_u64().unwrap() < k)
+        .map(|r| strip(r, &ROCKSAMPLE_TIMING))
+        .collect();
+    let again: Vec<Value> = rerun["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| strip(r, &ROCKSAMPLE_TIMING))
+        .collect();
+    same_records(rel, &committed, &again);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn table_one_reproduces() {
+    check_rocksample_raw("results/rocksample");
+}
+
+#[test]
+fn table_one_dims_20_40_reproduce() {
+    check_rocksample_raw("results/rocksample/dims-20-40");
+}
+
+/// Episodes re-run for a row of the classic sweep: more for cheap rows.
+fn classic_trials(sims: u64) -> usize {
+    (10_000 / sims.max(1)).clamp(1, 3) as usize
+}
+
+#[test]
+fn classic_sweep_reproduces() {
+    let dir = root().join("results/rocksample-classic");
+    let script = std::fs::read_to_string(dir.join("run.sh")).unwrap();
+    // Each `shm-sim rocksample-classic ... --json $out/NAME.json` line, by NAME.
+    let mut lines: Vec<(String, Vec<String>)> = Vec::new();
+    for line in script.lines() {
+        let cmd = line.split('|').next().unwrap_or("");
+        let toks: Vec<String> = cmd.split_whitespace().map(str::to_string).collect();
+        if toks.first().map(String::as_str) != Some("$sim") {
+            continue;
+        }
+        let i = toks.iter().position(|t| t == "--json").unwrap();
+        let name = toks[i + 1].trim_start_matches("$out/").to_string();
+        lines.push((name, toks[1..].to_vec()));
+    }
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty());
+    let out = tmp("classic");
+    for f in &files {
+        let (_, cmd) = lines
+            .iter()
+            .find(|(n, _)| n == f)
+            .unwrap_or_else(|| panic!("results/rocksample-classic/{f}: no line of run.sh writes it"));
+        let value = |flag: &str| {
+            cmd.iter()
+                .position(|t| t == flag)
+                .map(|i| cmd[i + 1].clone())
+        };
+        let rows = read_json(&dir.join(f));
+        let rows = rows.as_array().unwrap();
+        let sims_in_script: Vec<u64> = value("--sims")
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let rows_sims: Vec<u64> = rows.iter().map(|r| r["sims"].as_u64().unwrap()).collect();
+        assert_eq!(rows_sims, sims_in_script, "{f}: rows against run.sh --sims");
+        for row in rows {
+            let sims = row["sims"].as_u64().unwrap();
+            let returns: Vec<f64> = row["returns"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            let trials: usize = value("--trials").unwrap().parse().unwrap();
+            assert_eq!(returns.len(), trials, "{f} at {sims}: episodes against run.sh --trials");
+            assert_eq!(row["trials"].as_u64(), Some(trials as u64));
+            let mean = returns.iter().sum::<f64>() / returns.len() as f64;
+            assert!(
+                (mean - row["discounted_return"]["mean"].as_f64().unwrap()).abs() < 1e-9,
+                "{f} at {sims}: the mean is not the mean of the returns"
+            );
+            let k = classic_trials(sims).min(trials);
+            let json = out.join(format!("{f}-{sims}"));
+            let mut args: Vec<String> = Vec::new();
+            let mut it = cmd.iter();
+            while let Some(t) = it.next() {
+                match t.as_str() {
+                    "--trials" | "--sims" | "--json" | "--threads" => {
+                        it.next();
+                    }
+                    _ => args.push(t.clone()),
+                }
+            }
+            args.extend([
+                "--trials".into(),
+                k.to_string(),
+                "--sims".into(),
+                sims.to_string(),
+                "--threads".into(),
+                "1".into(),
+                "--json".into(),
+                json.display().to_string(),
+            ]);
+            shm_sim(&args);
+            let again = read_json(&json);
+            let again: Vec<f64> = again[0]["returns"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert_eq!(
+                again,
+                returns[..k].to_vec(),
+                "results/rocksample-classic/{f} at {sims} simulations: the first {k} returns \
+                 differ; regenerate and commit the results if the change is intended"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Trials of each Cuprite study re-run.
+const CUPRITE_TRIALS: u64 = 2;
+
+fn check_cuprite(table: &Path) {
+    let committed = read_json(table);
+    let cmd: Vec<String> = committed["command"]
+        .as_str()
+        .unwrap()
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(cmd.get(1).map(String::as_str), Some("cuprite"), "{}", table.display());
+    let k = CUPRITE_TRIALS.min(committed["trials"].as_u64().unwrap());
+    let out = tmp(&format!(
+        "cuprite-{}",
+        table.parent().unwrap().file_name().unwrap().to_string_lossy()
+    ));
+    let mut args: Vec<String> = Vec::new();
+    let mut it = cmd[1..].iter();
+    while let Some(t) = it.next() {
+        match t.as_str() {
+            "--trials" | "--results" | "--threads" => {
+                it.next();
+            }
+            _ => args.push(t.clone()),
+        }
+    }
+    args.extend([
+        "--trials".into(),
+        k.to_string(),
+        "--threads".into(),
+        "1".into(),
+        "--results".into(),
+        out.display().to_string(),
+    ]);
+    shm_sim(&args);
+    let again = read_json(&out.join("table.json"));
+    let pick = |v: &Value| -> Vec<Value> {
+        let mut v: Vec<Value> = v["per_trial"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["trial"].as_u64().unwrap() < k)
+            .map(|r| strip(r, &["step_ms"]))
+            .collect();
+        v.sort_by_key(|r| (r["trial"].as_u64(), r["planner"].to_string()));
+        v
+    };
+    same_records(
+        &table.display().to_string(),
+        &pick(&committed),
+        &pick(&again),
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn cuprite_tables_reproduce() {
+    let base = root().join("results/cuprite");
+    let mut tables = vec![base.join("table.json"), base.join("mixed/table.json")];
+    let mut levels: Vec<PathBuf> = std::fs::read_dir(base.join("snr-sweep"))
+        .unwrap()
+        .map(|e| e.unwrap().path().join("table.json"))
+        .filter(|p| p.exists())
+        .collect();
+    levels.sort();
+    assert!(!levels.is_empty(), "no snr-sweep level has a table.json");
+    tables.extend(levels);
+    for t in &tables {
+        check_cuprite(t);
+    }
+}
