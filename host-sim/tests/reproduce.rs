@@ -56,7 +56,11 @@ fn shm_sim(args: &[String]) {
         args.join(" "),
         String::from_utf8_lossy(&out.stderr)
     );
-    eprintln!("shm-sim {}: {:.1} s", args.join(" "), t.elapsed().as_secs_f64());
+    eprintln!(
+        "shm-sim {}: {:.1} s",
+        args.join(" "),
+        t.elapsed().as_secs_f64()
+    );
 }
 
 /// `v` without the fields that are timings.
@@ -197,11 +201,11 @@ fn classic_sweep_reproduces() {
     files.sort();
     assert!(!files.is_empty());
     let out = tmp("classic");
+    let mut stale: Vec<String> = Vec::new();
     for f in &files {
-        let (_, cmd) = lines
-            .iter()
-            .find(|(n, _)| n == f)
-            .unwrap_or_else(|| panic!("results/rocksample-classic/{f}: no line of run.sh writes it"));
+        let (_, cmd) = lines.iter().find(|(n, _)| n == f).unwrap_or_else(|| {
+            panic!("results/rocksample-classic/{f}: no line of run.sh writes it")
+        });
         let value = |flag: &str| {
             cmd.iter()
                 .position(|t| t == flag)
@@ -225,7 +229,11 @@ fn classic_sweep_reproduces() {
                 .map(|x| x.as_f64().unwrap())
                 .collect();
             let trials: usize = value("--trials").unwrap().parse().unwrap();
-            assert_eq!(returns.len(), trials, "{f} at {sims}: episodes against run.sh --trials");
+            assert_eq!(
+                returns.len(),
+                trials,
+                "{f} at {sims}: episodes against run.sh --trials"
+            );
             assert_eq!(row["trials"].as_u64(), Some(trials as u64));
             let mean = returns.iter().sum::<f64>() / returns.len() as f64;
             assert!(
@@ -262,15 +270,22 @@ fn classic_sweep_reproduces() {
                 .iter()
                 .map(|x| x.as_f64().unwrap())
                 .collect();
-            assert_eq!(
-                again,
-                returns[..k].to_vec(),
-                "results/rocksample-classic/{f} at {sims} simulations: the first {k} returns \
-                 differ; regenerate and commit the results if the change is intended"
-            );
+            if again != returns[..k] {
+                stale.push(format!(
+                    "results/rocksample-classic/{f} at {sims} simulations: the first {k} returns \
+                     are {again:?}, committed {:?}",
+                    &returns[..k]
+                ));
+            }
         }
     }
     let _ = std::fs::remove_dir_all(&out);
+    assert!(
+        stale.is_empty(),
+        "re-runs differ from the committed files (regenerate and commit the results if the \
+         change is intended):\n{}",
+        stale.join("\n")
+    );
 }
 
 /// Trials of each Cuprite study re-run.
@@ -284,11 +299,21 @@ fn check_cuprite(table: &Path) {
         .split_whitespace()
         .map(str::to_string)
         .collect();
-    assert_eq!(cmd.get(1).map(String::as_str), Some("cuprite"), "{}", table.display());
+    assert_eq!(
+        cmd.get(1).map(String::as_str),
+        Some("cuprite"),
+        "{}",
+        table.display()
+    );
     let k = CUPRITE_TRIALS.min(committed["trials"].as_u64().unwrap());
     let out = tmp(&format!(
         "cuprite-{}",
-        table.parent().unwrap().file_name().unwrap().to_string_lossy()
+        table
+            .parent()
+            .unwrap()
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
     ));
     let mut args: Vec<String> = Vec::new();
     let mut it = cmd[1..].iter();
