@@ -141,7 +141,7 @@ where
 
 /// The loop of [`run_episode`] for one agent; with `random`, actions are drawn uniformly from
 /// the agent's generator instead of planned.
-fn run_with<P, B, F, const PT: usize>(
+pub(crate) fn run_with<P, B, F, const PT: usize>(
     problem: &P,
     agent: &mut Agent<P, B, ParticleBelief<P::State, HOST_BELIEF>, HOST_NODES, HOST_EDGES, PT>,
     cfg: &EpisodeConfig,

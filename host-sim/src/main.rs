@@ -36,6 +36,8 @@ enum Command {
     Rocksample(rocksample_study::StudyArgs),
     /// Merge `rocksample --shard` raw files into the unsharded outputs.
     RocksampleMerge(rocksample_study::MergeArgs),
+    /// Extended RockSample, branching rule × descent rule: SHM, SHM-P, CONT-C, CONT.
+    RocksampleAblation(rocksample_study::AblationArgs),
     /// Draw the extended RockSample SVG (time/step and reward against dimension) from raw files.
     RocksamplePlot(rocksample_study::PlotArgs),
 }
@@ -51,6 +53,7 @@ fn main() {
         Some(Command::Rocksample(a)) => rocksample_study::run(&a),
         Some(Command::RocksampleMerge(a)) => rocksample_study::merge(&a),
         Some(Command::RocksamplePlot(a)) => rocksample_study::plot_cmd(&a),
+        Some(Command::RocksampleAblation(a)) => rocksample_study::ablation(&a),
         None => {
             // The main job: the quick Cuprite study on the shipped model.
             match Cli::parse_from(["shm-sim", "cuprite", "--quick"]).command {

@@ -38,6 +38,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
+mod ablation;
 mod args;
 mod merge;
 pub mod plot;
@@ -45,6 +46,7 @@ mod records;
 mod report;
 mod run;
 
+pub use ablation::*;
 pub use args::*;
 pub use merge::*;
 pub use records::*;
