@@ -8,6 +8,9 @@
 //! * Standard RockSample (`results/rocksample-classic/`): every `.json` there must be written by
 //!   a line of `run.sh`; that line is re-run for each of the file's rows (simulation counts) on
 //!   the first episodes, whose discounted returns must equal the file's `returns`.
+//! * The branching × descent ablation (`results/rocksample/ablation/`, with its tuning sweep in
+//!   `tuning/*/`, and `cont-tuned/`): the first trials of every configuration and column, from each file's
+//!   `settings` block.
 //! * Cuprite Table II (`results/cuprite/`, `mixed/` and every level of `snr-sweep/`): the
 //!   command recorded in each `table.json` is re-run on the first trials, whose per-trial
 //!   records must equal the committed ones.
@@ -97,6 +100,23 @@ const TABLE_TRIALS: u64 = 2;
 const ROCKSAMPLE_TIMING: [&str; 3] = ["plan_seconds", "max_step_seconds", "cpu_seconds"];
 
 fn check_rocksample_raw(rel: &str) {
+    check_raw(rel, "rocksample");
+}
+
+/// The `--columns` value of an ablation planner name.
+fn column(planner: &str) -> &'static str {
+    match planner {
+        "SHM" => "shm",
+        "SHM-P" => "shm-p",
+        "CONT-C" => "cont-c",
+        "CONT" => "cont",
+        p => panic!("unknown planner {p}"),
+    }
+}
+
+/// Re-runs `shm-sim SUBCOMMAND` on the first trials of the raw file in `rel` with its settings
+/// block and its maps, dimensions (and, for the ablation, columns).
+fn check_raw(rel: &str, subcommand: &str) {
     let file = root().join(rel);
     let raw = read_json(&file.join("raw.json"));
     let s = &raw["settings"];
@@ -116,7 +136,17 @@ fn check_rocksample_raw(rel: &str) {
     let k = TABLE_TRIALS.min(s["trials"].as_u64().unwrap());
     let out = tmp(&rel.replace('/', "-"));
     let flag = |name: &str, key: &str| [format!("--{name}"), s[key].to_string()];
-    let mut args = vec!["rocksample".to_string(), "--trials".into(), k.to_string()];
+    let mut args = vec![subcommand.to_string(), "--trials".into(), k.to_string()];
+    if subcommand == "rocksample-ablation" {
+        let mut cols: Vec<&str> = Vec::new();
+        for r in records {
+            let c = column(r["planner"].as_str().unwrap());
+            if !cols.contains(&c) {
+                cols.push(c);
+            }
+        }
+        args.extend(["--columns".into(), cols.join(",")]);
+    }
     for (name, key) in [
         ("seed", "seed"),
         ("sims", "sims"),
@@ -170,6 +200,27 @@ fn table_one_reproduces() {
 #[test]
 fn table_one_dims_20_40_reproduce() {
     check_rocksample_raw("results/rocksample/dims-20-40");
+}
+
+#[test]
+fn ablation_and_its_tuning_reproduce() {
+    let base = "results/rocksample/ablation";
+    check_raw(base, "rocksample-ablation");
+    let mut tuning: Vec<String> = std::fs::read_dir(root().join(base).join("tuning"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("raw.json").exists())
+        .map(|p| format!("{base}/tuning/{}", p.file_name().unwrap().to_string_lossy()))
+        .collect();
+    tuning.sort();
+    assert!(!tuning.is_empty(), "no tuning raw file");
+    let tuned = format!("{base}/cont-tuned");
+    if root().join(&tuned).join("raw.json").exists() {
+        tuning.push(tuned);
+    }
+    for t in &tuning {
+        check_raw(t, "rocksample-ablation");
+    }
 }
 
 /// Episodes re-run for a row of the classic sweep: more for cheap rows.
