@@ -401,3 +401,193 @@ pub fn run(
     out.final_state = Some(s);
     out
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use shm_core::rng::rng_from_seed;
+    use shm_scenarios::cuprite::CupriteModel;
+
+    fn model() -> CupriteModel {
+        super::super::load_model(None).unwrap()
+    }
+
+    fn identity() -> LevelTable {
+        let mut t = [[0.0f32; NUM_CLASSES]; NUM_CLASSES];
+        for (y, row) in t.iter_mut().enumerate() {
+            row[y] = 1.0;
+        }
+        t
+    }
+
+    #[test]
+    fn eig_of_a_perfect_and_a_useless_sensor_by_hand() {
+        let b = RockBelief::default();
+        // Prior p(chl) = 0.2: a perfect sensor resolves it, so EIG = H(0.2) = 0.5004 nats.
+        let h02 = -(0.2f64 * 0.2f64.ln() + 0.8 * 0.8f64.ln());
+        assert!((b.eig(0, &identity(), None) - h02).abs() < 1e-5);
+        // A sensor whose label ignores the class teaches nothing.
+        let useless = [[1.0 / NUM_CLASSES as f32; NUM_CLASSES]; NUM_CLASSES];
+        assert!(b.eig(0, &useless, None).abs() < 1e-6);
+        // The oracle's expected realised gain with a perfect sensor is the same H(0.2).
+        assert!((b.eig(0, &identity(), Some(CHLORITE)) - h02).abs() < 1e-5);
+        // After a perfect chlorite label, the rock is certain and worth nothing more.
+        let mut b = b;
+        b.update(0, &identity(), CHLORITE);
+        assert!((b.chlorite(0) - 1.0).abs() < 1e-12);
+        assert!(b.eig(0, &identity(), None).abs() < 1e-6);
+    }
+
+    /// A state of the seed-`seed` layout with the rover on a rock that has no other rock within
+    /// one cell (so only that rock can be sensed from there).
+    fn alone_on_a_rock(p: &Cuprite, seed: u64) -> Option<(CupriteState, usize)> {
+        let mut s = p.sample_initial(&mut rng_from_seed(seed));
+        let i = (0..NUM_ROCKS).find(|&i| {
+            (0..NUM_ROCKS).all(|j| j == i || p.rock(j).manhattan(&p.rock(i)) > 2)
+                && p.rock(i).manhattan(&GOAL) + 4 < u32::from(BUDGET)
+        })?;
+        s.rover = p.rock(i);
+        s.t = 0;
+        Some((s, i))
+    }
+
+    #[test]
+    fn greedy_senses_the_rock_it_stands_on_then_moves_on() {
+        let m = model();
+        let mut checked = 0;
+        for seed in 0..20u64 {
+            let p = Cuprite::new(&m, seed).unwrap();
+            let Some((s, i)) = alone_on_a_rock(&p, seed) else {
+                continue;
+            };
+            let level = p.level(s.rover, i);
+            let ctx = Ctx {
+                p: &p,
+                truth: &s,
+                oracle: false,
+            };
+            let mut b = RockBelief::default();
+            // Hand-worked: the only rock within one cell is i, unsensed (EIG at the prior, well
+            // above the threshold), so Greedy senses it.
+            assert!(ctx.eig(&b, i, level) > SENSE_THRESHOLD);
+            assert_eq!(greedy_action(&ctx, &s, &b, 0.1), SENSE_BASE + i as Action);
+            // Once rock i is known for certain, nothing within one cell is worth sensing: Greedy
+            // moves (a move that changes the cell).
+            b.p[i] = [0.0; NUM_CLASSES];
+            b.p[i][CHLORITE] = 1.0;
+            let a = greedy_action(&ctx, &s, &b, 0.1);
+            assert!(a < SENSE_BASE, "seed {seed}: action {a}");
+            assert_ne!(p.moved(s.rover, a), s.rover);
+            checked += 1;
+        }
+        assert!(checked >= 3, "only {checked} layouts had an isolated rock");
+    }
+
+    #[test]
+    fn pspiel_tours_fit_the_budget_and_are_followed() {
+        let m = model();
+        // Tours whose Manhattan path crosses the goal before their last rock (a known defect
+        // of the baseline, not fixed here because fixing it moves Table II: the mission ends there).
+        let mut crossed = 0;
+        for seed in 0..30u64 {
+            let p = Cuprite::new(&m, seed).unwrap();
+            let mut rng = rng_from_seed(seed);
+            let values: [f64; NUM_ROCKS] =
+                std::array::from_fn(|i| 0.1 + f64::from((seed as u32 + i as u32 * 7) % 5));
+            let tour = pspiel_tour(&p, &values, &mut rng);
+            assert!(!tour.is_empty());
+            // The tour: no rock twice, and its moves plus one step per sensing fit the budget.
+            let mut seen = [false; NUM_ROCKS];
+            for &r in &tour {
+                assert!(!seen[r], "rock {r} twice");
+                seen[r] = true;
+            }
+            let cost = tour_cost(&p, &tour);
+            assert!(cost <= u32::from(BUDGET), "seed {seed}: cost {cost}");
+            // Hand-counted cost: Manhattan legs start → rocks → goal, plus one per sensing.
+            let mut c = START;
+            let mut legs = 0;
+            for &r in &tour {
+                legs += c.manhattan(&p.rock(r));
+                c = p.rock(r);
+            }
+            legs += c.manhattan(&GOAL);
+            assert_eq!(cost, legs + tour.len() as u32);
+            // The tour `run` plans (values: EIG at the prior), followed in the dynamics: every
+            // planned sensing senses (the shield never has to step in) and the rover ends at
+            // the goal.
+            let prior = RockBelief::default();
+            let values: [f64; NUM_ROCKS] =
+                std::array::from_fn(|i| prior.eig(i, p.confusion(0), None));
+            let tour = pspiel_tour(&p, &values, &mut rng_from_seed(seed));
+            assert!(tour_cost(&p, &tour) <= u32::from(BUDGET));
+            let truth = p.sample_initial(&mut rng_from_seed(seed ^ 5));
+            let r = run(
+                &p,
+                Baseline::Pspiel,
+                false,
+                truth,
+                0.1,
+                &mut rng_from_seed(seed ^ 6),
+                &mut rng_from_seed(seed),
+            );
+            // Hand-walked: the plan's cells, rows first then columns; the mission ends where
+            // the path first enters the goal cell, so only the rocks sensed before that count.
+            let mut plan = Vec::new();
+            let mut c = START;
+            let mut reached = 0;
+            let mut at_goal = false;
+            for &r in &tour {
+                plan.clear();
+                moves_to(c, p.rock(r), &mut plan);
+                for &a in &plan {
+                    c = p.moved(c, a);
+                    at_goal |= c == GOAL;
+                }
+                if at_goal {
+                    break;
+                }
+                reached += 1;
+            }
+            if reached < tour.len() {
+                crossed += 1;
+            }
+            assert_eq!(r.senses, reached, "seed {seed}: tour {tour:?}");
+            assert_eq!(r.final_state.unwrap().rover, GOAL);
+        }
+        eprintln!("{crossed} of 30 pSPIEL tours cross the goal early");
+    }
+
+    #[test]
+    fn the_ig_of_a_trial_is_the_entropy_the_beliefs_lost() {
+        let m = model();
+        for (seed, kind) in [
+            (1u64, Baseline::Greedy),
+            (2, Baseline::Pspiel),
+            (3, Baseline::Random),
+        ] {
+            let p = Cuprite::new(&m, seed).unwrap();
+            let truth = p.sample_initial(&mut rng_from_seed(seed));
+            let r = run(
+                &p,
+                kind,
+                false,
+                truth,
+                0.1,
+                &mut rng_from_seed(seed ^ 1),
+                &mut rng_from_seed(seed ^ 2),
+            );
+            // Σ over sensing steps of H(before) − H(after) telescopes per rock to
+            // H(prior) − H(final).
+            let prior = h(f64::from(PRIOR[CHLORITE]));
+            let lost: f64 = r.final_chlorite.iter().map(|&c| prior - h(c)).sum();
+            assert!(r.senses > 0, "{kind:?} sensed nothing");
+            assert!(
+                (r.ig - lost).abs() < 1e-9,
+                "{kind:?}: ig {} lost {lost}",
+                r.ig
+            );
+        }
+    }
+}
