@@ -28,8 +28,16 @@ proptest! {
         let mut rng = rng_from_seed(seed ^ 1);
         for (rock, good) in checks {
             let o = if good { GOOD } else { BAD };
-            let ev = b.update(&p, CHECK_BASE + rock, &o, &mut rng).unwrap();
-            prop_assert!(matches!(ev, UpdateEvent::Normal | UpdateEvent::Deprived));
+            let a = CHECK_BASE + rock;
+            // Deprived exactly when no particle can explain the reading (a check does not move
+            // the rover, so each particle's post-step state is itself).
+            let explained = b
+                .states()
+                .iter()
+                .any(|s| p.observation_log_likelihood(&o, s, a).is_finite());
+            let ev = b.update(&p, a, &o, &mut rng).unwrap();
+            let want = if explained { UpdateEvent::Normal } else { UpdateEvent::Deprived };
+            prop_assert_eq!(ev, want);
             let total: f32 = b.weights().iter().sum();
             prop_assert!((total - 1.0).abs() < 1e-3, "total {}", total);
             prop_assert!(b.weights().iter().all(|w| w.is_finite() && *w >= 0.0));

@@ -83,12 +83,30 @@ fn in_place_construction_from_the_blob_equals_the_two_step_one() {
 /// produces the value before it is boxed).
 use shm_tests::on_big_stack as big_stack;
 
-/// Runs a short episode of the SHM agent; returns the actions and the final state.
-fn episode(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
+/// Runs a short episode of the SHM agent; returns the actions, the final state and the total
+/// reward.
+fn episode(seed: u64, sims: u32) -> (Vec<u8>, CupriteState, f32) {
     big_stack(move || episode_body(seed, sims))
 }
 
-fn episode_body(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
+/// The same world (seed) under a fixed policy that always plays `a`; returns the steps, the
+/// final state and the total reward.
+fn fixed_policy(seed: u64, a: u8) -> (usize, CupriteState, f32) {
+    let model = CupriteModel::from_blob(&blob()).unwrap();
+    let p = Cuprite::new(&model, seed).unwrap();
+    let mut world = rng_from_seed(seed ^ 1);
+    let mut s = p.sample_initial(&mut world);
+    let (mut steps, mut total) = (0usize, 0.0f32);
+    while !p.is_terminal(&s) && steps <= usize::from(BUDGET) {
+        let st = p.step(&s, a, &mut world);
+        total += st.reward;
+        s = st.state;
+        steps += 1;
+    }
+    (steps, s, total)
+}
+
+fn episode_body(seed: u64, sims: u32) -> (Vec<u8>, CupriteState, f32) {
     let model = CupriteModel::from_blob(&blob()).unwrap();
     let p = Cuprite::new(&model, seed).unwrap();
     let mut world = rng_from_seed(seed ^ 1);
@@ -103,6 +121,7 @@ fn episode_body(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
     agent.start(seed ^ 2, 512, |r| p.sample_initial(r)).unwrap();
     let mut s = truth;
     let mut actions = Vec::new();
+    let mut total = 0.0f32;
     while !p.is_terminal(&s) {
         let d = agent.decide(&p, &mut NoTicks).unwrap();
         assert_eq!(d.fallback, None, "the search produced no action: {d:?}");
@@ -123,16 +142,32 @@ fn episode_body(seed: u64, sims: u32) -> (Vec<u8>, CupriteState) {
         assert!((post.iter().sum::<f32>() - 1.0).abs() < 1e-4);
         agent.observe(&p, d.action, &o).unwrap();
         actions.push(d.action);
+        total += st.reward;
         s = st.state;
     }
-    (actions, s)
+    (actions, s, total)
 }
 
+/// Reaching the goal is the budget shield's guarantee for any policy (the first test), so the
+/// planner's episode must also earn more than the policy that only walks (the second).
 #[test]
 fn short_episode_reaches_the_goal_within_budget() {
-    let (actions, s) = episode(3, 150);
+    // The shield: a policy that always walks away (north, then west) still ends at the goal
+    // within the budget.
+    for a in [0u8, 3] {
+        let (steps, s, _) = fixed_policy(3, a);
+        assert!(s.done && s.rover == GOAL, "action {a}: {s:?}");
+        assert!(steps <= usize::from(BUDGET), "action {a}: {steps} steps");
+    }
+    // The planner: within the budget, it earns more than the walk-away policies, which sense
+    // nothing and collect only the goal reward less the step costs.
+    let (actions, s, total) = episode(3, 150);
     assert!(s.done && s.rover == GOAL);
     assert!(actions.len() <= usize::from(BUDGET));
+    for a in [0u8, 3] {
+        let (_, _, walk) = fixed_policy(3, a);
+        assert!(total > walk, "planner {total} against always-{a} {walk}");
+    }
 }
 
 #[test]

@@ -9,9 +9,10 @@ use shm_core::agent::{Agent, Decision, Fallback, PomcpowAgent, ShmAgent};
 use shm_core::belief::ParticleBelief;
 use shm_core::planner::search::{Branching, MAX_SEARCH_DEPTH};
 use shm_core::planner::{
-    Budget, ContinuousBranching, NoTicks, PlanError, SearchConfig, ShmBranching, StopReason, Ticks,
+    Budget, ContinuousBranching, NoTicks, PlanError, SearchConfig, ShmBranching, ShmTree,
+    StopReason, Ticks,
 };
-use shm_core::problem::{all_actions, Problem};
+use shm_core::problem::{all_actions, Problem, MAX_INFERRED};
 use shm_core::rng::{rng_from_seed, Rng};
 use shm_scenarios::cuprite::{Cuprite, CupriteModel, CupriteState, SENSE_BASE};
 use shm_scenarios::grid::Cell;
@@ -211,6 +212,27 @@ proptest! {
         let mut a: Box<ShmAgent<Cuprite, 16, 512, 1024>> = Box::new(Agent::new(ShmBranching));
         let d = check(p, &mut *a, cu_prior(Cell::new(0, 9), 0), 16, &cfg, &budget, seed)?;
         prop_assert_eq!(d.stats.simulations, sims);
+        // The branches: at ε = 0 one branching step of every sensing action creates a child for
+        // every ỹ the scenario gives a positive probability at the arriving state, none fewer.
+        let mut t: Box<ShmTree<CupriteState, 64, 16>> = Box::new(ShmTree::new());
+        let mut rng = rng_from_seed(seed ^ 0xB);
+        let mut prior = cu_prior(Cell::new((seed % 10) as u8, 9), 0);
+        for a in (0..p.num_actions() as u8).filter(|&a| p.is_sensing(a)) {
+            t.clear(u32::MAX);
+            let root = t.add_node(0, ()).unwrap();
+            let e = t.add_edge(root, a).unwrap();
+            let s2 = p.step(&prior(&mut rng), a, &mut rng).state;
+            let mut probs = [0.0f32; MAX_INFERRED];
+            p.expected_inferred_posterior(&s2, a, &mut probs);
+            let positive = probs
+                .iter()
+                .take(p.num_inferred(a))
+                .filter(|x| x.is_finite() && **x > 0.0)
+                .count()
+                .max(1);
+            ShmBranching.branch(&mut *t, p, &cfg, e, &s2, a, &mut rng).unwrap();
+            prop_assert_eq!(usize::from(t.edge(e).num_children), positive, "action {}", a);
+        }
     }
 
     #[test]
@@ -325,5 +347,22 @@ fn no_room_for_the_root_gives_the_safe_action() {
 
 #[test]
 fn cuprite_sense_actions_exist() {
-    assert_eq!(cuprite().num_actions(), usize::from(SENSE_BASE) + 10);
+    let p = cuprite();
+    assert_eq!(p.num_actions(), usize::from(SENSE_BASE) + 10);
+    let mut rng = rng_from_seed(3);
+    for a in 0..p.num_actions() as u8 {
+        assert_eq!(p.is_sensing(a), a >= SENSE_BASE, "action {a}");
+        if !p.is_sensing(a) {
+            continue;
+        }
+        // A sensing action senses the hidden site: from some cell, two sites that differ give
+        // different expected readings.
+        let senses = (0..100u8).any(|c| {
+            let cell = Cell::new(c % 10, c / 10);
+            let mut draw = cu_prior(cell, 0);
+            let first = p.expected_observation(&draw(&mut rng), a);
+            (0..8).any(|_| p.expected_observation(&draw(&mut rng), a) != first)
+        });
+        assert!(senses, "sense action {a} reads nothing of the site");
+    }
 }
