@@ -304,6 +304,9 @@ pub const COMPARISONS: [(&str, Column, Column); 5] = [
 
 type Configs = Vec<(String, usize)>;
 
+/// One configuration's jobs: (map, dimension, (trial, column) pairs).
+type Jobs = (MapId, usize, Vec<(u64, Column)>);
+
 fn returns(records: &[Record], map: &str, dim: usize, col: Column) -> Vec<f64> {
     let mut v: Vec<(u64, f64)> = records
         .iter()
@@ -461,7 +464,7 @@ pub fn ablation(args: &AblationArgs) -> Result<(), String> {
     let pool = pool(Some(threads));
     let start = Instant::now();
     let mut records = reused.clone();
-    let mut todo: Vec<(MapId, usize, Vec<(u64, Column)>)> = Vec::new();
+    let mut todo: Vec<Jobs> = Vec::new();
     for &map in &maps {
         for &dim in &dims {
             let jobs: Vec<(u64, Column)> = (0..s.trials)
