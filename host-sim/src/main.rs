@@ -38,6 +38,8 @@ enum Command {
     Rocksample(rocksample_study::StudyArgs),
     /// Merge `rocksample --shard` raw files into the unsharded outputs.
     RocksampleMerge(rocksample_study::MergeArgs),
+    /// Extended RockSample, branching rule × descent rule: SHM, SHM-P, CONT-C, CONT.
+    RocksampleAblation(rocksample_study::AblationArgs),
     /// Draw the extended RockSample SVG (time/step and reward against dimension) from raw files.
     RocksamplePlot(rocksample_study::PlotArgs),
 }
@@ -65,6 +67,7 @@ fn main() {
         Command::Rocksample(a) => rocksample_study::run(&a),
         Command::RocksampleMerge(a) => rocksample_study::merge(&a),
         Command::RocksamplePlot(a) => rocksample_study::plot_cmd(&a),
+        Command::RocksampleAblation(a) => rocksample_study::ablation(&a),
     };
     if let Err(e) = result {
         eprintln!("shm-sim: {e}");
@@ -102,6 +105,7 @@ impl Command {
             Command::Rocksample(_) => "rocksample",
             Command::RocksampleMerge(_) => "rocksample-merge",
             Command::RocksamplePlot(_) => "rocksample-plot",
+            Command::RocksampleAblation(_) => "rocksample-ablation",
         }
     }
 }
@@ -116,5 +120,6 @@ fn check(c: &Command) -> Result<(), String> {
         Command::Rocksample(a) => a.check(),
         Command::RocksampleMerge(a) => a.check(),
         Command::RocksamplePlot(a) => a.check(),
+        Command::RocksampleAblation(a) => a.check(),
     }
 }

@@ -124,7 +124,7 @@ pub struct PlotArgs {
 }
 
 /// `--dims` values: one of [`SUPPORTED_DIMS`].
-fn supported_dim(s: &str) -> Result<usize, String> {
+pub(crate) fn supported_dim(s: &str) -> Result<usize, String> {
     let d: usize = s
         .trim()
         .parse()

@@ -39,6 +39,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
+mod ablation;
 mod args;
 mod merge;
 pub mod plot;
@@ -46,6 +47,7 @@ mod records;
 mod report;
 mod run;
 
+pub use ablation::*;
 pub use args::*;
 pub use merge::*;
 pub use records::*;
