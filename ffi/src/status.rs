@@ -1,0 +1,223 @@
+//! Status codes, their messages, and the decision record, as C sees them.
+
+use core::ffi::c_char;
+
+use shm_core::agent::{AgentError, Decision, Fallback};
+use shm_core::checkpoint::CheckpointError;
+use shm_core::codec::CodecError;
+use shm_core::planner::PlanError;
+use shm_core::problem::ObservationError;
+
+/// The outcome of every call. `SHM_STATUS_OK` is 0; every other value is a refusal that left
+/// the block as it was (except where a function's documentation says otherwise).
+#[repr(C)]
+#[must_use]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShmStatus {
+    /// Success.
+    Ok = 0,
+    /// A required pointer argument is null.
+    NullPointer = 1,
+    /// The block is not aligned to `shm_<agent>_block_align()`.
+    Misaligned = 2,
+    /// A buffer (the block at init, a checkpoint or observation buffer) is too short.
+    ShortBuffer = 3,
+    /// A buffer or output argument overlaps the agent's block.
+    Aliased = 4,
+    /// The block was never initialised by this agent's init (or belongs to another agent).
+    NotInitialised = 5,
+    /// The block's last init failed; init it again before any other call.
+    InitFailed = 6,
+    /// Calls out of order: observe before decide, decide twice without observe, the last
+    /// decision before any decision.
+    OutOfOrder = 7,
+    /// The action does not exist in this scenario.
+    BadAction = 8,
+    /// The observation was refused (wrong length, non-finite, out of range, subnormal, or an
+    /// observation for an action that does not sense / none for one that does).
+    BadObservation = 9,
+    /// The scenario's data (map, model blob) were refused at init.
+    ScenarioRefused = 10,
+    /// The search configuration was refused.
+    BadConfig = 11,
+    /// The belief could not be filled.
+    BeliefRefused = 12,
+    /// The scenario's action count or safe action is out of range.
+    BadProblem = 13,
+    /// Checkpoint: the frame is damaged or of another kind, or its payload does not decode.
+    CheckpointFrame = 14,
+    /// Checkpoint: another mission's tag.
+    CheckpointTag = 15,
+    /// Checkpoint: it holds no particle.
+    CheckpointEmpty = 16,
+    /// Checkpoint: more particles than the belief's capacity.
+    CheckpointCapacity = 17,
+    /// Checkpoint: bad weights.
+    CheckpointWeights = 18,
+    /// Checkpoint: a state that is not this scenario's.
+    CheckpointState = 19,
+    /// Checkpoint: an all-zero generator state.
+    CheckpointRng = 20,
+    /// Checkpoint: another kind of belief.
+    CheckpointBeliefKind = 21,
+    /// No simulated world was started in this block.
+    NoWorld = 22,
+}
+
+impl From<AgentError> for ShmStatus {
+    fn from(e: AgentError) -> Self {
+        match e {
+            AgentError::NotConfigured | AgentError::NotStarted => Self::NotInitialised,
+            AgentError::Config(_) => Self::BadConfig,
+            AgentError::Belief(_) => Self::BeliefRefused,
+            AgentError::Observation(ObservationError::NoSuchAction) => Self::BadAction,
+            AgentError::Observation(_) => Self::BadObservation,
+            AgentError::Checkpoint(c) => match c {
+                CheckpointError::Codec(CodecError::BufferTooSmall) => Self::ShortBuffer,
+                CheckpointError::Codec(_) => Self::CheckpointFrame,
+                CheckpointError::WrongTag => Self::CheckpointTag,
+                CheckpointError::Empty => Self::CheckpointEmpty,
+                CheckpointError::Capacity => Self::CheckpointCapacity,
+                CheckpointError::BadWeights => Self::CheckpointWeights,
+                CheckpointError::InvalidState => Self::CheckpointState,
+                CheckpointError::BadRng => Self::CheckpointRng,
+                CheckpointError::OtherBelief => Self::CheckpointBeliefKind,
+            },
+            AgentError::BadProblem => Self::BadProblem,
+        }
+    }
+}
+
+/// Every status, in code order (for the message table and the tests).
+pub const ALL_STATUSES: [ShmStatus; 23] = [
+    ShmStatus::Ok,
+    ShmStatus::NullPointer,
+    ShmStatus::Misaligned,
+    ShmStatus::ShortBuffer,
+    ShmStatus::Aliased,
+    ShmStatus::NotInitialised,
+    ShmStatus::InitFailed,
+    ShmStatus::OutOfOrder,
+    ShmStatus::BadAction,
+    ShmStatus::BadObservation,
+    ShmStatus::ScenarioRefused,
+    ShmStatus::BadConfig,
+    ShmStatus::BeliefRefused,
+    ShmStatus::BadProblem,
+    ShmStatus::CheckpointFrame,
+    ShmStatus::CheckpointTag,
+    ShmStatus::CheckpointEmpty,
+    ShmStatus::CheckpointCapacity,
+    ShmStatus::CheckpointWeights,
+    ShmStatus::CheckpointState,
+    ShmStatus::CheckpointRng,
+    ShmStatus::CheckpointBeliefKind,
+    ShmStatus::NoWorld,
+];
+
+/// The message of a status code; `None` for a value that is no status.
+pub fn message(code: i32) -> Option<&'static core::ffi::CStr> {
+    let s = ALL_STATUSES.get(usize::try_from(code).ok()?)?;
+    Some(match s {
+        ShmStatus::Ok => c"ok",
+        ShmStatus::NullPointer => c"a required pointer argument is null",
+        ShmStatus::Misaligned => c"the block is not aligned to the agent's block alignment",
+        ShmStatus::ShortBuffer => c"a buffer is too short",
+        ShmStatus::Aliased => c"a buffer or output argument overlaps the agent's block",
+        ShmStatus::NotInitialised => c"the block was not initialised by this agent's init",
+        ShmStatus::InitFailed => c"the block's last init failed",
+        ShmStatus::OutOfOrder => c"calls out of order (decide and observe alternate)",
+        ShmStatus::BadAction => c"no such action in this scenario",
+        ShmStatus::BadObservation => c"observation refused",
+        ShmStatus::ScenarioRefused => c"scenario data refused at init",
+        ShmStatus::BadConfig => c"search configuration refused",
+        ShmStatus::BeliefRefused => c"belief could not be filled",
+        ShmStatus::BadProblem => c"scenario action count or safe action out of range",
+        ShmStatus::CheckpointFrame => c"checkpoint frame damaged or of another kind",
+        ShmStatus::CheckpointTag => c"checkpoint of another mission",
+        ShmStatus::CheckpointEmpty => c"checkpoint holds no particle",
+        ShmStatus::CheckpointCapacity => c"checkpoint holds more particles than the capacity",
+        ShmStatus::CheckpointWeights => c"checkpoint weights invalid",
+        ShmStatus::CheckpointState => c"checkpoint holds a state that is not this scenario's",
+        ShmStatus::CheckpointRng => c"checkpoint generator state invalid",
+        ShmStatus::CheckpointBeliefKind => c"checkpoint holds another kind of belief",
+        ShmStatus::NoWorld => c"no simulated world was started in this block",
+    })
+}
+
+// The message of an unknown status value.
+const UNKNOWN: &core::ffi::CStr = c"unknown status";
+
+/// The message pointer for C.
+pub fn message_ptr(code: i32) -> *const c_char {
+    message(code).unwrap_or(UNKNOWN).as_ptr()
+}
+
+/// Why a decision is the scenario's safe action rather than the search's.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShmFallback {
+    /// The action came from the search.
+    None = 0,
+    /// The search ran but no simulation reached an action.
+    NoSimulation = 1,
+    /// The search configuration was refused.
+    Config = 2,
+    /// The belief was empty.
+    EmptyBelief = 3,
+    /// The scenario's action count or safe action is out of range.
+    BadProblem = 4,
+    /// The tree cannot hold the root.
+    NoRoom = 5,
+}
+
+/// A decision: the action, its value, the search's counters and the fallback reason.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShmDecision {
+    /// The action to execute.
+    pub action: u8,
+    /// Why the action is the safe action, if it is.
+    pub fallback: ShmFallback,
+    /// Its Q value (0 for the safe action).
+    pub q: f32,
+    /// Simulations run.
+    pub simulations: u32,
+    /// Generative steps taken.
+    pub transitions: u32,
+    /// Nodes in the tree at the end.
+    pub nodes: u32,
+    /// Edges in the tree at the end.
+    pub edges: u32,
+    /// Particles deposited in the tree.
+    pub particles: u32,
+    /// Deepest tree depth a simulation reached.
+    pub max_depth: u32,
+    /// Times a pool was full.
+    pub arena_full: u32,
+}
+
+impl From<&Decision> for ShmDecision {
+    fn from(d: &Decision) -> Self {
+        let s = &d.stats;
+        Self {
+            action: d.action,
+            fallback: match d.fallback {
+                None => ShmFallback::None,
+                Some(Fallback::NoSimulation) => ShmFallback::NoSimulation,
+                Some(Fallback::Search(PlanError::Config(_))) => ShmFallback::Config,
+                Some(Fallback::Search(PlanError::EmptyBelief)) => ShmFallback::EmptyBelief,
+                Some(Fallback::Search(PlanError::BadProblem)) => ShmFallback::BadProblem,
+                Some(Fallback::Search(PlanError::NoRoom)) => ShmFallback::NoRoom,
+            },
+            q: d.q,
+            simulations: s.simulations,
+            transitions: s.transitions,
+            nodes: s.nodes,
+            edges: s.edges,
+            particles: s.particles,
+            max_depth: u32::from(s.max_depth),
+            arena_full: s.arena_full,
+        }
+    }
+}

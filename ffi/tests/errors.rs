@@ -1,0 +1,491 @@
+//! Every refusal of the C interface, through the exported functions (`vent`, `ext78`) and,
+//! where a step must be planned, through the same generic code with a tiny-budget
+//! configuration (`Tiny`: vent with 4 simulations and 8 particles), so that the whole file runs
+//! under Miri in a couple of minutes: `cargo +nightly miri test -p shm-ffi --test errors`.
+#![allow(clippy::undocumented_unsafe_blocks)] // tests: every call's contract is kept by construction
+
+use core::ffi::c_void;
+use std::ffi::CStr;
+
+use fw_example::config::Configuration;
+use fw_example::mission::Mission;
+use shm_core::agent::{Agent as CoreAgent, ShmAgent};
+use shm_core::belief::ParticleBelief;
+use shm_core::planner::{Budget, SearchConfig, ShmBranching, ShmTree};
+use shm_core::rng::Rng;
+use shm_ffi::block::{self, Exported};
+use shm_ffi::*;
+use shm_scenarios::vent::{Vent as VentProblem, VentState};
+
+/// `vent` with a budget small enough for Miri.
+struct Tiny;
+
+impl Configuration for Tiny {
+    const NAME: &'static str = "tiny";
+    type Scenario = VentProblem;
+    type Agent = ShmAgent<VentProblem, 8, 64, 32>;
+    type Tree = ShmTree<VentState, 64, 32>;
+    type Belief = ParticleBelief<VentState, 8>;
+    const CAPACITIES: [usize; 3] = [64, 32, 8];
+    const MISSION: Mission = Mission {
+        search: SearchConfig::DEFAULT,
+        budget: Budget {
+            max_simulations: 4,
+            max_depth: 4,
+            max_nodes: 64,
+            max_transitions: u32::MAX,
+            deadline: None,
+        },
+        particles: 8,
+        max_steps: 6,
+    };
+    const SEED: u64 = 1;
+    const EPISODES: u64 = 1;
+    const CHECKPOINT_BYTES: usize = shm_core::checkpoint::max_len(VentState::MAX_ENCODED_LEN, 8);
+    const PLACEHOLDER: VentProblem = VentProblem;
+    const EMPTY_AGENT: Self::Agent = CoreAgent::new(ShmBranching);
+    fn init_problem(_p: &mut VentProblem) -> Result<(), &'static str> {
+        Ok(())
+    }
+    fn initial_state(p: &VentProblem, rng: &mut Rng) -> VentState {
+        p.sample_initial(rng)
+    }
+}
+impl Exported for Tiny {
+    const MAGIC: u64 = 0x7469_6e79;
+}
+
+/// `Tiny` whose scenario is always refused: the failed init.
+struct Broken;
+impl Configuration for Broken {
+    const NAME: &'static str = "broken";
+    type Scenario = VentProblem;
+    type Agent = ShmAgent<VentProblem, 8, 64, 32>;
+    type Tree = ShmTree<VentState, 64, 32>;
+    type Belief = ParticleBelief<VentState, 8>;
+    const CAPACITIES: [usize; 3] = [64, 32, 8];
+    const MISSION: Mission = Tiny::MISSION;
+    const SEED: u64 = 1;
+    const EPISODES: u64 = 1;
+    const CHECKPOINT_BYTES: usize = Tiny::CHECKPOINT_BYTES;
+    const PLACEHOLDER: VentProblem = VentProblem;
+    const EMPTY_AGENT: Self::Agent = CoreAgent::new(ShmBranching);
+    fn init_problem(_p: &mut VentProblem) -> Result<(), &'static str> {
+        Err("refused")
+    }
+    fn initial_state(p: &VentProblem, rng: &mut Rng) -> VentState {
+        p.sample_initial(rng)
+    }
+}
+impl Exported for Broken {
+    const MAGIC: u64 = 0x6272_6f6b;
+}
+
+/// Zeroed memory aligned to 64 bytes (more than any block asks).
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Chunk([u8; 64]);
+
+struct Mem(Vec<Chunk>);
+impl Mem {
+    fn new(bytes: usize) -> Self {
+        Self(vec![Chunk([0; 64]); bytes.div_ceil(64) + 1])
+    }
+    fn filled(bytes: usize, v: u8) -> Self {
+        Self(vec![Chunk([v; 64]); bytes.div_ceil(64) + 1])
+    }
+    fn ptr(&mut self) -> *mut c_void {
+        self.0.as_mut_ptr().cast()
+    }
+    fn len(&self) -> usize {
+        self.0.len() * 64
+    }
+}
+
+const OK: ShmStatus = ShmStatus::Ok;
+
+fn vent_block() -> Mem {
+    assert!(shm_vent_block_align() <= 64);
+    let mut m = Mem::new(shm_vent_block_size());
+    let len = m.len();
+    assert_eq!(unsafe { shm_vent_init(m.ptr(), len, 7) }, OK);
+    m
+}
+
+fn tiny_block() -> Mem {
+    let mut m = Mem::new(block::block_size::<Tiny>());
+    let len = m.len();
+    assert_eq!(unsafe { block::init::<Tiny>(m.ptr(), len, 7) }, OK);
+    assert_eq!(unsafe { block::world_start::<Tiny>(m.ptr(), 9) }, OK);
+    m
+}
+
+/// One decide/world/observe cycle of `Tiny`; returns the action.
+fn tiny_step(m: &mut Mem) -> u8 {
+    let mut a = 0u8;
+    assert_eq!(unsafe { block::decide::<Tiny>(m.ptr(), &mut a) }, OK);
+    let mut obs = [0f32; 16];
+    let (mut n, mut r, mut t) = (0usize, 0f32, 0u8);
+    let s = unsafe {
+        block::world_step::<Tiny>(m.ptr(), a, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t)
+    };
+    assert_eq!(s, OK);
+    let s = unsafe { block::observe::<Tiny>(m.ptr(), a, obs.as_ptr(), n, core::ptr::null_mut()) };
+    assert_eq!(s, OK);
+    a
+}
+
+fn digest(m: &mut Mem) -> u32 {
+    let mut d = 0;
+    assert_eq!(
+        unsafe { block::query::<Tiny, _>(m.ptr(), &mut d, |b| Ok(b.digest())) },
+        OK
+    );
+    d
+}
+
+#[test]
+fn null_pointers_are_refused_by_every_function() {
+    let null = core::ptr::null_mut::<c_void>();
+    let mut a = 0u8;
+    let mut d = 0u32;
+    let mut f = 0f32;
+    let mut n = 0usize;
+    let mut dec = core::mem::MaybeUninit::<ShmDecision>::uninit();
+    let buf = [0u8; 8];
+    unsafe {
+        assert_eq!(shm_vent_init(null, 1 << 20, 1), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_decide(null, &mut a), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_last_decision(null, dec.as_mut_ptr()), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_observe(null, 0, core::ptr::null(), 0, &mut a), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_save(null, a_ptr(&mut a), 1, &mut n), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_load(null, buf.as_ptr(), 8), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_belief_digest(null, &mut d), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_steps(null, &mut d), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_discount(null, &mut f), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_world_start(null, 1), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_world_terminal(null, &mut a), ShmStatus::NullPointer);
+        assert_eq!(shm_ext78_init(null, 1 << 20, 1), ShmStatus::NullPointer);
+        assert_eq!(shm_ext78_decide(null, &mut a), ShmStatus::NullPointer);
+        assert_eq!(
+            shm_episode_seeds(1, 2, core::ptr::null_mut(), &mut 0),
+            ShmStatus::NullPointer
+        );
+    }
+    // Null output arguments of a ready block.
+    let mut m = vent_block();
+    let p = m.ptr();
+    unsafe {
+        assert_eq!(shm_vent_decide(p, core::ptr::null_mut()), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_belief_digest(p, core::ptr::null_mut()), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_save(p, core::ptr::null_mut(), 64, &mut n), ShmStatus::NullPointer);
+        assert_eq!(
+            shm_vent_save(p, a_ptr(&mut a), 1, core::ptr::null_mut()),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(shm_vent_load(p, core::ptr::null(), 8), ShmStatus::NullPointer);
+        assert_eq!(shm_vent_world_start(p, 3), OK);
+        assert_eq!(
+            shm_vent_world_step(p, 0, core::ptr::null_mut(), 0, &mut n, core::ptr::null_mut(), &mut a),
+            ShmStatus::NullPointer
+        );
+    }
+}
+
+fn a_ptr(a: &mut u8) -> *mut u8 {
+    a
+}
+
+#[test]
+fn misaligned_blocks_are_refused() {
+    let mut m = Mem::new(shm_vent_block_size() + 64);
+    let len = m.len() - 1;
+    let p = m.ptr().cast::<u8>().wrapping_add(1).cast::<c_void>();
+    let mut a = 0u8;
+    unsafe {
+        assert_eq!(shm_vent_init(p, len, 1), ShmStatus::Misaligned);
+        assert_eq!(shm_vent_decide(p, &mut a), ShmStatus::Misaligned);
+        assert_eq!(shm_vent_world_start(p, 1), ShmStatus::Misaligned);
+    }
+    // Nothing was written.
+    assert!(m.0.iter().all(|c| c.0 == [0; 64]));
+}
+
+#[test]
+fn short_block_fails_the_init_and_marks_the_block() {
+    let mut m = vent_block();
+    let p = m.ptr();
+    let mut a = 0u8;
+    // A block that was ready, re-initialised with too short a length: refused and marked.
+    assert_eq!(unsafe { shm_vent_init(p, shm_vent_block_size() - 1, 1) }, ShmStatus::ShortBuffer);
+    assert_eq!(unsafe { shm_vent_decide(p, &mut a) }, ShmStatus::InitFailed);
+    // Shorter than the magic word: refused, nothing written.
+    let mut small = Mem::new(64);
+    assert_eq!(unsafe { shm_vent_init(small.ptr(), 7, 1) }, ShmStatus::ShortBuffer);
+    assert!(small.0.iter().all(|c| c.0 == [0; 64]));
+    assert_eq!(unsafe { shm_vent_decide(small.ptr(), &mut a) }, ShmStatus::NotInitialised);
+    // A good init makes it usable again.
+    let len = m.len();
+    assert_eq!(unsafe { shm_vent_init(p, len, 1) }, OK);
+    assert_eq!(unsafe { shm_vent_belief_digest(p, &mut 0) }, OK);
+}
+
+#[test]
+fn block_used_after_a_failed_init_is_refused_everywhere() {
+    let mut m = Mem::new(block::block_size::<Broken>());
+    let len = m.len();
+    let p = m.ptr();
+    let mut a = 0u8;
+    let mut n = 0usize;
+    let mut buf = [0u8; 64];
+    unsafe {
+        assert_eq!(block::init::<Broken>(p, len, 1), ShmStatus::ScenarioRefused);
+        assert_eq!(block::decide::<Broken>(p, &mut a), ShmStatus::InitFailed);
+        assert_eq!(
+            block::observe::<Broken>(p, 0, core::ptr::null(), 0, &mut a),
+            ShmStatus::InitFailed
+        );
+        assert_eq!(block::save::<Broken>(p, buf.as_mut_ptr(), 64, &mut n), ShmStatus::InitFailed);
+        assert_eq!(block::load::<Broken>(p, buf.as_ptr(), 64), ShmStatus::InitFailed);
+        assert_eq!(block::world_start::<Broken>(p, 1), ShmStatus::InitFailed);
+    }
+}
+
+#[test]
+fn uninitialised_or_foreign_blocks_are_refused() {
+    let mut a = 0u8;
+    let mut zero = Mem::new(shm_vent_block_size());
+    let mut junk = Mem::filled(shm_vent_block_size(), 0xA5);
+    unsafe {
+        assert_eq!(shm_vent_decide(zero.ptr(), &mut a), ShmStatus::NotInitialised);
+        assert_eq!(shm_vent_decide(junk.ptr(), &mut a), ShmStatus::NotInitialised);
+        assert_eq!(shm_vent_world_start(junk.ptr(), 1), ShmStatus::NotInitialised);
+    }
+    // A ready vent block is not an ext78 block (nor a Tiny one).
+    let mut m = vent_block();
+    unsafe {
+        assert_eq!(shm_ext78_world_start(m.ptr(), 1), ShmStatus::NotInitialised);
+        assert_eq!(block::world_start::<Tiny>(m.ptr(), 1), ShmStatus::NotInitialised);
+    }
+}
+
+#[test]
+fn ext78_block_initialises_and_refuses_out_of_order_calls() {
+    assert!(shm_ext78_block_align() <= 64);
+    let mut m = Mem::new(shm_ext78_block_size());
+    let len = m.len();
+    let p = m.ptr();
+    let mut a = 0u8;
+    let mut d = 0u32;
+    unsafe {
+        assert_eq!(shm_ext78_init(p, len, 11), OK);
+        assert_eq!(shm_ext78_belief_digest(p, &mut d), OK);
+        assert_eq!(shm_ext78_observe(p, 0, core::ptr::null(), 0, &mut a), ShmStatus::OutOfOrder);
+        let mut dec = core::mem::MaybeUninit::<ShmDecision>::uninit();
+        assert_eq!(shm_ext78_last_decision(p, dec.as_mut_ptr()), ShmStatus::OutOfOrder);
+        assert_eq!(shm_ext78_world_terminal(p, &mut a), ShmStatus::NoWorld);
+        let mut f = [0f32; 10];
+        let (mut n, mut r) = (0usize, 0f32);
+        assert_eq!(
+            shm_ext78_world_step(p, 0, f.as_mut_ptr(), 10, &mut n, &mut r, &mut a),
+            ShmStatus::NoWorld
+        );
+        assert_eq!(shm_vent_world_start(p, 1), ShmStatus::NotInitialised);
+    }
+    assert_eq!(shm_ext78_observation_len(), 10);
+}
+
+#[test]
+fn decide_and_observe_alternate() {
+    let mut m = tiny_block();
+    let p = m.ptr();
+    let mut a = 0u8;
+    unsafe {
+        // Observe before any decision.
+        assert_eq!(
+            block::observe::<Tiny>(p, 0, core::ptr::null(), 0, core::ptr::null_mut()),
+            ShmStatus::OutOfOrder
+        );
+        assert_eq!(block::decide::<Tiny>(p, &mut a), OK);
+        // Decide twice.
+        assert_eq!(block::decide::<Tiny>(p, &mut 0), ShmStatus::OutOfOrder);
+        let mut dec = core::mem::MaybeUninit::<ShmDecision>::uninit();
+        assert_eq!(block::last_decision::<Tiny>(p, dec.as_mut_ptr()), OK);
+        let dec = dec.assume_init();
+        assert_eq!(dec.action, a);
+        assert!(dec.simulations <= 4);
+    }
+    // The cycle continues normally.
+    let mut obs = [0f32; 16];
+    let (mut n, mut r, mut t) = (0usize, 0f32, 0u8);
+    unsafe {
+        assert_eq!(
+            block::world_step::<Tiny>(p, a, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t),
+            OK
+        );
+        assert_eq!(block::observe::<Tiny>(p, a, obs.as_ptr(), n, &mut t), OK);
+        assert_eq!(
+            block::observe::<Tiny>(p, a, obs.as_ptr(), n, &mut t),
+            ShmStatus::OutOfOrder
+        );
+    }
+}
+
+#[test]
+fn bad_observations_and_actions_are_refused_and_may_be_retried() {
+    use shm_core::problem::Problem;
+    let mut m = tiny_block();
+    let p = m.ptr();
+    let d = observation_len_tiny();
+    let vent = VentProblem;
+    // The executed action need not be the decided one (an override): take a sensing action.
+    let a = (0..vent.num_actions() as u8)
+        .find(|a| vent.is_sensing(*a))
+        .expect("vent has a sensing action");
+    assert_eq!(unsafe { block::decide::<Tiny>(p, &mut 0) }, OK);
+    let mut obs = [0f32; 16];
+    let (mut n, mut r, mut t) = (0usize, 0f32, 0u8);
+    let s = unsafe { block::world_step::<Tiny>(p, a, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t) };
+    assert_eq!(s, OK);
+    assert_eq!(n, d);
+    let before = digest(&mut m);
+    let mut bad = obs;
+    bad[0] = f32::NAN;
+    let nul = core::ptr::null_mut();
+    unsafe {
+        assert_eq!(block::observe::<Tiny>(p, a, bad.as_ptr(), n, nul), ShmStatus::BadObservation);
+        assert_eq!(block::observe::<Tiny>(p, a, obs.as_ptr(), n - 1, nul), ShmStatus::BadObservation);
+        assert_eq!(block::observe::<Tiny>(p, a, core::ptr::null(), 0, nul), ShmStatus::BadObservation);
+        assert_eq!(block::observe::<Tiny>(p, a, core::ptr::null(), n, nul), ShmStatus::NullPointer);
+        assert_eq!(block::observe::<Tiny>(p, 200, core::ptr::null(), 0, nul), ShmStatus::BadAction);
+    }
+    // Refused: the belief is unchanged, and the observation can be given again.
+    assert_eq!(digest(&mut m), before);
+    let mut deprived = 9u8;
+    let s = unsafe { block::observe::<Tiny>(p, a, obs.as_ptr(), n, &mut deprived) };
+    assert_eq!(s, OK);
+    assert!(deprived <= 1);
+    assert_ne!(digest(&mut m), before);
+}
+
+fn observation_len_tiny() -> usize {
+    block::observation_len::<Tiny>()
+}
+
+#[test]
+fn world_step_refuses_bad_actions_and_short_observation_buffers() {
+    let mut m = tiny_block();
+    let p = m.ptr();
+    let mut obs = [0f32; 16];
+    let (mut n, mut r, mut t) = (0usize, 0f32, 0u8);
+    unsafe {
+        let s = block::world_step::<Tiny>(p, 200, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t);
+        assert_eq!(s, ShmStatus::BadAction);
+        // Every sensing action needs room for the observation.
+        let vent = VentProblem;
+        let sensing = (0..shm_core::problem::Problem::num_actions(&vent) as u8)
+            .find(|a| shm_core::problem::Problem::is_sensing(&vent, *a));
+        if let Some(a) = sensing {
+            let s = block::world_step::<Tiny>(p, a, obs.as_mut_ptr(), 1, &mut n, &mut r, &mut t);
+            assert_eq!(s, ShmStatus::ShortBuffer);
+        }
+    }
+}
+
+#[test]
+fn checkpoints_refuse_short_aliased_and_damaged_buffers_and_restore_exactly() {
+    let mut m = tiny_block();
+    let p = m.ptr();
+    tiny_step(&mut m);
+    tiny_step(&mut m);
+    let mut buf = vec![0u8; Tiny::CHECKPOINT_BYTES];
+    let mut n = usize::MAX;
+    unsafe {
+        assert_eq!(block::save::<Tiny>(p, buf.as_mut_ptr(), 4, &mut n), ShmStatus::ShortBuffer);
+        assert_eq!(n, 0);
+        // A buffer inside the block itself.
+        let inside = p.cast::<u8>().wrapping_add(16);
+        assert_eq!(block::save::<Tiny>(p, inside, 64, &mut n), ShmStatus::Aliased);
+        assert_eq!(block::load::<Tiny>(p, inside, 64), ShmStatus::Aliased);
+        let inside_out = p.cast::<u8>().wrapping_add(8).cast::<u32>();
+        assert_eq!(
+            block::query::<Tiny, u32>(p, inside_out, |b| Ok(b.digest())),
+            ShmStatus::Aliased
+        );
+        assert_eq!(block::save::<Tiny>(p, buf.as_mut_ptr(), buf.len(), &mut n), OK);
+    }
+    let ck = buf[..n].to_vec();
+    let d0 = digest(&mut m);
+    let rest: Vec<u8> = (0..3).map(|_| tiny_step(&mut m)).collect();
+    let d1 = digest(&mut m);
+    // Damaged: one flipped bit anywhere is refused and leaves the block as it was.
+    for i in [0, n / 2, n - 1] {
+        let mut bad = ck.clone();
+        bad[i] ^= 0x10;
+        let s = unsafe { block::load::<Tiny>(p, bad.as_ptr(), n) };
+        assert_ne!(s, OK, "flip at {i}");
+        assert_eq!(digest(&mut m), d1);
+    }
+    let s = unsafe { block::load::<Tiny>(p, ck.as_ptr(), n - 1) };
+    assert_eq!(s, ShmStatus::CheckpointFrame);
+    // Restored: the same belief, steps, and the same continuation (world included).
+    assert_eq!(unsafe { block::load::<Tiny>(p, ck.as_ptr(), n) }, OK);
+    assert_eq!(digest(&mut m), d0);
+    let mut steps = 0u32;
+    assert_eq!(unsafe { block::query::<Tiny, u32>(p, &mut steps, |b| Ok(b.steps())) }, OK);
+    assert_eq!(steps, 2);
+    let again: Vec<u8> = (0..3).map(|_| tiny_step(&mut m)).collect();
+    assert_eq!(again, rest);
+    assert_eq!(digest(&mut m), d1);
+    // The checkpoint is the scenario's, not the block's: vent (same scenario) takes it.
+    let mut v = vent_block();
+    let s = unsafe { shm_vent_load(v.ptr(), ck.as_ptr(), n) };
+    assert_eq!(s, OK);
+}
+
+#[test]
+fn every_status_has_its_own_message_and_unknown_values_are_safe() {
+    let mut seen = std::collections::BTreeSet::new();
+    for (i, s) in status::ALL_STATUSES.iter().enumerate() {
+        assert_eq!(*s as i32, i as i32);
+        let m = unsafe { CStr::from_ptr(shm_status_message(*s as i32)) };
+        assert!(!m.is_empty());
+        assert!(seen.insert(m.to_owned()), "{m:?} twice");
+    }
+    for v in [-1, 23, 1000, i32::MIN, i32::MAX] {
+        let m = unsafe { CStr::from_ptr(shm_status_message(v)) };
+        assert_eq!(m.to_str(), Ok("unknown status"));
+    }
+}
+
+#[test]
+fn agent_errors_map_to_their_codes() {
+    use shm_core::agent::AgentError;
+    use shm_core::checkpoint::CheckpointError;
+    use shm_core::codec::CodecError;
+    use shm_core::problem::ObservationError;
+    let cases = [
+        (AgentError::NotStarted, ShmStatus::NotInitialised),
+        (AgentError::BadProblem, ShmStatus::BadProblem),
+        (AgentError::Observation(ObservationError::NoSuchAction), ShmStatus::BadAction),
+        (AgentError::Observation(ObservationError::NonFinite), ShmStatus::BadObservation),
+        (AgentError::Checkpoint(CheckpointError::Codec(CodecError::BufferTooSmall)), ShmStatus::ShortBuffer),
+        (AgentError::Checkpoint(CheckpointError::Codec(CodecError::BadChecksum)), ShmStatus::CheckpointFrame),
+        (AgentError::Checkpoint(CheckpointError::WrongTag), ShmStatus::CheckpointTag),
+        (AgentError::Checkpoint(CheckpointError::InvalidState), ShmStatus::CheckpointState),
+        (AgentError::Checkpoint(CheckpointError::OtherBelief), ShmStatus::CheckpointBeliefKind),
+    ];
+    for (e, s) in cases {
+        assert_eq!(ShmStatus::from(e), s, "{e:?}");
+    }
+}
+
+#[test]
+fn constants_and_seeds() {
+    assert_eq!(shm_vent_run_seed(), fw_example::configs::vent::SEED);
+    assert_eq!(shm_ext78_max_steps(), 80);
+    assert!(shm_ext78_checkpoint_capacity() >= 1000);
+    let (mut w, mut a) = (0u64, 0u64);
+    assert_eq!(unsafe { shm_episode_seeds(5, 3, &mut w, &mut a) }, OK);
+    assert_eq!((w, a), shm_core::rng::trial_seeds(5, 3));
+}
