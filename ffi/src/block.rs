@@ -8,6 +8,15 @@
 //! constant value, so no field is ever read before it was written; every other operation first
 //! reads the magic word alone and touches the rest only if it says "initialised by this agent's
 //! successful init".
+//!
+//! # The block contract
+//!
+//! Every operation but [`init`] takes a `block` that is null, or points to [`block_size`]
+//! bytes valid for reads and writes, not accessed through any other pointer during the call
+//! (one call at a time per block), whose first 8 bytes are initialised memory of any value:
+//! a block this agent's [`init`] wrote, or memory the caller cleared or filled (a C `static`,
+//! `calloc`, `memset`), never freshly `malloc`ed bytes. Null, misaligned, never-initialised,
+//! other agents' and failed-init blocks are then refused with a status code.
 
 use core::ffi::c_void;
 use core::fmt;
@@ -125,7 +134,11 @@ where
 use shm_core::problem::ConstInit;
 
 /// `Err(Aliased)` if `bytes` bytes at `p` overlap the block at `block`.
-fn disjoint<C: Exported>(block: *const c_void, p: *const c_void, bytes: usize) -> Result<(), ShmStatus>
+fn disjoint<C: Exported>(
+    block: *const c_void,
+    p: *const c_void,
+    bytes: usize,
+) -> Result<(), ShmStatus>
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
 {
@@ -147,7 +160,11 @@ where
     if p.is_null() {
         return Err(ShmStatus::NullPointer);
     }
-    disjoint::<C>(block, p.cast_const().cast(), n.saturating_mul(size_of::<T>()))
+    disjoint::<C>(
+        block,
+        p.cast_const().cast(),
+        n.saturating_mul(size_of::<T>()),
+    )
 }
 
 /// The initialised block at `block`.
@@ -230,7 +247,7 @@ where
 /// Plans from the current belief; the action goes to `*out_action`.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `out_action` is null or valid for a one-byte write.
+/// `block` keeps the [block contract](crate::block#the-block-contract); `out_action` is null or valid for a one-byte write.
 pub unsafe fn decide<C: Exported>(block: *mut c_void, out_action: *mut Action) -> ShmStatus
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
@@ -268,7 +285,7 @@ where
 /// The last decision's action, search statistics and fallback reason.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `out` is null or valid for writing one [`ShmDecision`] (any
+/// `block` keeps the [block contract](crate::block#the-block-contract); `out` is null or valid for writing one [`ShmDecision`] (any
 /// alignment).
 pub unsafe fn last_decision<C: Exported>(block: *mut c_void, out: *mut ShmDecision) -> ShmStatus
 where
@@ -294,7 +311,7 @@ where
 /// Folds the observation of the executed action into the belief.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `obs` is null or valid for reading `obs_len` `f32` (any
+/// `block` keeps the [block contract](crate::block#the-block-contract); `obs` is null or valid for reading `obs_len` `f32` (any
 /// alignment); `out_deprived` is null or valid for a one-byte write.
 pub unsafe fn observe<C: Exported>(
     block: *mut c_void,
@@ -361,7 +378,7 @@ where
 /// to `buf[..cap]`; its length goes to `*written`.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `buf` is null or valid for writing `cap` bytes; `written` is null
+/// `block` keeps the [block contract](crate::block#the-block-contract); `buf` is null or valid for writing `cap` bytes; `written` is null
 /// or valid for writing one `usize` (any alignment).
 pub unsafe fn save<C: Exported>(
     block: *mut c_void,
@@ -401,7 +418,7 @@ where
 /// block is unchanged.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `buf` is null or valid for reading `len` bytes.
+/// `block` keeps the [block contract](crate::block#the-block-contract); `buf` is null or valid for reading `len` bytes.
 pub unsafe fn load<C: Exported>(block: *mut c_void, buf: *const u8, len: usize) -> ShmStatus
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
@@ -435,7 +452,7 @@ where
 /// A value of the ready block, written to `*out`.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `out` is null or valid for writing one `T` (any alignment).
+/// `block` keeps the [block contract](crate::block#the-block-contract); `out` is null or valid for writing one `T` (any alignment).
 pub unsafe fn query<C: Exported, T>(
     block: *mut c_void,
     out: *mut T,
@@ -497,7 +514,7 @@ where
 /// as the firmware's mission does.
 ///
 /// # Safety
-/// As [`ready`] for `block`.
+/// `block` keeps the [block contract](crate::block#the-block-contract).
 pub unsafe fn world_start<C: Exported>(block: *mut c_void, seed: u64) -> ShmStatus
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
@@ -518,7 +535,7 @@ where
 /// non-sensing action); the reward and whether the new true state is terminal.
 ///
 /// # Safety
-/// As [`ready`] for `block`; `out_obs` is null or valid for writing `obs_cap` `f32` (any
+/// `block` keeps the [block contract](crate::block#the-block-contract); `out_obs` is null or valid for writing `obs_cap` `f32` (any
 /// alignment; null only with `obs_cap` 0); the other outputs are null or valid for one write each (any alignment).
 pub unsafe fn world_step<C: Exported>(
     block: *mut c_void,

@@ -211,7 +211,11 @@ pub unsafe extern "C" fn shm_ext78_save(
 /// # Safety
 /// As `shm_ext78_decide` for `block`; `buf` is null or valid for reading `len` bytes.
 #[no_mangle]
-pub unsafe extern "C" fn shm_ext78_load(block: *mut c_void, buf: *const u8, len: usize) -> ShmStatus {
+pub unsafe extern "C" fn shm_ext78_load(
+    block: *mut c_void,
+    buf: *const u8,
+    len: usize,
+) -> ShmStatus {
     // SAFETY: the caller's contract is `block::load`'s.
     unsafe { block::load::<Ext78>(block, buf, len) }
 }
@@ -420,7 +424,11 @@ pub unsafe extern "C" fn shm_vent_save(
 /// # Safety
 /// As `shm_vent_decide` for `block`; `buf` is null or valid for reading `len` bytes.
 #[no_mangle]
-pub unsafe extern "C" fn shm_vent_load(block: *mut c_void, buf: *const u8, len: usize) -> ShmStatus {
+pub unsafe extern "C" fn shm_vent_load(
+    block: *mut c_void,
+    buf: *const u8,
+    len: usize,
+) -> ShmStatus {
     // SAFETY: the caller's contract is `block::load`'s.
     unsafe { block::load::<Vent>(block, buf, len) }
 }

@@ -7,6 +7,7 @@
 //!
 //! Slow in a debug build (both sides plan 20 episodes): run it with
 //! `cargo test --release -p shm-ffi --test c_host`.
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)] // test code: a failure is a panic
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -44,12 +45,28 @@ fn build_c_program() -> PathBuf {
     let out = dir.join("shm-ffi-host-c");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let status = Command::new(&cc)
-        .args(["-std=c11", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror"])
+        .args([
+            "-std=c11",
+            "-O2",
+            "-ffp-contract=off",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+        ])
         .arg("-I")
         .arg(manifest.join("include"))
         .arg(manifest.join("tests/c/host.c"))
         .arg(&lib)
-        .args(["-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc", "-o"])
+        .args([
+            "-lgcc_s",
+            "-lutil",
+            "-lrt",
+            "-lpthread",
+            "-lm",
+            "-ldl",
+            "-lc",
+            "-o",
+        ])
         .arg(&out)
         .status()
         .unwrap_or_else(|e| panic!("cannot run {cc}: {e}"));
@@ -92,8 +109,13 @@ fn compare(program: &Path, name: &'static str) {
     assert_eq!(c.len(), rust.len(), "{name}: line count");
     let episodes = c.iter().filter(|l| l.starts_with("EPISODE ")).count();
     assert_eq!(episodes as u64, EPISODES);
-    assert!(c.last().is_some_and(|l| l.starts_with("RESTART ") && l.ends_with(" identical=1")));
-    eprintln!("{name}: {} lines, {episodes} episodes identical to the Rust host run", c.len());
+    assert!(c
+        .last()
+        .is_some_and(|l| l.starts_with("RESTART ") && l.ends_with(" identical=1")));
+    eprintln!(
+        "{name}: {} lines, {episodes} episodes identical to the Rust host run",
+        c.len()
+    );
 }
 
 #[test]

@@ -2,7 +2,12 @@
 //! where a step must be planned, through the same generic code with a tiny-budget
 //! configuration (`Tiny`: vent with 4 simulations and 8 particles), so that the whole file runs
 //! under Miri in a couple of minutes: `cargo +nightly miri test -p shm-ffi --test errors`.
-#![allow(clippy::undocumented_unsafe_blocks)] // tests: every call's contract is kept by construction
+#![allow(
+    clippy::undocumented_unsafe_blocks,
+    clippy::expect_used,
+    clippy::unwrap_used,
+    clippy::panic
+)] // tests: every call's contract is kept by construction
 
 use core::ffi::c_void;
 use std::ffi::CStr;
@@ -156,15 +161,27 @@ fn null_pointers_are_refused_by_every_function() {
     unsafe {
         assert_eq!(shm_vent_init(null, 1 << 20, 1), ShmStatus::NullPointer);
         assert_eq!(shm_vent_decide(null, &mut a), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_last_decision(null, dec.as_mut_ptr()), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_observe(null, 0, core::ptr::null(), 0, &mut a), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_save(null, a_ptr(&mut a), 1, &mut n), ShmStatus::NullPointer);
+        assert_eq!(
+            shm_vent_last_decision(null, dec.as_mut_ptr()),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            shm_vent_observe(null, 0, core::ptr::null(), 0, &mut a),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            shm_vent_save(null, a_ptr(&mut a), 1, &mut n),
+            ShmStatus::NullPointer
+        );
         assert_eq!(shm_vent_load(null, buf.as_ptr(), 8), ShmStatus::NullPointer);
         assert_eq!(shm_vent_belief_digest(null, &mut d), ShmStatus::NullPointer);
         assert_eq!(shm_vent_steps(null, &mut d), ShmStatus::NullPointer);
         assert_eq!(shm_vent_discount(null, &mut f), ShmStatus::NullPointer);
         assert_eq!(shm_vent_world_start(null, 1), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_world_terminal(null, &mut a), ShmStatus::NullPointer);
+        assert_eq!(
+            shm_vent_world_terminal(null, &mut a),
+            ShmStatus::NullPointer
+        );
         assert_eq!(shm_ext78_init(null, 1 << 20, 1), ShmStatus::NullPointer);
         assert_eq!(shm_ext78_decide(null, &mut a), ShmStatus::NullPointer);
         assert_eq!(
@@ -176,17 +193,37 @@ fn null_pointers_are_refused_by_every_function() {
     let mut m = vent_block();
     let p = m.ptr();
     unsafe {
-        assert_eq!(shm_vent_decide(p, core::ptr::null_mut()), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_belief_digest(p, core::ptr::null_mut()), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_save(p, core::ptr::null_mut(), 64, &mut n), ShmStatus::NullPointer);
+        assert_eq!(
+            shm_vent_decide(p, core::ptr::null_mut()),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            shm_vent_belief_digest(p, core::ptr::null_mut()),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            shm_vent_save(p, core::ptr::null_mut(), 64, &mut n),
+            ShmStatus::NullPointer
+        );
         assert_eq!(
             shm_vent_save(p, a_ptr(&mut a), 1, core::ptr::null_mut()),
             ShmStatus::NullPointer
         );
-        assert_eq!(shm_vent_load(p, core::ptr::null(), 8), ShmStatus::NullPointer);
+        assert_eq!(
+            shm_vent_load(p, core::ptr::null(), 8),
+            ShmStatus::NullPointer
+        );
         assert_eq!(shm_vent_world_start(p, 3), OK);
         assert_eq!(
-            shm_vent_world_step(p, 0, core::ptr::null_mut(), 0, &mut n, core::ptr::null_mut(), &mut a),
+            shm_vent_world_step(
+                p,
+                0,
+                core::ptr::null_mut(),
+                0,
+                &mut n,
+                core::ptr::null_mut(),
+                &mut a
+            ),
             ShmStatus::NullPointer
         );
     }
@@ -217,13 +254,22 @@ fn short_block_fails_the_init_and_marks_the_block() {
     let p = m.ptr();
     let mut a = 0u8;
     // A block that was ready, re-initialised with too short a length: refused and marked.
-    assert_eq!(unsafe { shm_vent_init(p, shm_vent_block_size() - 1, 1) }, ShmStatus::ShortBuffer);
+    assert_eq!(
+        unsafe { shm_vent_init(p, shm_vent_block_size() - 1, 1) },
+        ShmStatus::ShortBuffer
+    );
     assert_eq!(unsafe { shm_vent_decide(p, &mut a) }, ShmStatus::InitFailed);
     // Shorter than the magic word: refused, nothing written.
     let mut small = Mem::new(64);
-    assert_eq!(unsafe { shm_vent_init(small.ptr(), 7, 1) }, ShmStatus::ShortBuffer);
+    assert_eq!(
+        unsafe { shm_vent_init(small.ptr(), 7, 1) },
+        ShmStatus::ShortBuffer
+    );
     assert!(small.0.iter().all(|c| c.0 == [0; 64]));
-    assert_eq!(unsafe { shm_vent_decide(small.ptr(), &mut a) }, ShmStatus::NotInitialised);
+    assert_eq!(
+        unsafe { shm_vent_decide(small.ptr(), &mut a) },
+        ShmStatus::NotInitialised
+    );
     // A good init makes it usable again.
     let len = m.len();
     assert_eq!(unsafe { shm_vent_init(p, len, 1) }, OK);
@@ -245,8 +291,14 @@ fn block_used_after_a_failed_init_is_refused_everywhere() {
             block::observe::<Broken>(p, 0, core::ptr::null(), 0, &mut a),
             ShmStatus::InitFailed
         );
-        assert_eq!(block::save::<Broken>(p, buf.as_mut_ptr(), 64, &mut n), ShmStatus::InitFailed);
-        assert_eq!(block::load::<Broken>(p, buf.as_ptr(), 64), ShmStatus::InitFailed);
+        assert_eq!(
+            block::save::<Broken>(p, buf.as_mut_ptr(), 64, &mut n),
+            ShmStatus::InitFailed
+        );
+        assert_eq!(
+            block::load::<Broken>(p, buf.as_ptr(), 64),
+            ShmStatus::InitFailed
+        );
         assert_eq!(block::world_start::<Broken>(p, 1), ShmStatus::InitFailed);
     }
 }
@@ -257,15 +309,27 @@ fn uninitialised_or_foreign_blocks_are_refused() {
     let mut zero = Mem::new(shm_vent_block_size());
     let mut junk = Mem::filled(shm_vent_block_size(), 0xA5);
     unsafe {
-        assert_eq!(shm_vent_decide(zero.ptr(), &mut a), ShmStatus::NotInitialised);
-        assert_eq!(shm_vent_decide(junk.ptr(), &mut a), ShmStatus::NotInitialised);
-        assert_eq!(shm_vent_world_start(junk.ptr(), 1), ShmStatus::NotInitialised);
+        assert_eq!(
+            shm_vent_decide(zero.ptr(), &mut a),
+            ShmStatus::NotInitialised
+        );
+        assert_eq!(
+            shm_vent_decide(junk.ptr(), &mut a),
+            ShmStatus::NotInitialised
+        );
+        assert_eq!(
+            shm_vent_world_start(junk.ptr(), 1),
+            ShmStatus::NotInitialised
+        );
     }
     // A ready vent block is not an ext78 block (nor a Tiny one).
     let mut m = vent_block();
     unsafe {
         assert_eq!(shm_ext78_world_start(m.ptr(), 1), ShmStatus::NotInitialised);
-        assert_eq!(block::world_start::<Tiny>(m.ptr(), 1), ShmStatus::NotInitialised);
+        assert_eq!(
+            block::world_start::<Tiny>(m.ptr(), 1),
+            ShmStatus::NotInitialised
+        );
     }
 }
 
@@ -280,9 +344,15 @@ fn ext78_block_initialises_and_refuses_out_of_order_calls() {
     unsafe {
         assert_eq!(shm_ext78_init(p, len, 11), OK);
         assert_eq!(shm_ext78_belief_digest(p, &mut d), OK);
-        assert_eq!(shm_ext78_observe(p, 0, core::ptr::null(), 0, &mut a), ShmStatus::OutOfOrder);
+        assert_eq!(
+            shm_ext78_observe(p, 0, core::ptr::null(), 0, &mut a),
+            ShmStatus::OutOfOrder
+        );
         let mut dec = core::mem::MaybeUninit::<ShmDecision>::uninit();
-        assert_eq!(shm_ext78_last_decision(p, dec.as_mut_ptr()), ShmStatus::OutOfOrder);
+        assert_eq!(
+            shm_ext78_last_decision(p, dec.as_mut_ptr()),
+            ShmStatus::OutOfOrder
+        );
         assert_eq!(shm_ext78_world_terminal(p, &mut a), ShmStatus::NoWorld);
         let mut f = [0f32; 10];
         let (mut n, mut r) = (0usize, 0f32);
@@ -345,7 +415,8 @@ fn bad_observations_and_actions_are_refused_and_may_be_retried() {
     assert_eq!(unsafe { block::decide::<Tiny>(p, &mut 0) }, OK);
     let mut obs = [0f32; 16];
     let (mut n, mut r, mut t) = (0usize, 0f32, 0u8);
-    let s = unsafe { block::world_step::<Tiny>(p, a, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t) };
+    let s =
+        unsafe { block::world_step::<Tiny>(p, a, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t) };
     assert_eq!(s, OK);
     assert_eq!(n, d);
     let before = digest(&mut m);
@@ -353,11 +424,26 @@ fn bad_observations_and_actions_are_refused_and_may_be_retried() {
     bad[0] = f32::NAN;
     let nul = core::ptr::null_mut();
     unsafe {
-        assert_eq!(block::observe::<Tiny>(p, a, bad.as_ptr(), n, nul), ShmStatus::BadObservation);
-        assert_eq!(block::observe::<Tiny>(p, a, obs.as_ptr(), n - 1, nul), ShmStatus::BadObservation);
-        assert_eq!(block::observe::<Tiny>(p, a, core::ptr::null(), 0, nul), ShmStatus::BadObservation);
-        assert_eq!(block::observe::<Tiny>(p, a, core::ptr::null(), n, nul), ShmStatus::NullPointer);
-        assert_eq!(block::observe::<Tiny>(p, 200, core::ptr::null(), 0, nul), ShmStatus::BadAction);
+        assert_eq!(
+            block::observe::<Tiny>(p, a, bad.as_ptr(), n, nul),
+            ShmStatus::BadObservation
+        );
+        assert_eq!(
+            block::observe::<Tiny>(p, a, obs.as_ptr(), n - 1, nul),
+            ShmStatus::BadObservation
+        );
+        assert_eq!(
+            block::observe::<Tiny>(p, a, core::ptr::null(), 0, nul),
+            ShmStatus::BadObservation
+        );
+        assert_eq!(
+            block::observe::<Tiny>(p, a, core::ptr::null(), n, nul),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            block::observe::<Tiny>(p, 200, core::ptr::null(), 0, nul),
+            ShmStatus::BadAction
+        );
     }
     // Refused: the belief is unchanged, and the observation can be given again.
     assert_eq!(digest(&mut m), before);
@@ -401,18 +487,27 @@ fn checkpoints_refuse_short_aliased_and_damaged_buffers_and_restore_exactly() {
     let mut buf = vec![0u8; Tiny::CHECKPOINT_BYTES];
     let mut n = usize::MAX;
     unsafe {
-        assert_eq!(block::save::<Tiny>(p, buf.as_mut_ptr(), 4, &mut n), ShmStatus::ShortBuffer);
+        assert_eq!(
+            block::save::<Tiny>(p, buf.as_mut_ptr(), 4, &mut n),
+            ShmStatus::ShortBuffer
+        );
         assert_eq!(n, 0);
         // A buffer inside the block itself.
         let inside = p.cast::<u8>().wrapping_add(16);
-        assert_eq!(block::save::<Tiny>(p, inside, 64, &mut n), ShmStatus::Aliased);
+        assert_eq!(
+            block::save::<Tiny>(p, inside, 64, &mut n),
+            ShmStatus::Aliased
+        );
         assert_eq!(block::load::<Tiny>(p, inside, 64), ShmStatus::Aliased);
         let inside_out = p.cast::<u8>().wrapping_add(8).cast::<u32>();
         assert_eq!(
             block::query::<Tiny, u32>(p, inside_out, |b| Ok(b.digest())),
             ShmStatus::Aliased
         );
-        assert_eq!(block::save::<Tiny>(p, buf.as_mut_ptr(), buf.len(), &mut n), OK);
+        assert_eq!(
+            block::save::<Tiny>(p, buf.as_mut_ptr(), buf.len(), &mut n),
+            OK
+        );
     }
     let ck = buf[..n].to_vec();
     let d0 = digest(&mut m);
@@ -432,7 +527,10 @@ fn checkpoints_refuse_short_aliased_and_damaged_buffers_and_restore_exactly() {
     assert_eq!(unsafe { block::load::<Tiny>(p, ck.as_ptr(), n) }, OK);
     assert_eq!(digest(&mut m), d0);
     let mut steps = 0u32;
-    assert_eq!(unsafe { block::query::<Tiny, u32>(p, &mut steps, |b| Ok(b.steps())) }, OK);
+    assert_eq!(
+        unsafe { block::query::<Tiny, u32>(p, &mut steps, |b| Ok(b.steps())) },
+        OK
+    );
     assert_eq!(steps, 2);
     let again: Vec<u8> = (0..3).map(|_| tiny_step(&mut m)).collect();
     assert_eq!(again, rest);
@@ -467,13 +565,34 @@ fn agent_errors_map_to_their_codes() {
     let cases = [
         (AgentError::NotStarted, ShmStatus::NotInitialised),
         (AgentError::BadProblem, ShmStatus::BadProblem),
-        (AgentError::Observation(ObservationError::NoSuchAction), ShmStatus::BadAction),
-        (AgentError::Observation(ObservationError::NonFinite), ShmStatus::BadObservation),
-        (AgentError::Checkpoint(CheckpointError::Codec(CodecError::BufferTooSmall)), ShmStatus::ShortBuffer),
-        (AgentError::Checkpoint(CheckpointError::Codec(CodecError::BadChecksum)), ShmStatus::CheckpointFrame),
-        (AgentError::Checkpoint(CheckpointError::WrongTag), ShmStatus::CheckpointTag),
-        (AgentError::Checkpoint(CheckpointError::InvalidState), ShmStatus::CheckpointState),
-        (AgentError::Checkpoint(CheckpointError::OtherBelief), ShmStatus::CheckpointBeliefKind),
+        (
+            AgentError::Observation(ObservationError::NoSuchAction),
+            ShmStatus::BadAction,
+        ),
+        (
+            AgentError::Observation(ObservationError::NonFinite),
+            ShmStatus::BadObservation,
+        ),
+        (
+            AgentError::Checkpoint(CheckpointError::Codec(CodecError::BufferTooSmall)),
+            ShmStatus::ShortBuffer,
+        ),
+        (
+            AgentError::Checkpoint(CheckpointError::Codec(CodecError::BadChecksum)),
+            ShmStatus::CheckpointFrame,
+        ),
+        (
+            AgentError::Checkpoint(CheckpointError::WrongTag),
+            ShmStatus::CheckpointTag,
+        ),
+        (
+            AgentError::Checkpoint(CheckpointError::InvalidState),
+            ShmStatus::CheckpointState,
+        ),
+        (
+            AgentError::Checkpoint(CheckpointError::OtherBelief),
+            ShmStatus::CheckpointBeliefKind,
+        ),
     ];
     for (e, s) in cases {
         assert_eq!(ShmStatus::from(e), s, "{e:?}");
