@@ -6,7 +6,7 @@
  *
  * Built and compared line by line with the Rust trace by ffi/tests/c_host.rs. Compile with
  * -ffp-contract=off: the returns are summed in float exactly as the Rust loop sums them. */
-#include <inttypes.h>
+#include <inttypes.h> /* PRIu32, PRIx32 (newlib 3.3 lacks PRIu64 under -std=c11: ep prints as %llu) */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -172,10 +172,10 @@ static void run_episode(const agent_api *api, void *block, uint64_t ep) {
     start(api, block, ep, &e, &gamma);
     uint32_t digest = 0;
     check(api->belief_digest(block, &digest), "belief_digest");
-    printf("INIT cfg=%s ep=%" PRIu64 " digest=0x%08" PRIx32 "\n", api->name, ep, digest);
+    printf("INIT cfg=%s ep=%llu digest=0x%08" PRIx32 "\n", api->name, (unsigned long long)ep, digest);
     step s;
     while (run_step(api, block, &e, gamma, &s)) {
-        printf("STEP cfg=%s ep=%" PRIu64 " t=%" PRIu32 " a=%u r=", api->name, ep, e.t - 1,
+        printf("STEP cfg=%s ep=%llu t=%" PRIu32 " a=%u r=", api->name, (unsigned long long)ep, e.t - 1,
                (unsigned)s.action);
         print_milli(s.reward);
         printf(" digest=0x%08" PRIx32 " sims=%" PRIu32 " nodes=%" PRIu32 " edges=%" PRIu32
@@ -189,7 +189,7 @@ static void run_episode(const agent_api *api, void *block, uint64_t ep) {
     }
     uint8_t terminal = 0;
     check(api->world_terminal(block, &terminal), "world_terminal");
-    printf("EPISODE cfg=%s ep=%" PRIu64 " steps=%" PRIu32 " ret=", api->name, ep, e.t);
+    printf("EPISODE cfg=%s ep=%llu steps=%" PRIu32 " ret=", api->name, (unsigned long long)ep, e.t);
     print_milli(e.ret);
     printf(" ret_bits=0x%08" PRIx32 " total=", float_bits(e.ret));
     print_milli(e.total);
@@ -233,21 +233,52 @@ static void restart_check(const agent_api *api, void *block, uint8_t *buf, size_
     crc32 c;
     crc_init(&c);
     crc_push(&c, buf, n - 4); /* the frame without its CRC trailer */
-    printf("RESTART cfg=%s ep=%d at=%" PRIu32 " bytes=%zu checkpoint_crc=0x%08" PRIx32
+    printf("RESTART cfg=%s ep=%d at=%" PRIu32 " bytes=%lu checkpoint_crc=0x%08" PRIx32
            " remaining=%" PRIu32 "/%" PRIu32 " trajectory_crc=0x%08" PRIx32 "/0x%08" PRIx32
            " identical=%d\n",
-           api->name, RESTART_EPISODE, at, n, crc_finish(&c), steps[0], steps[1], crc[0], crc[1],
+           api->name, RESTART_EPISODE, at, (unsigned long)n, crc_finish(&c), steps[0], steps[1], crc[0], crc[1],
            steps[0] == steps[1] && crc[0] == crc[1]);
 }
 
+static const agent_api *find_agent(const char *name) {
+    for (size_t i = 0; i < sizeof AGENTS / sizeof AGENTS[0]; i++)
+        if (strcmp(name, AGENTS[i].name) == 0) return &AGENTS[i];
+    return NULL;
+}
+
+#ifdef SHM_FIRMWARE
+/* The C firmware (Cortex-M4F under QEMU, see tests/c/m4f/): the same program with the block and
+ * the checkpoint buffer as statics, the agent and the episode count fixed at build time
+ * (-DSHM_FIRMWARE=\"ext78\" -DSHM_EPISODES=20), output through semihosting. */
+#ifndef SHM_EPISODES
+#define SHM_EPISODES 20
+#endif
+#define FW_BLOCK_BYTES (96u * 1024u)
+#define FW_CHECKPOINT_BYTES (17u * 1024u)
+static _Alignas(8) uint8_t fw_block[FW_BLOCK_BYTES];
+static uint8_t fw_checkpoint[FW_CHECKPOINT_BYTES];
+extern void initialise_monitor_handles(void);
+
+int main(void) {
+    initialise_monitor_handles();
+    const agent_api *api = find_agent(SHM_FIRMWARE);
+    if (!api || api->block_size() > sizeof fw_block || api->block_align() > 8 ||
+        api->checkpoint_capacity() > sizeof fw_checkpoint) {
+        fprintf(stderr, "agent %s does not fit the static block\n", SHM_FIRMWARE);
+        return 1;
+    }
+    for (uint64_t ep = 0; ep < SHM_EPISODES; ep++) run_episode(api, fw_block, ep);
+    restart_check(api, fw_block, fw_checkpoint, sizeof fw_checkpoint);
+    fflush(stdout);
+    return 0;
+}
+#else
 int main(int argc, char **argv) {
     if (argc < 2) {
         fprintf(stderr, "usage: %s <ext78|vent> [episodes]\n", argv[0]);
         return 2;
     }
-    const agent_api *api = NULL;
-    for (size_t i = 0; i < sizeof AGENTS / sizeof AGENTS[0]; i++)
-        if (strcmp(argv[1], AGENTS[i].name) == 0) api = &AGENTS[i];
+    const agent_api *api = find_agent(argv[1]);
     if (!api) {
         fprintf(stderr, "unknown agent %s\n", argv[1]);
         return 2;
@@ -268,3 +299,4 @@ int main(int argc, char **argv) {
     free(block);
     return 0;
 }
+#endif

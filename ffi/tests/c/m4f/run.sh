@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The Cortex-M4F C firmware: ffi/tests/c/host.c built with -DSHM_FIRMWARE=<agent> by Debian's
+# arm-none-eabi-gcc (newlib, semihosting through librdimon), linked with the Rust static
+# library for thumbv7em-none-eabihf, run under QEMU mps2-an386 with the firmware's command
+# line (.cargo/config.toml), and compared line by line with the Rust host trace of the same
+# configuration (memory-budget host-trace). Run from anywhere: bash ffi/tests/c/m4f/run.sh
+#   needs: gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+set -euo pipefail
+cd "$(dirname "$0")/../../../.."
+tdir="${CARGO_TARGET_DIR:-target}"
+out="$tdir/ffi-m4f"
+mkdir -p "$out"
+cargo build -q --release -p shm-ffi --target thumbv7em-none-eabihf
+cargo build -q --release -p memory-budget
+lib="$tdir/thumbv7em-none-eabihf/release/libshm_ffi.a"
+c=ffi/tests/c
+for agent in vent ext78; do
+  arm-none-eabi-gcc -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror \
+    -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -ffunction-sections -fdata-sections \
+    -DSHM_FIRMWARE="\"$agent\"" -Iffi/include "$c/host.c" "$c/m4f/start.c" "$lib" \
+    --specs=rdimon.specs -nostartfiles -T "$c/m4f/link.ld" -Wl,--gc-sections,--no-warn-execstack \
+    -o "$out/c-fw-$agent.elf"
+  arm-none-eabi-size "$out/c-fw-$agent.elf"
+  timeout 600 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic -monitor none \
+    -serial none -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
+    -kernel "$out/c-fw-$agent.elf" > "$out/c-fw-$agent.txt"
+  "$tdir/release/memory-budget" host-trace "$agent" > "$out/rust-host-$agent.txt"
+  if ! diff "$out/rust-host-$agent.txt" "$out/c-fw-$agent.txt"; then
+    echo "C firmware ($agent) differs from the Rust host trace"; exit 1
+  fi
+  echo "$agent: C on Cortex-M4F == Rust host, $(grep -c '^EPISODE ' "$out/c-fw-$agent.txt") episodes, $(wc -l < "$out/c-fw-$agent.txt") lines, $(tail -1 "$out/c-fw-$agent.txt" | grep -o 'identical=.')"
+done
