@@ -46,6 +46,10 @@ impl Exported for fw_example::configs::ext78::Config {
     const MAGIC: u64 = u64::from_le_bytes(*b"SHMext78");
 }
 
+impl Exported for fw_example::configs::cuprite::Config {
+    const MAGIC: u64 = u64::from_le_bytes(*b"SHMcupr\0");
+}
+
 impl Exported for fw_example::configs::vent::Config {
     const MAGIC: u64 = u64::from_le_bytes(*b"SHMvent\0");
 }
@@ -134,7 +138,7 @@ where
 use shm_core::problem::ConstInit;
 
 /// `Err(Aliased)` if `bytes` bytes at `p` overlap the block at `block`.
-fn disjoint<C: Exported>(
+pub(crate) fn disjoint<C: Exported>(
     block: *const c_void,
     p: *const c_void,
     bytes: usize,
@@ -211,6 +215,28 @@ pub unsafe fn init<C: Exported>(block: *mut c_void, len: usize, seed: u64) -> Sh
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
 {
+    // SAFETY: forwarded from the caller.
+    unsafe {
+        init_with::<C>(block, len, seed, |p| {
+            C::init_problem(p).map_err(|_| ShmStatus::ScenarioRefused)
+        })
+    }
+}
+
+/// [`init`] with the scenario built by `build` (from a model blob the caller supplies, say)
+/// instead of `C::init_problem`.
+///
+/// # Safety
+/// As [`init`]; `build` must not access the block's memory other than through its argument.
+pub unsafe fn init_with<C: Exported>(
+    block: *mut c_void,
+    len: usize,
+    seed: u64,
+    build: impl FnOnce(&mut C::Scenario) -> Result<(), ShmStatus>,
+) -> ShmStatus
+where
+    Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
+{
     if block.is_null() {
         return ShmStatus::NullPointer;
     }
@@ -232,8 +258,8 @@ where
     unsafe { ptr::write(p, Block::<C>::EMPTY) };
     // SAFETY: the block was just written with a valid `Block<C>`; exclusive for the call.
     let b = unsafe { &mut *p };
-    if C::init_problem(&mut b.problem).is_err() {
-        return ShmStatus::ScenarioRefused;
+    if let Err(e) = build(&mut b.problem) {
+        return e;
     }
     let Block { problem, agent, .. } = b;
     let problem: &C::Scenario = problem;

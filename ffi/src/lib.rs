@@ -54,6 +54,8 @@ pub use status::{ShmDecision, ShmFallback, ShmStatus};
 
 /// The ext78 configuration (`fw_example::configs::ext78`).
 pub type Ext78 = fw_example::configs::ext78::Config;
+/// The cuprite configuration (`fw_example::configs::cuprite`), its model blob from the caller.
+pub type Cuprite = fw_example::configs::cuprite::Config;
 /// The vent configuration (`fw_example::configs::vent`).
 pub type Vent = fw_example::configs::vent::Config;
 
@@ -512,4 +514,239 @@ pub unsafe extern "C" fn shm_vent_world_step(
 pub unsafe extern "C" fn shm_vent_world_terminal(block: *mut c_void, out: *mut u8) -> ShmStatus {
     // SAFETY: the caller's contract is `block::query`'s.
     unsafe { block::query::<Vent, _>(block, out, |b| b.world_terminal()) }
+}
+// ---------------------------------------------------------------------------------------------
+// cuprite: geologic exploration with a trained model blob (fw-example's cuprite)
+// ---------------------------------------------------------------------------------------------
+
+/// Bytes of a cuprite block.
+#[no_mangle]
+pub extern "C" fn shm_cuprite_block_size() -> usize {
+    block::block_size::<Cuprite>()
+}
+
+/// Alignment of a cuprite block, in bytes.
+#[no_mangle]
+pub extern "C" fn shm_cuprite_block_align() -> usize {
+    block::block_align::<Cuprite>()
+}
+
+/// Components of a cuprite observation vector (`float`).
+#[no_mangle]
+pub extern "C" fn shm_cuprite_observation_len() -> usize {
+    block::observation_len::<Cuprite>()
+}
+
+/// Bytes that hold the largest cuprite checkpoint.
+#[no_mangle]
+pub extern "C" fn shm_cuprite_checkpoint_capacity() -> usize {
+    <Cuprite as Configuration>::CHECKPOINT_BYTES
+}
+
+/// The firmware configuration's episode length limit.
+#[no_mangle]
+pub extern "C" fn shm_cuprite_max_steps() -> u32 {
+    u32::from(<Cuprite as Configuration>::MISSION.max_steps)
+}
+
+/// The firmware configuration's run seed (episode `i` uses `shm_episode_seeds(seed, i, ..)`).
+#[no_mangle]
+pub extern "C" fn shm_cuprite_run_seed() -> u64 {
+    <Cuprite as Configuration>::SEED
+}
+
+/// Builds the cuprite scenario from the model blob `blob[0..blob_len]` (the frame `shm-sim
+/// train` writes, `data/cuprite/model.bin`: validated completely, frame, CRC-32, every class
+/// model, noise scale, confusion tables; copied into the block, so the blob may be freed
+/// afterwards) with the firmware's rock layout, then the agent, and starts the mission from
+/// the agent seed `seed`. A refused blob is `SHM_STATUS_SCENARIO_REFUSED` and marks the block
+/// as a failed init.
+///
+/// # Safety
+/// `block` is null or valid for reading and writing `len` bytes, used by no other call at the
+/// same time; `blob` is null or valid for reading `blob_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_init(
+    block: *mut c_void,
+    len: usize,
+    seed: u64,
+    blob: *const u8,
+    blob_len: usize,
+) -> ShmStatus {
+    if blob.is_null() {
+        return ShmStatus::NullPointer;
+    }
+    if let Err(e) = block::disjoint::<Cuprite>(block, blob.cast(), blob_len) {
+        return e;
+    }
+    // SAFETY: non-null, `blob_len` readable bytes (caller), outside the block (checked), so
+    // the block's initialisation does not touch them.
+    let bytes = unsafe { core::slice::from_raw_parts(blob, blob_len.min(isize::MAX as usize)) };
+    let layout = fw_example::configs::cuprite::LAYOUT_SEED;
+    // SAFETY: the caller's contract is `block::init_with`'s; `build` reads only `bytes`.
+    unsafe {
+        block::init_with::<Cuprite>(block, len, seed, |p| {
+            p.init_from_blob(bytes, layout)
+                .map_err(|_| ShmStatus::ScenarioRefused)
+        })
+    }
+}
+
+/// Plans from the current belief with the configuration's budget; the action goes to
+/// `*out_action`. `SHM_STATUS_OUT_OF_ORDER` if the last decision was not observed yet.
+///
+/// # Safety
+/// `block` is null or a block of at least `shm_cuprite_block_size()` bytes whose first 8 bytes are
+/// initialised (a block passed to init, or cleared memory); `out_action` is null or valid for
+/// one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_decide(block: *mut c_void, out_action: *mut u8) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::decide`'s.
+    unsafe { block::decide::<Cuprite>(block, out_action) }
+}
+
+/// The last decision's action, Q value, search counters and fallback reason.
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `out` is null or valid for writing one `shm_decision`.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_last_decision(
+    block: *mut c_void,
+    out: *mut ShmDecision,
+) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::last_decision`'s.
+    unsafe { block::last_decision::<Cuprite>(block, out) }
+}
+
+/// Folds the observation of the executed `action` into the belief: `obs_len` floats at `obs`
+/// (`shm_cuprite_observation_len()` of them for a sensing action; 0, `obs` may be null, for an
+/// action that does not sense). `*out_deprived` (if not null) becomes 1 if every particle
+/// found the observation impossible (the update was a prediction only).
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `obs` is null or valid for reading `obs_len` floats;
+/// `out_deprived` is null or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_observe(
+    block: *mut c_void,
+    action: u8,
+    obs: *const f32,
+    obs_len: usize,
+    out_deprived: *mut u8,
+) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::observe`'s.
+    unsafe { block::observe::<Cuprite>(block, action, obs, obs_len, out_deprived) }
+}
+
+/// Writes a checkpoint to `buf[0..cap]` (at most `shm_cuprite_checkpoint_capacity()` bytes);
+/// its length goes to `*written` (0 on refusal).
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `buf` is null or valid for writing `cap` bytes;
+/// `written` is null or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_save(
+    block: *mut c_void,
+    buf: *mut u8,
+    cap: usize,
+    written: *mut usize,
+) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::save`'s.
+    unsafe { block::save::<Cuprite>(block, buf, cap, written) }
+}
+
+/// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame, CRC,
+/// tag, weights, states; on refusal the block is unchanged).
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `buf` is null or valid for reading `len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_load(
+    block: *mut c_void,
+    buf: *const u8,
+    len: usize,
+) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::load`'s.
+    unsafe { block::load::<Cuprite>(block, buf, len) }
+}
+
+/// The CRC-32 digest of the belief (the `digest=` of the trace lines).
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_belief_digest(block: *mut c_void, out: *mut u32) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::query`'s.
+    unsafe { block::query::<Cuprite, _>(block, out, |b| Ok(b.digest())) }
+}
+
+/// Steps since the mission started (restored by load).
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_steps(block: *mut c_void, out: *mut u32) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::query`'s.
+    unsafe { block::query::<Cuprite, _>(block, out, |b| Ok(b.steps())) }
+}
+
+/// The scenario's discount factor γ.
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_discount(block: *mut c_void, out: *mut f32) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::query`'s.
+    unsafe { block::query::<Cuprite, _>(block, out, |b| Ok(b.discount())) }
+}
+
+/// Starts a simulated world in the block: the true state drawn from the world seed `seed`.
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_world_start(block: *mut c_void, seed: u64) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::world_start`'s.
+    unsafe { block::world_start::<Cuprite>(block, seed) }
+}
+
+/// Executes `action` in the simulated world: the observation (`*out_obs_len` floats written to
+/// `out_obs`, 0 for an action that does not sense), the reward, and whether the new true state
+/// is terminal.
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `out_obs` is valid for writing `obs_cap` floats (or null
+/// with `obs_cap` 0); the other outputs are null or valid for one write each.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_world_step(
+    block: *mut c_void,
+    action: u8,
+    out_obs: *mut f32,
+    obs_cap: usize,
+    out_obs_len: *mut usize,
+    out_reward: *mut f32,
+    out_terminal: *mut u8,
+) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::world_step`'s.
+    unsafe {
+        block::world_step::<Cuprite>(
+            block,
+            action,
+            out_obs,
+            obs_cap,
+            out_obs_len,
+            out_reward,
+            out_terminal,
+        )
+    }
+}
+
+/// Whether the simulated world's true state is terminal.
+///
+/// # Safety
+/// As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn shm_cuprite_world_terminal(block: *mut c_void, out: *mut u8) -> ShmStatus {
+    // SAFETY: the caller's contract is `block::query`'s.
+    unsafe { block::query::<Cuprite, _>(block, out, |b| b.world_terminal()) }
 }

@@ -91,8 +91,10 @@ fn rust_trace(name: &'static str) -> Vec<String> {
 }
 
 fn compare(program: &Path, name: &'static str) {
+    let blob = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/cuprite/model.bin");
     let out = Command::new(program)
         .args([name, &EPISODES.to_string()])
+        .arg(blob)
         .output()
         .expect("run the C program");
     assert!(
@@ -120,8 +122,9 @@ fn compare(program: &Path, name: &'static str) {
 
 #[test]
 #[cfg_attr(miri, ignore = "runs a C compiler and a native program")]
-fn c_program_prints_the_rust_host_trace_for_ext78_and_vent() {
+fn c_program_prints_the_rust_host_trace_for_ext78_vent_and_cuprite() {
     let program = build_c_program();
     compare(&program, "vent");
     compare(&program, "ext78");
+    compare(&program, "cuprite");
 }

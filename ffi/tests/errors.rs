@@ -608,3 +608,43 @@ fn constants_and_seeds() {
     assert_eq!(unsafe { shm_episode_seeds(5, 3, &mut w, &mut a) }, OK);
     assert_eq!((w, a), shm_core::rng::trial_seeds(5, 3));
 }
+
+/// The trained Cuprite model blob the firmware embeds.
+static MODEL: &[u8] = include_bytes!("../../data/cuprite/model.bin");
+
+#[test]
+fn cuprite_refuses_a_null_or_damaged_model_blob_and_the_block_stays_failed() {
+    assert!(shm_cuprite_block_align() <= 64);
+    let mut m = Mem::new(shm_cuprite_block_size());
+    let len = m.len();
+    let p = m.ptr();
+    let mut a = 0u8;
+    unsafe {
+        assert_eq!(
+            shm_cuprite_init(p, len, 3, core::ptr::null(), 0),
+            ShmStatus::NullPointer
+        );
+        let mut bad = MODEL.to_vec();
+        let mid = bad.len() / 2;
+        bad[mid] ^= 0x01;
+        assert_eq!(
+            shm_cuprite_init(p, len, 3, bad.as_ptr(), bad.len()),
+            ShmStatus::ScenarioRefused
+        );
+        assert_eq!(shm_cuprite_decide(p, &mut a), ShmStatus::InitFailed);
+        let inside = p.cast::<u8>().cast_const().wrapping_add(64);
+        assert_eq!(shm_cuprite_init(p, len, 3, inside, 64), ShmStatus::Aliased);
+        assert_eq!(
+            shm_cuprite_init(p, len, 3, MODEL.as_ptr(), MODEL.len() - 1),
+            ShmStatus::ScenarioRefused
+        );
+        // The real blob: ready, and a vent function refuses the cuprite block.
+        assert_eq!(shm_cuprite_init(p, len, 3, MODEL.as_ptr(), MODEL.len()), OK);
+        assert_eq!(shm_cuprite_belief_digest(p, &mut 0), OK);
+        assert_eq!(shm_vent_belief_digest(p, &mut 0), ShmStatus::NotInitialised);
+        assert_eq!(
+            shm_cuprite_observe(p, 0, core::ptr::null(), 0, &mut a),
+            ShmStatus::OutOfOrder
+        );
+    }
+}

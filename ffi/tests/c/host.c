@@ -2,7 +2,7 @@
  * interface and prints the trace lines the Rust host run prints (fw-example's trace.rs, without
  * instruction counts): INIT, STEP and EPISODE per episode, then the RESTART check.
  *
- *   host <ext78|vent> [episodes]
+ *   host <ext78|vent|cuprite> [episodes] [cuprite model blob]
  *
  * Built and compared line by line with the Rust trace by ffi/tests/c_host.rs. Compile with
  * -ffp-contract=off: the returns are summed in float exactly as the Rust loop sums them. */
@@ -36,17 +36,47 @@ typedef struct agent_api {
     shm_status (*world_terminal)(void *, uint8_t *);
 } agent_api;
 
-#define AGENT_API(x)                                                                        \
+#define AGENT_API(x, init)                                                                  \
     {                                                                                        \
         #x, shm_##x##_block_size, shm_##x##_block_align, shm_##x##_observation_len,          \
             shm_##x##_checkpoint_capacity, shm_##x##_max_steps, shm_##x##_run_seed,          \
-            shm_##x##_init, shm_##x##_decide, shm_##x##_last_decision, shm_##x##_observe,    \
+            init, shm_##x##_decide, shm_##x##_last_decision, shm_##x##_observe,    \
             shm_##x##_save, shm_##x##_load, shm_##x##_belief_digest, shm_##x##_steps,        \
             shm_##x##_discount, shm_##x##_world_start, shm_##x##_world_step,                 \
             shm_##x##_world_terminal                                                         \
     }
 
-static const agent_api AGENTS[] = {AGENT_API(ext78), AGENT_API(vent)};
+#ifndef SHM_FIRMWARE
+/* Cuprite's scenario comes from its model blob, which the host program reads from a file
+ * (argument 3, default data/cuprite/model.bin) and hands to init. */
+static uint8_t *cuprite_blob;
+static size_t cuprite_blob_len;
+static shm_status cuprite_init(void *block, size_t len, uint64_t seed) {
+    return shm_cuprite_init(block, len, seed, cuprite_blob, cuprite_blob_len);
+}
+static int read_file(const char *path, uint8_t **out, size_t *len) {
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;
+    size_t cap = 1 << 16, n = 0;
+    uint8_t *b = malloc(cap);
+    for (size_t r; b && (r = fread(b + n, 1, cap - n, f)) > 0;) {
+        n += r;
+        if (n == cap) b = realloc(b, cap *= 2);
+    }
+    fclose(f);
+    *out = b;
+    *len = n;
+    return b != NULL;
+}
+#endif
+
+static const agent_api AGENTS[] = {
+    AGENT_API(ext78, shm_ext78_init),
+    AGENT_API(vent, shm_vent_init),
+#ifndef SHM_FIRMWARE
+    AGENT_API(cuprite, cuprite_init),
+#endif
+};
 
 /* The episode and step of the checkpoint-and-restart check (fw-example's mission.rs). */
 #define RESTART_EPISODE 0
@@ -275,7 +305,8 @@ int main(void) {
 #else
 int main(int argc, char **argv) {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s <ext78|vent> [episodes]\n", argv[0]);
+        fprintf(stderr, "usage: %s <ext78|vent|cuprite> [episodes] [cuprite model blob]\n",
+                argv[0]);
         return 2;
     }
     const agent_api *api = find_agent(argv[1]);
@@ -284,6 +315,11 @@ int main(int argc, char **argv) {
         return 2;
     }
     uint64_t episodes = argc > 2 ? strtoull(argv[2], NULL, 10) : 20;
+    const char *blob = argc > 3 ? argv[3] : "data/cuprite/model.bin";
+    if (api->init == cuprite_init && !read_file(blob, &cuprite_blob, &cuprite_blob_len)) {
+        fprintf(stderr, "cannot read the model blob %s\n", blob);
+        return 1;
+    }
     /* The caller owns the memory: one block, aligned as the agent asks, and a checkpoint
      * buffer. (On a flight computer both would be statics or a partition.) */
     void *block = aligned_alloc(api->block_align(),
@@ -297,6 +333,7 @@ int main(int argc, char **argv) {
     restart_check(api, block, buf, cap);
     free(buf);
     free(block);
+    free(cuprite_blob);
     return 0;
 }
 #endif
