@@ -46,14 +46,15 @@ typedef struct agent_api {
             shm_##x##_world_terminal                                                         \
     }
 
-#ifndef SHM_FIRMWARE
 /* Cuprite's scenario comes from its model blob, which the host program reads from a file
- * (argument 3, default data/cuprite/model.bin) and hands to init. */
-static uint8_t *cuprite_blob;
+ * (argument 3, default data/cuprite/model.bin) and the firmware has linked into its image
+ * (objcopy -I binary), and which init copies into the block. */
+static const uint8_t *cuprite_blob;
 static size_t cuprite_blob_len;
 static shm_status cuprite_init(void *block, size_t len, uint64_t seed) {
     return shm_cuprite_init(block, len, seed, cuprite_blob, cuprite_blob_len);
 }
+#ifndef SHM_FIRMWARE
 static int read_file(const char *path, uint8_t **out, size_t *len) {
     FILE *f = fopen(path, "rb");
     if (!f) return 0;
@@ -73,9 +74,7 @@ static int read_file(const char *path, uint8_t **out, size_t *len) {
 static const agent_api AGENTS[] = {
     AGENT_API(ext78, shm_ext78_init),
     AGENT_API(vent, shm_vent_init),
-#ifndef SHM_FIRMWARE
     AGENT_API(cuprite, cuprite_init),
-#endif
 };
 
 /* The episode and step of the checkpoint-and-restart check (fw-example's mission.rs). */
@@ -283,14 +282,18 @@ static const agent_api *find_agent(const char *name) {
 #ifndef SHM_EPISODES
 #define SHM_EPISODES 20
 #endif
-#define FW_BLOCK_BYTES (96u * 1024u)
+#define FW_BLOCK_BYTES (160u * 1024u)
 #define FW_CHECKPOINT_BYTES (17u * 1024u)
 static _Alignas(8) uint8_t fw_block[FW_BLOCK_BYTES];
 static uint8_t fw_checkpoint[FW_CHECKPOINT_BYTES];
 extern void initialise_monitor_handles(void);
+/* data/cuprite/model.bin, linked in by `objcopy -I binary` (see m4f/run.sh). */
+extern const uint8_t _binary_model_bin_start[], _binary_model_bin_end[];
 
 int main(void) {
     initialise_monitor_handles();
+    cuprite_blob = _binary_model_bin_start;
+    cuprite_blob_len = (size_t)(_binary_model_bin_end - _binary_model_bin_start);
     const agent_api *api = find_agent(SHM_FIRMWARE);
     if (!api || api->block_size() > sizeof fw_block || api->block_align() > 8 ||
         api->checkpoint_capacity() > sizeof fw_checkpoint) {
@@ -316,10 +319,12 @@ int main(int argc, char **argv) {
     }
     uint64_t episodes = argc > 2 ? strtoull(argv[2], NULL, 10) : 20;
     const char *blob = argc > 3 ? argv[3] : "data/cuprite/model.bin";
-    if (api->init == cuprite_init && !read_file(blob, &cuprite_blob, &cuprite_blob_len)) {
+    uint8_t *blob_bytes = NULL;
+    if (api->init == cuprite_init && !read_file(blob, &blob_bytes, &cuprite_blob_len)) {
         fprintf(stderr, "cannot read the model blob %s\n", blob);
         return 1;
     }
+    cuprite_blob = blob_bytes;
     /* The caller owns the memory: one block, aligned as the agent asks, and a checkpoint
      * buffer. (On a flight computer both would be statics or a partition.) */
     void *block = aligned_alloc(api->block_align(),
@@ -333,7 +338,7 @@ int main(int argc, char **argv) {
     restart_check(api, block, buf, cap);
     free(buf);
     free(block);
-    free(cuprite_blob);
+    free(blob_bytes);
     return 0;
 }
 #endif

@@ -3,21 +3,26 @@
 # arm-none-eabi-gcc (newlib, semihosting through librdimon), linked with the Rust static
 # library for thumbv7em-none-eabihf, run under QEMU mps2-an386 with the firmware's command
 # line (.cargo/config.toml), and compared line by line with the Rust host trace of the same
-# configuration (memory-budget host-trace). Run from anywhere: bash ffi/tests/c/m4f/run.sh
+# configuration (memory-budget host-trace), for ext78, vent and cuprite (its model blob linked
+# into the image). Run from anywhere: bash ffi/tests/c/m4f/run.sh
 #   needs: gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 set -euo pipefail
 cd "$(dirname "$0")/../../../.."
 tdir="${CARGO_TARGET_DIR:-target}"
 out="$tdir/ffi-m4f"
 mkdir -p "$out"
+out="$(cd "$out" && pwd)"
 cargo build -q --release -p shm-ffi --target thumbv7em-none-eabihf
 cargo build -q --release -p memory-budget
 lib="$tdir/thumbv7em-none-eabihf/release/libshm_ffi.a"
 c=ffi/tests/c
-for agent in vent ext78; do
+# Cuprite's model blob as an object file (symbols _binary_model_bin_start/_end), in .rodata.
+(cd data/cuprite && arm-none-eabi-objcopy -I binary -O elf32-littlearm -B arm \
+  --rename-section .data=.rodata,alloc,load,readonly,data,contents model.bin "$out/model.o")
+for agent in vent ext78 cuprite; do
   arm-none-eabi-gcc -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror \
     -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -ffunction-sections -fdata-sections \
-    -DSHM_FIRMWARE="\"$agent\"" -Iffi/include "$c/host.c" "$c/m4f/start.c" "$lib" \
+    -DSHM_FIRMWARE="\"$agent\"" -Iffi/include "$c/host.c" "$c/m4f/start.c" "$out/model.o" "$lib" \
     --specs=rdimon.specs -nostartfiles -T "$c/m4f/link.ld" -Wl,--gc-sections,--no-warn-execstack \
     -o "$out/c-fw-$agent.elf"
   arm-none-eabi-size "$out/c-fw-$agent.elf"
