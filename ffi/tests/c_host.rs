@@ -5,14 +5,15 @@
 //! line with `fw_example::configs::run_by_name` (what `memory-budget host-trace <config>`
 //! prints). The host traces carry no instruction counts, so the lines must be equal in full.
 //!
-//! Slow in a debug build (both sides plan 20 episodes): run it with
-//! `cargo test --release -p shm-ffi --test c_host`.
+//! A debug build compares 3 episodes per agent only; the 20-episode comparison is
+//! `cargo test --release -p shm-ffi --test c_host` (about 5 s of test time).
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)] // test code: a failure is a panic
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Episodes per agent: the firmware's 20.
-const EPISODES: u64 = 20;
+/// Episodes per agent: the firmware's 20 in a release build (what `.ci/ffi` and `.ci/run` run);
+/// 3 in a debug build, where planning is tens of times slower.
+const EPISODES: u64 = if cfg!(debug_assertions) { 3 } else { 20 };
 
 /// `target/<profile>`: the test binary lives in its `deps/`.
 fn profile_dir() -> PathBuf {
