@@ -20,6 +20,21 @@
 //! the root, the budget allows no simulation, every particle is terminal), `decide` returns the
 //! scenario's declared [`Problem::safe_action`] and says why in [`Decision::fallback`].
 //!
+//! ## Integrity
+//! The agent seals its belief, generator, configuration and step count, and the scenario's
+//! tables, at the end of every operation that changes them, and checks the seals at the start
+//! of [`Agent::decide`] and [`Agent::observe`] (see [`crate::integrity`]), and again at the end
+//! of the search (the belief and the tables it read) and of the update (the tables). The search
+//! and the update draw from a working copy of the generator, so that the sealed one only changes
+//! when it is resealed. A broken seal is
+//! [`AgentError::Corrupted`]: the agent's state can no longer be trusted and must be restored
+//! with [`Agent::load`] from the last checkpoint (after rebuilding the scenario's tables from
+//! their source if those were hit); repeating the step then gives exactly the decision the
+//! undamaged agent would have made. The action the search returns is checked against the
+//! scenario's legal actions before it leaves `decide`. The seals are armed by the first
+//! `decide` or `observe` after [`Agent::start`] (which does not see the scenario) and by
+//! [`Agent::load`]; [`Agent::set_integrity_checks`] turns them off, for measuring their cost.
+//!
 //! ## Checkpoints
 //! [`Agent::save`] writes the agent's mission state (belief, generator, step count, and for a
 //! simulation the world's state and generator) as a [`crate::checkpoint`] frame;
@@ -32,6 +47,7 @@ use crate::belief::{
     Belief, BeliefError, FactoredBelief, FactoredProblem, ParticleBelief, UpdateEvent,
 };
 use crate::checkpoint::{self, CheckpointError, Checkpointed};
+use crate::integrity::{Corruption, Seal};
 use crate::planner::arena::Tree;
 use crate::planner::config::ConfigError;
 use crate::planner::search::{plan, Branching};
@@ -77,6 +93,9 @@ pub enum Fallback {
     /// The search ran but no simulation reached an action (a budget of zero simulations or
     /// depth, a passed deadline, or a root whose every particle is terminal).
     NoSimulation,
+    /// The search returned an action that is not one of the scenario's legal actions (only a
+    /// memory upset in the search tree during the decision can do that).
+    IllegalAction,
 }
 
 /// Why the agent refused an operation. The agent's state is unchanged by a refused operation.
@@ -87,6 +106,10 @@ pub enum AgentError {
     NotConfigured,
     /// Neither [`Agent::start`] nor [`Agent::load`] has succeeded yet.
     NotStarted,
+    /// An integrity check failed: memory the agent depends on changed behind its back. Restore
+    /// the last checkpoint with [`Agent::load`] (rebuilding the scenario first for
+    /// [`Corruption::Tables`]) before going on.
+    Corrupted(Corruption),
     /// The search configuration is invalid.
     Config(ConfigError),
     /// The belief could not be filled (no particles requested, or more than its capacity).
@@ -105,6 +128,7 @@ impl core::fmt::Display for AgentError {
         match self {
             Self::NotConfigured => f.write_str("agent is not configured"),
             Self::NotStarted => f.write_str("agent has not started a mission"),
+            Self::Corrupted(c) => write!(f, "integrity check failed: {c}"),
             Self::Config(e) => write!(f, "search configuration refused: {e}"),
             Self::Belief(e) => write!(f, "belief refused: {e}"),
             Self::Observation(e) => write!(f, "observation refused: {e}"),
@@ -154,7 +178,32 @@ where
     budget: Budget,
     steps: u32,
     phase: Phase,
+    seals: Seals,
     problem: PhantomData<fn(&P)>,
+}
+
+/// The agent's integrity seals ([`crate::integrity`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Seals {
+    /// The seals below are current (set by the first `decide` or `observe` after `start`, and by
+    /// `load`).
+    armed: bool,
+    /// Checks are off ([`Agent::set_integrity_checks`]); zero is "on", so that a new agent is
+    /// all zero bytes.
+    off: bool,
+    belief: u64,
+    control: u64,
+    tables: u64,
+}
+
+impl Seals {
+    const NEW: Self = Self {
+        armed: false,
+        off: false,
+        belief: 0,
+        control: 0,
+        tables: 0,
+    };
 }
 
 impl<P, B, L, const N: usize, const E: usize, const PT: usize> core::fmt::Debug
@@ -213,6 +262,7 @@ where
             budget: UNSET_BUDGET,
             steps: 0,
             phase: Phase::Unconfigured,
+            seals: Seals::NEW,
             problem: PhantomData,
         }
     }
@@ -228,6 +278,98 @@ where
         self.budget = budget;
         if self.phase == Phase::Unconfigured {
             self.phase = Phase::Configured;
+        }
+        self.seals.control = self.control_seal();
+        Ok(())
+    }
+
+    /// Turns the integrity checks ([`crate::integrity`]) on (the default) or off. Off, the agent
+    /// neither seals nor checks, which is only useful to measure what the checks cost; turning
+    /// them back on re-arms them at the next `decide` or `observe`.
+    pub fn set_integrity_checks(&mut self, on: bool) {
+        self.seals.off = !on;
+        self.seals.armed = false;
+    }
+
+    /// The seal over the generator, the search configuration, the budget, the step count and
+    /// the phase.
+    fn control_seal(&self) -> u64 {
+        let mut h = Seal::new();
+        h.bytes(&self.rng.to_bytes());
+        let c = &self.search;
+        h.f32s(&[c.ucb_c, c.k_a, c.alpha_a, c.k_o, c.alpha_o, c.epsilon]);
+        h.u32(c.max_node_particles);
+        let b = &self.budget;
+        h.u32(b.max_simulations);
+        h.u32(u32::from(b.max_depth));
+        h.u32(b.max_nodes);
+        h.u32(b.max_transitions);
+        match b.deadline {
+            Some(d) => {
+                h.u32(1);
+                h.u64(d);
+            }
+            None => h.u32(0),
+        }
+        h.u32(self.steps);
+        h.u32(self.phase as u32);
+        h.value()
+    }
+
+    /// The seal over the belief, or [`Corruption::NonFinite`] if the belief is unsound.
+    fn belief_seal(&self, problem: &P) -> Result<u64, Corruption> {
+        let mut h = Seal::new();
+        self.belief.seal(problem, &mut h)?;
+        Ok(h.value())
+    }
+
+    /// The seal over the scenario's tables.
+    fn tables_seal(problem: &P) -> u64 {
+        let mut h = Seal::new();
+        problem.seal_tables(&mut h);
+        h.value()
+    }
+
+    /// Seals everything (the belief must be sound) and arms the checks.
+    fn arm(&mut self, problem: &P) -> Result<(), Corruption> {
+        if self.seals.off {
+            return Ok(());
+        }
+        self.seals.belief = self.belief_seal(problem)?;
+        self.seals.tables = Self::tables_seal(problem);
+        self.seals.control = self.control_seal();
+        self.seals.armed = true;
+        Ok(())
+    }
+
+    /// Checks the seals of the belief and the tables (not the generator's, which a search
+    /// advances).
+    fn verify_data(&self, problem: &P) -> Result<(), Corruption> {
+        if Self::tables_seal(problem) != self.seals.tables {
+            return Err(Corruption::Tables);
+        }
+        if self.belief_seal(problem)? != self.seals.belief {
+            return Err(Corruption::Belief);
+        }
+        Ok(())
+    }
+
+    /// Checks every seal (arming them if they are not armed yet).
+    fn verify(&mut self, problem: &P) -> Result<(), Corruption> {
+        if self.seals.off {
+            return Ok(());
+        }
+        if !self.seals.armed {
+            return self.arm(problem);
+        }
+        if self.control_seal() != self.seals.control {
+            return Err(Corruption::Control);
+        }
+        if Self::tables_seal(problem) != self.seals.tables {
+            return Err(Corruption::Tables);
+        }
+        if self.belief_seal(problem)? != self.seals.belief {
+            return Err(Corruption::Belief);
         }
         Ok(())
     }
@@ -248,6 +390,7 @@ where
         if na == 0 || na > MAX_ACTIONS {
             return Err(AgentError::BadProblem);
         }
+        self.verify(problem).map_err(AgentError::Corrupted)?;
         // The belief is never empty while running: `start` and `load` fill it and no update
         // empties it.
         let Some(here) = self.belief.representative() else {
@@ -257,6 +400,13 @@ where
         if usize::from(safe) >= na {
             return Err(AgentError::BadProblem);
         }
+        let legal = match problem.legal_actions(here) & crate::problem::all_actions(na) {
+            0 => crate::problem::all_actions(na),
+            m => m,
+        };
+        // The search draws from a working copy of the generator (on the stack, mostly in
+        // registers) so that the sealed copy is at rest, and checkable, whenever the agent is.
+        let mut rng = self.rng.clone();
         let outcome = plan(
             problem,
             &self.branching,
@@ -264,11 +414,28 @@ where
             &self.belief,
             &self.search,
             &self.budget,
-            &mut self.rng,
+            &mut rng,
             ticks,
         );
+        if !self.seals.off {
+            // What the search read must not have changed while it ran: otherwise its decision
+            // came from damaged data and the caller must restore and decide again.
+            self.verify_data(problem).map_err(AgentError::Corrupted)?;
+            self.rng = rng;
+            self.seals.control = self.control_seal();
+        } else {
+            self.rng = rng;
+        }
         Ok(match outcome {
             Ok(o) => match o.best {
+                Some((action, _)) if usize::from(action) >= na || (legal >> action) & 1 == 0 => {
+                    Decision {
+                        action: safe,
+                        q: 0.0,
+                        stats: o.stats,
+                        fallback: Some(Fallback::IllegalAction),
+                    }
+                }
                 Some((action, q)) => Decision {
                     action,
                     q,
@@ -308,9 +475,21 @@ where
         if self.phase != Phase::Running {
             return Err(AgentError::NotStarted);
         }
+        self.verify(problem).map_err(AgentError::Corrupted)?;
         let o = Validated::check(problem, a, o)?;
-        let ev = self.belief.update_with(problem, &o, &mut self.rng);
+        let mut rng = self.rng.clone();
+        let ev = self.belief.update_with(problem, &o, &mut rng);
+        self.rng = rng;
         self.steps = self.steps.saturating_add(1);
+        if !self.seals.off {
+            // A belief the update left unsound, or tables that changed during it, are reported
+            // now, before any decision uses them.
+            self.seals.belief = self.belief_seal(problem).map_err(AgentError::Corrupted)?;
+            if Self::tables_seal(problem) != self.seals.tables {
+                return Err(AgentError::Corrupted(Corruption::Tables));
+            }
+            self.seals.control = self.control_seal();
+        }
         Ok(ev)
     }
 
@@ -328,7 +507,14 @@ where
     /// stream as the agent (the host's uniformly random planner). Drawing from it changes the
     /// decisions that follow.
     pub fn rng_mut(&mut self) -> &mut Rng {
+        // The caller changes the generator: the seals are re-armed at the next operation.
+        self.seals.armed = false;
         &mut self.rng
+    }
+
+    /// The agent's generator (read only; see [`Self::rng_mut`]).
+    pub fn generator(&self) -> &Rng {
+        &self.rng
     }
 
     /// Steps observed since the mission started (restored by [`Self::load`]).
@@ -405,6 +591,9 @@ where
         self.rng = m.agent_rng;
         self.steps = m.step;
         self.phase = Phase::Running;
+        // A loaded belief is sound (the frame was validated); the seals start from it.
+        self.seals.armed = false;
+        self.arm(problem).map_err(AgentError::Corrupted)?;
         Ok(m.world)
     }
 }
@@ -441,6 +630,7 @@ where
         self.rng = rng;
         self.steps = 0;
         self.phase = Phase::Running;
+        self.seals.armed = false;
         Ok(())
     }
 }
@@ -467,6 +657,7 @@ where
         self.rng = rng_from_seed(seed);
         self.steps = 0;
         self.phase = Phase::Running;
+        self.seals.armed = false;
         Ok(())
     }
 }

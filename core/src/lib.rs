@@ -168,6 +168,7 @@ pub mod agent;
 pub mod belief;
 pub mod checkpoint;
 pub mod codec;
+pub mod integrity;
 pub mod math;
 pub mod model;
 pub mod planner;

@@ -13,6 +13,8 @@
 
 use rand_core::RngCore;
 
+use crate::integrity::Seal;
+
 /// An index into a scenario's fixed action set (`0..num_actions`).
 pub type Action = u8;
 
@@ -255,5 +257,21 @@ pub trait Problem {
     fn is_valid_state(&self, s: &Self::State) -> bool {
         let _ = s;
         true
+    }
+
+    /// Folds the scenario's tables (what planning reads and no operation changes: the map, the
+    /// model parameters, precomputed tables) into `seal`. The agent seals them when a mission
+    /// starts and checks the seal before every decision and update, so that a memory upset in
+    /// them is caught before it is used (see [`crate::integrity`]). The default folds nothing,
+    /// which leaves the tables unprotected.
+    fn seal_tables(&self, seal: &mut Seal) {
+        let _ = seal;
+    }
+
+    /// Folds every field of state `s` into `seal`, for the belief's seal (see
+    /// [`crate::integrity`]). The default folds nothing, which leaves the belief's states
+    /// unprotected (its weights still are).
+    fn seal_state(&self, s: &Self::State, seal: &mut Seal) {
+        let _ = (s, seal);
     }
 }

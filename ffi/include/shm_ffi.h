@@ -58,6 +58,18 @@ typedef enum shm_status {
   SHM_STATUS_CHECKPOINT_BELIEF_KIND = 21,
   // No simulated world was started in this block.
   SHM_STATUS_NO_WORLD = 22,
+  // An integrity check found the belief changed since it was sealed (a memory upset):
+  // load the last checkpoint, then repeat the step.
+  SHM_STATUS_CORRUPTED_BELIEF = 23,
+  // An integrity check found a non-finite or unnormalised belief: load the last checkpoint,
+  // then repeat the step.
+  SHM_STATUS_CORRUPTED_NON_FINITE = 24,
+  // An integrity check found the generator, configuration or step count changed: load the
+  // last checkpoint, then repeat the step.
+  SHM_STATUS_CORRUPTED_CONTROL = 25,
+  // An integrity check found the scenario's tables changed: init the block again from the
+  // scenario blob, load the last checkpoint, then repeat the step.
+  SHM_STATUS_CORRUPTED_TABLES = 26,
 } shm_status;
 
 // Why a decision is the scenario's safe action rather than the search's.
@@ -74,6 +86,8 @@ typedef enum shm_fallback {
   SHM_FALLBACK_BAD_PROBLEM = 4,
   // The tree cannot hold the root.
   SHM_FALLBACK_NO_ROOM = 5,
+  // The search returned an action that is not legal here (a memory upset in the tree).
+  SHM_FALLBACK_ILLEGAL_ACTION = 6,
 } shm_fallback;
 
 // A decision: the action, its value, the search's counters and the fallback reason.

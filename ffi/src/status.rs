@@ -5,6 +5,7 @@ use core::ffi::c_char;
 use shm_core::agent::{AgentError, Decision, Fallback};
 use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::CodecError;
+use shm_core::integrity::Corruption;
 use shm_core::planner::PlanError;
 use shm_core::problem::ObservationError;
 
@@ -62,6 +63,18 @@ pub enum ShmStatus {
     CheckpointBeliefKind = 21,
     /// No simulated world was started in this block.
     NoWorld = 22,
+    /// An integrity check found the belief changed since it was sealed (a memory upset):
+    /// load the last checkpoint, then repeat the step.
+    CorruptedBelief = 23,
+    /// An integrity check found a non-finite or unnormalised belief: load the last checkpoint,
+    /// then repeat the step.
+    CorruptedNonFinite = 24,
+    /// An integrity check found the generator, configuration or step count changed: load the
+    /// last checkpoint, then repeat the step.
+    CorruptedControl = 25,
+    /// An integrity check found the scenario's tables changed: init the block again from the
+    /// scenario blob, load the last checkpoint, then repeat the step.
+    CorruptedTables = 26,
 }
 
 impl From<AgentError> for ShmStatus {
@@ -84,12 +97,18 @@ impl From<AgentError> for ShmStatus {
                 CheckpointError::OtherBelief => Self::CheckpointBeliefKind,
             },
             AgentError::BadProblem => Self::BadProblem,
+            AgentError::Corrupted(c) => match c {
+                Corruption::Belief => Self::CorruptedBelief,
+                Corruption::NonFinite => Self::CorruptedNonFinite,
+                Corruption::Control => Self::CorruptedControl,
+                Corruption::Tables => Self::CorruptedTables,
+            },
         }
     }
 }
 
 /// Every status, in code order (for the message table and the tests).
-pub const ALL_STATUSES: [ShmStatus; 23] = [
+pub const ALL_STATUSES: [ShmStatus; 27] = [
     ShmStatus::Ok,
     ShmStatus::NullPointer,
     ShmStatus::Misaligned,
@@ -113,6 +132,10 @@ pub const ALL_STATUSES: [ShmStatus; 23] = [
     ShmStatus::CheckpointRng,
     ShmStatus::CheckpointBeliefKind,
     ShmStatus::NoWorld,
+    ShmStatus::CorruptedBelief,
+    ShmStatus::CorruptedNonFinite,
+    ShmStatus::CorruptedControl,
+    ShmStatus::CorruptedTables,
 ];
 
 /// The message of a status code; `None` for a value that is no status.
@@ -142,6 +165,10 @@ pub fn message(code: i32) -> Option<&'static core::ffi::CStr> {
         ShmStatus::CheckpointRng => c"checkpoint generator state invalid",
         ShmStatus::CheckpointBeliefKind => c"checkpoint holds another kind of belief",
         ShmStatus::NoWorld => c"no simulated world was started in this block",
+        ShmStatus::CorruptedBelief => c"integrity check: the belief changed since it was sealed",
+        ShmStatus::CorruptedNonFinite => c"integrity check: the belief is non-finite",
+        ShmStatus::CorruptedControl => c"integrity check: generator or configuration changed",
+        ShmStatus::CorruptedTables => c"integrity check: the scenario's tables changed",
     })
 }
 
@@ -169,6 +196,8 @@ pub enum ShmFallback {
     BadProblem = 4,
     /// The tree cannot hold the root.
     NoRoom = 5,
+    /// The search returned an action that is not legal here (a memory upset in the tree).
+    IllegalAction = 6,
 }
 
 /// A decision: the action, its value, the search's counters and the fallback reason.
@@ -209,6 +238,7 @@ impl From<&Decision> for ShmDecision {
                 Some(Fallback::Search(PlanError::EmptyBelief)) => ShmFallback::EmptyBelief,
                 Some(Fallback::Search(PlanError::BadProblem)) => ShmFallback::BadProblem,
                 Some(Fallback::Search(PlanError::NoRoom)) => ShmFallback::NoRoom,
+                Some(Fallback::IllegalAction) => ShmFallback::IllegalAction,
             },
             q: d.q,
             simulations: s.simulations,

@@ -550,7 +550,7 @@ fn every_status_has_its_own_message_and_unknown_values_are_safe() {
         assert!(!m.is_empty());
         assert!(seen.insert(m.to_owned()), "{m:?} twice");
     }
-    for v in [-1, 23, 1000, i32::MIN, i32::MAX] {
+    for v in [-1, 27, 1000, i32::MIN, i32::MAX] {
         let m = unsafe { CStr::from_ptr(shm_status_message(v)) };
         assert_eq!(m.to_str(), Ok("unknown status"));
     }

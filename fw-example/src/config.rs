@@ -11,7 +11,7 @@
 use crate::line::Line;
 use crate::mission::{
     episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionAgent,
-    MissionError, RestartError, RestartReport, RESTART_AT, RESTART_EPISODE,
+    MissionError, Recovery, RestartError, RestartReport, RESTART_AT, RESTART_EPISODE,
 };
 use shm_core::planner::{NoTicks, Ticks};
 use shm_core::problem::Problem;
@@ -61,20 +61,31 @@ pub trait Configuration {
 ///
 /// # Errors
 /// [`MissionError`] if the agent refused its configuration or start.
+///
+/// With `recovery_buf` (at least `C::CHECKPOINT_BYTES`) the agent is checkpointed into it after
+/// every step and restored from it, with the scenario rebuilt by [`Configuration::init_problem`]
+/// when its tables were hit, if an integrity check fails.
 pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
-    p: &C::Scenario,
+    p: &mut C::Scenario,
     agent: &mut C::Agent,
     index: u64,
+    recovery_buf: Option<&mut [u8]>,
     ticks: &mut T,
     on_event: F,
 ) -> Result<EpisodeSummary, MissionError> {
+    let recovery = recovery_buf.map(|buf| Recovery {
+        buf,
+        len: 0,
+        rebuild: C::init_problem,
+    });
     run_episode(
         p,
         agent,
         &C::MISSION,
         episode_seeds(C::SEED, index),
-        |w| C::initial_state(p, w),
-        |r| C::initial_state(p, r),
+        C::initial_state,
+        C::initial_state,
+        recovery,
         ticks,
         on_event,
     )
@@ -86,7 +97,7 @@ pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
 /// # Errors
 /// [`RestartError`] if the episode could not start or the checkpoint was refused.
 pub fn restart<C: Configuration, T: Ticks>(
-    p: &C::Scenario,
+    p: &mut C::Scenario,
     agent: &mut C::Agent,
     buf: &mut [u8],
     ticks: &mut T,
@@ -96,8 +107,8 @@ pub fn restart<C: Configuration, T: Ticks>(
         agent,
         &C::MISSION,
         episode_seeds(C::SEED, RESTART_EPISODE),
-        |w| C::initial_state(p, w),
-        |r| C::initial_state(p, r),
+        C::initial_state,
+        C::initial_state,
         RESTART_AT,
         buf,
         ticks,
@@ -107,7 +118,7 @@ pub fn restart<C: Configuration, T: Ticks>(
 /// A configuration's resources, borrowed for a run.
 pub struct Job<'a, C: Configuration> {
     /// The scenario.
-    pub problem: &'a C::Scenario,
+    pub problem: &'a mut C::Scenario,
     /// The agent.
     pub agent: &'a mut C::Agent,
     /// The checkpoint buffer (at least `C::CHECKPOINT_BYTES`).
@@ -127,7 +138,14 @@ impl<C: Configuration, T: Ticks> crate::trace::Runs<T> for Job<'_, C> {
         ticks: &mut T,
         on_event: &mut dyn FnMut(&Event),
     ) -> Result<EpisodeSummary, MissionError> {
-        episode::<C, T, _>(self.problem, self.agent, ep, ticks, on_event)
+        episode::<C, T, _>(
+            self.problem,
+            self.agent,
+            ep,
+            Some(&mut *self.buf),
+            ticks,
+            on_event,
+        )
     }
 
     fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError> {
@@ -157,7 +175,7 @@ pub fn run_on_host<C: Configuration>(episodes: u64, emit: &mut dyn FnMut(&Line))
         return None;
     }
     let mut job = Job::<C> {
-        problem: &p,
+        problem: &mut p,
         agent: &mut agent,
         buf: buf.get_mut(..C::CHECKPOINT_BYTES)?,
     };

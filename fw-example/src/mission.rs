@@ -16,6 +16,7 @@ use shm_core::agent::{Agent, AgentError, Decision, Fallback};
 use shm_core::belief::{FactoredBelief, FactoredProblem, ParticleBelief, UpdateEvent};
 use shm_core::checkpoint::{CheckpointError, Checkpointed};
 use shm_core::codec::{self, Crc32};
+use shm_core::integrity::{Corruption, Seal};
 use shm_core::planner::ShmBranching;
 use shm_core::planner::{Budget, SearchConfig, SearchStats, Ticks};
 use shm_core::problem::{Action, Problem};
@@ -81,6 +82,34 @@ pub trait MissionAgent<P: Problem> {
 
     /// The digest of the agent's belief ([`crate::digest`]).
     fn digest(&self) -> u32;
+
+    /// Whether the agent's belief is sound (finite, non-negative weights with a positive total,
+    /// or marginals that are distributions): what the fault campaign checks after every
+    /// decision the agent accepted.
+    fn sound(&self, problem: &P) -> bool;
+
+    /// Where the belief, the tree and the generator are in memory and how large they are (for
+    /// the fault campaign's memory map).
+    fn regions(&self) -> (Region, Region, Region);
+}
+
+/// A region of memory: its first byte's address and its length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// First byte.
+    pub addr: usize,
+    /// Bytes.
+    pub len: usize,
+}
+
+impl Region {
+    /// The region a value occupies.
+    pub fn of<T: ?Sized>(v: &T) -> Self {
+        Self {
+            addr: core::ptr::from_ref(v).cast::<u8>() as usize,
+            len: core::mem::size_of_val(v),
+        }
+    }
 }
 
 /// The parts of [`MissionAgent`] every belief shares.
@@ -124,6 +153,18 @@ macro_rules! mission_agent_common {
         fn digest(&self) -> u32 {
             self.belief().digest()
         }
+
+        fn sound(&self, problem: &P) -> bool {
+            shm_core::belief::Belief::seal(self.belief(), problem, &mut Seal::new()).is_ok()
+        }
+
+        fn regions(&self) -> (Region, Region, Region) {
+            (
+                Region::of(self.belief()),
+                Region::of(self.tree()),
+                Region::of(self.generator()),
+            )
+        }
     };
 }
 
@@ -143,6 +184,7 @@ where
         prior: Pr,
     ) -> Result<(), AgentError> {
         self.configure(mission.search, mission.budget)?;
+        self.set_integrity_checks(!cfg!(feature = "no-integrity-checks"));
         self.start(seed, mission.particles.clamp(1, BN), prior)
     }
 
@@ -167,6 +209,7 @@ where
         mut prior: Pr,
     ) -> Result<(), AgentError> {
         self.configure(mission.search, mission.budget)?;
+        self.set_integrity_checks(!cfg!(feature = "no-integrity-checks"));
         let start = prior(&mut rng_from_seed(seed));
         self.start(problem, seed, start)
     }
@@ -208,6 +251,19 @@ pub struct StepRecord {
     pub fallback: Option<Fallback>,
     /// Whether the belief update was a deprivation (or was refused).
     pub deprived: bool,
+    /// Ticks spent saving the recovery checkpoint after the step (0 without recovery).
+    pub checkpoint_ticks: u64,
+    /// What an integrity check found damaged during the step, if one did; the agent was then
+    /// restored from the last checkpoint and the step repeated.
+    pub recovered: Option<Corruption>,
+    /// The recovery failed (the checkpoint or the scenario could not be restored): the step's
+    /// action is the scenario's safe action and the agent stays refused.
+    pub unrecovered: bool,
+    /// The agent accepted a decision while its belief was unsound (never, unless an upset
+    /// struck between its checks).
+    pub unsound: bool,
+    /// The executed action was not one of the scenario's legal actions in the true state.
+    pub illegal: bool,
 }
 
 /// What the loop reports as it goes.
@@ -257,7 +313,7 @@ pub use shm_core::rng::trial_seeds as episode_seeds;
 /// it is the only way the loop advances, so an uninterrupted run and a run restored from a
 /// checkpoint execute the same code.
 struct Runner<'a, P: Problem, A: MissionAgent<P>> {
-    problem: &'a P,
+    problem: &'a mut P,
     agent: &'a mut A,
     mission: &'a Mission,
     state: P::State,
@@ -265,6 +321,27 @@ struct Runner<'a, P: Problem, A: MissionAgent<P>> {
     t: u16,
     disc: f32,
     sum: EpisodeSummary,
+    recovery: Option<Recovery<'a, P>>,
+}
+
+/// Rebuilds a scenario's tables in place from their source (flash, a blob).
+pub type Rebuild<P> = fn(&mut P) -> Result<(), &'static str>;
+
+/// What an episode needs to recover from a failed integrity check: a buffer that holds the
+/// agent's checkpoint after every step, and how to rebuild the scenario.
+pub struct Recovery<'a, P> {
+    /// The checkpoint buffer.
+    pub buf: &'a mut [u8],
+    /// Bytes of the last checkpoint in `buf` (0: none yet).
+    pub len: usize,
+    /// Rebuilds the scenario's tables.
+    pub rebuild: Rebuild<P>,
+}
+
+impl<P> core::fmt::Debug for Recovery<'_, P> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Recovery").field("len", &self.len).finish()
+    }
 }
 
 impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
@@ -273,24 +350,78 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         self.t >= self.mission.max_steps || self.problem.is_terminal(&self.state)
     }
 
+    /// Restores the agent from the last checkpoint (rebuilding the scenario first when its
+    /// tables were hit); whether that worked.
+    fn restore(&mut self, what: Corruption) -> bool {
+        let Some(rec) = self.recovery.as_mut() else {
+            return false;
+        };
+        if what == Corruption::Tables && (rec.rebuild)(self.problem).is_err() {
+            return false;
+        }
+        let blob = rec.buf.get(..rec.len).unwrap_or_default();
+        !blob.is_empty()
+            && self
+                .agent
+                .load(&*self.problem, CHECKPOINT_TAG, blob)
+                .is_ok()
+    }
+
+    /// Saves the agent (not the world: it is the environment) as the recovery checkpoint.
+    fn checkpoint(&mut self) {
+        if let Some(rec) = self.recovery.as_mut() {
+            rec.len = self.agent.save(CHECKPOINT_TAG, None, rec.buf).unwrap_or(0);
+        }
+    }
+
+    /// Decides, restoring the last checkpoint and deciding again once if an integrity check
+    /// fails; returns the decision and what was found damaged.
+    fn decide<T: Ticks>(
+        &mut self,
+        ticks: &mut T,
+        recovered: &mut Option<Corruption>,
+        unrecovered: &mut bool,
+    ) -> Result<Decision, AgentError> {
+        match self.agent.decide(&*self.problem, ticks) {
+            Err(AgentError::Corrupted(c)) => {
+                *recovered = Some(c);
+                if !self.restore(c) {
+                    *unrecovered = true;
+                    return Err(AgentError::Corrupted(c));
+                }
+                self.agent.decide(&*self.problem, ticks)
+            }
+            d => d,
+        }
+    }
+
     /// Plans, acts in the world, updates the belief; `None` when the episode is over.
     fn step<T: Ticks>(&mut self, ticks: &mut T) -> Option<StepRecord> {
         if self.done() {
             return None;
         }
-        let problem = self.problem;
+        let (mut recovered, mut unrecovered) = (None, false);
         let t0 = ticks.now();
-        let decided = self.agent.decide(problem, ticks);
+        let decided = self.decide(ticks, &mut recovered, &mut unrecovered);
         let plan_ticks = ticks.now().wrapping_sub(t0);
+        let unsound = decided.is_ok() && !self.agent.sound(&*self.problem);
+        let problem = &*self.problem;
         let (action, stats, fallback) = match decided {
             Ok(d) => (d.action, d.stats, d.fallback),
-            // Unreachable for a started agent; the world still moves safely.
+            // A started agent refuses only when an integrity check failed and the checkpoint
+            // could not be restored; the world still moves safely.
             Err(_) => (
                 problem.safe_action(&self.state),
                 SearchStats::default(),
                 Some(Fallback::NoSimulation),
             ),
         };
+        let na = problem.num_actions();
+        let legal = match problem.legal_actions(&self.state) & shm_core::problem::all_actions(na) {
+            0 => shm_core::problem::all_actions(na),
+            m => m,
+        };
+        let illegal = usize::from(action) >= na || (legal >> action) & 1 == 0;
         let step = problem.step(&self.state, action, &mut self.world);
         let obs = if problem.is_sensing(action) {
             problem.sample_observation(&step.state, action, &mut self.world)
@@ -298,16 +429,33 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
             problem.null_observation()
         };
         let u0 = ticks.now();
-        let deprived = !matches!(
-            self.agent.observe(problem, action, &obs),
-            Ok(UpdateEvent::Normal)
-        );
+        let mut observed = self.agent.observe(problem, action, &obs);
+        if let Err(AgentError::Corrupted(c)) = observed {
+            // Damage found at (or left by) the update: restore, repeat the decision (so that the
+            // generator advances as it did) and fold the observation in again.
+            recovered = Some(c);
+            observed = if self.restore(c) {
+                let _ = self.agent.decide(&*self.problem, ticks);
+                self.agent.observe(&*self.problem, action, &obs)
+            } else {
+                unrecovered = true;
+                Err(AgentError::Corrupted(c))
+            };
+        }
+        let deprived = !matches!(observed, Ok(UpdateEvent::Normal));
         let update_ticks = ticks.now().wrapping_sub(u0);
+        let c0 = ticks.now();
+        self.checkpoint();
+        let checkpoint_ticks = if self.recovery.is_some() {
+            ticks.now().wrapping_sub(c0)
+        } else {
+            0
+        };
         self.state = step.state;
         let sum = &mut self.sum;
         sum.discounted_return += self.disc * step.reward;
         sum.total_reward += step.reward;
-        self.disc *= problem.discount();
+        self.disc *= self.problem.discount();
         let t = self.t;
         self.t += 1;
         sum.steps = self.t;
@@ -324,6 +472,11 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
             stats,
             fallback,
             deprived,
+            checkpoint_ticks,
+            recovered,
+            unrecovered,
+            unsound,
+            illegal,
         })
     }
 
@@ -334,27 +487,34 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
 }
 
 /// Starts an episode: draws the truth from the world stream, configures the agent and starts
-/// its mission from the agent stream (the agent fills its belief from `prior`).
+/// its mission from the agent stream (the agent fills its belief from `prior`); with
+/// `recovery`, saves the first recovery checkpoint.
+#[allow(clippy::too_many_arguments)]
 fn start<'a, P, A, Tr, Pr>(
-    problem: &'a P,
+    problem: &'a mut P,
     agent: &'a mut A,
     mission: &'a Mission,
     seeds: (u64, u64),
     truth: Tr,
     prior: Pr,
+    recovery: Option<Recovery<'a, P>>,
 ) -> Result<Runner<'a, P, A>, MissionError>
 where
     P: Problem,
     A: MissionAgent<P>,
-    Tr: FnOnce(&mut Rng) -> P::State,
-    Pr: FnMut(&mut Rng) -> P::State,
+    Tr: FnOnce(&P, &mut Rng) -> P::State,
+    Pr: FnMut(&P, &mut Rng) -> P::State,
 {
     let mut world = rng_from_seed(seeds.0);
-    let state = truth(&mut world);
-    agent
-        .begin(problem, mission, seeds.1, prior)
-        .map_err(MissionError::Agent)?;
-    Ok(Runner {
+    let mut prior = prior;
+    let state = truth(problem, &mut world);
+    {
+        let p: &P = problem;
+        agent
+            .begin(p, mission, seeds.1, |r: &mut Rng| prior(p, r))
+            .map_err(MissionError::Agent)?;
+    }
+    let mut run = Runner {
         problem,
         agent,
         mission,
@@ -363,19 +523,25 @@ where
         t: 0,
         disc: 1.0,
         sum: EpisodeSummary::default(),
-    })
+        recovery,
+    };
+    run.checkpoint();
+    Ok(run)
 }
 
 /// Runs one episode. `truth` draws the true start state from the world stream, `prior` draws a
-/// particle of the initial belief from the agent stream; `on_event` sees every step.
+/// particle of the initial belief from the agent stream; `on_event` sees every step. With
+/// `recovery` the agent is checkpointed after every step and restored when an integrity check
+/// fails (see [`Recovery`]).
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode<P, A, T, Tr, Pr, F>(
-    problem: &P,
+    problem: &mut P,
     agent: &mut A,
     mission: &Mission,
     seeds: (u64, u64),
     truth: Tr,
     prior: Pr,
+    recovery: Option<Recovery<'_, P>>,
     ticks: &mut T,
     mut on_event: F,
 ) -> Result<EpisodeSummary, MissionError>
@@ -383,11 +549,11 @@ where
     P: Problem,
     A: MissionAgent<P>,
     T: Ticks,
-    Tr: FnOnce(&mut Rng) -> P::State,
-    Pr: FnMut(&mut Rng) -> P::State,
+    Tr: FnOnce(&P, &mut Rng) -> P::State,
+    Pr: FnMut(&P, &mut Rng) -> P::State,
     F: FnMut(&Event),
 {
-    let mut run = start(problem, agent, mission, seeds, truth, prior)?;
+    let mut run = start(problem, agent, mission, seeds, truth, prior, recovery)?;
     on_event(&Event::Start {
         digest: run.agent.digest(),
     });
@@ -444,7 +610,7 @@ pub const CHECKPOINT_TAG: u32 = 0x5348_4D43;
 /// and runs the rest again. The two continuations must be identical.
 #[allow(clippy::too_many_arguments)]
 pub fn restart_check<P, A, T, Tr, Pr>(
-    problem: &P,
+    problem: &mut P,
     agent: &mut A,
     mission: &Mission,
     seeds: (u64, u64),
@@ -458,11 +624,11 @@ where
     P: Problem,
     A: MissionAgent<P>,
     T: Ticks,
-    Tr: FnOnce(&mut Rng) -> P::State,
-    Pr: FnMut(&mut Rng) -> P::State,
+    Tr: FnOnce(&P, &mut Rng) -> P::State,
+    Pr: FnMut(&P, &mut Rng) -> P::State,
 {
     let mut run =
-        start(problem, agent, mission, seeds, truth, prior).map_err(RestartError::Mission)?;
+        start(problem, agent, mission, seeds, truth, prior, None).map_err(RestartError::Mission)?;
     while run.t < at && run.step(ticks).is_some() {}
     let n = run
         .agent
@@ -475,7 +641,7 @@ where
     let blob = buf.get(..n).unwrap_or_default();
     let loaded = run
         .agent
-        .load(problem, CHECKPOINT_TAG, blob)
+        .load(&*run.problem, CHECKPOINT_TAG, blob)
         .map_err(RestartError::Checkpoint)?;
     let Some((state, world)) = loaded else {
         return Err(RestartError::Checkpoint(AgentError::Checkpoint(

@@ -7,8 +7,12 @@
 //! ```
 //!
 //! Rewards and returns print in thousandths (`r`, `ret`, `total`) and, for the return, as the
-//! exact f32 bit pattern. Only the firmware appends ` instr=N upd=M` (the instructions of the
-//! planning step and of the belief update); everything else must match between targets.
+//! exact f32 bit pattern. Only the firmware appends ` instr=N upd=M ckpt=K` (the instructions
+//! of the planning step, of the belief update and of saving the recovery checkpoint);
+//! everything else must match between targets. A step on which an integrity check failed
+//! carries ` recovered=<what>` (and ` unrecovered` if the checkpoint could not be restored);
+//! ` unsound` and ` illegal` mark a decision taken from an unsound belief and an executed action
+//! that was not legal: none of these appear in an undisturbed run.
 //!
 //! After the episodes, a checkpoint-and-restart check prints one line (identical on every
 //! target: the checkpoint format is byte-exact):
@@ -23,6 +27,7 @@ use crate::mission::{EpisodeSummary, Event, MissionError, RestartError, RestartR
 use shm_core::agent::{AgentError, Fallback};
 use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::CodecError;
+use shm_core::integrity::Corruption;
 use shm_core::planner::{PlanError, Ticks};
 use shm_scenarios::cuprite::CupriteError;
 
@@ -71,6 +76,18 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
             if r.deprived {
                 line.str(" deprived");
             }
+            if let Some(c) = r.recovered {
+                line.key("recovered").str(corruption_name(&c));
+            }
+            if r.unrecovered {
+                line.str(" unrecovered");
+            }
+            if r.unsound {
+                line.str(" unsound");
+            }
+            if r.illegal {
+                line.str(" illegal");
+            }
         }
     }
 }
@@ -111,6 +128,7 @@ pub fn restart_line(line: &mut Line, cfg: &str, ep: u64, r: &Result<RestartRepor
 pub fn fallback_name(f: &Fallback) -> &'static str {
     match f {
         Fallback::NoSimulation => "no_simulation",
+        Fallback::IllegalAction => "illegal_action",
         Fallback::Search(PlanError::Config(_)) => "config",
         Fallback::Search(PlanError::EmptyBelief) => "empty_belief",
         Fallback::Search(PlanError::BadProblem) => "bad_problem",
@@ -135,6 +153,17 @@ pub fn agent_error_name(e: &AgentError) -> &'static str {
         AgentError::Checkpoint(CheckpointError::BadRng) => "checkpoint_rng",
         AgentError::Checkpoint(CheckpointError::OtherBelief) => "checkpoint_belief_kind",
         AgentError::BadProblem => "bad_problem",
+        AgentError::Corrupted(c) => corruption_name(c),
+    }
+}
+
+/// The trace name of what an integrity check found damaged (`RECOVER … what=`).
+pub fn corruption_name(c: &Corruption) -> &'static str {
+    match c {
+        Corruption::Belief => "belief",
+        Corruption::NonFinite => "non_finite",
+        Corruption::Control => "control",
+        Corruption::Tables => "tables",
     }
 }
 
@@ -212,7 +241,9 @@ where
                     l.key("instr")
                         .u64(r.plan_ticks)
                         .key("upd")
-                        .u64(r.update_ticks);
+                        .u64(r.update_ticks)
+                        .key("ckpt")
+                        .u64(r.checkpoint_ticks);
                 }
                 worst = worst.max(r.plan_ticks);
             }

@@ -128,6 +128,19 @@ fn quantise_checked(x: f32) -> Result<i32, FixedError> {
 }
 
 impl<const D: usize> FixedSignature<D> {
+    /// Folds the signature into an integrity seal.
+    pub fn seal(&self, s: &mut shm_core::integrity::Seal) {
+        let words = |s: &mut shm_core::integrity::Seal, xs: &[i32]| {
+            for &x in xs {
+                s.u32(x as u32);
+            }
+        };
+        words(s, &self.mid);
+        words(s, &self.mean[0]);
+        words(s, &self.mean[1]);
+        words(s, &self.v);
+    }
+
     /// An all-zero signature (the placeholder before construction).
     pub const ZERO: Self = Self {
         mid: [0; D],

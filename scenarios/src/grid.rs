@@ -19,6 +19,11 @@ pub struct Cell {
 }
 
 impl Cell {
+    /// The cell as one word, for integrity seals.
+    pub const fn word(&self) -> u32 {
+        (self.x as u32) | (self.y as u32) << 8
+    }
+
     /// A cell.
     pub const fn new(x: u8, y: u8) -> Self {
         Self { x, y }
@@ -170,6 +175,14 @@ impl core::fmt::Display for LayoutError {
 impl core::error::Error for LayoutError {}
 
 impl RockLayout {
+    /// Folds the layout into an integrity seal.
+    pub fn seal(&self, s: &mut shm_core::integrity::Seal) {
+        for c in &self.cells {
+            s.u32(c.word());
+        }
+        s.u32(u32::from(self.len));
+    }
+
     /// A layout without rocks.
     pub const EMPTY: Self = Self {
         cells: [Cell::new(0, 0); MAX_ROCKS],

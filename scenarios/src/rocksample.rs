@@ -253,6 +253,18 @@ impl Problem for RockSample {
     type State = RsState;
     type Obs = u8;
 
+    fn seal_tables(&self, s: &mut shm_core::integrity::Seal) {
+        s.u32(u32::from(self.size) | self.start.word() << 8);
+        self.layout.seal(s);
+        s.f32(self.half_efficiency);
+    }
+
+    fn seal_state(&self, st: &RsState, s: &mut shm_core::integrity::Seal) {
+        s.u32(st.rover.word() | u32::from(st.exited) << 16);
+        s.u32(st.rocks);
+        s.bytes(&st.evidence.map(|e| e as u8));
+    }
+
     fn num_actions(&self) -> usize {
         usize::from(CHECK_BASE) + self.num_rocks().min(MAX_ROCKS)
     }

@@ -164,6 +164,15 @@ impl Problem for Vent {
     type State = VentState;
     type Obs = [f32; CHANNELS];
 
+    fn seal_state(&self, st: &VentState, s: &mut shm_core::integrity::Seal) {
+        s.u32(
+            u32::from(st.x)
+                | u32::from(st.active) << 8
+                | u32::from(st.sampled) << 16
+                | u32::from(st.done) << 24,
+        );
+    }
+
     fn num_actions(&self) -> usize {
         usize::from(SNIFF_BASE) + CHIMNEYS
     }

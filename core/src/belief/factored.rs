@@ -15,6 +15,7 @@
 //! belief does.
 
 use super::{Belief, BeliefError, UpdateEvent};
+use crate::integrity::{Corruption, Seal};
 use crate::problem::{Action, ConstInit, Problem, Validated};
 use crate::rng::uniform01;
 use rand_core::RngCore;
@@ -212,6 +213,19 @@ where
         };
         problem.observe_into_state(&mut self.observable, a, obs);
         ev
+    }
+
+    fn seal(&self, problem: &P, seal: &mut Seal) -> Result<(), Corruption> {
+        seal.u32(u32::from(self.started));
+        for row in &self.marginals {
+            seal.f32s(row);
+        }
+        problem.seal_state(&self.observable, seal);
+        if self.started && check_marginals(&self.marginals).is_ok() {
+            Ok(())
+        } else {
+            Err(Corruption::NonFinite)
+        }
     }
 }
 

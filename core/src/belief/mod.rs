@@ -19,6 +19,7 @@ pub(crate) use factored::check_marginals;
 pub use factored::{FactoredBelief, FactoredProblem, MARGINAL_SUM_TOLERANCE};
 pub use particle::ParticleBelief;
 
+use crate::integrity::{Corruption, Seal};
 use crate::problem::{ObservationError, Problem, Validated};
 use rand_core::RngCore;
 
@@ -46,6 +47,15 @@ pub trait Belief<P: Problem>: Sized {
         o: &Validated<'_, P::Obs>,
         rng: &mut R,
     ) -> UpdateEvent;
+
+    /// Folds the belief (its weights or marginals, its bookkeeping and, through
+    /// [`Problem::seal_state`], its states) into `seal`, and checks in the same pass that it is
+    /// sound: every weight finite and non-negative with a positive total (particles), every
+    /// marginal a distribution (factored).
+    ///
+    /// # Errors
+    /// [`Corruption::NonFinite`] for an unsound belief (the seal is then meaningless).
+    fn seal(&self, problem: &P, seal: &mut Seal) -> Result<(), Corruption>;
 }
 
 /// What a belief update did besides the normal path.

@@ -13,6 +13,7 @@
 //! and the caller learns that the sensor and the model disagree.
 
 use super::{Belief, BeliefError, UpdateEvent};
+use crate::integrity::{Corruption, Seal};
 use crate::problem::{Action, ConstInit, Problem, Validated};
 use crate::rng::uniform01;
 use rand_core::RngCore;
@@ -465,6 +466,25 @@ impl<P: Problem, const N: usize> Belief<P> for ParticleBelief<P::State, N> {
         rng: &mut R,
     ) -> UpdateEvent {
         self.update_validated(problem, o, rng)
+    }
+
+    fn seal(&self, problem: &P, seal: &mut Seal) -> Result<(), Corruption> {
+        seal.u32(self.len as u32);
+        seal.u32(u32::from(self.weighted));
+        let n = self.len.min(N);
+        let mut sound = self.len == n && n > 0;
+        let mut total = 0.0f32;
+        for (s, &w) in self.states[..n].iter().zip(&self.weights[..n]) {
+            seal.f32(w);
+            sound &= w.is_finite() && w >= 0.0;
+            total += w;
+            problem.seal_state(s, seal);
+        }
+        if sound && total > 0.0 && total.is_finite() {
+            Ok(())
+        } else {
+            Err(Corruption::NonFinite)
+        }
     }
 }
 

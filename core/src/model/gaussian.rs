@@ -54,6 +54,23 @@ pub struct LowRankGaussian<const D: usize, const R: usize> {
 }
 
 impl<const D: usize, const R: usize> LowRankGaussian<D, R> {
+    /// Folds every parameter into an integrity seal ([`crate::integrity`]).
+    pub fn seal(&self, s: &mut crate::integrity::Seal) {
+        s.f32s(&self.mean);
+        s.f32s(&self.diag);
+        s.f32s(&self.inv_diag);
+        for row in &self.factor {
+            s.f32s(row);
+        }
+        for row in &self.chol {
+            s.f32s(row);
+        }
+        s.f32(self.log_det);
+        s.f32(self.log_norm);
+        s.u32(self.dim);
+        s.u32(self.rank);
+    }
+
     /// The one-dimensional standard normal N(0, 1): a valid placeholder for `const` storage
     /// (e.g. a scenario `static`) that a checked constructor then overwrites.
     pub const PLACEHOLDER: Self = {

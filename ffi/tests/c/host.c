@@ -135,6 +135,7 @@ static const char *fallback_name(shm_fallback f) {
     case SHM_FALLBACK_EMPTY_BELIEF: return "empty_belief";
     case SHM_FALLBACK_BAD_PROBLEM: return "bad_problem";
     case SHM_FALLBACK_NO_ROOM: return "no_room";
+    case SHM_FALLBACK_ILLEGAL_ACTION: return "illegal_action";
     default: return NULL;
     }
 }

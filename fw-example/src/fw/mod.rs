@@ -12,6 +12,8 @@
 //!   quantum of 40 instructions (at most 40 per measurement).
 #![deny(unsafe_code)]
 
+#[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
+pub mod campaign;
 pub mod counter;
 pub mod stack;
 
@@ -113,6 +115,45 @@ pub fn main<C: crate::config::Configuration>(
         tree: size_of::<C::Tree>(),
         belief: size_of::<C::Belief>(),
     };
+    #[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
+    {
+        use crate::mission::MissionAgent;
+        use crate::mission::Region;
+        let mut l = Line::new();
+        l.str("LAYOUT").key("cfg").str(C::NAME);
+        let (b, t, g) = agent.regions();
+        let (lo, hi) = stack::bounds();
+        let regions = [
+            ("agent", Region::of(&*agent)),
+            ("belief", b),
+            ("tree", t),
+            ("rng", g),
+            ("scenario", Region::of(&*p)),
+            ("checkpoint", Region::of(&*buf)),
+            (
+                "stack",
+                Region {
+                    addr: lo,
+                    len: hi - lo,
+                },
+            ),
+        ];
+        for (name, r) in regions {
+            l.key(name).u64(r.addr as u64).byte(b'+').u64(r.len as u64);
+        }
+        emit(&l);
+        if let Some((t, addr, bit)) = campaign::arm() {
+            l.clear();
+            l.str("INJECT")
+                .key("ticks")
+                .u64(u64::from(t))
+                .key("addr")
+                .u64(u64::from(addr))
+                .key("bit")
+                .u64(u64::from(bit));
+            emit(&l);
+        }
+    }
     let mut job = crate::config::Job::<C> {
         problem: p,
         agent,
@@ -142,6 +183,18 @@ where
         .key("belief_bytes")
         .u64(res.belief as u64);
     emit(&l);
+    // A fault-campaign build runs the first episode only, without the restart check: each
+    // injection is one short mission compared with the undisturbed one.
+    #[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
+    let (ok, worst) = crate::trace::run_episodes(
+        cfg,
+        1,
+        counter,
+        true,
+        |ep, t: &mut T, f: &mut dyn FnMut(&crate::mission::Event)| job.episode(ep, t, f),
+        &mut |l: &Line| emit(l),
+    );
+    #[cfg(not(all(feature = "fault-campaign", target_arch = "arm")))]
     let (ok, worst) =
         crate::trace::run_all(cfg, episodes, counter, true, job, &mut |l: &Line| emit(l));
     let (used, region) = stack::high_water();

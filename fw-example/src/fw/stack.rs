@@ -49,6 +49,11 @@ pub fn paint() {
     }
 }
 
+/// The stack region's (lowest address, one past the highest).
+pub fn bounds() -> (usize, usize) {
+    (bottom(), top())
+}
+
 /// (bytes of stack used at the deepest point so far, bytes of stack region).
 pub fn high_water() -> (usize, usize) {
     let (b, t) = (bottom(), top());

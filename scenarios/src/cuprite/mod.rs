@@ -82,6 +82,7 @@ use crate::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
 use rand_core::RngCore;
 use shm_core::belief::FactoredProblem;
 use shm_core::codec::{self, BlobKind, ClassModelWire, CodecError};
+use shm_core::integrity::Seal;
 use shm_core::math::binary_entropy;
 use shm_core::model::pca::check_orthonormal_rows;
 use shm_core::model::{
@@ -928,6 +929,34 @@ impl FactoredProblem<NUM_ROCKS, NUM_CLASSES> for Cuprite {
 impl Problem for Cuprite {
     type State = CupriteState;
     type Obs = Spectrum;
+
+    fn seal_tables(&self, s: &mut Seal) {
+        self.layout.seal(s);
+        s.u32(self.dim as u32);
+        let r = &self.rewards;
+        s.f32s(&[r.goal, r.step, r.detection, r.other]);
+        for level in &self.level_models {
+            for g in level {
+                g.seal(s);
+            }
+        }
+        for tables in [&self.confusion, &self.posterior] {
+            for t in tables {
+                for row in t {
+                    s.f32s(row);
+                }
+            }
+        }
+        s.f32s(&self.quality);
+        s.bytes(&self.quality_steps);
+    }
+
+    fn seal_state(&self, st: &CupriteState, s: &mut Seal) {
+        s.u32(st.rover.word() | u32::from(st.t) << 16 | u32::from(st.forced) << 24);
+        s.u32(st.minerals);
+        s.u32(u32::from(st.done));
+        s.bytes(&st.resolved);
+    }
 
     fn num_actions(&self) -> usize {
         usize::from(SENSE_BASE) + NUM_ROCKS

@@ -72,6 +72,7 @@ use crate::ext_fixed::FixedSignature;
 pub use crate::ext_fixed::{Arithmetic, FixedError};
 use crate::grid::{grid_action, sample_rock, Cell, GridAction, LayoutError, RockLayout, MAX_ROCKS};
 use rand_core::RngCore;
+use shm_core::integrity::Seal;
 use shm_core::math::{normal_cdf, LN_2PI};
 use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
 use shm_core::rng::{below, standard_normal};
@@ -868,6 +869,66 @@ impl<const D: usize, const T: usize> ExtRockSample<D, T> {
 impl<const D: usize, const T: usize> Problem for ExtRockSample<D, T> {
     type State = ExtRsState;
     type Obs = [f32; D];
+
+    fn seal_tables(&self, s: &mut Seal) {
+        s.u32(u32::from(self.size));
+        s.u32(self.start.word());
+        self.layout.seal(s);
+        let p = &self.params;
+        for xs in [&p.sigma0, &p.rho, &p.range, &p.share] {
+            s.f32s(xs);
+        }
+        s.f32(p.delta0_sq);
+        s.f32(p.tau);
+        s.f32s(&self.mid);
+        s.f32s(&self.delta);
+        s.f32s(&self.v);
+        for m in &self.modality {
+            s.f32s(&[
+                m.sigma0_sq,
+                m.inv_range,
+                m.sqrt_rho,
+                m.sqrt_1m_rho,
+                m.inv_1m_rho,
+                m.sm,
+                m.kappa,
+            ]);
+        }
+        s.f32(self.log_norm0);
+        s.f32(self.threshold);
+        for g in &self.table {
+            s.f32s(&g.inv_var);
+            s.f32s(&[
+                g.sum_log_growth,
+                g.delta_sq,
+                g.p_same,
+                g.p_opp,
+                g.p_unc,
+                g.label_llr,
+            ]);
+            s.f32s(&g.expected_posterior[0]);
+            s.f32s(&g.expected_posterior[1]);
+        }
+        s.u32(self.arithmetic as u32);
+        match &self.fixed {
+            Some(f) => {
+                s.u32(1);
+                f.seal(s);
+            }
+            None => s.u32(0),
+        }
+    }
+
+    fn seal_state(&self, st: &ExtRsState, s: &mut Seal) {
+        s.u32(st.rover.word() | u32::from(st.exited) << 16);
+        s.u32(st.rocks);
+        s.u32(st.sampled);
+        for pair in st.evidence.chunks(2) {
+            let lo = pair.first().copied().unwrap_or(0) as u16;
+            let hi = pair.get(1).copied().unwrap_or(0) as u16;
+            s.u32(u32::from(lo) | u32::from(hi) << 16);
+        }
+    }
 
     fn num_actions(&self) -> usize {
         usize::from(SENSE_BASE) + self.num_rocks().min(MAX_ROCKS)

@@ -1,0 +1,182 @@
+//! Reading a campaign firmware's output: the memory map, the injection, and the steps with
+//! their instruction counts split from what must match the undisturbed run.
+
+/// A region of the firmware's RAM a fault may hit.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// Its name (`belief`, `tree`, `rng`, `control`, `scenario`, `checkpoint`, `stack`).
+    pub name: String,
+    /// First byte.
+    pub addr: u32,
+    /// Bytes.
+    pub len: u32,
+}
+
+/// The value of `key=` in a line of `key=value` fields.
+pub fn field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
+    line.split_whitespace()
+        .find_map(|tok| tok.strip_prefix(key)?.strip_prefix('='))
+}
+
+fn addr_len(v: &str) -> Option<(u32, u32)> {
+    let (a, l) = v.split_once('+')?;
+    Some((a.parse().ok()?, l.parse().ok()?))
+}
+
+/// The regions of the `LAYOUT` line: the belief, tree and generator as printed, the rest of the
+/// agent (configuration, budget, seals, step count) as `control`, the scenario, the recovery
+/// checkpoint buffer, and the stack's used part (`stack_used` bytes below its top).
+pub fn regions(output: &str, stack_used: u32) -> Option<Vec<Region>> {
+    let line = output.lines().find(|l| l.starts_with("LAYOUT "))?;
+    let get = |k: &str| addr_len(field(line, k)?);
+    let agent = get("agent")?;
+    let parts = [get("belief")?, get("tree")?, get("rng")?];
+    let mut out = vec![];
+    for (name, (a, l)) in ["belief", "tree", "rng"].iter().zip(parts) {
+        out.push(Region {
+            name: (*name).into(),
+            addr: a,
+            len: l,
+        });
+    }
+    // The agent's bytes outside the three parts, as (start, end) gaps.
+    let mut spans: Vec<(u32, u32)> = parts.iter().map(|&(a, l)| (a, a + l)).collect();
+    spans.sort_unstable();
+    let mut gaps = vec![];
+    let mut at = agent.0;
+    for (s, e) in spans {
+        if s > at {
+            gaps.push((at, s));
+        }
+        at = at.max(e);
+    }
+    if agent.0 + agent.1 > at {
+        gaps.push((at, agent.0 + agent.1));
+    }
+    // One `control` region per gap (usually one or two).
+    for (s, e) in gaps {
+        out.push(Region {
+            name: "control".into(),
+            addr: s,
+            len: e - s,
+        });
+    }
+    for name in ["scenario", "checkpoint"] {
+        let (a, l) = get(name)?;
+        out.push(Region {
+            name: name.into(),
+            addr: a,
+            len: l,
+        });
+    }
+    let (sa, sl) = get("stack")?;
+    let used = stack_used.min(sl);
+    out.push(Region {
+        name: "stack".into(),
+        addr: sa + sl - used,
+        len: used,
+    });
+    Some(out)
+}
+
+/// One `STEP` line split into what must match the undisturbed run and what it measured.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Step {
+    /// The line without the measurements and the recovery markers.
+    pub key: String,
+    /// Instructions of the planning step.
+    pub instr: u64,
+    /// What an integrity check found, if one failed.
+    pub recovered: Option<String>,
+    /// ` unrecovered`, ` unsound`, ` illegal` markers.
+    pub unrecovered: bool,
+    /// The agent decided from an unsound belief.
+    pub unsound: bool,
+    /// The executed action was illegal.
+    pub illegal: bool,
+}
+
+/// Every `STEP` line of an output.
+pub fn steps(output: &str) -> Vec<Step> {
+    output
+        .lines()
+        .filter(|l| l.starts_with("STEP "))
+        .map(|l| {
+            let mut key = vec![];
+            let mut s = Step {
+                key: String::new(),
+                instr: 0,
+                recovered: None,
+                unrecovered: false,
+                unsound: false,
+                illegal: false,
+            };
+            for tok in l.split_whitespace() {
+                if let Some(v) = tok.strip_prefix("instr=") {
+                    s.instr = v.parse().unwrap_or(u64::MAX);
+                } else if tok.starts_with("upd=") || tok.starts_with("ckpt=") {
+                } else if let Some(v) = tok.strip_prefix("recovered=") {
+                    s.recovered = Some(v.into());
+                } else if tok == "unrecovered" {
+                    s.unrecovered = true;
+                } else if tok == "unsound" {
+                    s.unsound = true;
+                } else if tok == "illegal" {
+                    s.illegal = true;
+                } else {
+                    key.push(tok);
+                }
+            }
+            s.key = key.join(" ");
+            s
+        })
+        .collect()
+}
+
+/// The lines that must match the undisturbed run besides the steps (`INIT`, `EPISODE`).
+pub fn episode_lines(output: &str) -> Vec<&str> {
+    output
+        .lines()
+        .filter(|l| l.starts_with("INIT ") || l.starts_with("EPISODE "))
+        .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regions_split_the_agent_into_its_parts_and_the_rest() {
+        let out = "LAYOUT cfg=x agent=1000+100 belief=1010+20 tree=1040+40 rng=1090+4 \
+                   scenario=5000+10 checkpoint=6000+30 stack=7000+1000\n";
+        let r = regions(out, 200).unwrap();
+        let names: Vec<_> = r.iter().map(|r| (r.name.as_str(), r.addr, r.len)).collect();
+        assert_eq!(
+            names,
+            vec![
+                ("belief", 1010, 20),
+                ("tree", 1040, 40),
+                ("rng", 1090, 4),
+                ("control", 1000, 10),
+                ("control", 1030, 10),
+                ("control", 1080, 10),
+                ("control", 1094, 6),
+                ("scenario", 5000, 10),
+                ("checkpoint", 6000, 30),
+                ("stack", 7800, 200),
+            ]
+        );
+    }
+
+    #[test]
+    fn steps_split_measurements_and_markers_from_the_line() {
+        let out = "STEP cfg=x ep=0 t=3 a=1 r=0 digest=0x1 full=0 recovered=belief instr=7 upd=2 ckpt=3\n\
+                   STEP cfg=x ep=0 t=4 a=9 r=0 digest=0x2 full=0 unsound illegal instr=8 upd=1 ckpt=1\n";
+        let s = steps(out);
+        assert_eq!(s[0].key, "STEP cfg=x ep=0 t=3 a=1 r=0 digest=0x1 full=0");
+        assert_eq!(s[0].recovered.as_deref(), Some("belief"));
+        assert_eq!(s[0].instr, 7);
+        assert!(s[1].unsound && s[1].illegal && !s[1].unrecovered);
+    }
+}

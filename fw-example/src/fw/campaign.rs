@@ -1,0 +1,105 @@
+//! Fault-campaign support (feature `fault-campaign`, Cortex-M4F): a single-bit upset of RAM at
+//! a chosen instruction count.
+//!
+//! The campaign (`fault-campaign/`, see `docs/fault-injection.md`) runs this firmware under QEMU
+//! with three semihosting arguments, `<ticks> <address> <bit>`. [`arm`] reads them and programs
+//! the `mps2-an386` CMSDK timer 0 to interrupt after `ticks` ticks (40 instructions each under
+//! `-icount shift=0`, so the time is exact and every run repeats); the interrupt, taken through
+//! the default handler, flips bit `bit` of the byte at `address` and stops the timer. Without
+//! arguments nothing is armed and the build runs the flight mission unchanged.
+//!
+//! (A debugger cannot do this from outside without disturbing the measurement: QEMU's debug
+//! writes reach RAM only, so it cannot program the timer, and halting the CPU at a breakpoint
+//! lets the `-icount` clock jump to its next deadline, which corrupts the instruction count of
+//! the step being hit.)
+//!
+//! This is test equipment, not flight code: the timer's registers and the target byte are
+//! written through raw pointers, the one use of `unsafe` here, each with its argument.
+#![allow(unsafe_code)]
+
+use core::sync::atomic::{AtomicU32, Ordering};
+use cortex_m_rt::exception;
+
+/// The injection time in timer ticks after [`arm`] (0: none), the byte address and the bit.
+static FAULT_TICKS: AtomicU32 = AtomicU32::new(0);
+static FAULT_ADDR: AtomicU32 = AtomicU32::new(0);
+static FAULT_BIT: AtomicU32 = AtomicU32::new(0);
+
+/// RAM the firmware declares (`memory-cortex-m.x`: 256 KiB at 0x2000_0000): the only addresses a fault
+/// may target.
+const RAM: core::ops::Range<u32> = 0x2000_0000..0x2004_0000;
+
+/// CMSDK APB timer 0 of `mps2-an386` (QEMU `hw/timer/cmsdk-apb-timer.c`), interrupt line 8.
+const TIMER0: usize = 0x4000_0000;
+const CTRL: usize = TIMER0;
+const VALUE: usize = TIMER0 + 0x4;
+const RELOAD: usize = TIMER0 + 0x8;
+const INTCLEAR: usize = TIMER0 + 0xC;
+/// CTRL: enable (bit 0) and interrupt enable (bit 3).
+const ENABLE_WITH_IRQ: u32 = 0b1001;
+const TIMER0_IRQ: u32 = 8;
+/// NVIC interrupt set-enable register 0.
+const NVIC_ISER0: usize = 0xE000_E100;
+
+fn write(addr: usize, v: u32) {
+    // SAFETY: `addr` is one of the timer's or the NVIC's 32-bit registers above: device
+    // memory that no Rust object occupies; the writes have no effect on memory the program
+    // uses.
+    unsafe { core::ptr::write_volatile(addr as *mut u32, v) }
+}
+
+/// Reads the injection from the semihosting arguments `<ticks> <address> <bit>` and arms the
+/// timer (nothing without them, or for an address outside RAM or a bit above 7). Returns the
+/// injection, for the trace header.
+pub fn arm() -> Option<(u32, u32, u32)> {
+    let args = semihosting::experimental::env::args::<128>().ok()?;
+    let mut it = (&args).filter_map(Result::ok);
+    let mut num = || -> Option<u32> {
+        let a = it.next()?;
+        match a.strip_prefix("0x") {
+            Some(h) => u32::from_str_radix(h, 16).ok(),
+            None => a.parse().ok(),
+        }
+    };
+    // QEMU passes the kernel's name first when `arg=` values are given.
+    let (mut t, mut addr, mut bit) = (num(), num(), num());
+    if t.is_none() {
+        (t, addr, bit) = (addr, bit, num());
+    }
+    let (t, addr, bit) = (t?, addr?, bit?);
+    if t == 0 || !RAM.contains(&addr) || bit > 7 {
+        return None;
+    }
+    FAULT_ADDR.store(addr, Ordering::Relaxed);
+    FAULT_BIT.store(bit, Ordering::Relaxed);
+    FAULT_TICKS.store(t, Ordering::Relaxed);
+    write(CTRL, 0);
+    write(RELOAD, t);
+    write(VALUE, t);
+    write(INTCLEAR, 1);
+    write(NVIC_ISER0, 1 << TIMER0_IRQ);
+    write(CTRL, ENABLE_WITH_IRQ);
+    Some((t, addr, bit))
+}
+
+// cortex-m-rt requires the default handler to be declared `unsafe fn` (it is entered from the
+// vector table).
+#[exception]
+unsafe fn DefaultHandler(_irqn: i16) {
+    // One injection per run: stop the timer and clear its interrupt, then flip the bit.
+    write(CTRL, 0);
+    write(INTCLEAR, 1);
+    if FAULT_TICKS.swap(0, Ordering::Relaxed) == 0 {
+        return;
+    }
+    let addr = FAULT_ADDR.load(Ordering::Relaxed) as usize;
+    let mask = 1u8 << (FAULT_BIT.load(Ordering::Relaxed) & 7);
+    // SAFETY (as far as a deliberate upset can have one): `arm` accepted only an address in
+    // the firmware's RAM, so the access is to mapped memory, and a byte access is aligned.
+    // Changing memory that live Rust objects occupy is the point of the campaign: it stands
+    // for the radiation upset, which the program cannot prevent either.
+    unsafe {
+        let p = addr as *mut u8;
+        core::ptr::write_volatile(p, core::ptr::read_volatile(p) ^ mask);
+    }
+}
