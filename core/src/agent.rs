@@ -661,3 +661,8 @@ where
         Ok(())
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+#[path = "agent_integrity_tests.rs"]
+mod integrity_tests;

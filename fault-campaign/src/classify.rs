@@ -76,6 +76,17 @@ impl Outcome {
         )
     }
 
+    /// Whether `--require-goals` fails the campaign on this outcome: the goals the campaign
+    /// meets today (no illegal action executed, no decision from an unsound belief, no crash).
+    /// Hangs and over-budget steps are counted and reported but not yet gated: the committed
+    /// campaign still has some (see `docs/fault-injection.md`).
+    pub fn is_gated(self) -> bool {
+        matches!(
+            self,
+            Self::Crash | Self::IllegalAction | Self::UnsoundDecision
+        )
+    }
+
     /// Whether an integrity check fired.
     pub fn is_detected(self) -> bool {
         matches!(

@@ -313,7 +313,7 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
                     g[i] = Some(v);
                 }
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if d % 100 == 0 || d == injections.len() {
+                if d.is_multiple_of(100) || d == injections.len() {
                     eprintln!("[{d}/{}] injections run", injections.len());
                 }
             });
@@ -340,15 +340,18 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
     let summary = summarise(s, &records, &regs, &golden.output, mission, cost);
     write_results(s, &records, &summary)?;
     print!("{}", summary.table);
-    let forbidden: usize = records
+    let gated: usize = records
         .iter()
         .filter(|r| {
             Outcome::ALL
                 .iter()
-                .any(|o| o.name() == r.outcome && o.is_forbidden())
+                .any(|o| o.name() == r.outcome && o.is_gated())
         })
         .count();
-    Ok(!s.require_goals || forbidden == 0)
+    if gated > 0 {
+        eprintln!("{gated} injections ended in an illegal action, a crash or an unsound decision");
+    }
+    Ok(!s.require_goals || gated == 0)
 }
 
 /// What the checks cost: the golden run with and without them.

@@ -111,8 +111,9 @@ fn host_trace(cfg: &'static str) -> Vec<String> {
     lines
 }
 
-/// The firmware-only fields: instructions of the planning step and of the belief update.
-const FIRMWARE_ONLY: [&str; 2] = [" instr=", " upd="];
+/// The firmware-only fields: instructions of the planning step, of the belief update and of
+/// saving the recovery checkpoint.
+const FIRMWARE_ONLY: [&str; 3] = [" instr=", " upd=", " ckpt="];
 
 fn comparable(text: &str) -> Vec<String> {
     text.lines()

@@ -495,6 +495,27 @@ mod tests {
     use crate::problem::ObservationError;
     use crate::rng::{rng_from_seed, uniform01};
 
+    #[test]
+    fn the_seal_refuses_a_non_finite_or_negative_weight_and_sees_every_weight_bit() {
+        let mut b = ParticleBelief::<u8, 4>::new();
+        b.fill_with(4, &mut rng_from_seed(1), |_| 0).unwrap();
+        let seal = |b: &ParticleBelief<u8, 4>| {
+            let mut s = Seal::new();
+            <ParticleBelief<u8, 4> as Belief<Blind>>::seal(b, &Blind, &mut s).map(|()| s.value())
+        };
+        let clean = seal(&b).unwrap();
+        for bit in 0..32 {
+            let mut c = b.clone();
+            c.weights[2] = f32::from_bits(c.weights[2].to_bits() ^ (1 << bit));
+            assert_ne!(seal(&c), Ok(clean), "bit {bit}");
+        }
+        for bad in [f32::NAN, f32::INFINITY, -0.25] {
+            let mut c = b.clone();
+            c.weights[1] = bad;
+            assert_eq!(seal(&c), Err(Corruption::NonFinite), "{bad}");
+        }
+    }
+
     const N: usize = 200;
 
     /// Systematic resampling into a separate buffer: the algorithm before it worked in place.
