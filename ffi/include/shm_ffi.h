@@ -115,7 +115,7 @@ typedef struct shm_decision {
 } shm_decision;
 
 // Every status, in code order (for the message table and the tests).
-#define ALL_STATUSES { shm_status_Ok, shm_status_NullPointer, shm_status_Misaligned, shm_status_ShortBuffer, shm_status_Aliased, shm_status_NotInitialised, shm_status_InitFailed, shm_status_OutOfOrder, shm_status_BadAction, shm_status_BadObservation, shm_status_ScenarioRefused, shm_status_BadConfig, shm_status_BeliefRefused, shm_status_BadProblem, shm_status_CheckpointFrame, shm_status_CheckpointTag, shm_status_CheckpointEmpty, shm_status_CheckpointCapacity, shm_status_CheckpointWeights, shm_status_CheckpointState, shm_status_CheckpointRng, shm_status_CheckpointBeliefKind, shm_status_NoWorld, }
+#define ALL_STATUSES { shm_status_Ok, shm_status_NullPointer, shm_status_Misaligned, shm_status_ShortBuffer, shm_status_Aliased, shm_status_NotInitialised, shm_status_InitFailed, shm_status_OutOfOrder, shm_status_BadAction, shm_status_BadObservation, shm_status_ScenarioRefused, shm_status_BadConfig, shm_status_BeliefRefused, shm_status_BadProblem, shm_status_CheckpointFrame, shm_status_CheckpointTag, shm_status_CheckpointEmpty, shm_status_CheckpointCapacity, shm_status_CheckpointWeights, shm_status_CheckpointState, shm_status_CheckpointRng, shm_status_CheckpointBeliefKind, shm_status_NoWorld, shm_status_CorruptedBelief, shm_status_CorruptedNonFinite, shm_status_CorruptedControl, shm_status_CorruptedTables, }
 
 #ifdef __cplusplus
 extern "C" {
