@@ -274,13 +274,33 @@ where
     /// [`AgentError::Config`] for an invalid configuration; the agent is then unchanged.
     pub fn configure(&mut self, search: SearchConfig, budget: Budget) -> Result<(), AgentError> {
         search.validate().map_err(AgentError::Config)?;
+        let intact = self.control_intact();
         self.search = search;
         self.budget = budget;
         if self.phase == Phase::Unconfigured {
             self.phase = Phase::Configured;
         }
-        self.seals.control = self.control_seal();
+        if intact {
+            self.seals.control = self.control_seal();
+        }
         Ok(())
+    }
+
+    /// Sets the budget's deadline (in the caller's ticks) for the decisions that follow: a
+    /// watchdog that bounds a step even if an upset of the search's own counters would
+    /// prolong it.
+    pub fn set_deadline(&mut self, deadline: Option<u64>) {
+        let intact = self.control_intact();
+        self.budget.deadline = deadline;
+        if intact {
+            self.seals.control = self.control_seal();
+        }
+    }
+
+    /// Whether the control data still match their seal (or are not sealed): a change of the
+    /// configuration reseals them only then, so that it never launders an upset.
+    fn control_intact(&self) -> bool {
+        self.seals.off || !self.seals.armed || self.control_seal() == self.seals.control
     }
 
     /// Turns the integrity checks ([`crate::integrity`]) on (the default) or off. Off, the agent
@@ -342,18 +362,6 @@ where
         Ok(())
     }
 
-    /// Checks the seals of the belief and the tables (not the generator's, which a search
-    /// advances).
-    fn verify_data(&self, problem: &P) -> Result<(), Corruption> {
-        if Self::tables_seal(problem) != self.seals.tables {
-            return Err(Corruption::Tables);
-        }
-        if self.belief_seal(problem)? != self.seals.belief {
-            return Err(Corruption::Belief);
-        }
-        Ok(())
-    }
-
     /// Checks every seal (arming them if they are not armed yet).
     fn verify(&mut self, problem: &P) -> Result<(), Corruption> {
         if self.seals.off {
@@ -406,21 +414,25 @@ where
         };
         // The search draws from a working copy of the generator (on the stack, mostly in
         // registers) so that the sealed copy is at rest, and checkable, whenever the agent is.
+        // The search works on copies of the configuration and the budget too: an upset of the
+        // sealed originals during the search cannot change it (and is found just after).
         let mut rng = self.rng.clone();
+        let (search, budget) = (self.search, self.budget);
         let outcome = plan(
             problem,
             &self.branching,
             &mut self.tree,
             &self.belief,
-            &self.search,
-            &self.budget,
+            &search,
+            &budget,
             &mut rng,
             ticks,
         );
         if !self.seals.off {
             // What the search read must not have changed while it ran: otherwise its decision
-            // came from damaged data and the caller must restore and decide again.
-            self.verify_data(problem).map_err(AgentError::Corrupted)?;
+            // came from damaged data and the caller must restore and decide again. The sealed
+            // generator is still the one the search started from.
+            self.verify(problem).map_err(AgentError::Corrupted)?;
             self.rng = rng;
             self.seals.control = self.control_seal();
         } else {
@@ -479,15 +491,20 @@ where
         let o = Validated::check(problem, a, o)?;
         let mut rng = self.rng.clone();
         let ev = self.belief.update_with(problem, &o, &mut rng);
-        self.rng = rng;
-        self.steps = self.steps.saturating_add(1);
         if !self.seals.off {
-            // A belief the update left unsound, or tables that changed during it, are reported
-            // now, before any decision uses them.
-            self.seals.belief = self.belief_seal(problem).map_err(AgentError::Corrupted)?;
+            // A belief the update left unsound, and tables or control data that changed during
+            // it, are reported now, before any decision uses them.
+            if self.control_seal() != self.seals.control {
+                return Err(AgentError::Corrupted(Corruption::Control));
+            }
             if Self::tables_seal(problem) != self.seals.tables {
                 return Err(AgentError::Corrupted(Corruption::Tables));
             }
+            self.seals.belief = self.belief_seal(problem).map_err(AgentError::Corrupted)?;
+        }
+        self.rng = rng;
+        self.steps = self.steps.saturating_add(1);
+        if !self.seals.off {
             self.seals.control = self.control_seal();
         }
         Ok(ev)
@@ -567,6 +584,34 @@ where
             world: world.map(|(s, r)| (*s, r.clone())),
         };
         Ok(self.belief.save_to(&mission, buf)?)
+    }
+
+    /// [`Self::save`], after checking the seals: a belief or generator that changed since they
+    /// were sealed is refused with [`AgentError::Corrupted`] instead of being saved (the caller
+    /// then restores its previous checkpoint and repeats the step), so that a checkpoint never
+    /// preserves an upset. `buf` is not written when the check fails.
+    ///
+    /// # Errors
+    /// As [`Self::save`], and [`AgentError::Corrupted`].
+    pub fn save_checked(
+        &self,
+        problem: &P,
+        tag: u32,
+        world: Option<(&P::State, &Rng)>,
+        buf: &mut [u8],
+    ) -> Result<usize, AgentError> {
+        if self.phase != Phase::Running {
+            return Err(AgentError::NotStarted);
+        }
+        if !self.seals.off && self.seals.armed {
+            if self.control_seal() != self.seals.control {
+                return Err(AgentError::Corrupted(Corruption::Control));
+            }
+            if self.belief_seal(problem).map_err(AgentError::Corrupted)? != self.seals.belief {
+                return Err(AgentError::Corrupted(Corruption::Belief));
+            }
+        }
+        self.save(tag, world, buf)
     }
 
     /// Resumes the mission saved in `buf` under `tag`: validates the frame completely, then

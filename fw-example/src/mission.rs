@@ -77,6 +77,23 @@ pub trait MissionAgent<P: Problem> {
         buf: &[u8],
     ) -> Result<Option<(P::State, Rng)>, AgentError>;
 
+    /// [`Agent::save_checked`].
+    ///
+    /// # Errors
+    /// As [`Agent::save_checked`].
+    fn save_checked(&self, problem: &P, tag: u32, buf: &mut [u8]) -> Result<usize, AgentError>;
+
+    /// [`Agent::set_deadline`].
+    fn set_deadline(&mut self, deadline: Option<u64>);
+
+    /// Configures the agent again with the mission's search parameters and budget (from the
+    /// firmware image), as a recovery does before it loads the checkpoint: a checkpoint holds
+    /// the belief, the generator and the step count, not the configuration.
+    ///
+    /// # Errors
+    /// As [`Agent::configure`].
+    fn reconfigure(&mut self, mission: &Mission) -> Result<(), AgentError>;
+
     /// [`Agent::steps`].
     fn steps(&self) -> u32;
 
@@ -144,6 +161,18 @@ macro_rules! mission_agent_common {
             buf: &[u8],
         ) -> Result<Option<(P::State, Rng)>, AgentError> {
             Agent::load(self, problem, tag, buf)
+        }
+
+        fn save_checked(&self, problem: &P, tag: u32, buf: &mut [u8]) -> Result<usize, AgentError> {
+            Agent::save_checked(self, problem, tag, None, buf)
+        }
+
+        fn set_deadline(&mut self, deadline: Option<u64>) {
+            Agent::set_deadline(self, deadline)
+        }
+
+        fn reconfigure(&mut self, mission: &Mission) -> Result<(), AgentError> {
+            self.configure(mission.search, mission.budget)
         }
 
         fn steps(&self) -> u32 {
@@ -361,17 +390,57 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         }
         let blob = rec.buf.get(..rec.len).unwrap_or_default();
         !blob.is_empty()
+            && self.agent.reconfigure(self.mission).is_ok()
             && self
                 .agent
                 .load(&*self.problem, CHECKPOINT_TAG, blob)
                 .is_ok()
     }
 
-    /// Saves the agent (not the world: it is the environment) as the recovery checkpoint.
-    fn checkpoint(&mut self) {
-        if let Some(rec) = self.recovery.as_mut() {
-            rec.len = self.agent.save(CHECKPOINT_TAG, None, rec.buf).unwrap_or(0);
+    /// Saves the agent (not the world: it is the environment) as the recovery checkpoint, after
+    /// checking its seals: the previous checkpoint is kept if they are broken. Returns what was
+    /// found damaged, if anything.
+    fn checkpoint(&mut self) -> Option<Corruption> {
+        let rec = self.recovery.as_mut()?;
+        match self
+            .agent
+            .save_checked(&*self.problem, CHECKPOINT_TAG, rec.buf)
+        {
+            Ok(n) => {
+                rec.len = n;
+                None
+            }
+            Err(AgentError::Corrupted(c)) => Some(c),
+            Err(_) => {
+                rec.len = 0;
+                None
+            }
         }
+    }
+
+    /// Arms the agent's per-step watchdog: [`STEP_DEADLINE`] ticks from now.
+    fn arm_deadline<T: Ticks>(&mut self, ticks: &mut T) {
+        let now = ticks.now();
+        self.agent
+            .set_deadline(Some(now.saturating_add(STEP_DEADLINE)));
+    }
+
+    /// Restores the last checkpoint and repeats the step's decision (so that the generator
+    /// advances as it did) and update with the executed `action` and its observation `obs`;
+    /// whether that worked.
+    fn redo<T: Ticks>(
+        &mut self,
+        what: Corruption,
+        action: Action,
+        obs: &P::Obs,
+        ticks: &mut T,
+    ) -> bool {
+        if !self.restore(what) {
+            return false;
+        }
+        self.arm_deadline(ticks);
+        let _ = self.agent.decide(&*self.problem, ticks);
+        self.agent.observe(&*self.problem, action, obs).is_ok()
     }
 
     /// Decides, restoring the last checkpoint and deciding again once if an integrity check
@@ -382,6 +451,7 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         recovered: &mut Option<Corruption>,
         unrecovered: &mut bool,
     ) -> Result<Decision, AgentError> {
+        self.arm_deadline(ticks);
         match self.agent.decide(&*self.problem, ticks) {
             Err(AgentError::Corrupted(c)) => {
                 *recovered = Some(c);
@@ -389,6 +459,7 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
                     *unrecovered = true;
                     return Err(AgentError::Corrupted(c));
                 }
+                self.arm_deadline(ticks);
                 self.agent.decide(&*self.problem, ticks)
             }
             d => d,
@@ -431,12 +502,11 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         let u0 = ticks.now();
         let mut observed = self.agent.observe(problem, action, &obs);
         if let Err(AgentError::Corrupted(c)) = observed {
-            // Damage found at (or left by) the update: restore, repeat the decision (so that the
-            // generator advances as it did) and fold the observation in again.
+            // Damage found at (or left by) the update: restore, repeat the decision and fold
+            // the observation in again.
             recovered = Some(c);
-            observed = if self.restore(c) {
-                let _ = self.agent.decide(&*self.problem, ticks);
-                self.agent.observe(&*self.problem, action, &obs)
+            observed = if self.redo(c, action, &obs, ticks) {
+                Ok(UpdateEvent::Normal)
             } else {
                 unrecovered = true;
                 Err(AgentError::Corrupted(c))
@@ -445,7 +515,16 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         let deprived = !matches!(observed, Ok(UpdateEvent::Normal));
         let update_ticks = ticks.now().wrapping_sub(u0);
         let c0 = ticks.now();
-        self.checkpoint();
+        if let Some(c) = self.checkpoint() {
+            // Damage since the update's seal: the previous checkpoint is intact; restore it,
+            // repeat the step and save again.
+            recovered = Some(c);
+            if self.redo(c, action, &obs, ticks) {
+                let _ = self.checkpoint();
+            } else {
+                unrecovered = true;
+            }
+        }
         let checkpoint_ticks = if self.recovery.is_some() {
             ticks.now().wrapping_sub(c0)
         } else {
@@ -600,6 +679,13 @@ pub enum RestartError {
 pub const RESTART_EPISODE: u64 = 0;
 /// The step after which that episode is checkpointed.
 pub const RESTART_AT: u16 = 10;
+
+/// The per-step watchdog: a decision stops starting simulations this many ticks (instructions
+/// on the firmware) after it began, the per-step instruction budget of `memory-budget`. No
+/// undisturbed step comes near it (the worst is under 10 M on every configuration), so it
+/// changes no decision; it bounds a step whose own counters an upset has damaged. Without a
+/// clock ([`NoTicks`]) it never fires.
+pub const STEP_DEADLINE: u64 = 50_000_000;
 
 /// The mission identifier the firmware's checkpoints carry ("SHMC").
 pub const CHECKPOINT_TAG: u32 = 0x5348_4D43;
