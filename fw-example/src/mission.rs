@@ -81,7 +81,13 @@ pub trait MissionAgent<P: Problem> {
     ///
     /// # Errors
     /// As [`Agent::save_checked`].
-    fn save_checked(&self, problem: &P, tag: u32, buf: &mut [u8]) -> Result<usize, AgentError>;
+    fn save_checked(
+        &self,
+        problem: &P,
+        tag: u32,
+        world: Option<(&P::State, &Rng)>,
+        buf: &mut [u8],
+    ) -> Result<usize, AgentError>;
 
     /// [`Agent::set_deadline`].
     fn set_deadline(&mut self, deadline: Option<u64>);
@@ -163,8 +169,14 @@ macro_rules! mission_agent_common {
             Agent::load(self, problem, tag, buf)
         }
 
-        fn save_checked(&self, problem: &P, tag: u32, buf: &mut [u8]) -> Result<usize, AgentError> {
-            Agent::save_checked(self, problem, tag, None, buf)
+        fn save_checked(
+            &self,
+            problem: &P,
+            tag: u32,
+            world: Option<(&P::State, &Rng)>,
+            buf: &mut [u8],
+        ) -> Result<usize, AgentError> {
+            Agent::save_checked(self, problem, tag, world, buf)
         }
 
         fn set_deadline(&mut self, deadline: Option<u64>) {
@@ -404,7 +416,7 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         let rec = self.recovery.as_mut()?;
         match self
             .agent
-            .save_checked(&*self.problem, CHECKPOINT_TAG, rec.buf)
+            .save_checked(&*self.problem, CHECKPOINT_TAG, None, rec.buf)
         {
             Ok(n) => {
                 rec.len = n;
