@@ -781,3 +781,8 @@ where
     }
     (steps, crc.finish())
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+#[path = "mission_tests.rs"]
+mod tests;

@@ -1,0 +1,177 @@
+//! The mission's recovery path on the host: an upset of the scenario's tables between two steps
+//! is found by the next decision, the scenario is rebuilt, the checkpoint restored, and the
+//! episode goes on exactly as the undisturbed one.
+
+extern crate std;
+
+use super::*;
+use core::cell::Cell;
+use shm_core::agent::ShmAgent;
+use shm_core::integrity::Seal;
+use shm_core::problem::{ConstInit, ObservationError, Step, MAX_INFERRED};
+use shm_scenarios::vent::{Vent, VentState};
+use std::vec::Vec;
+
+/// The value the upset word holds when undamaged.
+const WORD: u32 = 0x5EA1_5EA1;
+
+/// The vent scenario with one table word the test can upset from outside.
+struct Upsettable<'a> {
+    vent: Vent,
+    word: &'a Cell<u32>,
+}
+
+impl Problem for Upsettable<'_> {
+    type State = VentState;
+    type Obs = <Vent as Problem>::Obs;
+    fn seal_tables(&self, s: &mut Seal) {
+        s.u32(self.word.get());
+    }
+    fn seal_state(&self, st: &VentState, s: &mut Seal) {
+        self.vent.seal_state(st, s);
+    }
+    fn num_actions(&self) -> usize {
+        self.vent.num_actions()
+    }
+    fn safe_action(&self, s: &VentState) -> Action {
+        self.vent.safe_action(s)
+    }
+    fn discount(&self) -> f32 {
+        self.vent.discount()
+    }
+    fn is_terminal(&self, s: &VentState) -> bool {
+        self.vent.is_terminal(s)
+    }
+    fn step<R: rand_core::RngCore>(&self, s: &VentState, a: Action, r: &mut R) -> Step<VentState> {
+        self.vent.step(s, a, r)
+    }
+    fn is_sensing(&self, a: Action) -> bool {
+        self.vent.is_sensing(a)
+    }
+    fn sample_observation<R: rand_core::RngCore>(
+        &self,
+        s: &VentState,
+        a: Action,
+        r: &mut R,
+    ) -> Self::Obs {
+        self.vent.sample_observation(s, a, r)
+    }
+    fn observation_log_likelihood(&self, o: &Self::Obs, s: &VentState, a: Action) -> f32 {
+        self.vent.observation_log_likelihood(o, s, a)
+    }
+    fn validate_observation(&self, o: &Self::Obs, a: Action) -> Result<(), ObservationError> {
+        self.vent.validate_observation(o, a)
+    }
+    fn num_inferred(&self, a: Action) -> usize {
+        self.vent.num_inferred(a)
+    }
+    fn expected_observation(&self, s: &VentState, a: Action) -> Self::Obs {
+        self.vent.expected_observation(s, a)
+    }
+    fn inferred_posterior(
+        &self,
+        o: &Self::Obs,
+        s: &VentState,
+        a: Action,
+        out: &mut [f32; MAX_INFERRED],
+    ) {
+        self.vent.inferred_posterior(o, s, a, out);
+    }
+    fn inferred_prior(&self, s: &VentState, a: Action, y: usize) -> f32 {
+        self.vent.inferred_prior(s, a, y)
+    }
+    fn legal_actions(&self, s: &VentState) -> u32 {
+        self.vent.legal_actions(s)
+    }
+    fn rollout_action<R: rand_core::RngCore>(&self, s: &VentState, r: &mut R) -> Action {
+        self.vent.rollout_action(s, r)
+    }
+    fn is_valid_state(&self, s: &VentState) -> bool {
+        self.vent.is_valid_state(s)
+    }
+}
+
+/// Rebuilding the scenario restores the word.
+fn rebuild(p: &mut Upsettable<'_>) -> Result<(), &'static str> {
+    p.word.set(WORD);
+    Ok(())
+}
+
+type A<'a> = ShmAgent<Upsettable<'a>, 64, 512, 256>;
+
+const MISSION: Mission = Mission {
+    search: SearchConfig::DEFAULT,
+    budget: Budget::new(150, 15),
+    particles: 64,
+    max_steps: 12,
+};
+
+/// (action, digest, recovered) of every step of episode 0, with the word upset after step
+/// `upset_after` (never if `None`); with `recover`, a recovery buffer. Also whether the word
+/// held its undamaged value at the end.
+fn trace(
+    upset_after: Option<u16>,
+    recover: bool,
+) -> (Vec<(Action, u32, Option<Corruption>)>, bool) {
+    let word = Cell::new(WORD);
+    let mut p = Upsettable {
+        vent: Vent,
+        word: &word,
+    };
+    let mut agent = std::boxed::Box::new(A::new(ShmBranching));
+    let mut buf = std::vec![0u8; 16 * 1024];
+    let recovery = recover.then(|| Recovery {
+        buf: &mut buf[..],
+        len: 0,
+        rebuild,
+    });
+    let mut out = Vec::new();
+    run_episode(
+        &mut p,
+        &mut *agent,
+        &MISSION,
+        episode_seeds(3, 0),
+        |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r),
+        |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r),
+        recovery,
+        &mut NoTicks,
+        |ev| {
+            if let Event::Step(s) = ev {
+                out.push((s.action, s.digest, s.recovered));
+                if Some(s.t) == upset_after {
+                    word.set(WORD ^ 0x400);
+                }
+            }
+        },
+    )
+    .unwrap_or_default();
+    (out, word.get() == WORD)
+}
+
+#[test]
+fn an_upset_of_the_tables_is_recovered_and_the_episode_is_the_undisturbed_one() {
+    let (golden, _) = trace(None, true);
+    assert!(golden.len() > 4, "{golden:?}");
+    assert!(golden.iter().all(|s| s.2.is_none()));
+    let (upset, rebuilt) = trace(Some(2), true);
+    assert!(rebuilt, "the scenario was not rebuilt");
+    assert_eq!(upset.len(), golden.len());
+    for (i, (u, g)) in upset.iter().zip(&golden).enumerate() {
+        assert_eq!((u.0, u.1), (g.0, g.1), "step {i}");
+        let expected = (i == 3).then_some(Corruption::Tables);
+        assert_eq!(u.2, expected, "step {i}");
+    }
+}
+
+#[test]
+fn without_a_recovery_buffer_the_upset_ends_in_safe_actions() {
+    let (golden, _) = trace(None, false);
+    let (upset, _) = trace(Some(2), false);
+    // Step 3 and later: the agent refuses every decision (the seal stays broken), so the
+    // mission executes the safe action; the first steps are the undisturbed ones.
+    assert_eq!(&upset[..3], &golden[..3]);
+    assert_eq!(upset[3].2, Some(Corruption::Tables));
+    assert!(upset[3..]
+        .iter()
+        .all(|s| s.0 == Vent.safe_action(&VentState::INIT)));
+}
