@@ -4,7 +4,10 @@
 //! generator and configuration, and the scenario's tables the agent plans with, must not change;
 //! the agent therefore *seals* them at the end of every operation that changes them and checks
 //! the seal at the start of the next one ([`crate::agent::Agent::decide`] and
-//! [`crate::agent::Agent::observe`]). A mismatch is reported as
+//! [`crate::agent::Agent::observe`]), at the end of the search and of the update (what they read
+//! must not have changed while they ran; they work on copies of the generator, the configuration
+//! and the budget), and before a checkpoint is written
+//! ([`crate::agent::Agent::save_checked`]). A mismatch is reported as
 //! [`crate::agent::AgentError::Corrupted`] before any of the damaged data is used; the caller
 //! then restores its last checkpoint (and rebuilds the scenario's tables from their source when
 //! those were hit) and repeats the step, which gives exactly the decision the undamaged agent
