@@ -277,9 +277,10 @@ static const agent_api *find_agent(const char *name) {
 }
 
 #ifdef SHM_FIRMWARE
-/* The C firmware (Cortex-M4F under QEMU, see tests/c/m4f/): the same program with the block and
- * the checkpoint buffer as statics, the agent and the episode count fixed at build time
- * (-DSHM_FIRMWARE=\"ext78\" -DSHM_EPISODES=20), output through semihosting. */
+/* The C firmware (Cortex-M4F and RISC-V under QEMU, see tests/c/m4f/ and tests/c/rv32/): the
+ * same program with the block and the checkpoint buffer as statics, the agent and the episode
+ * count fixed at build time (-DSHM_FIRMWARE=\"ext78\" -DSHM_EPISODES=20), output through
+ * semihosting. */
 #ifndef SHM_EPISODES
 #define SHM_EPISODES 20
 #endif
@@ -287,6 +288,7 @@ static const agent_api *find_agent(const char *name) {
 #define FW_CHECKPOINT_BYTES (17u * 1024u)
 static _Alignas(8) uint8_t fw_block[FW_BLOCK_BYTES];
 static uint8_t fw_checkpoint[FW_CHECKPOINT_BYTES];
+/* Opens the semihosting standard streams (newlib's librdimon; rv32/semihost.c on picolibc). */
 extern void initialise_monitor_handles(void);
 /* data/cuprite/model.bin, linked in by `objcopy -I binary` (see m4f/run.sh). */
 extern const uint8_t _binary_model_bin_start[], _binary_model_bin_end[];
