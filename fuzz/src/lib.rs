@@ -614,6 +614,8 @@ fn check_plan<P, B, const PT: usize>(
             assert_eq!(budget.max_nodes, 0);
         }
         Some(Fallback::NoSimulation) => assert!(budget.max_nodes > 0),
+        // Only a memory upset during the search can produce an action outside the legal set.
+        Some(Fallback::IllegalAction) => panic!("an illegal search action without an upset: {d:?}"),
     }
     if d.fallback.is_some() {
         assert_eq!(
