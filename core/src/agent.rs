@@ -48,7 +48,7 @@ use crate::belief::{
 };
 use crate::checkpoint::{self, CheckpointError, Checkpointed};
 use crate::integrity::{Corruption, Seal};
-use crate::planner::arena::Tree;
+use crate::planner::arena::{NodeId, Tree};
 use crate::planner::config::ConfigError;
 use crate::planner::search::{plan, Branching};
 use crate::planner::{
@@ -179,7 +179,28 @@ where
     steps: u32,
     phase: Phase,
     seals: Seals,
+    reuse: Reuse,
     problem: PhantomData<fn(&P)>,
+}
+
+/// Tree reuse across real steps ([`Agent::set_tree_reuse`]); all `false` (off) in a new agent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Reuse {
+    /// Reuse is on.
+    on: bool,
+    /// The tree is the one the last `decide` built for the current belief.
+    planned: bool,
+    /// The tree was re-rooted at the belief after the last observation: the next `decide`
+    /// extends it.
+    ready: bool,
+}
+
+impl Reuse {
+    const OFF: Self = Self {
+        on: false,
+        planned: false,
+        ready: false,
+    };
 }
 
 /// The agent's integrity seals ([`crate::integrity`]).
@@ -263,6 +284,7 @@ where
             steps: 0,
             phase: Phase::Unconfigured,
             seals: Seals::NEW,
+            reuse: Reuse::OFF,
             problem: PhantomData,
         }
     }
@@ -303,6 +325,27 @@ where
         self.seals.off || !self.seals.armed || self.control_seal() == self.seals.control
     }
 
+    /// Turns tree reuse across real steps on or off (off by default). On, [`Self::observe`]
+    /// keeps the subtree of the last decision under the real action and the branch its
+    /// observation selects ([`Branching::observed_child`]), re-rooted in place
+    /// ([`Tree::reroot`]), and the next [`Self::decide`] extends it instead of starting from an
+    /// empty tree: the simulations already spent below that branch are not lost.
+    /// [`SearchStats::reused`] counts what was inherited; the budget counts only the step's
+    /// own simulations. A checkpoint does not hold the tree, so the first decision after
+    /// [`Self::load`] starts afresh.
+    pub fn set_tree_reuse(&mut self, on: bool) {
+        let intact = self.control_intact();
+        self.reuse = Reuse { on, ..Reuse::OFF };
+        if intact {
+            self.seals.control = self.control_seal();
+        }
+    }
+
+    /// Whether tree reuse is on ([`Self::set_tree_reuse`]).
+    pub fn tree_reuse(&self) -> bool {
+        self.reuse.on
+    }
+
     /// Turns the integrity checks ([`crate::integrity`]) on (the default) or off. Off, the agent
     /// neither seals nor checks, which is only useful to measure what the checks cost; turning
     /// them back on re-arms them at the next `decide` or `observe`.
@@ -333,6 +376,10 @@ where
         }
         h.u32(self.steps);
         h.u32(self.phase as u32);
+        if self.reuse.on {
+            // Folded in only when on, so that an agent without reuse seals as it always did.
+            h.u32(0x7EE5_0001);
+        }
         h.value()
     }
 
@@ -427,7 +474,10 @@ where
             &budget,
             &mut rng,
             ticks,
+            self.reuse.on && self.reuse.ready,
         );
+        self.reuse.planned = self.reuse.on && outcome.is_ok();
+        self.reuse.ready = false;
         if !self.seals.off {
             // What the search read must not have changed while it ran: otherwise its decision
             // came from damaged data and the caller must restore and decide again. The sealed
@@ -507,7 +557,31 @@ where
         if !self.seals.off {
             self.seals.control = self.control_seal();
         }
+        self.reroot_after(problem, a, o.observation());
         Ok(ev)
+    }
+
+    /// With reuse on and a tree from the last decision, keeps the subtree under the real
+    /// action `a` and observation `o` as the next search's start (see [`Self::set_tree_reuse`]).
+    fn reroot_after(&mut self, problem: &P, a: Action, o: &P::Obs) {
+        let planned = core::mem::replace(&mut self.reuse.planned, false);
+        self.reuse.ready = false;
+        if !(self.reuse.on && planned) {
+            return;
+        }
+        let root = NodeId::ROOT;
+        let child = match (
+            self.tree.edges_of(root).find(|(_, e)| e.action == a),
+            self.belief.representative(),
+        ) {
+            (Some((edge, _)), Some(here)) => self
+                .branching
+                .observed_child(&self.tree, problem, edge, a, o, here),
+            _ => None,
+        };
+        if let Some(c) = child {
+            self.reuse.ready = self.tree.reroot(c).is_ok();
+        }
     }
 
     /// The execution belief.
@@ -636,6 +710,9 @@ where
         self.rng = m.agent_rng;
         self.steps = m.step;
         self.phase = Phase::Running;
+        // The tree is not in the checkpoint: the next decision starts from an empty one.
+        self.reuse.planned = false;
+        self.reuse.ready = false;
         // A loaded belief is sound (the frame was validated); the seals start from it.
         self.seals.armed = false;
         self.arm(problem).map_err(AgentError::Corrupted)?;
@@ -676,6 +753,8 @@ where
         self.steps = 0;
         self.phase = Phase::Running;
         self.seals.armed = false;
+        self.reuse.planned = false;
+        self.reuse.ready = false;
         Ok(())
     }
 }
@@ -703,6 +782,8 @@ where
         self.steps = 0;
         self.phase = Phase::Running;
         self.seals.armed = false;
+        self.reuse.planned = false;
+        self.reuse.ready = false;
         Ok(())
     }
 }

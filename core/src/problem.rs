@@ -216,6 +216,34 @@ pub trait Problem {
         self.inferred_posterior(&o_exp, s_next, a, out);
     }
 
+    /// The inferred property ỹ that the real observation `o` of `a` selects, with `s_next` a
+    /// state of the updated belief: the SHM branch a reused tree continues from (see
+    /// [`crate::agent::Agent::set_tree_reuse`]). The default is the most probable ỹ under
+    /// [`Problem::inferred_posterior`]; a scenario whose sensor reports ỹ itself returns it.
+    fn observed_branch(&self, o: &Self::Obs, s_next: &Self::State, a: Action) -> usize {
+        let mut p = [0.0f32; MAX_INFERRED];
+        self.inferred_posterior(o, s_next, a, &mut p);
+        let k = self.num_inferred(a).clamp(1, MAX_INFERRED);
+        let mut best = 0usize;
+        for i in 1..k {
+            if p[i] > p[best] {
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// How far apart two observations of `a` are, for POMCPOW's tree reuse (it continues from
+    /// the observation node nearest the real observation, and only at a finite distance). The
+    /// default is 0 for equal observations and +∞ otherwise, which suits discrete sensors.
+    fn observation_distance(&self, _a: Action, x: &Self::Obs, y: &Self::Obs) -> f32 {
+        if x == y {
+            0.0
+        } else {
+            f32::INFINITY
+        }
+    }
+
     /// P(ỹ | s', a): the probability that sensing with `a` in `s_next` leads to inferring `y_tilde`.
     /// UpdateBelief of Algorithm 1 weights a child's particles by it.
     fn inferred_prior(&self, s_next: &Self::State, a: Action, y_tilde: usize) -> f32;

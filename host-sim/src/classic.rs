@@ -69,6 +69,10 @@ pub struct ClassicArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
+    /// Keep the subtree of the real action and observation from one step to the next
+    /// (tree reuse) instead of starting every step from an empty tree.
+    #[arg(long)]
+    pub reuse: bool,
     /// Replay maps from a JSON file (format in the module docs).
     #[arg(long)]
     pub instances: Option<PathBuf>,
@@ -114,8 +118,12 @@ pub struct ClassicSummary {
     pub median_step_ms: f64,
     /// Largest planning time per step, ms.
     pub max_step_ms: f64,
-    /// Simulations per second of planning time.
+    /// Simulations per second of planning time (each step's own simulations).
     pub sims_per_second: f64,
+    /// Whether the tree was reused across steps.
+    pub reuse: bool,
+    /// Mean simulations per step inherited from the previous step's tree.
+    pub reused_per_step: f64,
     /// Run seed.
     pub seed: u64,
     /// Per-episode discounted returns, in trial order.
@@ -188,6 +196,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             budget: Budget::new(sims, args.depth),
             particles: args.particles,
             max_steps: args.max_steps,
+            reuse: args.reuse,
         };
         let bar = ProgressBar::new(args.trials as u64);
         bar.set_style(
@@ -249,6 +258,9 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             } else {
                 0.0
             },
+            reuse: args.reuse,
+            reused_per_step: results.iter().map(|r| r.reused as f64).sum::<f64>()
+                / (results.iter().map(|r| r.steps).sum::<usize>().max(1)) as f64,
             seed: args.seed,
             returns,
         };

@@ -89,6 +89,9 @@ pub struct EpisodeConfig {
     pub particles: usize,
     /// Episode length limit.
     pub max_steps: usize,
+    /// Keep the subtree of the real action and observation from one step to the next
+    /// ([`Agent::set_tree_reuse`]).
+    pub reuse: bool,
 }
 
 /// What an episode produced.
@@ -102,8 +105,13 @@ pub struct EpisodeResult {
     pub steps: usize,
     /// Planning time of each step, seconds.
     pub step_seconds: Vec<f64>,
-    /// Simulations run, summed over steps.
+    /// Thread CPU time of each planning step, seconds (empty where the kernel does not
+    /// report it, see [`thread_cpu_seconds`]).
+    pub step_cpu_seconds: Vec<f64>,
+    /// Simulations run, summed over steps (the steps' own: inherited ones are in `reused`).
     pub simulations: u64,
+    /// Simulations inherited from the previous step's tree, summed over steps.
+    pub reused: u64,
     /// Mean branches per visited sensing edge, over the steps that had one.
     pub branches_per_sensing_node: f64,
     /// Mean of the deepest tree depth per step.
@@ -157,6 +165,7 @@ where
 {
     let mut world = rng_from_seed(seeds.0);
     let mut res = EpisodeResult::default();
+    agent.set_tree_reuse(cfg.reuse);
     let started = agent
         .configure(cfg.search, cfg.budget)
         .and_then(|()| agent.start(seeds.1, cfg.particles.clamp(1, HOST_BELIEF), prior));
@@ -173,6 +182,7 @@ where
             break;
         }
         let start = Instant::now();
+        let cpu0 = thread_cpu_seconds();
         let (action, stats) = if random {
             (
                 below(agent.rng_mut(), problem.num_actions()) as Action,
@@ -186,7 +196,11 @@ where
             }
         };
         res.step_seconds.push(start.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (cpu0, thread_cpu_seconds()) {
+            res.step_cpu_seconds.push(b - a);
+        }
         res.simulations += u64::from(stats.simulations);
+        res.reused += u64::from(stats.reused);
         res.arena_full += u64::from(stats.arena_full);
         depth_sum += f64::from(stats.max_depth);
         if stats.sensing_edges > 0 {
@@ -225,6 +239,15 @@ where
         0.0
     };
     res
+}
+
+/// CPU time of the calling thread, seconds (`CLOCK_THREAD_CPUTIME_ID`, nanosecond
+/// resolution). Unlike wall-clock time it does not count the time the thread waited for a
+/// core, which on a loaded machine can be most of it.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    cpu_time::ThreadTime::try_now()
+        .ok()
+        .map(|t| t.as_duration().as_secs_f64())
 }
 
 /// A rayon pool whose threads have stacks large enough to build the planner storage.

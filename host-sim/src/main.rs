@@ -11,6 +11,7 @@ mod cli;
 mod cuprite;
 mod episode;
 mod figure;
+mod frontier;
 mod rocksample_study;
 mod stats;
 
@@ -40,6 +41,9 @@ enum Command {
     RocksampleMerge(rocksample_study::MergeArgs),
     /// Extended RockSample, branching rule × descent rule: SHM, SHM-P, CONT-C, CONT.
     RocksampleAblation(rocksample_study::AblationArgs),
+    /// Return (± 95 % CI) against CPU time per planning step over a sweep of budgets, for
+    /// the standard and extended RockSamples, SHM and POMCPOW: JSON, CSV and an SVG.
+    Frontier(frontier::FrontierArgs),
     /// Draw the extended RockSample SVG (time/step and reward against dimension) from raw files.
     RocksamplePlot(rocksample_study::PlotArgs),
 }
@@ -68,6 +72,7 @@ fn main() {
         Command::RocksampleMerge(a) => rocksample_study::merge(&a),
         Command::RocksamplePlot(a) => rocksample_study::plot_cmd(&a),
         Command::RocksampleAblation(a) => rocksample_study::ablation(&a),
+        Command::Frontier(a) => frontier::run(&a).map(|_| ()),
     };
     if let Err(e) = result {
         eprintln!("shm-sim: {e}");
@@ -106,6 +111,7 @@ impl Command {
             Command::RocksampleMerge(_) => "rocksample-merge",
             Command::RocksamplePlot(_) => "rocksample-plot",
             Command::RocksampleAblation(_) => "rocksample-ablation",
+            Command::Frontier(_) => "frontier",
         }
     }
 }
@@ -121,5 +127,6 @@ fn check(c: &Command) -> Result<(), String> {
         Command::RocksampleMerge(a) => a.check(),
         Command::RocksamplePlot(a) => a.check(),
         Command::RocksampleAblation(a) => a.check(),
+        Command::Frontier(a) => a.check(),
     }
 }

@@ -1,5 +1,6 @@
 //! Benchmarks of the core kernels: one SHM planning step (`Agent::decide`) on RS(7,8) at 1000
-//! simulations, and the low-rank Gaussian log-density at d = 50, r = 5.
+//! and at 10 000 simulations (the raw search speed in simulations per second is the simulation
+//! count over the step time), and the low-rank Gaussian log-density at d = 50, r = 5.
 //!
 //! `cargo bench -p shm-scenarios --bench kernels`
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
@@ -14,20 +15,22 @@ use std::hint::black_box;
 
 fn planning_step(c: &mut Criterion) {
     let p = RockSample::rs_7_8();
-    let mut agent: Box<ShmAgent<RockSample, 1000, 16384, 32768>> =
-        Box::new(Agent::new(ShmBranching));
-    agent
-        .configure(SearchConfig::DEFAULT, Budget::new(1000, 60))
-        .unwrap();
-    agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
-    // Deciding does not change the belief: every iteration searches from the same one, each
-    // with the generator where the previous search left it.
-    c.bench_function("shm_plan_step_rs78_1000sims", |b| {
-        b.iter(|| {
-            let d = agent.decide(&p, &mut NoTicks).unwrap();
-            black_box(d.action)
-        })
-    });
+    for sims in [1000u32, 10_000] {
+        let mut agent: Box<ShmAgent<RockSample, 1000, 131072, 262144>> =
+            Box::new(Agent::new(ShmBranching));
+        agent
+            .configure(SearchConfig::DEFAULT, Budget::new(sims, 60))
+            .unwrap();
+        agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+        // Deciding does not change the belief: every iteration searches from the same one,
+        // each with the generator where the previous search left it.
+        c.bench_function(&format!("shm_plan_step_rs78_{sims}sims"), |b| {
+            b.iter(|| {
+                let d = agent.decide(&p, &mut NoTicks).unwrap();
+                black_box(d.action)
+            })
+        });
+    }
 }
 
 fn log_density(c: &mut Criterion) {

@@ -106,6 +106,60 @@ pub struct RockSample {
     start: Cell,
     layout: RockLayout,
     half_efficiency: f32,
+    /// η(d) and the evidence of one check, ln(η / (1 − η)), by squared distance d², on grids
+    /// up to [`TABLE_SIDE`]: the search evaluates them at every simulated check, and a table
+    /// lookup replaces a square root, an `exp2f` and a `logf` there (the entries are the very
+    /// values those would give, so decisions are unchanged). Larger grids compute them.
+    accuracy: AccuracyTable,
+}
+
+/// Largest grid side whose accuracies are tabulated (RS(15, 15) fits).
+pub const TABLE_SIDE: u8 = 16;
+
+/// Entries of the accuracy table: every squared distance on a [`TABLE_SIDE`] grid.
+const TABLE_LEN: usize = 2 * (TABLE_SIDE as usize - 1) * (TABLE_SIDE as usize - 1) + 1;
+
+/// η and the check evidence by squared distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct AccuracyTable {
+    eta: [f32; TABLE_LEN],
+    llr: [f32; TABLE_LEN],
+}
+
+impl AccuracyTable {
+    /// All zero; [`RockSample::PLACEHOLDER`] has no rocks and never reads it.
+    const ZERO: Self = Self {
+        eta: [0.0; TABLE_LEN],
+        llr: [0.0; TABLE_LEN],
+    };
+
+    fn new(half_efficiency: f32) -> Self {
+        let mut t = Self::ZERO;
+        for d2 in 0..TABLE_LEN {
+            let eta = eta_of_d2(d2 as u32, half_efficiency);
+            t.eta[d2] = eta;
+            t.llr[d2] = llr_of_eta(eta);
+        }
+        t
+    }
+}
+
+/// η(d) = ½(1 + 2^(−d/d₀)) at d = √d².
+fn eta_of_d2(d2: u32, half_efficiency: f32) -> f32 {
+    0.5 * (1.0 + libm::exp2f(-libm::sqrtf(d2 as f32) / half_efficiency))
+}
+
+/// The log-odds one check at accuracy η adds (η clamped so that an exact check stays finite).
+fn llr_of_eta(eta: f32) -> f32 {
+    let eta = eta.clamp(0.5, 1.0 - 1e-6);
+    libm::logf(eta / (1.0 - eta))
+}
+
+/// Squared Euclidean distance between two cells.
+fn d2(a: Cell, b: Cell) -> u32 {
+    let dx = u32::from(a.x.abs_diff(b.x));
+    let dy = u32::from(a.y.abs_diff(b.y));
+    dx * dx + dy * dy
 }
 
 /// Discount factor.
@@ -119,6 +173,7 @@ impl RockSample {
         start: Cell::new(0, 0),
         layout: RockLayout::EMPTY,
         half_efficiency: 20.0,
+        accuracy: AccuracyTable::ZERO,
     };
 
     /// A validated instance on an n × n grid.
@@ -127,12 +182,7 @@ impl RockSample {
         if start.x >= size || start.y >= size {
             return Err(LayoutError::OutOfGrid);
         }
-        Ok(Self {
-            size,
-            start,
-            layout,
-            half_efficiency: 20.0,
-        })
+        Ok(Self::with_layout(size, start, layout))
     }
 
     /// RS(7, 8) with its canonical layout.
@@ -173,12 +223,7 @@ impl RockSample {
         let mut rng = shm_core::rng::rng_from_seed(seed);
         let start = Cell::new(0, 7);
         match RockLayout::random(15, 15, 15, start, &mut rng) {
-            Ok(layout) => Self {
-                size: 15,
-                start,
-                layout,
-                half_efficiency: 20.0,
-            },
+            Ok(layout) => Self::with_layout(15, start, layout),
             Err(_) => Self::rs_7_8(),
         }
     }
@@ -187,12 +232,18 @@ impl RockSample {
         match Self::new(size, start, rocks) {
             Ok(p) => p,
             // The canonical layouts are valid; this arm is never taken.
-            Err(_) => Self {
-                size,
-                start,
-                layout: RockLayout::EMPTY,
-                half_efficiency: 20.0,
-            },
+            Err(_) => Self::with_layout(size, start, RockLayout::EMPTY),
+        }
+    }
+
+    fn with_layout(size: u8, start: Cell, layout: RockLayout) -> Self {
+        const HALF_EFFICIENCY: f32 = 20.0;
+        Self {
+            size,
+            start,
+            layout,
+            half_efficiency: HALF_EFFICIENCY,
+            accuracy: AccuracyTable::new(HALF_EFFICIENCY),
         }
     }
 
@@ -238,8 +289,28 @@ impl RockSample {
     /// Check accuracy η(d) = ½(1 + 2^(−d/d₀)), d₀ = 20.
     pub fn check_accuracy(&self, rover: Cell, rock: usize) -> f32 {
         match self.layout.cell(rock) {
-            Some(c) => 0.5 * (1.0 + libm::exp2f(-rover.distance(&c) / self.half_efficiency)),
+            Some(c) => {
+                let d2 = d2(rover, c);
+                match self.accuracy.eta.get(d2 as usize) {
+                    Some(&eta) if self.size <= TABLE_SIDE => eta,
+                    _ => eta_of_d2(d2, self.half_efficiency),
+                }
+            }
             None => 0.5,
+        }
+    }
+
+    /// The log-odds a check of `rock` from `rover` adds: ln(η / (1 − η)), η clamped below 1.
+    fn check_evidence(&self, rover: Cell, rock: usize) -> f32 {
+        match self.layout.cell(rock) {
+            Some(c) => {
+                let d2 = d2(rover, c);
+                match self.accuracy.llr.get(d2 as usize) {
+                    Some(&llr) if self.size <= TABLE_SIDE => llr,
+                    _ => llr_of_eta(eta_of_d2(d2, self.half_efficiency)),
+                }
+            }
+            None => llr_of_eta(0.5),
         }
     }
 
@@ -257,6 +328,10 @@ impl Problem for RockSample {
         s.u32(u32::from(self.size) | self.start.word() << 8);
         self.layout.seal(s);
         s.f32(self.half_efficiency);
+        for (e, l) in self.accuracy.eta.iter().zip(&self.accuracy.llr) {
+            s.f32(*e);
+            s.f32(*l);
+        }
     }
 
     fn seal_state(&self, st: &RsState, s: &mut shm_core::integrity::Seal) {
@@ -279,10 +354,12 @@ impl Problem for RockSample {
         GAMMA
     }
 
+    #[inline]
     fn is_terminal(&self, s: &RsState) -> bool {
         s.exited
     }
 
+    #[inline]
     fn step<R: RngCore>(&self, s: &RsState, a: Action, _rng: &mut R) -> Step<RsState> {
         let mut next = *s;
         if s.exited {
@@ -397,6 +474,11 @@ impl Problem for RockSample {
         out[1] = self.inferred_prior(s, a, 1);
     }
 
+    /// The sensor reports the inferred property itself: good is ỹ = 0, bad ỹ = 1.
+    fn observed_branch(&self, o: &u8, _s_next: &RsState, _a: Action) -> usize {
+        inferred_of(*o).unwrap_or(0)
+    }
+
     fn inferred_prior(&self, s: &RsState, a: Action, y_tilde: usize) -> f32 {
         let Some(i) = self.check_rock(a) else {
             return if y_tilde == 0 { 1.0 } else { 0.0 };
@@ -454,32 +536,36 @@ impl Problem for RockSample {
         let Some(i) = self.check_rock(a) else {
             return;
         };
-        let eta = self.check_accuracy(s.rover, i).clamp(0.5, 1.0 - 1e-6);
-        let llr = libm::logf(eta / (1.0 - eta));
+        let llr = self.check_evidence(s.rover, i);
         s.add_evidence(i, if y_tilde == 0 { llr } else { -llr });
     }
 
+    #[inline]
     fn rollout_action<R: RngCore>(&self, s: &RsState, rng: &mut R) -> Action {
         if below(rng, 2) == 0 {
             return below(rng, 4) as Action;
         }
-        if let Some(i) = self.layout.rock_at(s.rover) {
-            let e = s.evidence(i);
-            if e > 0 {
-                return SAMPLE;
+        // One pass over the rocks: the rock under the rover decides at once if it is believed
+        // good (sample) or unknown (check); otherwise the target is the nearest rock not
+        // believed bad (Manhattan distance, the lowest index on a tie). Rock cells are
+        // distinct, so at most one rock is at distance 0.
+        let mut target: Option<Cell> = None;
+        let mut nearest = u32::MAX;
+        for (i, (c, &e)) in self.layout.cells().iter().zip(&s.evidence).enumerate() {
+            let d = s.rover.manhattan(c);
+            if d == 0 {
+                if e > 0 {
+                    return SAMPLE;
+                }
+                if e == 0 {
+                    return CHECK_BASE + i as u8;
+                }
             }
-            if e == 0 {
-                return CHECK_BASE + i as u8;
+            if e >= 0 && d < nearest {
+                nearest = d;
+                target = Some(*c);
             }
         }
-        let target = self
-            .layout
-            .cells()
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| s.evidence(*i) >= 0)
-            .min_by_key(|(i, c)| (s.rover.manhattan(c), *i))
-            .map(|(_, c)| *c);
         match target {
             Some(c) if c.x > s.rover.x => 2,
             Some(c) if c.x < s.rover.x => 3,

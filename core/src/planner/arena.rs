@@ -16,6 +16,9 @@
 
 use crate::problem::{Action, ConstInit};
 
+mod reroot;
+pub use reroot::Reroot;
+
 /// The "no index" marker of the linked lists.
 pub const NIL: u32 = u32::MAX;
 
@@ -24,6 +27,9 @@ pub const NIL: u32 = u32::MAX;
 pub struct NodeId(pub(crate) u32);
 
 impl NodeId {
+    /// The root of every search: slot 0.
+    pub const ROOT: Self = Self(0);
+
     /// The node's slot index (for inspection and traces).
     pub const fn index(self) -> u32 {
         self.0
@@ -242,6 +248,12 @@ impl<
         self.num_nodes = 0;
         self.num_edges = 0;
         self.num_particles = 0;
+        self.nodes_withheld = NODES as u32 - node_limit.min(NODES as u32);
+    }
+
+    /// Sets the node limit (at most `NODES`) for the coming search and keeps the tree: the
+    /// start of a search that reuses the tree of the last step (see [`Self::reroot`]).
+    pub fn set_node_limit(&mut self, node_limit: u32) {
         self.nodes_withheld = NODES as u32 - node_limit.min(NODES as u32);
     }
 

@@ -94,7 +94,14 @@ impl core::error::Error for ConfigError {}
 /// ⌈k·N^α⌉ with N ≥ 1, as an integer limit (at least 1).
 pub(crate) fn widening_limit(k: f32, alpha: f32, visits: u32) -> u32 {
     let n = (visits.max(1)) as f32;
-    let v = libm::ceilf(k * libm::powf(n, alpha));
+    // n⁰ = 1 exactly (IEEE 754 pow), so α = 0, the common case, skips the `powf` call on
+    // every node visit with the same result.
+    let grown = if alpha == 0.0 {
+        k
+    } else {
+        k * libm::powf(n, alpha)
+    };
+    let v = libm::ceilf(grown);
     if v >= u32::MAX as f32 {
         u32::MAX
     } else if v < 1.0 {

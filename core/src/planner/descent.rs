@@ -66,6 +66,18 @@ impl<P: Problem, B: Branching<P>> Branching<P> for ContinueDescent<B> {
         deposited
     }
 
+    fn observed_child<const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, Self::Payload, N, E, PT>,
+        problem: &P,
+        edge: EdgeId,
+        a: Action,
+        o: &P::Obs,
+        s_next: &P::State,
+    ) -> Option<NodeId> {
+        self.0.observed_child(tree, problem, edge, a, o, s_next)
+    }
+
     fn update_q<const N: usize, const E: usize, const PT: usize>(
         &self,
         tree: &mut Tree<P::State, Self::Payload, N, E, PT>,
@@ -105,6 +117,18 @@ impl<P: Problem, B: Branching<P>> Branching<P> for ParticleDescent<B> {
     ) -> P::State {
         tree.sample_particle(child, uniform01(rng))
             .unwrap_or(deposited)
+    }
+
+    fn observed_child<const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, Self::Payload, N, E, PT>,
+        problem: &P,
+        edge: EdgeId,
+        a: Action,
+        o: &P::Obs,
+        s_next: &P::State,
+    ) -> Option<NodeId> {
+        self.0.observed_child(tree, problem, edge, a, o, s_next)
     }
 
     fn update_q<const N: usize, const E: usize, const PT: usize>(

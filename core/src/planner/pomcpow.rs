@@ -112,6 +112,26 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
             .unwrap_or(deposited)
     }
 
+    fn observed_child<const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, P::Obs, N, E, PT>,
+        problem: &P,
+        edge: EdgeId,
+        a: Action,
+        o: &P::Obs,
+        _s_next: &P::State,
+    ) -> Option<NodeId> {
+        let mut best: Option<(NodeId, f32)> = None;
+        for (id, _) in tree.children_of(edge) {
+            let Some(x) = tree.payload(id) else { continue };
+            let d = problem.observation_distance(a, x, o);
+            if d.is_finite() && best.is_none_or(|(_, b)| d < b) {
+                best = Some((id, d));
+            }
+        }
+        best.map(|(id, _)| id)
+    }
+
     fn update_q<const N: usize, const E: usize, const PT: usize>(
         &self,
         tree: &mut Tree<P::State, P::Obs, N, E, PT>,

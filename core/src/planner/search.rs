@@ -62,6 +62,20 @@ pub trait Branching<P: Problem> {
         rng: &mut R,
     ) -> P::State;
 
+    /// The child of `edge` (the real action `a`) that the real observation `o` leads to, for
+    /// tree reuse: the branch of the inferred ỹ of `o` for SHM, the nearest observation node for
+    /// POMCPOW. `s_next` is a state of the updated belief. `None` when no child matches.
+    #[allow(clippy::too_many_arguments)]
+    fn observed_child<const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, Self::Payload, N, E, PT>,
+        problem: &P,
+        edge: EdgeId,
+        a: Action,
+        o: &P::Obs,
+        s_next: &P::State,
+    ) -> Option<NodeId>;
+
     /// Recomputes Q(b, a) of `edge` after a backup that carried return `g` through it.
     fn update_q<const N: usize, const E: usize, const PT: usize>(
         &self,
@@ -96,6 +110,9 @@ pub struct SearchStats {
     pub edges: u32,
     /// Particles deposited in the tree.
     pub particles: u32,
+    /// Simulations inherited from the previous step's tree (the visits of the reused root);
+    /// not counted in `simulations`, which are this step's own.
+    pub reused: u32,
     /// Deepest tree depth a simulation reached.
     pub max_depth: u16,
     /// Times a pool was full and the search fell back to a rollout (or skipped a deposit).
@@ -145,7 +162,9 @@ struct PathStep {
 
 /// Runs one planning step from `belief` and returns the best root action.
 ///
-/// `tree` is the caller's storage; it is cleared first. The work is bounded by `budget`
+/// `tree` is the caller's storage; it is cleared first, unless `keep` is set and it holds a
+/// root (node 0) for `belief`: the tree re-rooted after the last step
+/// ([`Tree::reroot`]), which the search then extends. The work is bounded by `budget`
 /// (see [`super::budget`]). Crate-private: the one caller outside the planner's own tests is
 /// [`crate::agent::Agent::decide`], which owns every argument.
 #[allow(clippy::too_many_arguments)]
@@ -158,6 +177,7 @@ pub(crate) fn plan<P, B, L, R, T, const N: usize, const E: usize, const PT: usiz
     budget: &Budget,
     rng: &mut R,
     ticks: &mut T,
+    keep: bool,
 ) -> Result<SearchOutcome, PlanError>
 where
     P: Problem,
@@ -174,13 +194,18 @@ where
     if Belief::is_empty(belief) {
         return Err(PlanError::EmptyBelief);
     }
-    tree.clear(budget.max_nodes);
-    let root = tree
-        .add_node(0, B::Payload::INIT)
-        .map_err(|_| PlanError::NoRoom)?;
+    let mut stats = SearchStats::default();
+    let root = if keep && tree.nodes_used() > 0 {
+        tree.set_node_limit(budget.max_nodes);
+        stats.reused = tree.node(NodeId(0)).visits;
+        NodeId(0)
+    } else {
+        tree.clear(budget.max_nodes);
+        tree.add_node(0, B::Payload::INIT)
+            .map_err(|_| PlanError::NoRoom)?
+    };
     let gamma = problem.discount();
     let max_depth = usize::from(budget.max_depth).min(MAX_SEARCH_DEPTH);
-    let mut stats = SearchStats::default();
     let mut path = [PathStep {
         node: root,
         edge: EdgeId(0),

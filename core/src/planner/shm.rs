@@ -140,6 +140,23 @@ impl<P: Problem> Branching<P> for ShmBranching {
         deposited
     }
 
+    fn observed_child<const N: usize, const E: usize, const PT: usize>(
+        &self,
+        tree: &Tree<P::State, (), N, E, PT>,
+        problem: &P,
+        edge: EdgeId,
+        a: Action,
+        o: &P::Obs,
+        s_next: &P::State,
+    ) -> Option<NodeId> {
+        let key = if problem.is_sensing(a) {
+            problem.observed_branch(o, s_next, a)
+        } else {
+            0
+        };
+        tree.find_child(edge, u16::try_from(key).ok()?)
+    }
+
     fn update_q<const N: usize, const E: usize, const PT: usize>(
         &self,
         tree: &mut Tree<P::State, (), N, E, PT>,

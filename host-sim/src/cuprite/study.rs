@@ -438,6 +438,7 @@ pub fn run_with_command(args: &StudyArgs, command: &str) -> Result<Summary, Stri
         // Unused: the factored belief holds no particles.
         particles: 0,
         max_steps: usize::from(BUDGET) + 1,
+        reuse: false,
     };
     let jobs: Vec<(usize, usize)> = (0..trials)
         .flat_map(|t| (0..PLANNERS.len()).map(move |k| (t, k)))

@@ -5,7 +5,7 @@
 //! Time is the thread CPU time of the whole episode (planning and belief updates) per step,
 //! not wall-clock: the studies run on a shared machine where wall-clock time per step was 5–10×
 //! the CPU time and varied between runs. Only where a record has no CPU time (a kernel without
-//! `/proc/thread-self/schedstat`) does a map fall back to wall-clock planning time, and its
+//! the thread CPU clock) does a map fall back to wall-clock planning time, and its
 //! axis says so.
 
 use super::Row;

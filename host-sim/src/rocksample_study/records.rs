@@ -49,6 +49,7 @@ impl Settings {
             budget: Budget::new(self.sims, self.depth),
             particles: self.particles,
             max_steps: self.max_steps,
+            reuse: false,
         }
     }
 }
@@ -77,8 +78,11 @@ pub struct Record {
     /// Slowest planning step, seconds.
     pub max_step_seconds: f64,
     /// CPU seconds of the worker thread over the whole episode (planning and belief updates),
-    /// from `/proc/thread-self/schedstat`: unlike wall-clock time it does not grow when other
-    /// processes share the cores. Absent where the kernel does not provide it.
+    /// from the thread CPU clock (`CLOCK_THREAD_CPUTIME_ID`; the committed Table I files were
+    /// taken from `/proc/thread-self/schedstat`, the same kernel counter read at scheduler-tick
+    /// resolution, which is exact enough for an episode's sum): unlike wall-clock time it does
+    /// not grow when other processes share the cores. Absent where the kernel does not
+    /// provide it.
     #[serde(default)]
     pub cpu_seconds: Option<f64>,
     /// Simulations summed over the steps.

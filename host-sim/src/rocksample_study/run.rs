@@ -174,13 +174,7 @@ pub fn run_one<const D: usize>(
     }
 }
 
-/// CPU time of the calling thread, seconds (Linux: first field of `/proc/thread-self/schedstat`,
-/// nanoseconds on the CPU).
-pub fn thread_cpu_seconds() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
-}
+pub use crate::episode::thread_cpu_seconds;
 
 pub(crate) fn progress(total: u64) -> ProgressBar {
     let bar = ProgressBar::new(total);

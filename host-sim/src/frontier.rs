@@ -1,0 +1,384 @@
+//! `shm-sim frontier`: planning quality per unit of compute. For each problem, planner and
+//! simulation budget it runs the same episodes and reports the discounted return (± 95 % CI)
+//! against the median thread-CPU time of a planning step, and writes the points as JSON and
+//! CSV with an SVG of the frontier.
+//!
+//! Time is the planning step's own thread CPU time (`CLOCK_THREAD_CPUTIME_ID`), so that a
+//! run on a loaded machine, or on both cores at once, still measures the work of one core.
+//! Raw search speed is each point's simulations over its total planning CPU time.
+
+use crate::cli::values::{count_u32, count_usize, threads};
+use crate::episode::{pool, Workspace};
+use crate::episode::{run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind};
+use crate::figure::{
+    err, error_bars, font, legend, markers, padded, render, tick_label, title, LegendItem, Marker,
+    CAPTION_SIZE, LABEL_SIZE, TICK_SIZE,
+};
+use crate::stats::{mean_ci, median, MeanCi};
+use plotters::prelude::*;
+use rayon::prelude::*;
+use shm_core::planner::{Budget, SearchConfig};
+use shm_core::problem::Problem;
+use shm_core::rng::rng_from_seed;
+use shm_scenarios::ext_rocksample::{ExtRockSample, MapId, SensorParams};
+use shm_scenarios::rocksample::RockSample;
+use std::path::PathBuf;
+
+/// A problem of the frontier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum FrontierProblem {
+    /// Standard RockSample(7, 8).
+    #[value(name = "rs78")]
+    Rs78,
+    /// Standard RockSample(11, 11).
+    #[value(name = "rs1111")]
+    Rs1111,
+    /// Extended RockSample 15 × 15, 15 rocks, 50-dimensional spectra (Table I's settings).
+    #[value(name = "ext1515-50d")]
+    Ext1515,
+}
+
+impl FrontierProblem {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Rs78 => "RS(7,8)",
+            Self::Rs1111 => "RS(11,11)",
+            Self::Ext1515 => "extended RS 15x15/50D",
+        }
+    }
+}
+
+/// Arguments of `frontier`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct FrontierArgs {
+    /// Problems.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "rs78,rs1111,ext1515-50d"
+    )]
+    pub problems: Vec<FrontierProblem>,
+    /// Planners.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "shm,pomcpow")]
+    pub planners: Vec<PlannerKind>,
+    /// Simulation budgets per step (the sweep).
+    #[arg(long, value_delimiter = ',', default_value = "250,1000,4000", value_parser = count_u32())]
+    pub sims: Vec<u32>,
+    /// Episodes per point on the standard RockSamples.
+    #[arg(long, default_value_t = 200, value_parser = count_usize())]
+    pub trials: usize,
+    /// Episodes per point on extended RockSample (a 50D step costs far more).
+    #[arg(long, default_value_t = 40, value_parser = count_usize())]
+    pub ext_trials: usize,
+    /// Keep the subtree of the real action and observation across steps.
+    #[arg(long)]
+    pub reuse: bool,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: all cores). Returns do not depend on it; CPU time per step is
+    /// per thread.
+    #[arg(long, value_parser = threads())]
+    pub threads: Option<usize>,
+    /// Output directory (relative to the current directory): frontier.json, frontier.csv,
+    /// frontier.svg.
+    #[arg(long, default_value = "results/frontier/latest")]
+    pub out: PathBuf,
+}
+
+impl FrontierArgs {
+    /// The checks that need more than one value: the output directory, before any work.
+    pub fn check(&self) -> Result<(), String> {
+        if self.planners.contains(&PlannerKind::Random) {
+            return Err("--planners: random is not a planner with a budget".into());
+        }
+        crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
+    }
+}
+
+/// One point of the frontier.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Point {
+    /// Problem.
+    pub problem: String,
+    /// Planner.
+    pub planner: String,
+    /// Simulations per step.
+    pub sims: u32,
+    /// Tree reuse across steps.
+    pub reuse: bool,
+    /// Episodes.
+    pub trials: usize,
+    /// Discounted return, mean ± 95 % CI.
+    pub discounted_return: MeanCi,
+    /// Median thread-CPU time of a planning step, ms.
+    pub median_cpu_ms: f64,
+    /// Median wall-clock time of a planning step, ms.
+    pub median_wall_ms: f64,
+    /// Simulations per second of planning CPU time.
+    pub sims_per_cpu_second: f64,
+    /// Mean steps per episode.
+    pub mean_steps: f64,
+    /// Mean simulations per step inherited from the previous step's tree.
+    pub reused_per_step: f64,
+}
+
+/// Runs the command and writes its outputs.
+pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
+    let pool = pool(args.threads);
+    let mut points = Vec::new();
+    println!(
+        "{:<22} {:<8} {:>7} {:>16} {:>10} {:>10} {:>12}",
+        "problem", "planner", "sims", "disc. return", "cpu ms", "wall ms", "sims/cpu-s"
+    );
+    for &problem in &args.problems {
+        for &planner in &args.planners {
+            for &sims in &args.sims {
+                let results = pool.install(|| episodes(problem, planner, sims, args));
+                let p = point(problem, planner, sims, args.reuse, &results);
+                println!(
+                    "{:<22} {:<8} {:>7} {:>16} {:>10.3} {:>10.3} {:>12.0}",
+                    p.problem,
+                    p.planner,
+                    p.sims,
+                    p.discounted_return.to_string(),
+                    p.median_cpu_ms,
+                    p.median_wall_ms,
+                    p.sims_per_cpu_second
+                );
+                points.push(p);
+            }
+        }
+    }
+    let dir = &args.out;
+    let mut files = crate::cli::Outputs::new();
+    files.add_json(dir.join("frontier.json"), &points)?;
+    files.add(dir.join("frontier.csv"), csv(&points));
+    files.add(dir.join("frontier.svg"), svg(&points));
+    for f in files.commit()? {
+        println!("wrote {}", f.display());
+    }
+    Ok(points)
+}
+
+/// The episodes of one point, in trial order.
+fn episodes(
+    problem: FrontierProblem,
+    planner: PlannerKind,
+    sims: u32,
+    args: &FrontierArgs,
+) -> Vec<EpisodeResult> {
+    match problem {
+        FrontierProblem::Rs78 | FrontierProblem::Rs1111 => {
+            let p = if problem == FrontierProblem::Rs78 {
+                RockSample::rs_7_8()
+            } else {
+                RockSample::rs_11_11()
+            };
+            // The settings of `rocksample-classic`.
+            let cfg = EpisodeConfig {
+                planner,
+                search: SearchConfig::DEFAULT,
+                budget: Budget::new(sims, 60),
+                particles: 1000,
+                max_steps: 200,
+                reuse: args.reuse,
+            };
+            run_all(&p, &cfg, args.seed, args.trials, |p, r| p.sample_initial(r))
+        }
+        FrontierProblem::Ext1515 => {
+            match ExtRockSample::<50>::map(MapId::M15x15, SensorParams::DEFAULT) {
+                Ok(p) => {
+                    // Table I's settings (`shm-sim rocksample` defaults).
+                    let cfg = EpisodeConfig {
+                        planner,
+                        search: SearchConfig::DEFAULT,
+                        budget: Budget::new(sims, 40),
+                        particles: 2000,
+                        max_steps: 100,
+                        reuse: args.reuse,
+                    };
+                    run_all(&p, &cfg, args.seed, args.ext_trials, |p, r| {
+                        p.sample_initial(r)
+                    })
+                }
+                Err(_) => Vec::new(),
+            }
+        }
+    }
+}
+
+/// Runs `trials` episodes of `problem` in parallel; the truth and the agent's streams of
+/// trial i come from the run seed and i alone.
+fn run_all<P, F>(
+    problem: &P,
+    cfg: &EpisodeConfig,
+    seed: u64,
+    trials: usize,
+    draw: F,
+) -> Vec<EpisodeResult>
+where
+    P: Problem + Sync,
+    P::State: Send,
+    F: Fn(&P, &mut shm_core::rng::Rng) -> P::State + Sync,
+{
+    (0..trials)
+        .into_par_iter()
+        .map_init(Workspace::<P>::new, |ws, i| {
+            let seeds = trial_seeds(seed, i as u64);
+            let mut r = rng_from_seed(seeds.0 ^ 0x5EED);
+            let truth = draw(problem, &mut r);
+            run_episode(problem, ws, cfg, truth, seeds, |g| draw(problem, g))
+        })
+        .collect()
+}
+
+fn point(
+    problem: FrontierProblem,
+    planner: PlannerKind,
+    sims: u32,
+    reuse: bool,
+    results: &[EpisodeResult],
+) -> Point {
+    let returns: Vec<f64> = results.iter().map(|r| r.discounted_return).collect();
+    let cpu: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r.step_cpu_seconds.iter().copied())
+        .collect();
+    let wall: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r.step_seconds.iter().copied())
+        .collect();
+    let total_cpu: f64 = cpu.iter().sum();
+    let total_sims: u64 = results.iter().map(|r| r.simulations).sum();
+    let steps: usize = results.iter().map(|r| r.steps).sum();
+    Point {
+        problem: problem.name().into(),
+        planner: planner.to_string(),
+        sims,
+        reuse,
+        trials: results.len(),
+        discounted_return: mean_ci(&returns),
+        median_cpu_ms: median(&cpu) * 1e3,
+        median_wall_ms: median(&wall) * 1e3,
+        sims_per_cpu_second: if total_cpu > 0.0 {
+            total_sims as f64 / total_cpu
+        } else {
+            0.0
+        },
+        mean_steps: steps as f64 / results.len().max(1) as f64,
+        reused_per_step: results.iter().map(|r| r.reused as f64).sum::<f64>() / steps.max(1) as f64,
+    }
+}
+
+/// The points as CSV, one row each.
+pub fn csv(points: &[Point]) -> String {
+    let mut s = String::from(
+        "problem,planner,sims,reuse,trials,return_mean,return_ci95,median_cpu_ms,median_wall_ms,sims_per_cpu_second,mean_steps,reused_per_step\n",
+    );
+    for p in points {
+        s.push_str(&format!(
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.0},{:.2},{:.1}\n",
+            p.problem,
+            p.planner,
+            p.sims,
+            p.reuse,
+            p.trials,
+            p.discounted_return.mean,
+            p.discounted_return.ci95,
+            p.median_cpu_ms,
+            p.median_wall_ms,
+            p.sims_per_cpu_second,
+            p.mean_steps,
+            p.reused_per_step
+        ));
+    }
+    s
+}
+
+const SHM_COLOR: RGBColor = RGBColor(0x1f, 0x77, 0xb4);
+const POMCPOW_COLOR: RGBColor = RGBColor(0xd6, 0x27, 0x28);
+
+/// One panel per problem: return (± 95 % CI) against median CPU ms per step, log-scaled, one
+/// line per planner through its budgets.
+pub fn svg(points: &[Point]) -> String {
+    let mut problems: Vec<&str> = Vec::new();
+    for p in points {
+        if !problems.contains(&p.problem.as_str()) {
+            problems.push(&p.problem);
+        }
+    }
+    let n = problems.len().max(1);
+    let (w, head) = (560 * n as u32, 90u32);
+    render(w, head + 420, |root| {
+        title(root, "Return against planning CPU time per step")?;
+        let (top, body) = root.split_vertically(head);
+        let items = [
+            LegendItem::new("SHM", SHM_COLOR, Marker::Circle),
+            LegendItem::new("POMCPOW", POMCPOW_COLOR, Marker::Triangle),
+        ];
+        legend(&top.margin(46, 4, 20, 20), &items, 2)?;
+        for (area, name) in body.split_evenly((1, n)).iter().zip(&problems) {
+            let here: Vec<&Point> = points.iter().filter(|p| p.problem == *name).collect();
+            let xs: Vec<f64> = here
+                .iter()
+                .map(|p| p.median_cpu_ms.max(1e-3).log10())
+                .collect();
+            let (x0, x1) = padded(
+                xs.iter().copied().fold(f64::INFINITY, f64::min),
+                xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            let lo = here
+                .iter()
+                .map(|p| p.discounted_return.mean - p.discounted_return.ci95)
+                .fold(f64::INFINITY, f64::min);
+            let hi = here
+                .iter()
+                .map(|p| p.discounted_return.mean + p.discounted_return.ci95)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let (y0, y1) = padded(lo, hi);
+            let mut c = ChartBuilder::on(area)
+                .caption(*name, font(CAPTION_SIZE))
+                .margin(14)
+                .x_label_area_size(50)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(err)?;
+            c.configure_mesh()
+                .x_desc("median CPU ms per step (log scale)")
+                .y_desc("discounted return")
+                .x_label_formatter(&|v| tick_label(10f64.powf(*v)))
+                .y_label_formatter(&|v| tick_label(*v))
+                .label_style(font(TICK_SIZE))
+                .axis_desc_style(font(LABEL_SIZE))
+                .draw()
+                .map_err(err)?;
+            for (planner, color, marker) in [
+                ("SHM", SHM_COLOR, Marker::Circle),
+                ("POMCPOW", POMCPOW_COLOR, Marker::Triangle),
+            ] {
+                let mut pts: Vec<(f64, f64, f64)> = here
+                    .iter()
+                    .filter(|p| p.planner == planner)
+                    .map(|p| {
+                        (
+                            p.median_cpu_ms.max(1e-3).log10(),
+                            p.discounted_return.mean,
+                            p.discounted_return.ci95,
+                        )
+                    })
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let line: Vec<(f64, f64)> = pts.iter().map(|&(x, y, _)| (x, y)).collect();
+                c.draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
+                    .map_err(err)?;
+                let bars: Vec<(f64, f64, f64)> =
+                    pts.iter().map(|&(x, y, h)| (x, y - h, y + h)).collect();
+                error_bars(&mut c, &bars, color)?;
+                markers(&mut c, &line, marker, 5, color.filled())?;
+            }
+        }
+        Ok(())
+    })
+}
