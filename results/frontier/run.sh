@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Reproduces results/frontier/: return (± 95 % CI) against the median thread-CPU time of a
+# planning step, SHM and POMCPOW, over a sweep of simulation budgets. Returns are deterministic
+# for the seed; CPU times are this machine's (one core per worker thread).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cargo build --release -p host-sim
+sim=target/release/shm-sim
+$sim frontier --problems rs78 --sims 250,1000,4000,16000 --trials 200 --out results/frontier/rs78
+$sim frontier --problems rs78 --planners shm --sims 1000,4000,16000 --trials 200 --reuse --out results/frontier/rs78-reuse
+$sim frontier --problems rs1111,ext1515-50d --sims 1000,4000 --trials 100 --ext-trials 40 --out results/frontier/rs1111-ext
