@@ -39,7 +39,8 @@
 //! [`Agent::save`] writes the agent's mission state (belief, generator, step count, and for a
 //! simulation the world's state and generator) as a [`crate::checkpoint`] frame;
 //! [`Agent::load`] validates such a frame completely before it replaces anything. The search
-//! tree is not saved: it is rebuilt at every decision (see [`crate::planner`]).
+//! tree is not saved: it is rebuilt at every decision, or with tree reuse on (see
+//! [`Agent::set_tree_reuse`]) at the first decision after a load.
 
 use core::marker::PhantomData;
 

@@ -134,7 +134,7 @@ pub mod rs78 {
 
     /// Makes `p` the scenario.
     pub fn init_problem(p: &mut Scenario) -> Result<(), &'static str> {
-        *p = RockSample::rs_7_8();
+        p.set_rs_7_8();
         Ok(())
     }
 

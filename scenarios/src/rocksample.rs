@@ -133,14 +133,13 @@ impl AccuracyTable {
         llr: [0.0; TABLE_LEN],
     };
 
-    fn new(half_efficiency: f32) -> Self {
-        let mut t = Self::ZERO;
-        for d2 in 0..TABLE_LEN {
-            let eta = eta_of_d2(d2 as u32, half_efficiency);
-            t.eta[d2] = eta;
-            t.llr[d2] = llr_of_eta(eta);
+    /// Fills the table in place (a firmware's scenario is a `static`: building a table on
+    /// the stack and moving it would put its 3.6 KB there).
+    fn fill(&mut self, half_efficiency: f32) {
+        for (d2, (eta, llr)) in self.eta.iter_mut().zip(self.llr.iter_mut()).enumerate() {
+            *eta = eta_of_d2(d2 as u32, half_efficiency);
+            *llr = llr_of_eta(*eta);
         }
-        t
     }
 }
 
@@ -187,6 +186,12 @@ impl RockSample {
 
     /// RS(7, 8) with its canonical layout.
     pub fn rs_7_8() -> Self {
+        let mut p = Self::PLACEHOLDER;
+        p.set_rs_7_8();
+        p
+    }
+
+    fn rs_7_8_layout() -> RockLayout {
         const R: [Cell; 8] = [
             Cell::new(2, 0),
             Cell::new(0, 1),
@@ -197,7 +202,7 @@ impl RockSample {
             Cell::new(5, 5),
             Cell::new(1, 6),
         ];
-        Self::from_const(7, Cell::new(0, 3), &R)
+        RockLayout::new(&R, 7, 7).unwrap_or(RockLayout::EMPTY)
     }
 
     /// RS(11, 11) with its canonical layout.
@@ -237,14 +242,26 @@ impl RockSample {
     }
 
     fn with_layout(size: u8, start: Cell, layout: RockLayout) -> Self {
+        let mut p = Self::PLACEHOLDER;
+        p.set_layout(size, start, layout);
+        p
+    }
+
+    /// Makes `self` the instance with this grid, start and layout, in place.
+    fn set_layout(&mut self, size: u8, start: Cell, layout: RockLayout) {
         const HALF_EFFICIENCY: f32 = 20.0;
-        Self {
-            size,
-            start,
-            layout,
-            half_efficiency: HALF_EFFICIENCY,
-            accuracy: AccuracyTable::new(HALF_EFFICIENCY),
-        }
+        self.size = size;
+        self.start = start;
+        self.layout = layout;
+        self.half_efficiency = HALF_EFFICIENCY;
+        self.accuracy.fill(HALF_EFFICIENCY);
+    }
+
+    /// Makes `self` RS(7, 8) in place: [`Self::rs_7_8`] without a copy of the instance on
+    /// the stack (for a firmware's `static` scenario).
+    pub fn set_rs_7_8(&mut self) {
+        let layout = Self::rs_7_8_layout();
+        self.set_layout(7, Cell::new(0, 3), layout);
     }
 
     /// Grid side n.

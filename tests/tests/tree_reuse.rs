@@ -7,8 +7,8 @@
 
 use shm_core::agent::Agent;
 use shm_core::belief::ParticleBelief;
-use shm_core::planner::search::Branching;
 use shm_core::planner::arena::NodeId;
+use shm_core::planner::search::Branching;
 use shm_core::planner::{Budget, ContinuousBranching, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::Problem;
 use shm_core::rng::rng_from_seed;
@@ -60,7 +60,10 @@ fn run<B: Branching<RockSample>, const PT: usize>(
     let mut expected = None;
     for t in 0..8 {
         let d = agent.decide(&p, &mut NoTicks).unwrap();
-        assert!(d.stats.simulations <= 400, "the budget counts only new simulations");
+        assert!(
+            d.stats.simulations <= 400,
+            "the budget counts only new simulations"
+        );
         if let Some(e) = expected {
             out.push((d.stats.reused, e));
         } else {
@@ -92,7 +95,10 @@ fn shm_reuse_inherits_exactly_the_observed_branch() {
         for (inherited, expected) in &steps {
             assert_eq!(inherited, expected);
         }
-        assert!(steps.iter().any(|(i, _)| *i > 0), "nothing was reused: {steps:?}");
+        assert!(
+            steps.iter().any(|(i, _)| *i > 0),
+            "nothing was reused: {steps:?}"
+        );
     });
 }
 
@@ -105,7 +111,10 @@ fn pomcpow_reuse_inherits_exactly_the_observed_node() {
         for (inherited, expected) in &steps {
             assert_eq!(inherited, expected);
         }
-        assert!(steps.iter().any(|(i, _)| *i > 0), "nothing was reused: {steps:?}");
+        assert!(
+            steps.iter().any(|(i, _)| *i > 0),
+            "nothing was reused: {steps:?}"
+        );
     });
 }
 

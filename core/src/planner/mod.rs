@@ -14,12 +14,15 @@
 //! the descent, for the 2 × 2 ablation of branching × descent.
 //!
 //! ## Tree policy between real steps
-//! The tree is **discarded** after every real step and rebuilt from the updated particle belief.
-//! Reusing the subtree would require mapping the real observation to a branch, and the child's
-//! particles were weighted by the planning approximation (o_exp, P(ỹ | s', a)), not by the full
-//! likelihood that execution uses; rebuilding keeps every step's root exactly the filtered belief
-//! and every step's work the same declared bound, which matters more on a flight processor than
-//! the simulations a reused subtree would save.
+//! By default the tree is **discarded** after every real step and rebuilt from the updated
+//! belief: every step's root is exactly the filtered belief and every step's work the same
+//! declared bound. [`crate::agent::Agent::set_tree_reuse`] keeps instead the subtree of the
+//! real action and the branch its observation selects ([`search::Branching::observed_child`]),
+//! re-rooted in place ([`arena::Tree::reroot`]); the search then adds its budget of
+//! simulations to the inherited ones (counted apart, [`SearchStats::reused`]). The root's
+//! simulations still draw from the filtered belief; only the statistics below it are
+//! inherited, and those were gathered under the planning approximation (o_exp, P(ỹ | s', a))
+//! rather than the full likelihood. Every firmware configuration keeps reuse off.
 
 pub mod arena;
 pub mod budget;
