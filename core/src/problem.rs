@@ -279,6 +279,36 @@ pub trait Problem {
         crate::rng::below(rng, self.num_actions()) as Action
     }
 
+    /// A rollout from `s` of at most `steps` generative steps with [`Self::rollout_action`]:
+    /// the discounted return Σ γᵗ rₜ and the number of steps taken. The default is the plain
+    /// loop (stop at a terminal state; an out-of-range policy action becomes action 0). Most of
+    /// a search's transitions are rollout steps, so a scenario may replace the loop with one
+    /// specialised to its dynamics; it must be bit-identical to the default (the same draws in
+    /// the same order, the same arithmetic), which its tests must show.
+    fn rollout<R: RngCore>(&self, s: &Self::State, steps: usize, rng: &mut R) -> (f32, u32) {
+        let gamma = self.discount();
+        let na = self.num_actions();
+        let mut s = *s;
+        let mut g = 0.0f32;
+        let mut disc = 1.0f32;
+        let mut taken = 0u32;
+        for _ in 0..steps {
+            if self.is_terminal(&s) {
+                break;
+            }
+            let mut a = self.rollout_action(&s, rng);
+            if usize::from(a) >= na {
+                a = 0;
+            }
+            let step = self.step(&s, a, rng);
+            taken += 1;
+            g += disc * step.reward;
+            disc *= gamma;
+            s = step.state;
+        }
+        (g, taken)
+    }
+
     /// Whether `s` is a state this scenario could have produced (rover on the grid, hidden
     /// properties in range, ...). Used to vet states that come from outside, such as the
     /// particles of a loaded [`crate::checkpoint`]. The default accepts every state.

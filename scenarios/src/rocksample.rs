@@ -26,7 +26,10 @@
 //! left, walk east to the exit. Every other action (probability ½) is a uniformly random move, for diversity (measured best of ¼, ⅓, ½, ⅛ and 0 on RS(7,8) at 1000 simulations: 18.5, 18.8, 19.1, 17.9, 17.1 over 100 episodes).
 //! The tree also tries the policy's action first among untried actions.
 
-use crate::grid::{grid_action, sample_rock, Cell, GridAction, LayoutError, RockLayout, MAX_ROCKS};
+use crate::grid::{
+    apply_move, grid_action, sample_rock, Cell, GridAction, LayoutError, Move, MoveOutcome,
+    RockLayout, MAX_ROCKS,
+};
 use rand_core::RngCore;
 use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
 use shm_core::rng::{below, bernoulli};
@@ -331,6 +334,22 @@ impl RockSample {
         }
     }
 
+    /// The nearest rock not believed bad (evidence ≥ 0, never sampled) by Manhattan distance,
+    /// the lowest index on a tie, with its distance. Rock cells are distinct, so at most one
+    /// rock is at distance 0: the one under the rover. The scan is branch-free over all
+    /// [`MAX_ROCKS`] slots (key = distance · 32 + index, unused and closed slots `u32::MAX`),
+    /// which is where the rollout spends its time.
+    fn nearest_open_rock(&self, s: &RsState) -> Option<(usize, u32)> {
+        let n = self.num_rocks();
+        let mut best = u32::MAX;
+        for (i, (c, &e)) in self.layout.slots().iter().zip(&s.evidence).enumerate() {
+            let key = (s.rover.manhattan(c) << 5) | i as u32;
+            let open = i < n && e >= 0;
+            best = best.min(if open { key } else { u32::MAX });
+        }
+        (best != u32::MAX).then_some(((best & 31) as usize, best >> 5))
+    }
+
     fn check_rock(&self, a: Action) -> Option<usize> {
         let i = usize::from(a.checked_sub(CHECK_BASE)?);
         (i < self.num_rocks()).then_some(i)
@@ -557,32 +576,88 @@ impl Problem for RockSample {
         s.add_evidence(i, if y_tilde == 0 { llr } else { -llr });
     }
 
+    /// The default rollout loop specialised to RockSample: the policy's choice and its
+    /// transition in one pass over the rocks, on one state in place (no `Step` per step). It
+    /// draws and computes exactly what the default loop over [`Self::rollout_action`] and
+    /// [`Self::step`] does (a test compares the two on random states).
+    fn rollout<R: RngCore>(&self, s: &RsState, steps: usize, rng: &mut R) -> (f32, u32) {
+        let mut st = *s;
+        let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
+        let cells = self.layout.cells();
+        for _ in 0..steps {
+            if st.exited {
+                break;
+            }
+            taken += 1;
+            let mut reward = 0.0f32;
+            let mv = if below(rng, 2) == 0 {
+                Move::from_action(below(rng, 4) as u8)
+            } else {
+                let (target, here) = match self.nearest_open_rock(&st) {
+                    Some((i, 0)) => (None, st.evidence.get(i).map(|&e| (i, e))),
+                    Some((i, _)) => (cells.get(i).copied(), None),
+                    None => (None, None),
+                };
+                match here {
+                    Some((i, e)) if e > 0 => {
+                        // Sample the rock under the rover.
+                        if let Some(x) = st.evidence.get_mut(i) {
+                            *x = SAMPLED;
+                        }
+                        let (rocks, r) = sample_rock(st.rocks, i, 10.0);
+                        st.rocks = rocks;
+                        reward = r;
+                        None
+                    }
+                    Some((i, _)) => {
+                        // Check it, at distance 0: the outcome is the truth.
+                        let llr = self.check_evidence(st.rover, i);
+                        st.add_evidence(i, if st.is_good(i) { llr } else { -llr });
+                        None
+                    }
+                    None => Move::from_action(match target {
+                        Some(c) if c.x > st.rover.x => 2,
+                        Some(c) if c.x < st.rover.x => 3,
+                        Some(c) if c.y > st.rover.y => 0,
+                        Some(c) if c.y < st.rover.y => 1,
+                        _ => 2,
+                    }),
+                }
+            };
+            if let Some(m) = mv {
+                match apply_move(st.rover, m, self.size, self.size) {
+                    MoveOutcome::To(c) => st.rover = c,
+                    MoveOutcome::Exit => {
+                        st.exited = true;
+                        reward = 10.0;
+                    }
+                    MoveOutcome::Blocked => {}
+                }
+            }
+            g += disc * reward;
+            disc *= GAMMA;
+        }
+        (g, taken)
+    }
+
     #[inline]
     fn rollout_action<R: RngCore>(&self, s: &RsState, rng: &mut R) -> Action {
         if below(rng, 2) == 0 {
             return below(rng, 4) as Action;
         }
-        // One pass over the rocks: the rock under the rover decides at once if it is believed
-        // good (sample) or unknown (check); otherwise the target is the nearest rock not
-        // believed bad (Manhattan distance, the lowest index on a tie). Rock cells are
-        // distinct, so at most one rock is at distance 0.
-        let mut target: Option<Cell> = None;
-        let mut nearest = u32::MAX;
-        for (i, (c, &e)) in self.layout.cells().iter().zip(&s.evidence).enumerate() {
-            let d = s.rover.manhattan(c);
-            if d == 0 {
-                if e > 0 {
-                    return SAMPLE;
-                }
-                if e == 0 {
-                    return CHECK_BASE + i as u8;
-                }
+        // The rock under the rover decides at once if it is believed good (sample) or
+        // unknown (check); otherwise the target is the nearest rock not believed bad.
+        let target = match self.nearest_open_rock(s) {
+            Some((i, 0)) => {
+                return if s.evidence(i) > 0 {
+                    SAMPLE
+                } else {
+                    CHECK_BASE + i as u8
+                };
             }
-            if e >= 0 && d < nearest {
-                nearest = d;
-                target = Some(*c);
-            }
-        }
+            Some((i, _)) => self.layout.cell(i),
+            None => None,
+        };
         match target {
             Some(c) if c.x > s.rover.x => 2,
             Some(c) if c.x < s.rover.x => 3,
@@ -606,6 +681,56 @@ pub fn inferred_of(o: u8) -> Option<usize> {
 mod tests {
     use super::*;
     use shm_core::rng::rng_from_seed;
+
+    /// The default rollout loop of `Problem::rollout`, written out.
+    fn plain_rollout(p: &RockSample, s: &RsState, steps: usize, seed: u64) -> (f32, u32, u32) {
+        let mut rng = rng_from_seed(seed);
+        let (mut s, mut g, mut disc, mut n) = (*s, 0.0f32, 1.0f32, 0u32);
+        for _ in 0..steps {
+            if p.is_terminal(&s) {
+                break;
+            }
+            let a = p.rollout_action(&s, &mut rng);
+            let step = p.step(&s, a, &mut rng);
+            n += 1;
+            g += disc * step.reward;
+            disc *= p.discount();
+            s = step.state;
+        }
+        (g, n, rng.next_u32())
+    }
+
+    #[test]
+    fn the_specialised_rollout_is_the_default_loop_bit_for_bit() {
+        for p in [RockSample::rs_7_8(), RockSample::rs_11_11()] {
+            let mut draw = rng_from_seed(41);
+            for k in 0..400u64 {
+                // Random start states with random records (unknown, believed good or bad,
+                // sampled) so that every branch of the policy is taken.
+                let mut s = p.sample_initial(&mut draw);
+                s.rover = Cell::new(below(&mut draw, 7) as u8, below(&mut draw, 7) as u8);
+                for i in 0..p.num_rocks() {
+                    s.evidence[i] = match below(&mut draw, 4) {
+                        0 => 0,
+                        1 => 20,
+                        2 => -20,
+                        _ => {
+                            s.rocks &= !(1 << i);
+                            SAMPLED
+                        }
+                    };
+                }
+                let steps = 1 + below(&mut draw, 60);
+                let want = plain_rollout(&p, &s, steps, k);
+                let mut rng = rng_from_seed(k);
+                let (g, n) = p.rollout(&s, steps, &mut rng);
+                assert_eq!(
+                    (g.to_bits(), n, rng.next_u32()),
+                    (want.0.to_bits(), want.1, want.2)
+                );
+            }
+        }
+    }
 
     #[test]
     fn canonical_layouts_are_valid() {

@@ -391,7 +391,8 @@ fn nth_set_bit(mask: u32, k: usize) -> Action {
     m.trailing_zeros().min(31) as Action
 }
 
-/// Rollout value from `s` for at most `steps` steps with the scenario's rollout policy.
+/// Rollout value from `s` for at most `steps` steps with the scenario's rollout policy
+/// ([`Problem::rollout`]); its steps are counted in `stats.transitions`.
 pub fn rollout<P: Problem, R: RngCore>(
     problem: &P,
     s: &P::State,
@@ -399,25 +400,8 @@ pub fn rollout<P: Problem, R: RngCore>(
     rng: &mut R,
     stats: &mut SearchStats,
 ) -> f32 {
-    let gamma = problem.discount();
-    let na = problem.num_actions();
-    let mut s = *s;
-    let mut g = 0.0f32;
-    let mut disc = 1.0f32;
-    for _ in 0..steps {
-        if problem.is_terminal(&s) {
-            break;
-        }
-        let mut a = problem.rollout_action(&s, rng);
-        if usize::from(a) >= na {
-            a = 0;
-        }
-        let step = problem.step(&s, a, rng);
-        stats.transitions += 1;
-        g += disc * step.reward;
-        disc *= gamma;
-        s = step.state;
-    }
+    let (g, taken) = problem.rollout(s, steps, rng);
+    stats.transitions = stats.transitions.saturating_add(taken);
     g
 }
 
