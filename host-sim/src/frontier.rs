@@ -85,6 +85,9 @@ pub struct FrontierArgs {
     /// frontier.svg.
     #[arg(long, default_value = "results/frontier/latest")]
     pub out: PathBuf,
+    /// Run nothing: redraw frontier.svg and frontier.csv from the frontier.json in `--out`.
+    #[arg(long)]
+    pub replot: bool,
 }
 
 impl FrontierArgs {
@@ -93,12 +96,21 @@ impl FrontierArgs {
         if self.planners.contains(&PlannerKind::Random) {
             return Err("--planners: random is not a planner with a budget".into());
         }
+        if self.replot {
+            let json = self.out.join("frontier.json");
+            read_points(&json).map_err(|e| format!("--out {e}"))?;
+        }
         crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
     }
 }
 
+fn read_points(json: &std::path::Path) -> Result<Vec<Point>, String> {
+    let text = std::fs::read_to_string(json).map_err(|e| format!("{}: {e}", json.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json.display()))
+}
+
 /// One point of the frontier.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Point {
     /// Problem.
     pub problem: String,
@@ -122,10 +134,23 @@ pub struct Point {
     pub mean_steps: f64,
     /// Mean simulations per step inherited from the previous step's tree.
     pub reused_per_step: f64,
+    /// Per-episode discounted returns, in trial order (a run of the first k trials must give
+    /// the first k of them).
+    pub returns: Vec<f64>,
 }
 
 /// Runs the command and writes its outputs.
 pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
+    if args.replot {
+        let points = read_points(&args.out.join("frontier.json"))?;
+        let mut files = crate::cli::Outputs::new();
+        files.add(args.out.join("frontier.csv"), csv(&points));
+        files.add(args.out.join("frontier.svg"), svg(&points));
+        for f in files.commit()? {
+            println!("wrote {}", f.display());
+        }
+        return Ok(points);
+    }
     let pool = pool(args.threads);
     let mut points = Vec::new();
     println!(
@@ -269,6 +294,7 @@ fn point(
         },
         mean_steps: steps as f64 / results.len().max(1) as f64,
         reused_per_step: results.iter().map(|r| r.reused as f64).sum::<f64>() / steps.max(1) as f64,
+        returns,
     }
 }
 
@@ -295,6 +321,15 @@ pub fn csv(points: &[Point]) -> String {
         ));
     }
     s
+}
+
+/// `v` rounded to two significant digits (log-axis ticks fall between round values).
+fn two_significant(v: f64) -> f64 {
+    if v <= 0.0 || !v.is_finite() {
+        return v;
+    }
+    let scale = 10f64.powf(v.log10().floor() - 1.0);
+    (v / scale).round() * scale
 }
 
 const SHM_COLOR: RGBColor = RGBColor(0x1f, 0x77, 0xb4);
@@ -348,7 +383,7 @@ pub fn svg(points: &[Point]) -> String {
             c.configure_mesh()
                 .x_desc("median CPU ms per step (log scale)")
                 .y_desc("discounted return")
-                .x_label_formatter(&|v| tick_label(10f64.powf(*v)))
+                .x_label_formatter(&|v| tick_label(two_significant(10f64.powf(*v))))
                 .y_label_formatter(&|v| tick_label(*v))
                 .label_style(font(TICK_SIZE))
                 .axis_desc_style(font(LABEL_SIZE))
@@ -381,4 +416,53 @@ pub fn svg(points: &[Point]) -> String {
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    use super::*;
+    use crate::figure::parse::elements;
+
+    fn pt(planner: &str, sims: u32, ms: f64, mean: f64) -> Point {
+        Point {
+            problem: "RS(7,8)".into(),
+            planner: planner.into(),
+            sims,
+            reuse: false,
+            trials: 200,
+            discounted_return: MeanCi {
+                mean,
+                ci95: 0.9,
+                n: 200,
+            },
+            median_cpu_ms: ms,
+            median_wall_ms: ms,
+            sims_per_cpu_second: 5e5,
+            mean_steps: 25.0,
+            reused_per_step: 0.0,
+            returns: vec![mean; 2],
+        }
+    }
+
+    #[test]
+    fn ticks_are_round_and_every_point_is_drawn() {
+        assert_eq!(two_significant(3.16227), 3.2);
+        assert_eq!(two_significant(31.6227), 32.0);
+        assert_eq!(two_significant(0.316227), 0.32);
+        let pts = [
+            pt("SHM", 250, 0.4, 15.9),
+            pt("SHM", 1000, 1.7, 19.2),
+            pt("POMCPOW", 250, 0.41, 15.1),
+            pt("POMCPOW", 1000, 2.0, 18.2),
+        ];
+        let svg = svg(&pts);
+        let texts: Vec<String> = elements(&svg, "text")
+            .iter()
+            .map(|t| t.text.clone())
+            .collect();
+        assert!(texts.iter().any(|t| t == "RS(7,8)"));
+        assert!(!texts.iter().any(|t| t.contains("3.162")), "{texts:?}");
+        assert_eq!(csv(&pts).lines().count(), 5);
+    }
 }

@@ -421,3 +421,63 @@ fn cuprite_tables_reproduce() {
         check_cuprite(t);
     }
 }
+
+/// The frontier (`results/frontier/*/frontier.json`): every file's command in `run.sh` is
+/// re-run on its first episodes, and their returns must equal the first of each point's
+/// committed `returns`, bit for bit.
+#[test]
+fn frontier_reproduces() {
+    const EPISODES: usize = 3;
+    let dir = root().join("results/frontier");
+    let script = std::fs::read_to_string(dir.join("run.sh")).unwrap();
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let sub = entry.unwrap().path();
+        let json = sub.join("frontier.json");
+        if !json.exists() {
+            continue;
+        }
+        let name = sub.file_name().unwrap().to_string_lossy().to_string();
+        let line = script
+            .lines()
+            .find(|l| l.ends_with(&format!("--out results/frontier/{name}")))
+            .unwrap_or_else(|| panic!("run.sh has no command for results/frontier/{name}"));
+        // The committed command on its first episodes, into a temporary directory.
+        let mut args: Vec<String> = Vec::new();
+        let mut words = line.split_whitespace().skip_while(|w| *w != "frontier");
+        while let Some(w) = words.next() {
+            match w {
+                "--trials" | "--ext-trials" | "--out" => {
+                    words.next();
+                }
+                _ => args.push(w.to_string()),
+            }
+        }
+        let out = tmp(&format!("frontier-{name}"));
+        for flag in ["--trials", "--ext-trials"] {
+            args.extend([flag.into(), EPISODES.to_string()]);
+        }
+        args.extend(["--out".into(), out.to_string_lossy().to_string()]);
+        shm_sim(&args);
+        let committed = read_json(&json);
+        let rerun = read_json(&out.join("frontier.json"));
+        let (want, got) = (committed.as_array().unwrap(), rerun.as_array().unwrap());
+        assert_eq!(got.len(), want.len(), "{name}: points");
+        for (g, w) in got.iter().zip(want) {
+            for k in ["problem", "planner", "sims", "reuse"] {
+                assert_eq!(g[k], w[k], "{name}: {k}");
+            }
+            let w_returns = w["returns"].as_array().unwrap();
+            assert_eq!(
+                g["returns"].as_array().unwrap()[..],
+                w_returns[..EPISODES],
+                "{name}: {} {} at {} simulations",
+                w["problem"],
+                w["planner"],
+                w["sims"]
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 4, "only {checked} frontier files found");
+}

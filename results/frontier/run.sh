@@ -9,3 +9,4 @@ sim=target/release/shm-sim
 $sim frontier --problems rs78 --sims 250,1000,4000,16000 --trials 200 --out results/frontier/rs78
 $sim frontier --problems rs78 --planners shm --sims 1000,4000,16000 --trials 200 --reuse --out results/frontier/rs78-reuse
 $sim frontier --problems rs1111,ext1515-50d --sims 1000,4000 --trials 100 --ext-trials 40 --out results/frontier/rs1111-ext
+$sim frontier --problems rs1111 --planners shm --sims 12000 --trials 100 --out results/frontier/rs1111-12k
