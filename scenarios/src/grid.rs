@@ -250,13 +250,6 @@ impl RockLayout {
         &self.cells[..usize::from(self.len).min(MAX_ROCKS)]
     }
 
-    /// All [`MAX_ROCKS`] cell slots; those at and after [`Self::len`] are unused (and
-    /// `(0, 0)`). A fixed-length array lets a scan over the rocks run without bounds checks
-    /// or early exits (the rollout policy's, which the compiler vectorises).
-    pub fn slots(&self) -> &[Cell; MAX_ROCKS] {
-        &self.cells
-    }
-
     /// Number of rocks.
     pub fn len(&self) -> usize {
         usize::from(self.len)

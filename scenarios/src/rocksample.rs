@@ -336,16 +336,15 @@ impl RockSample {
 
     /// The nearest rock not believed bad (evidence ≥ 0, never sampled) by Manhattan distance,
     /// the lowest index on a tie, with its distance. Rock cells are distinct, so at most one
-    /// rock is at distance 0: the one under the rover. The scan is branch-free over all
-    /// [`MAX_ROCKS`] slots (key = distance · 32 + index, unused and closed slots `u32::MAX`),
-    /// which is where the rollout spends its time.
+    /// rock is at distance 0: the one under the rover. The scan is branch-free over the
+    /// rocks (key = distance · 32 + index, closed rocks `u32::MAX`), which is where the
+    /// rollout spends its time. (Scanning all [`MAX_ROCKS`] slots instead vectorises on the
+    /// host but costs the Cortex-M4F 11 % more instructions per step on RS(7, 8).)
     fn nearest_open_rock(&self, s: &RsState) -> Option<(usize, u32)> {
-        let n = self.num_rocks();
         let mut best = u32::MAX;
-        for (i, (c, &e)) in self.layout.slots().iter().zip(&s.evidence).enumerate() {
+        for (i, (c, &e)) in self.layout.cells().iter().zip(&s.evidence).enumerate() {
             let key = (s.rover.manhattan(c) << 5) | i as u32;
-            let open = i < n && e >= 0;
-            best = best.min(if open { key } else { u32::MAX });
+            best = best.min(if e >= 0 { key } else { u32::MAX });
         }
         (best != u32::MAX).then_some(((best & 31) as usize, best >> 5))
     }
