@@ -173,12 +173,16 @@ impl<
             scan += 1;
         }
         // 2. Slide the block to the front and shift its handles.
-        let shift = |h: u32, base: u32| if h == NIL { NIL } else { h - base };
+        // Every handle in the block is at least its base; `wrapping_sub` keeps the firmware
+        // free of panic paths.
+        let shift = |h: u32, base: u32| if h == NIL { NIL } else { h.wrapping_sub(base) };
         let (kn, ke, kp) = (free_n - n0, free_e - e0, free_p - p0);
-        self.nodes.copy_within(n0 as usize..free_n as usize, 0);
-        self.payload.copy_within(n0 as usize..free_n as usize, 0);
-        self.edges.copy_within(e0 as usize..free_e as usize, 0);
-        self.particles.copy_within(p0 as usize..free_p as usize, 0);
+        // Element by element rather than `copy_within`, whose range check is a panic path;
+        // the destination is below the source, so a forward copy is correct.
+        slide(&mut self.nodes, n0, kn);
+        slide(&mut self.payload, n0, kn);
+        slide(&mut self.edges, e0, ke);
+        slide(&mut self.particles, p0, kp);
         for n in self.nodes.iter_mut().take(kn as usize) {
             n.first_edge = shift(n.first_edge, e0);
             n.next_sibling = shift(n.next_sibling, n0);
@@ -201,6 +205,7 @@ impl<
     }
 
     /// Copies node `from` (and its payload) to slot `to`, handles unchanged.
+    #[inline]
     fn copy_node(&mut self, from: u32, to: u32) {
         if let Some(n) = self.nodes.get(from as usize).copied() {
             if let Some(slot) = self.nodes.get_mut(to as usize) {
@@ -210,6 +215,18 @@ impl<
         if let Some(x) = self.payload.get(from as usize).copied() {
             if let Some(slot) = self.payload.get_mut(to as usize) {
                 *slot = x;
+            }
+        }
+    }
+}
+
+/// Moves `len` elements starting at `from` to the start of `pool` (`from` ≥ 0, so every write
+/// lands at or below the read it follows). Out-of-range slots are skipped, never a panic.
+fn slide<T: Copy>(pool: &mut [T], from: u32, len: u32) {
+    for k in 0..len as usize {
+        if let Some(x) = pool.get(from as usize + k).copied() {
+            if let Some(d) = pool.get_mut(k) {
+                *d = x;
             }
         }
     }
