@@ -114,7 +114,10 @@ pub fn steps(output: &str) -> Vec<Step> {
             for tok in l.split_whitespace() {
                 if let Some(v) = tok.strip_prefix("instr=") {
                     s.instr = v.parse().unwrap_or(u64::MAX);
-                } else if tok.starts_with("upd=") || tok.starts_with("ckpt=") {
+                } else if ["upd=", "ckpt=", "sim=", "search="]
+                    .iter()
+                    .any(|k| tok.starts_with(k))
+                {
                 } else if let Some(v) = tok.strip_prefix("recovered=") {
                     s.recovered = Some(v.into());
                 } else if tok == "unrecovered" {

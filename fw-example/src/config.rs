@@ -13,7 +13,7 @@ use crate::mission::{
     episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionAgent,
     MissionError, Recovery, RestartError, RestartReport, RESTART_AT, RESTART_EPISODE,
 };
-use shm_core::planner::{NoTicks, Ticks};
+use shm_core::planner::{Budget, NoTicks, Ticks};
 use shm_core::problem::Problem;
 use shm_core::rng::Rng;
 
@@ -196,6 +196,8 @@ pub struct Sizes {
     pub state: usize,
     /// Tree capacities (nodes, edges) and belief capacity.
     pub capacities: [usize; 3],
+    /// The per-step budget of the configuration's mission.
+    pub budget: Budget,
 }
 
 /// [`Sizes`] of configuration `C`.
@@ -206,6 +208,7 @@ pub fn sizes<C: Configuration>() -> Sizes {
         belief: core::mem::size_of::<C::Belief>(),
         state: core::mem::size_of::<<C::Scenario as Problem>::State>(),
         capacities: C::CAPACITIES,
+        budget: C::MISSION.budget,
     }
 }
 

@@ -7,8 +7,10 @@
 //! ```
 //!
 //! Rewards and returns print in thousandths (`r`, `ret`, `total`) and, for the return, as the
-//! exact f32 bit pattern. Only the firmware appends ` instr=N upd=M ckpt=K` (the instructions
-//! of the planning step, of the belief update and of saving the recovery checkpoint);
+//! exact f32 bit pattern. Only the firmware appends ` instr=N upd=M ckpt=K sim=S search=L`
+//! (the instructions of the planning step, of the belief update, of saving the recovery
+//! checkpoint, of the planning step's longest simulation and of its search loop: the last two
+//! feed the worst-case bound of `memory-budget`);
 //! everything else must match between targets. A step on which an integrity check failed
 //! carries ` recovered=<what>` (and ` unrecovered` if the checkpoint could not be restored);
 //! ` unsound` and ` illegal` mark a decision taken from an unsound belief and an executed action
@@ -243,7 +245,11 @@ where
                         .key("upd")
                         .u64(r.update_ticks)
                         .key("ckpt")
-                        .u64(r.checkpoint_ticks);
+                        .u64(r.checkpoint_ticks)
+                        .key("sim")
+                        .u64(r.stats.sim_ticks_max)
+                        .key("search")
+                        .u64(r.stats.search_ticks);
                 }
                 worst = worst.max(r.plan_ticks);
             }

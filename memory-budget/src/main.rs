@@ -28,6 +28,7 @@
 //! tests/tests/cross_target.rs writes). Default paths are the workspace's, wherever the tool
 //! runs from; paths given on the command line are relative to the current directory.
 
+mod bound;
 mod elf;
 mod trace;
 
@@ -65,6 +66,10 @@ struct Cli {
     /// Rewrite the baseline with the measured figures.
     #[arg(long)]
     bless: bool,
+    /// Fault-campaign results checked against the worst-case bound: `DIR/<config>/injections.csv`
+    /// where present (default: the workspace's `results/fault-campaign`).
+    #[arg(long)]
+    campaigns: Option<PathBuf>,
     #[command(subcommand)]
     cmd: Option<Cmd>,
 }
@@ -127,7 +132,13 @@ const GATED: &[&str] = &[
     "stack",
     "instr_median",
     "instr_worst",
+    "sim_instr_max",
+    "step_overhead_max",
+    "instr_bound",
 ];
+
+/// The target the fault campaigns run on (`fault-campaign`: Cortex-M4F under QEMU).
+const CAMPAIGN_TARGET: &str = "thumbv7em-none-eabihf";
 type Baseline = BTreeMap<String, BTreeMap<String, Figures>>;
 
 fn main() -> ExitCode {
@@ -296,6 +307,15 @@ fn check(cli: &Cli) -> ExitCode {
         .map(|c| c.targets.len())
         .sum::<usize>();
     let mut run_no = 0usize;
+    // The blessed bounds every run is held to (a bless holds the run to its own).
+    let blessed: Baseline = std::fs::read_to_string(&baseline_file)
+        .ok()
+        .and_then(|t| basic_toml::from_str(&t).ok())
+        .unwrap_or_default();
+    let campaigns = cli
+        .campaigns
+        .clone()
+        .unwrap_or_else(|| workspace_root().join("results").join("fault-campaign"));
     let mut measured: Baseline = BTreeMap::new();
     let mut over: Vec<String> = Vec::new();
     let mut errors: Vec<String> = Vec::new();
@@ -455,6 +475,45 @@ fn check(cli: &Cli) -> ExitCode {
                     cfg.name
                 ));
             }
+            let sims = host.map(|h| h.budget.max_simulations).unwrap_or(0);
+            match bound::derive(&tr.step_parts, sims) {
+                Some(b) => {
+                    f.insert("sim_instr_max".into(), b.sim_max);
+                    f.insert("step_overhead_max".into(), b.overhead_max);
+                    f.insert("instr_bound".into(), b.instructions);
+                    let held_to = if cli.bless {
+                        Some(b.instructions)
+                    } else {
+                        blessed
+                            .get(&cfg.name)
+                            .and_then(|t| t.get(target))
+                            .and_then(|f| f.get("instr_bound"))
+                            .copied()
+                    };
+                    println!(
+                        "     worst-case bound per decision: {} + {sims} simulations x {} = {} (limit {}); blessed bound {}",
+                        b.overhead_max,
+                        b.sim_max,
+                        b.instructions,
+                        if cfg.instruction_targets.contains(target) { cfg.instructions_per_step.to_string() } else { "report only".into() },
+                        held_to.map_or("none yet".into(), |v| v.to_string()),
+                    );
+                    if cfg.instruction_targets.contains(target) {
+                        limit(
+                            "worst-case bound on instructions per decision",
+                            b.instructions,
+                            cfg.instructions_per_step,
+                        );
+                    }
+                    if let Some(bound) = held_to {
+                        check_bound(&cfg.name, target, &tr, bound, &campaigns, &mut over, &mut errors);
+                    }
+                }
+                None => errors.push(format!(
+                    "{} on {target}: no STEP line with sim= and search= (the worst-case bound's parts)",
+                    cfg.name
+                )),
+            }
             measured
                 .entry(cfg.name.clone())
                 .or_default()
@@ -500,6 +559,52 @@ fn check(cli: &Cli) -> ExitCode {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
+    }
+}
+
+/// Holds the run's steps, and on the campaign target the committed campaign's injections, to
+/// `bound`; a step above it is a `BOUND BROKEN:` line.
+fn check_bound(
+    cfg: &str,
+    target: &str,
+    tr: &trace::Trace,
+    bound: u64,
+    campaigns: &Path,
+    over: &mut Vec<String>,
+    errors: &mut Vec<String>,
+) {
+    let broken = bound::broken(&tr.step_instructions, bound);
+    if let Some(&(k, v)) = broken.first() {
+        over.push(format!(
+            "BOUND BROKEN: {cfg} on {target}: {} of {} steps above the worst-case bound {bound}, first step {k} = {v}",
+            broken.len(),
+            tr.step_instructions.len()
+        ));
+    }
+    if target != CAMPAIGN_TARGET {
+        return;
+    }
+    let csv = campaigns.join(cfg).join("injections.csv");
+    let Ok(text) = std::fs::read_to_string(&csv) else {
+        return;
+    };
+    match bound::check_campaign(&text, bound) {
+        Ok(c) => {
+            println!(
+                "     fault campaign {}: worst step {} over {} injections held to the bound ({} left out: stack upsets, repeated steps, unfinished runs)",
+                csv.display(),
+                c.worst,
+                c.checked,
+                c.excluded
+            );
+            if let Some((i, region, v)) = c.over.first() {
+                over.push(format!(
+                    "BOUND BROKEN: {cfg} on {target}: {} campaign injections above the worst-case bound {bound}, first injection {i} ({region}) = {v}",
+                    c.over.len()
+                ));
+            }
+        }
+        Err(e) => errors.push(format!("{}: {e}", csv.display())),
     }
 }
 

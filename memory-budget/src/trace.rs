@@ -5,6 +5,9 @@
 pub struct Trace {
     /// Instructions of every planning step, in order.
     pub step_instructions: Vec<u64>,
+    /// Per planning step (when the firmware reports `sim=` and `search=`): the instructions of
+    /// its longest simulation and of everything outside its search loop.
+    pub step_parts: Vec<StepParts>,
     /// Episodes summarised.
     pub episodes: u64,
     /// Measured stack high-water mark, bytes.
@@ -21,6 +24,16 @@ pub struct Trace {
     pub steps_with_full_pool: u64,
     /// `PANIC` or `ERROR` lines.
     pub failures: Vec<String>,
+}
+
+/// The two measured parts of a planning step the worst-case bound is built from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepParts {
+    /// Instructions of the step's longest simulation (`sim=`).
+    pub sim_max: u64,
+    /// The step's instructions outside its search loop (`instr=` minus `search=`): seals,
+    /// clearing the tree, the final choice.
+    pub overhead: u64,
 }
 
 /// The value of `key=` in a line of `key=value` fields.
@@ -49,6 +62,12 @@ pub fn parse(text: &str) -> Trace {
             "STEP" => {
                 if let Some(i) = num(line, "instr") {
                     t.step_instructions.push(i);
+                    if let (Some(sim_max), Some(search)) = (num(line, "sim"), num(line, "search")) {
+                        t.step_parts.push(StepParts {
+                            sim_max,
+                            overhead: i.saturating_sub(search),
+                        });
+                    }
                 }
                 if num(line, "full").unwrap_or(0) > 0 {
                     t.steps_with_full_pool += 1;
@@ -85,12 +104,20 @@ mod tests {
     fn parses_a_trace() {
         let text = "FW cfg=x target=t counter=c episodes=1 tree_bytes=10 belief_bytes=20\n\
             INIT cfg=x ep=0 digest=0x1\n\
-            STEP cfg=x ep=0 t=0 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=0 instr=300\n\
+            STEP cfg=x ep=0 t=0 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=0 instr=300 sim=20 search=250\n\
             STEP cfg=x ep=0 t=1 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=2 instr=100\n\
             STEP cfg=x ep=0 t=2 a=1 r=0 digest=0x2 sims=5 nodes=1 edges=1 parts=1 depth=1 full=0 instr=200\n\
             EPISODE cfg=x ep=0 steps=3\nSTACK cfg=x used=1000 region=4000\nRESULT cfg=x ok=1 worst_instr=300\n";
         let t = parse(text);
         assert_eq!(t.step_instructions, vec![300, 100, 200]);
+        assert_eq!(
+            t.step_parts,
+            vec![StepParts {
+                sim_max: 20,
+                overhead: 50
+            }],
+            "only the step with sim= and search= has parts"
+        );
         assert_eq!(t.episodes, 1);
         assert_eq!(t.stack_used, Some(1000));
         assert_eq!(t.tree_bytes, Some(10));

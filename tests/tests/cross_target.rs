@@ -111,9 +111,9 @@ fn host_trace(cfg: &'static str) -> Vec<String> {
     lines
 }
 
-/// The firmware-only fields: instructions of the planning step, of the belief update and of
-/// saving the recovery checkpoint.
-const FIRMWARE_ONLY: [&str; 3] = [" instr=", " upd=", " ckpt="];
+/// The firmware-only fields: instructions of the planning step, of the belief update, of
+/// saving the recovery checkpoint, of the longest simulation and of the search loop.
+const FIRMWARE_ONLY: [&str; 5] = [" instr=", " upd=", " ckpt=", " sim=", " search="];
 
 fn comparable(text: &str) -> Vec<String> {
     text.lines()

@@ -123,6 +123,13 @@ pub struct SearchStats {
     pub sensing_children: u32,
     /// Why the search stopped.
     pub stop: StopReason,
+    /// The most ticks of the caller's counter one simulation took (instructions on the
+    /// firmware; 0 with [`super::NoTicks`]): the per-simulation maximum of the worst-case
+    /// bound in `docs/firmware.md`.
+    pub sim_ticks_max: u64,
+    /// Ticks from the first simulation's start to the last one's end; the rest of a
+    /// decision's ticks are its per-step overhead (seals, clearing the tree, choosing).
+    pub search_ticks: u64,
 }
 
 /// Why a planning step was refused.
@@ -213,13 +220,19 @@ where
     }; MAX_SEARCH_DEPTH];
 
     let mut all_terminal = true;
+    // One tick reading per simulation: the deadline check and the per-simulation cost.
+    let t_start = ticks.now();
+    let mut t_prev = t_start;
     for _ in 0..budget.max_simulations {
+        let now = ticks.now();
+        stats.sim_ticks_max = stats.sim_ticks_max.max(now.saturating_sub(t_prev));
+        t_prev = now;
         if stats.transitions.saturating_add(max_depth as u32) > budget.max_transitions {
             stats.stop = StopReason::Transitions;
             break;
         }
         if let Some(deadline) = budget.deadline {
-            if ticks.now() >= deadline {
+            if now >= deadline {
                 stats.stop = StopReason::Deadline;
                 break;
             }
@@ -298,6 +311,9 @@ where
         }
         stats.simulations += 1;
     }
+    let t_end = ticks.now();
+    stats.sim_ticks_max = stats.sim_ticks_max.max(t_end.saturating_sub(t_prev));
+    stats.search_ticks = t_end.saturating_sub(t_start);
     if all_terminal && stats.simulations > 0 {
         stats.stop = StopReason::Terminal;
     }
