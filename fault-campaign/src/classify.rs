@@ -125,8 +125,14 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
     let g = steps(golden);
     let r = steps(&run.output);
     let first_diff = first_difference(&g, &r);
-    let detected_at = r.iter().position(|s| s.recovered.is_some());
-    let what = detected_at.and_then(|i| r.get(i)?.recovered.clone());
+    // A check fired: the agent's (`recovered=`) or the executor's interlock (`blocked`).
+    let detected_at = r.iter().position(|s| s.recovered.is_some() || s.blocked);
+    let what = detected_at.and_then(|i| {
+        let s = r.get(i)?;
+        s.recovered
+            .clone()
+            .or_else(|| s.blocked.then(|| "blocked_action".to_string()))
+    });
     let worst_instr = r.iter().map(|s| s.instr).max().unwrap_or(0);
     let finished = run.output.lines().any(|l| l.starts_with("RESULT "));
     let same = first_diff.is_none() && episode_lines(golden) == episode_lines(&run.output);
@@ -211,6 +217,17 @@ mod tests {
         assert_eq!(
             classify(GOLDEN, &run(&out), 100).outcome,
             Outcome::DetectedDiverged
+        );
+    }
+
+    #[test]
+    fn an_action_the_executor_blocked_is_a_detection() {
+        let out = GOLDEN.replace("a=2 r=0 digest=0x3", "a=0 r=0 digest=0x3 blocked");
+        let v = classify(GOLDEN, &run(&out), 100);
+        assert_eq!(v.outcome, Outcome::DetectedDiverged);
+        assert_eq!(
+            (v.detected_at, v.what.as_deref()),
+            (Some(1), Some("blocked_action"))
         );
     }
 

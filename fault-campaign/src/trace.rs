@@ -92,6 +92,8 @@ pub struct Step {
     pub unrecovered: bool,
     /// The agent decided from an unsound belief.
     pub unsound: bool,
+    /// The executor refused the decided action as illegal and ran the safe action.
+    pub blocked: bool,
     /// The executed action was illegal.
     pub illegal: bool,
 }
@@ -109,6 +111,7 @@ pub fn steps(output: &str) -> Vec<Step> {
                 recovered: None,
                 unrecovered: false,
                 unsound: false,
+                blocked: false,
                 illegal: false,
             };
             for tok in l.split_whitespace() {
@@ -126,6 +129,8 @@ pub fn steps(output: &str) -> Vec<Step> {
                     s.unsound = true;
                 } else if tok == "illegal" {
                     s.illegal = true;
+                } else if tok == "blocked" {
+                    s.blocked = true;
                 } else {
                     key.push(tok);
                 }

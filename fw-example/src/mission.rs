@@ -303,6 +303,10 @@ pub struct StepRecord {
     /// The agent accepted a decision while its belief was unsound (never, unless an upset
     /// struck between its checks).
     pub unsound: bool,
+    /// The decided action was not legal in the true state when it reached the executor (an
+    /// upset struck it after the agent's own check): the executor ran the scenario's safe
+    /// action instead, and `action` is that one.
+    pub blocked: bool,
     /// The executed action was not one of the scenario's legal actions in the true state.
     pub illegal: bool,
 }
@@ -499,12 +503,8 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
                 Some(Fallback::NoSimulation),
             ),
         };
-        let na = problem.num_actions();
-        let legal = match problem.legal_actions(&self.state) & shm_core::problem::all_actions(na) {
-            0 => shm_core::problem::all_actions(na),
-            m => m,
-        };
-        let illegal = usize::from(action) >= na || (legal >> action) & 1 == 0;
+        let (action, blocked) = interlock(problem, &self.state, action);
+        let illegal = !is_legal(problem, &self.state, action);
         let step = problem.step(&self.state, action, &mut self.world);
         let obs = if problem.is_sensing(action) {
             problem.sample_observation(&step.state, action, &mut self.world)
@@ -567,6 +567,7 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
             recovered,
             unrecovered,
             unsound,
+            blocked,
             illegal,
         })
     }
@@ -574,6 +575,28 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
     fn finish(mut self) -> EpisodeSummary {
         self.sum.terminated = self.problem.is_terminal(&self.state);
         self.sum
+    }
+}
+
+/// Whether `a` is one of the scenario's legal actions in `state` (all actions when the
+/// scenario declares none).
+fn is_legal<P: Problem>(problem: &P, state: &P::State, a: Action) -> bool {
+    let na = problem.num_actions();
+    let legal = match problem.legal_actions(state) & shm_core::problem::all_actions(na) {
+        0 => shm_core::problem::all_actions(na),
+        m => m,
+    };
+    usize::from(a) < na && (legal >> a) & 1 == 1
+}
+
+/// The executor's interlock: the agent checked its action, but the value can be struck on
+/// its way to the executor; an action that is not legal in the true state is not executed,
+/// the scenario's safe action is. Returns the action to execute and whether it was blocked.
+fn interlock<P: Problem>(problem: &P, state: &P::State, a: Action) -> (Action, bool) {
+    if is_legal(problem, state, a) {
+        (a, false)
+    } else {
+        (problem.safe_action(state), true)
     }
 }
 

@@ -175,3 +175,21 @@ fn without_a_recovery_buffer_the_upset_ends_in_safe_actions() {
         .iter()
         .all(|s| s.0 == Vent.safe_action(&VentState::INIT)));
 }
+
+#[test]
+fn the_interlock_executes_the_safe_action_instead_of_an_illegal_one() {
+    let s = VentState::INIT;
+    let na = Vent.num_actions();
+    let legal = (0..na as u8)
+        .find(|&a| is_legal(&Vent, &s, a))
+        .unwrap_or_default();
+    assert_eq!(interlock(&Vent, &s, legal), (legal, false));
+    for bad in [na as u8, na as u8 + 7, u8::MAX] {
+        assert_eq!(
+            interlock(&Vent, &s, bad),
+            (Vent.safe_action(&s), true),
+            "action {bad}"
+        );
+    }
+    assert!(is_legal(&Vent, &s, Vent.safe_action(&s)));
+}

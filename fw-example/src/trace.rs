@@ -14,7 +14,8 @@
 //! everything else must match between targets. A step on which an integrity check failed
 //! carries ` recovered=<what>` (and ` unrecovered` if the checkpoint could not be restored);
 //! ` unsound` and ` illegal` mark a decision taken from an unsound belief and an executed action
-//! that was not legal: none of these appear in an undisturbed run.
+//! that was not legal, and ` blocked` a decided action the executor refused as illegal (it ran
+//! the safe action instead): none of these appear in an undisturbed run.
 //!
 //! After the episodes, a checkpoint-and-restart check prints one line (identical on every
 //! target: the checkpoint format is byte-exact):
@@ -86,6 +87,9 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
             }
             if r.unsound {
                 line.str(" unsound");
+            }
+            if r.blocked {
+                line.str(" blocked");
             }
             if r.illegal {
                 line.str(" illegal");

@@ -63,6 +63,10 @@ pub struct ClassicArgs {
     /// UCB1 exploration constant.
     #[arg(long, default_value_t = SearchConfig::DEFAULT.ucb_c, value_parser = f32_of(non_negative), allow_negative_numbers = true)]
     pub ucb_c: f32,
+    /// Percent of rollout steps that move at random instead of following the rollout policy
+    /// (0 to 100).
+    #[arg(long, default_value_t = shm_scenarios::rocksample::DEFAULT_ROLLOUT_RANDOM, value_parser = clap::value_parser!(u8).range(0..=100))]
+    pub rollout_random: u8,
     /// Episode step limit.
     #[arg(long, default_value_t = 200, value_parser = count_usize())]
     pub max_steps: usize,
@@ -168,11 +172,12 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
         Some(p) => Some(load_maps(p)?),
         None => None,
     };
-    let problem = match args.instance {
+    let mut problem = match args.instance {
         Instance::Rs7x8 => RockSample::rs_7_8(),
         Instance::Rs11x11 => RockSample::rs_11_11(),
         Instance::Rs15x15 => RockSample::rs_15_15(15),
     };
+    problem.set_rollout_random(args.rollout_random);
     let name = match (&args.instances, args.instance) {
         (Some(p), _) => p.display().to_string(),
         (None, Instance::Rs7x8) => "RS(7,8)".into(),
@@ -212,7 +217,9 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                     let (p, truth) = match &maps {
                         Some(m) => {
                             let (p, bits) = &m[i % m.len()];
-                            (*p, p.initial_state(*bits))
+                            let mut p = *p;
+                            p.set_rollout_random(args.rollout_random);
+                            (p, p.initial_state(*bits))
                         }
                         None => {
                             let mut r = shm_core::rng::rng_from_seed(seeds.0 ^ 0x5EED);

@@ -151,7 +151,9 @@ mod tests {
         assert_eq!(b.instructions, 500 + 100 * 30);
         assert_eq!(derive(&[], 100), None);
         assert_eq!(
-            derive(&parts(&[(u64::MAX, 1)]), 2).expect("parts").instructions,
+            derive(&parts(&[(u64::MAX, 1)]), 2)
+                .expect("parts")
+                .instructions,
             u64::MAX,
             "saturates"
         );

@@ -114,6 +114,9 @@ pub struct RockSample {
     /// lookup replaces a square root, an `exp2f` and a `logf` there (the entries are the very
     /// values those would give, so decisions are unchanged). Larger grids compute them.
     accuracy: AccuracyTable,
+    /// Percent of rollout steps that move at random instead of following the rollout policy
+    /// ([`Self::set_rollout_random`]); 50 unless set.
+    rollout_random: u8,
 }
 
 /// Largest grid side whose accuracies are tabulated (RS(15, 15) fits).
@@ -167,6 +170,9 @@ fn d2(a: Cell, b: Cell) -> u32 {
 /// Discount factor.
 pub const GAMMA: f32 = 0.95;
 
+/// Percent of rollout steps that move at random by default.
+pub const DEFAULT_ROLLOUT_RANDOM: u8 = 50;
+
 impl RockSample {
     /// A placeholder (a 1 × 1 grid without rocks) for `static` storage that is then assigned a
     /// real instance; valid but useless.
@@ -176,6 +182,7 @@ impl RockSample {
         layout: RockLayout::EMPTY,
         half_efficiency: 20.0,
         accuracy: AccuracyTable::ZERO,
+        rollout_random: DEFAULT_ROLLOUT_RANDOM,
     };
 
     /// A validated instance on an n × n grid.
@@ -265,6 +272,34 @@ impl RockSample {
     pub fn set_rs_7_8(&mut self) {
         let layout = Self::rs_7_8_layout();
         self.set_layout(7, Cell::new(0, 3), layout);
+    }
+
+    /// Sets the percent (0 to 100) of rollout steps that take a random move instead of the
+    /// rollout policy's action. At the default 50 a rollout step draws one bit for the choice,
+    /// as it always did; any other value draws a percentile. Returns whether `pct` was taken
+    /// (values above 100 are refused and change nothing).
+    pub fn set_rollout_random(&mut self, pct: u8) -> bool {
+        if pct > 100 {
+            return false;
+        }
+        self.rollout_random = pct;
+        true
+    }
+
+    /// Percent of rollout steps that move at random.
+    pub fn rollout_random(&self) -> u8 {
+        self.rollout_random
+    }
+
+    /// Whether this rollout step moves at random (see [`Self::set_rollout_random`]).
+    #[inline]
+    fn random_rollout_step<R: RngCore>(&self, rng: &mut R) -> bool {
+        match self.rollout_random {
+            DEFAULT_ROLLOUT_RANDOM => below(rng, 2) == 0,
+            0 => false,
+            100 => true,
+            p => below(rng, 100) < usize::from(p),
+        }
     }
 
     /// Grid side n.
@@ -589,7 +624,7 @@ impl Problem for RockSample {
             }
             taken += 1;
             let mut reward = 0.0f32;
-            let mv = if below(rng, 2) == 0 {
+            let mv = if self.random_rollout_step(rng) {
                 Move::from_action(below(rng, 4) as u8)
             } else {
                 let (target, here) = match self.nearest_open_rock(&st) {
@@ -641,7 +676,7 @@ impl Problem for RockSample {
 
     #[inline]
     fn rollout_action<R: RngCore>(&self, s: &RsState, rng: &mut R) -> Action {
-        if below(rng, 2) == 0 {
+        if self.random_rollout_step(rng) {
             return below(rng, 4) as Action;
         }
         // The rock under the rover decides at once if it is believed good (sample) or
@@ -701,7 +736,13 @@ mod tests {
 
     #[test]
     fn the_specialised_rollout_is_the_default_loop_bit_for_bit() {
-        for p in [RockSample::rs_7_8(), RockSample::rs_11_11()] {
+        let mut problems = [RockSample::rs_7_8(); 5];
+        problems[1] = RockSample::rs_11_11();
+        for (p, pct) in problems.iter_mut().skip(2).zip([0u8, 25, 100]) {
+            assert!(p.set_rollout_random(pct));
+        }
+        assert!(!RockSample::rs_7_8().set_rollout_random(101));
+        for p in problems {
             let mut draw = rng_from_seed(41);
             for k in 0..400u64 {
                 // Random start states with random records (unknown, believed good or bad,
