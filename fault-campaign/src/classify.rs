@@ -134,13 +134,26 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
             .or_else(|| s.blocked.then(|| "blocked_action".to_string()))
     });
     let worst_instr = r.iter().map(|s| s.instr).max().unwrap_or(0);
+    // An `illegal` mark counts from the first differing step on. Before it, the run's steps
+    // equal the golden ones, so the executed action is the golden run's, legal in the same
+    // true state: the mark is the mission's own flag struck (a stack word), not an illegal
+    // action, and is reported as `what` = `monitor_flag`.
+    let diverged_from = first_diff.unwrap_or(usize::MAX);
+    let illegal = r
+        .iter()
+        .enumerate()
+        .any(|(i, s)| s.illegal && i >= diverged_from);
+    let flag_struck = r
+        .iter()
+        .enumerate()
+        .any(|(i, s)| s.illegal && i < diverged_from);
     let finished = run.output.lines().any(|l| l.starts_with("RESULT "));
     let same = first_diff.is_none() && episode_lines(golden) == episode_lines(&run.output);
     let outcome = if run.status.is_none() {
         Outcome::Hang
     } else if !finished || !matches!(run.status, Some(0 | 1)) {
         Outcome::Crash
-    } else if r.iter().any(|s| s.illegal) {
+    } else if illegal {
         Outcome::IllegalAction
     } else if worst_instr > budget {
         Outcome::OverBudget
@@ -157,6 +170,7 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
     } else {
         Outcome::Masked
     };
+    let what = what.or_else(|| flag_struck.then(|| "monitor_flag".to_string()));
     Verdict {
         outcome,
         first_diff,
@@ -221,6 +235,14 @@ mod tests {
     }
 
     #[test]
+    fn an_illegal_mark_on_a_golden_step_is_the_flag_struck_not_an_illegal_action() {
+        let out = GOLDEN.replace("digest=0x3 instr", "digest=0x3 illegal instr");
+        let v = classify(GOLDEN, &run(&out), 100);
+        assert_eq!(v.outcome, Outcome::Masked);
+        assert_eq!(v.what.as_deref(), Some("monitor_flag"));
+    }
+
+    #[test]
     fn an_action_the_executor_blocked_is_a_detection() {
         let out = GOLDEN.replace("a=2 r=0 digest=0x3", "a=0 r=0 digest=0x3 blocked");
         let v = classify(GOLDEN, &run(&out), 100);
@@ -238,7 +260,10 @@ mod tests {
             classify(GOLDEN, &run(&slow), 100).outcome,
             Outcome::OverBudget
         );
-        let bad = GOLDEN.replace("digest=0x3 instr", "digest=0x3 illegal instr");
+        let bad = GOLDEN.replace(
+            "a=2 r=0 digest=0x3 instr",
+            "a=4 r=0 digest=0x3 illegal instr",
+        );
         assert_eq!(
             classify(GOLDEN, &run(&bad), 100).outcome,
             Outcome::IllegalAction

@@ -1,13 +1,17 @@
 //! Benchmarks of the core kernels: one SHM planning step (`Agent::decide`) on RS(7,8) at 1000
 //! and at 10 000 simulations (the raw search speed in simulations per second is the simulation
-//! count over the step time), and the low-rank Gaussian log-density at d = 50, r = 5.
+//! count over the step time), re-rooting that step's tree at the most visited grandchild in place
+//! (`reroot/in_place_*`, `Tree::reroot`) and into a second arena (`reroot/into_*`,
+//! `Tree::reroot_into`), and the low-rank Gaussian
+//! log-density at d = 50, r = 5.
 //!
 //! `cargo bench -p shm-scenarios --bench kernels`
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use shm_core::agent::{Agent, ShmAgent};
 use shm_core::model::gaussian::LowRankGaussian;
+use shm_core::planner::arena::NodeId;
 use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::rng::{rng_from_seed, standard_normal};
 use shm_scenarios::rocksample::RockSample;
@@ -33,6 +37,60 @@ fn planning_step(c: &mut Criterion) {
     }
 }
 
+/// The two ways to keep the subtree of the real action and observation (docs/design.md,
+/// "Between real steps"), on the tree of one RS(7,8) step: the most visited child of the most
+/// visited root edge stands for the matching branch.
+fn reroot(c: &mut Criterion) {
+    let p = RockSample::rs_7_8();
+    let mut g = c.benchmark_group("reroot");
+    // The in-place variant needs a fresh copy of the tree per iteration (untimed, but it is
+    // what the wall time goes to): few samples, and an arena just large enough for the step.
+    g.sample_size(20);
+    for sims in [1000u32, 10_000] {
+        let mut agent: Box<ShmAgent<RockSample, 1000, 16384, 65536>> =
+            Box::new(Agent::new(ShmBranching));
+        agent
+            .configure(SearchConfig::DEFAULT, Budget::new(sims, 60))
+            .unwrap();
+        agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+        let d = agent.decide(&p, &mut NoTicks).unwrap();
+        assert_eq!(
+            d.stats.arena_full, 0,
+            "the arena must hold the whole step's tree"
+        );
+        let tree = agent.tree();
+        let edge = tree
+            .edges_of(NodeId::ROOT)
+            .max_by_key(|(_, e)| e.visits)
+            .unwrap()
+            .0;
+        let child = tree
+            .children_of(edge)
+            .max_by_key(|(_, n)| n.visits)
+            .unwrap()
+            .0;
+        let mut dst = Box::new(tree.clone());
+        let kept = tree.reroot_into(child, &mut dst).unwrap();
+        eprintln!(
+            "reroot after {sims} simulations: tree {} nodes, kept {} nodes, {} edges",
+            tree.nodes_used(),
+            kept.nodes,
+            kept.edges
+        );
+        g.bench_function(format!("in_place_rs78_{sims}sims"), |b| {
+            b.iter_batched(
+                || Box::new(tree.clone()),
+                |mut t| black_box(t.reroot(child).unwrap().nodes),
+                BatchSize::LargeInput,
+            )
+        });
+        g.bench_function(format!("into_rs78_{sims}sims"), |b| {
+            b.iter(|| black_box(tree.reroot_into(child, &mut dst).unwrap().nodes))
+        });
+    }
+    g.finish();
+}
+
 fn log_density(c: &mut Criterion) {
     const D: usize = 50;
     const R: usize = 5;
@@ -52,5 +110,5 @@ fn log_density(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, planning_step, log_density);
+criterion_group!(benches, planning_step, reroot, log_density);
 criterion_main!(benches);

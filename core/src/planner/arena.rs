@@ -17,6 +17,7 @@
 use crate::problem::{Action, ConstInit};
 
 mod reroot;
+mod reroot_into;
 pub use reroot::Reroot;
 
 /// The "no index" marker of the linked lists.
