@@ -9,7 +9,11 @@
 //!   static RAM = data + bss;
 //! * the stack high-water mark the firmware measured by painting its stack;
 //! * the instructions per planning step, median and worst, over all steps of all episodes,
-//!   counted exactly under QEMU `-icount shift=0` (see docs/firmware.md).
+//!   counted exactly under QEMU `-icount shift=0` (see docs/firmware.md);
+//! * the worst-case bound per decision (`bound.rs`): the most instructions outside the search
+//!   loop plus the budget's simulations times the longest simulation. Every step of the run,
+//!   and every committed fault-campaign injection on the Cortex-M4F (`--campaigns`), is held to
+//!   the blessed bound (`BOUND BROKEN:` otherwise).
 //!
 //! Each figure is checked against its limit; any excess is reported as
 //! `OVER BUDGET: <config> on <target>: <figure> = <value> > <limit>` and the tool exits 1.
