@@ -665,10 +665,11 @@ fn check_plan<P, B, const PT: usize>(
         assert!(st.transitions + depth > budget.max_transitions);
     }
     if let Some(dl) = budget.deadline {
-        // One tick is read per simulation started (plus the stop check).
+        // One tick is read when the search starts and one per simulation started (plus the
+        // stop check), so a deadline of `dl` reads admits `dl - 1` simulations.
         assert!(u64::from(st.simulations) <= dl);
         if st.stop == StopReason::Deadline {
-            assert!(u64::from(st.simulations) == dl);
+            assert!(u64::from(st.simulations) == dl.saturating_sub(1));
         }
     }
 }

@@ -28,7 +28,8 @@ fn cuprite() -> &'static Cuprite {
     })
 }
 
-/// Counts tick reads; one per simulation started.
+/// Counts tick reads: the search reads the clock once when it starts and once before each
+/// simulation (the deadline check), so a deadline of `dl` reads admits `dl - 1` simulations.
 struct Counter(u64);
 impl Ticks for Counter {
     fn now(&mut self) -> u64 {
@@ -107,7 +108,7 @@ where
     if let Some(dl) = budget.deadline {
         prop_assert!(u64::from(st.simulations) <= dl);
         if st.stop == StopReason::Deadline {
-            prop_assert_eq!(u64::from(st.simulations), dl);
+            prop_assert_eq!(u64::from(st.simulations), dl.saturating_sub(1));
         }
     }
     match d.fallback {

@@ -194,7 +194,8 @@ fn deadline_stops_the_search_body() {
     };
     start16(&mut agent, &p, budget, 8);
     let d = agent.decide(&p, &mut Counter(0)).unwrap();
-    assert_eq!(d.stats.simulations, 9);
+    // Reads 1 (the search's start), 2 to 9 (eight simulations), 10 (the deadline).
+    assert_eq!(d.stats.simulations, 8);
     assert_eq!(d.stats.stop, shm_core::planner::StopReason::Deadline);
     assert_eq!(d.fallback, None);
 }
