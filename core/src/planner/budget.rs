@@ -31,7 +31,8 @@ pub struct Budget {
     /// Generative steps (tree plus rollout) for this step; `u32::MAX` for no cap beyond
     /// `max_simulations × max_depth`.
     pub max_transitions: u32,
-    /// Stop when the caller's tick source reaches this value (checked before each simulation).
+    /// Stop when the caller's tick source reaches this value (checked before each simulation;
+    /// the search also reads the source once when it starts, for its per-simulation figures).
     pub deadline: Option<u64>,
 }
 
