@@ -17,15 +17,24 @@ use shm_core::rng::{rng_from_seed, standard_normal};
 use shm_scenarios::rocksample::RockSample;
 use std::hint::black_box;
 
+/// An SHM agent for RS(7,8) with `sims` simulations per step and horizon 60, started from a
+/// 1000-particle belief (agent seed 1), in an arena of `N` nodes and `E` edges.
+fn rs78_agent<const N: usize, const E: usize>(
+    p: &RockSample,
+    sims: u32,
+) -> Box<ShmAgent<RockSample, 1000, N, E>> {
+    let mut agent: Box<ShmAgent<RockSample, 1000, N, E>> = Box::new(Agent::new(ShmBranching));
+    agent
+        .configure(SearchConfig::DEFAULT, Budget::new(sims, 60))
+        .unwrap();
+    agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+    agent
+}
+
 fn planning_step(c: &mut Criterion) {
     let p = RockSample::rs_7_8();
     for sims in [1000u32, 10_000] {
-        let mut agent: Box<ShmAgent<RockSample, 1000, 131072, 262144>> =
-            Box::new(Agent::new(ShmBranching));
-        agent
-            .configure(SearchConfig::DEFAULT, Budget::new(sims, 60))
-            .unwrap();
-        agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+        let mut agent = rs78_agent::<131072, 262144>(&p, sims);
         // Deciding does not change the belief: every iteration searches from the same one,
         // each with the generator where the previous search left it.
         c.bench_function(&format!("shm_plan_step_rs78_{sims}sims"), |b| {
@@ -47,12 +56,7 @@ fn reroot(c: &mut Criterion) {
     // what the wall time goes to): few samples, and an arena just large enough for the step.
     g.sample_size(20);
     for sims in [1000u32, 10_000] {
-        let mut agent: Box<ShmAgent<RockSample, 1000, 16384, 65536>> =
-            Box::new(Agent::new(ShmBranching));
-        agent
-            .configure(SearchConfig::DEFAULT, Budget::new(sims, 60))
-            .unwrap();
-        agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+        let mut agent = rs78_agent::<16384, 65536>(&p, sims);
         let d = agent.decide(&p, &mut NoTicks).unwrap();
         assert_eq!(
             d.stats.arena_full, 0,
