@@ -24,7 +24,9 @@
 //! The agent seals its belief, generator, configuration and step count, and the scenario's
 //! tables, at the end of every operation that changes them, and checks the seals at the start
 //! of [`Agent::decide`] and [`Agent::observe`] (see [`crate::integrity`]), and again at the end
-//! of the search (the belief and the tables it read) and of the update (the tables). The search
+//! of the search (the belief and the tables it read) and of the update (the tables). The update
+//! checks the belief as its passes read it ([`Belief::update_sealed`]), and
+//! [`Agent::save_checked`] checks it before and after it writes a checkpoint. The search
 //! and the update draw from a working copy of the generator, so that the sealed one only changes
 //! when it is resealed. A broken seal is
 //! [`AgentError::Corrupted`]: the agent's state can no longer be trusted and must be restored
@@ -99,7 +101,8 @@ pub enum Fallback {
     IllegalAction,
 }
 
-/// Why the agent refused an operation. The agent's state is unchanged by a refused operation.
+/// Why the agent refused an operation. The agent's state is unchanged by a refused operation,
+/// except after [`AgentError::Corrupted`], when it is damaged anyway and must be restored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum AgentError {
@@ -412,6 +415,20 @@ where
 
     /// Checks every seal (arming them if they are not armed yet).
     fn verify(&mut self, problem: &P) -> Result<(), Corruption> {
+        let armed = self.seals.armed;
+        self.verify_at_rest(problem)?;
+        if self.seals.off || !armed {
+            return Ok(());
+        }
+        if self.belief_seal(problem)? != self.seals.belief {
+            return Err(Corruption::Belief);
+        }
+        Ok(())
+    }
+
+    /// Checks the seals of the control data and the tables (arming every seal if they are
+    /// not armed yet), leaving the belief's to the caller.
+    fn verify_at_rest(&mut self, problem: &P) -> Result<(), Corruption> {
         if self.seals.off {
             return Ok(());
         }
@@ -423,9 +440,6 @@ where
         }
         if Self::tables_seal(problem) != self.seals.tables {
             return Err(Corruption::Tables);
-        }
-        if self.belief_seal(problem)? != self.seals.belief {
-            return Err(Corruption::Belief);
         }
         Ok(())
     }
@@ -538,21 +552,30 @@ where
         if self.phase != Phase::Running {
             return Err(AgentError::NotStarted);
         }
-        self.verify(problem).map_err(AgentError::Corrupted)?;
+        // The belief's seal is checked by the update itself, as it reads the belief.
+        self.verify_at_rest(problem)
+            .map_err(AgentError::Corrupted)?;
         let o = Validated::check(problem, a, o)?;
         let mut rng = self.rng.clone();
-        let ev = self.belief.update_with(problem, &o, &mut rng);
-        if !self.seals.off {
-            // A belief the update left unsound, and tables or control data that changed during
-            // it, are reported now, before any decision uses them.
+        let ev = if self.seals.off {
+            self.belief.update_with(problem, &o, &mut rng)
+        } else {
+            // An upset of the belief before or while the update rewrites it, a belief the
+            // update left unsound, and tables or control data that changed during it, are
+            // reported now, before any decision uses them.
+            let (ev, seal) = self
+                .belief
+                .update_sealed(problem, &o, &mut rng, self.seals.belief)
+                .map_err(AgentError::Corrupted)?;
             if self.control_seal() != self.seals.control {
                 return Err(AgentError::Corrupted(Corruption::Control));
             }
             if Self::tables_seal(problem) != self.seals.tables {
                 return Err(AgentError::Corrupted(Corruption::Tables));
             }
-            self.seals.belief = self.belief_seal(problem).map_err(AgentError::Corrupted)?;
-        }
+            self.seals.belief = seal;
+            ev
+        };
         self.rng = rng;
         self.steps = self.steps.saturating_add(1);
         if !self.seals.off {
@@ -661,13 +684,16 @@ where
         Ok(self.belief.save_to(&mission, buf)?)
     }
 
-    /// [`Self::save`], after checking the seals: a belief or generator that changed since they
-    /// were sealed is refused with [`AgentError::Corrupted`] instead of being saved (the caller
-    /// then restores its previous checkpoint and repeats the step), so that a checkpoint never
-    /// preserves an upset. `buf` is not written when the check fails.
+    /// [`Self::save`] between two checks of the seals, so that a checkpoint never preserves an
+    /// upset: a belief or generator that changed since they were sealed is refused with
+    /// [`AgentError::Corrupted`] before anything is written, and one that changed while the
+    /// frame was being written (which the frame may then hold) is refused after it. On that
+    /// refusal the caller keeps its previous checkpoint, which is why it saves into another
+    /// buffer than the one holding it, restores it and repeats the step.
     ///
     /// # Errors
-    /// As [`Self::save`], and [`AgentError::Corrupted`].
+    /// As [`Self::save`], and [`AgentError::Corrupted`]: `buf` is not written when the check
+    /// before fails, and must not be loaded when the check after fails.
     pub fn save_checked(
         &self,
         problem: &P,
@@ -678,6 +704,15 @@ where
         if self.phase != Phase::Running {
             return Err(AgentError::NotStarted);
         }
+        self.check_at_save(problem)?;
+        let len = self.save(tag, world, buf)?;
+        self.check_at_save(problem)?;
+        Ok(len)
+    }
+
+    /// The checks of [`Self::save_checked`]: the generator and the belief (what a checkpoint
+    /// holds) against their seals.
+    fn check_at_save(&self, problem: &P) -> Result<(), AgentError> {
         if !self.seals.off && self.seals.armed {
             if self.control_seal() != self.seals.control {
                 return Err(AgentError::Corrupted(Corruption::Control));
@@ -686,7 +721,7 @@ where
                 return Err(AgentError::Corrupted(Corruption::Belief));
             }
         }
-        self.save(tag, world, buf)
+        Ok(())
     }
 
     /// Resumes the mission saved in `buf` under `tag`: validates the frame completely, then

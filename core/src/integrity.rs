@@ -6,7 +6,8 @@
 //! the seal at the start of the next one ([`crate::agent::Agent::decide`] and
 //! [`crate::agent::Agent::observe`]), at the end of the search and of the update (what they read
 //! must not have changed while they ran; they work on copies of the generator, the configuration
-//! and the budget), and before a checkpoint is written
+//! and the budget), inside the update, whose passes check the belief as they read it
+//! ([`crate::belief::Belief::update_sealed`]), and before and after a checkpoint is written
 //! ([`crate::agent::Agent::save_checked`]). A mismatch is reported as
 //! [`crate::agent::AgentError::Corrupted`] before any of the damaged data is used; the caller
 //! then restores its last checkpoint (and rebuilds the scenario's tables from their source when

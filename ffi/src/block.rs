@@ -431,7 +431,8 @@ where
     // (checked), so not aliased by `b`; `u8` has no alignment or validity requirement.
     let out = unsafe { core::slice::from_raw_parts_mut(buf, cap) };
     let world = b.world.as_ref().map(|(s, r)| (s, r));
-    // A checkpoint never preserves an upset: the seals are checked before anything is written.
+    // A checkpoint never preserves an upset: the seals are checked before anything is written
+    // and again after (a refusal then leaves a frame that must not be loaded: `*written` is 0).
     let (status, n) = match b.agent.save_checked(&b.problem, CHECKPOINT_TAG, world, out) {
         Ok(n) => (ShmStatus::Ok, n),
         Err(e) => (e.into(), 0),

@@ -37,8 +37,10 @@ pub trait Configuration {
     const SEED: u64;
     /// Episodes per firmware run.
     const EPISODES: u64;
-    /// Bytes of the checkpoint buffer: the largest checkpoint of this agent.
+    /// Bytes of one checkpoint slot: the largest checkpoint of this agent.
     const CHECKPOINT_BYTES: usize;
+    /// Bytes of the recovery buffer: two checkpoint slots (see [`Recovery`]).
+    const RECOVERY_BYTES: usize = 2 * Self::CHECKPOINT_BYTES;
     /// Storage for the scenario before [`Configuration::init_problem`] (all zero bytes where
     /// possible, so that a `static` of it costs no flash).
     const PLACEHOLDER: Self::Scenario;
@@ -62,8 +64,8 @@ pub trait Configuration {
 /// # Errors
 /// [`MissionError`] if the agent refused its configuration or start.
 ///
-/// With `recovery_buf` (at least `C::CHECKPOINT_BYTES`) the agent is checkpointed into it after
-/// every step and restored from it, with the scenario rebuilt by [`Configuration::init_problem`]
+/// With `recovery_buf` (at least `C::RECOVERY_BYTES`: two checkpoint slots) the agent is
+/// checkpointed into it after every step and restored from it, with the scenario rebuilt by [`Configuration::init_problem`]
 /// when its tables were hit, if an integrity check fails.
 pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
     p: &mut C::Scenario,
@@ -73,11 +75,7 @@ pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
     ticks: &mut T,
     on_event: F,
 ) -> Result<EpisodeSummary, MissionError> {
-    let recovery = recovery_buf.map(|buf| Recovery {
-        buf,
-        len: 0,
-        rebuild: C::init_problem,
-    });
+    let recovery = recovery_buf.map(|buf| Recovery::new(buf, C::init_problem));
     run_episode(
         p,
         agent,
@@ -121,7 +119,7 @@ pub struct Job<'a, C: Configuration> {
     pub problem: &'a mut C::Scenario,
     /// The agent.
     pub agent: &'a mut C::Agent,
-    /// The checkpoint buffer (at least `C::CHECKPOINT_BYTES`).
+    /// The recovery buffer: two checkpoint slots (at least `C::RECOVERY_BYTES`).
     pub buf: &'a mut [u8],
 }
 
@@ -153,16 +151,17 @@ impl<C: Configuration, T: Ticks> crate::trace::Runs<T> for Job<'_, C> {
     }
 }
 
-/// Largest checkpoint buffer [`run_on_host`] provides (a configuration needing more is refused).
-pub const HOST_CHECKPOINT_BYTES: usize = 64 * 1024;
+/// Largest recovery buffer (two checkpoint slots) [`run_on_host`] provides (a configuration
+/// needing more is refused).
+pub const HOST_CHECKPOINT_BYTES: usize = 128 * 1024;
 
 /// Runs `episodes` episodes of `C` and its restart check with the agent and the checkpoint
 /// buffer on the stack (a host convenience: call it from a thread with a few MiB of stack),
 /// handing every trace line, without instruction counts, to `emit`. `None` if the scenario
-/// could not be built or the configuration's checkpoint exceeds [`HOST_CHECKPOINT_BYTES`];
+/// could not be built or the configuration's recovery buffer exceeds [`HOST_CHECKPOINT_BYTES`];
 /// otherwise whether every episode ran without error and the restart was identical.
 pub fn run_on_host<C: Configuration>(episodes: u64, emit: &mut dyn FnMut(&Line)) -> Option<bool> {
-    if C::CHECKPOINT_BYTES > HOST_CHECKPOINT_BYTES {
+    if C::RECOVERY_BYTES > HOST_CHECKPOINT_BYTES {
         return None;
     }
     let mut agent = C::EMPTY_AGENT;
@@ -177,7 +176,7 @@ pub fn run_on_host<C: Configuration>(episodes: u64, emit: &mut dyn FnMut(&Line))
     let mut job = Job::<C> {
         problem: &mut p,
         agent: &mut agent,
-        buf: buf.get_mut(..C::CHECKPOINT_BYTES)?,
+        buf: buf.get_mut(..C::RECOVERY_BYTES)?,
     };
     let (ok, _) = crate::trace::run_all(C::NAME, episodes, &mut NoTicks, false, &mut job, emit);
     Some(ok)

@@ -30,7 +30,7 @@ pub mod trace;
 pub mod fw;
 
 /// The complete firmware of one configuration type (a [`config::Configuration`]): its agent,
-/// checkpoint buffer and scenario as `static`s (Rust has no generic statics, hence this one
+/// recovery buffer (two checkpoint slots) and scenario as `static`s (Rust has no generic statics, hence this one
 /// macro), and an entry point that hands them to the generic `fw::main` (firmware targets only). On the host the
 /// binary is a stub that says what it is. Every `src/bin/*.rs` is this macro applied to one
 /// configuration, so the binaries cannot drift.
@@ -45,8 +45,8 @@ macro_rules! firmware_main {
             type Cfg = $cfg;
             static AGENT: ConstStaticCell<<Cfg as Configuration>::Agent> =
                 ConstStaticCell::new(<Cfg as Configuration>::EMPTY_AGENT);
-            static CHECKPOINT: ConstStaticCell<[u8; <Cfg as Configuration>::CHECKPOINT_BYTES]> =
-                ConstStaticCell::new([0; <Cfg as Configuration>::CHECKPOINT_BYTES]);
+            static CHECKPOINT: ConstStaticCell<[u8; <Cfg as Configuration>::RECOVERY_BYTES]> =
+                ConstStaticCell::new([0; <Cfg as Configuration>::RECOVERY_BYTES]);
             static SCENARIO: ConstStaticCell<<Cfg as Configuration>::Scenario> =
                 ConstStaticCell::new(<Cfg as Configuration>::PLACEHOLDER);
 

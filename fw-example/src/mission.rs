@@ -372,20 +372,75 @@ struct Runner<'a, P: Problem, A: MissionAgent<P>> {
 /// Rebuilds a scenario's tables in place from their source (flash, a blob).
 pub type Rebuild<P> = fn(&mut P) -> Result<(), &'static str>;
 
-/// What an episode needs to recover from a failed integrity check: a buffer that holds the
-/// agent's checkpoint after every step, and how to rebuild the scenario.
+/// What an episode needs to recover from a failed integrity check: two checkpoint slots, one
+/// holding the agent's checkpoint after the last step and one the next save goes into, and how
+/// to rebuild the scenario.
+///
+/// Two slots, because a save can be refused after it has written: an upset of the belief while
+/// the frame is being written may be in the frame ([`shm_core::agent::Agent::save_checked`]
+/// checks the seals after the save too). The last good checkpoint must then still be there to
+/// restore, so a save never goes over it.
 pub struct Recovery<'a, P> {
-    /// The checkpoint buffer.
-    pub buf: &'a mut [u8],
-    /// Bytes of the last checkpoint in `buf` (0: none yet).
-    pub len: usize,
-    /// Rebuilds the scenario's tables.
-    pub rebuild: Rebuild<P>,
+    slots: [&'a mut [u8]; 2],
+    /// Bytes of the last checkpoint (0: none yet).
+    len: usize,
+    /// The slot that holds it.
+    last: usize,
+    rebuild: Rebuild<P>,
+}
+
+impl<'a, P> Recovery<'a, P> {
+    /// Recovery with the two halves of `buf` as the checkpoint slots (each must hold the
+    /// agent's largest checkpoint: `buf` is at least twice it) and `rebuild` for the tables.
+    pub fn new(buf: &'a mut [u8], rebuild: Rebuild<P>) -> Self {
+        let (a, b) = buf.split_at_mut(buf.len() / 2);
+        Self {
+            slots: [a, b],
+            len: 0,
+            last: 0,
+            rebuild,
+        }
+    }
+
+    /// Writes a checkpoint with `save` into the slot that does not hold the last one, which it
+    /// becomes if `save` succeeds. Returns what a refused save found damaged (the last
+    /// checkpoint is then still the one to restore); a save refused for another reason (a slot
+    /// too small) leaves no checkpoint.
+    fn save_with<F>(&mut self, save: F) -> Option<Corruption>
+    where
+        F: FnOnce(&mut [u8]) -> Result<usize, AgentError>,
+    {
+        let next = self.last ^ 1;
+        let slot = self.slots.get_mut(next)?;
+        match save(slot) {
+            Ok(n) => {
+                self.last = next;
+                self.len = n;
+                None
+            }
+            Err(AgentError::Corrupted(c)) => Some(c),
+            Err(_) => {
+                self.len = 0;
+                None
+            }
+        }
+    }
+
+    /// The last checkpoint (empty if there is none).
+    fn last_checkpoint(&self) -> &[u8] {
+        self.slots
+            .get(self.last)
+            .and_then(|s| s.get(..self.len))
+            .unwrap_or_default()
+    }
 }
 
 impl<P> core::fmt::Debug for Recovery<'_, P> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("Recovery").field("len", &self.len).finish()
+        f.debug_struct("Recovery")
+            .field("len", &self.len)
+            .field("last", &self.last)
+            .finish()
     }
 }
 
@@ -404,7 +459,7 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         if what == Corruption::Tables && (rec.rebuild)(self.problem).is_err() {
             return false;
         }
-        let blob = rec.buf.get(..rec.len).unwrap_or_default();
+        let blob = rec.last_checkpoint();
         !blob.is_empty()
             && self.agent.reconfigure(self.mission).is_ok()
             && self
@@ -413,25 +468,15 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
                 .is_ok()
     }
 
-    /// Saves the agent (not the world: it is the environment) as the recovery checkpoint, after
-    /// checking its seals: the previous checkpoint is kept if they are broken. Returns what was
-    /// found damaged, if anything.
+    /// Saves the agent (not the world: it is the environment) as the recovery checkpoint into
+    /// the slot that does not hold the last one, checking its seals before and after: the last
+    /// checkpoint stays the one to restore if they are broken. Returns what was found damaged,
+    /// if anything.
     fn checkpoint(&mut self) -> Option<Corruption> {
-        let rec = self.recovery.as_mut()?;
-        match self
-            .agent
-            .save_checked(&*self.problem, CHECKPOINT_TAG, None, rec.buf)
-        {
-            Ok(n) => {
-                rec.len = n;
-                None
-            }
-            Err(AgentError::Corrupted(c)) => Some(c),
-            Err(_) => {
-                rec.len = 0;
-                None
-            }
-        }
+        let (agent, problem) = (&*self.agent, &*self.problem);
+        self.recovery
+            .as_mut()?
+            .save_with(|slot| agent.save_checked(problem, CHECKPOINT_TAG, None, slot))
     }
 
     /// Arms the agent's per-step watchdog: [`STEP_DEADLINE`] ticks from now.

@@ -120,11 +120,7 @@ fn trace(
     };
     let mut agent = std::boxed::Box::new(A::new(ShmBranching));
     let mut buf = std::vec![0u8; 16 * 1024];
-    let recovery = recover.then(|| Recovery {
-        buf: &mut buf[..],
-        len: 0,
-        rebuild,
-    });
+    let recovery = recover.then(|| Recovery::new(&mut buf[..], rebuild));
     let mut out = Vec::new();
     run_episode(
         &mut p,
@@ -192,4 +188,34 @@ fn the_interlock_executes_the_safe_action_instead_of_an_illegal_one() {
         );
     }
     assert!(is_legal(&Vent, &s, Vent.safe_action(&s)));
+}
+
+#[test]
+fn a_save_refused_after_it_wrote_leaves_the_last_checkpoint_to_restore() {
+    fn nothing(_: &mut Upsettable<'_>) -> Result<(), &'static str> {
+        Ok(())
+    }
+    let mut buf = [0u8; 16];
+    let mut rec = Recovery::new(&mut buf[..], nothing);
+    let write = |frame: &'static [u8], result: Result<usize, AgentError>| {
+        move |slot: &mut [u8]| {
+            slot[..frame.len()].copy_from_slice(frame);
+            result
+        }
+    };
+    assert_eq!(rec.save_with(write(b"one", Ok(3))), None);
+    assert_eq!(rec.last_checkpoint(), b"one");
+    // A save whose check after writing failed: its slot is not the last checkpoint's.
+    let refused = Err(AgentError::Corrupted(Corruption::Belief));
+    assert_eq!(
+        rec.save_with(write(b"bad", refused)),
+        Some(Corruption::Belief)
+    );
+    assert_eq!(rec.last_checkpoint(), b"one");
+    assert_eq!(rec.save_with(write(b"two", Ok(3))), None);
+    assert_eq!(rec.last_checkpoint(), b"two");
+    assert_eq!(rec.save_with(write(b"six", Ok(3))), None);
+    assert_eq!(rec.last_checkpoint(), b"six");
+    // The saves alternate between the halves.
+    assert_eq!((&buf[..3], &buf[8..11]), (&b"two"[..], &b"six"[..]));
 }

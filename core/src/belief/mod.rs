@@ -56,6 +56,37 @@ pub trait Belief<P: Problem>: Sized {
     /// # Errors
     /// [`Corruption::NonFinite`] for an unsound belief (the seal is then meaningless).
     fn seal(&self, problem: &P, seal: &mut Seal) -> Result<(), Corruption>;
+
+    /// [`Self::update_with`] for a belief sealed as `sealed` ([`Self::seal`]), checked while it
+    /// runs: the belief it starts from must be the sealed one, and an upset of the belief while
+    /// the update rewrites it must not be sealed into the result. Returns the event and the
+    /// seal of the updated belief.
+    ///
+    /// This default checks the seal before the update and seals the result after it, which
+    /// leaves the update itself unguarded; [`ParticleBelief`] overrides it with checks folded
+    /// into the update's own passes.
+    ///
+    /// # Errors
+    /// [`Corruption::Belief`] if the belief was not the sealed one when the update read it, or
+    /// changed between the update's passes; [`Corruption::NonFinite`] if it was or became
+    /// unsound. The belief is then not to be used: the caller restores a checkpoint.
+    fn update_sealed<R: RngCore>(
+        &mut self,
+        problem: &P,
+        o: &Validated<'_, P::Obs>,
+        rng: &mut R,
+        sealed: u64,
+    ) -> Result<(UpdateEvent, u64), Corruption> {
+        let mut before = Seal::new();
+        self.seal(problem, &mut before)?;
+        if before.value() != sealed {
+            return Err(Corruption::Belief);
+        }
+        let ev = self.update_with(problem, o, rng);
+        let mut after = Seal::new();
+        self.seal(problem, &mut after)?;
+        Ok((ev, after.value()))
+    }
 }
 
 /// What a belief update did besides the normal path.

@@ -12,6 +12,8 @@
 //! to a prediction), and report [`UpdateEvent::Deprived`]. The belief stays a proper distribution
 //! and the caller learns that the sensor and the model disagree.
 
+mod sealed;
+
 use super::{Belief, BeliefError, UpdateEvent};
 use crate::integrity::{Corruption, Seal};
 use crate::problem::{Action, ConstInit, Problem, Validated};
@@ -466,6 +468,16 @@ impl<P: Problem, const N: usize> Belief<P> for ParticleBelief<P::State, N> {
         rng: &mut R,
     ) -> UpdateEvent {
         self.update_validated(problem, o, rng)
+    }
+
+    fn update_sealed<R: RngCore>(
+        &mut self,
+        problem: &P,
+        o: &Validated<'_, P::Obs>,
+        rng: &mut R,
+        sealed: u64,
+    ) -> Result<(UpdateEvent, u64), Corruption> {
+        self.update_checked(problem, o, rng, sealed)
     }
 
     fn seal(&self, problem: &P, seal: &mut Seal) -> Result<(), Corruption> {
