@@ -134,6 +134,23 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
             .or_else(|| s.blocked.then(|| "blocked_action".to_string()))
     });
     let worst_instr = r.iter().map(|s| s.instr).max().unwrap_or(0);
+    // A step over the budget whose line is the golden step's and whose search loop took what
+    // the golden one did ran the golden work: the upset struck the step's own measurement (its
+    // start reading, a stack word), not the work. It is not an over-budget step, and is
+    // reported as `what` = `measurement`.
+    let struck_measurement = |i: usize, s: &Step| {
+        g.get(i).is_some_and(|gs| {
+            gs.key == s.key && s.search > 0 && s.search.abs_diff(gs.search) * 100 <= gs.search
+        })
+    };
+    let over_budget = r
+        .iter()
+        .enumerate()
+        .any(|(i, s)| s.instr > budget && !struck_measurement(i, s));
+    let measurement = r
+        .iter()
+        .enumerate()
+        .any(|(i, s)| s.instr > budget && struck_measurement(i, s));
     // An `illegal` mark counts from the first differing step on. Before it, the run's steps
     // equal the golden ones, so the executed action is the golden run's, legal in the same
     // true state: the mark is the mission's own flag struck (a stack word), not an illegal
@@ -155,7 +172,7 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
         Outcome::Crash
     } else if illegal {
         Outcome::IllegalAction
-    } else if worst_instr > budget {
+    } else if over_budget {
         Outcome::OverBudget
     } else if r.iter().any(|s| s.unsound) {
         Outcome::UnsoundDecision
@@ -170,7 +187,9 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
     } else {
         Outcome::Masked
     };
-    let what = what.or_else(|| flag_struck.then(|| "monitor_flag".to_string()));
+    let what = what
+        .or_else(|| flag_struck.then(|| "monitor_flag".to_string()))
+        .or_else(|| measurement.then(|| "measurement".to_string()));
     Verdict {
         outcome,
         first_diff,
@@ -283,6 +302,30 @@ mod tests {
             status: Some(101),
         };
         assert_eq!(classify(GOLDEN, &panic, 100).outcome, Outcome::Crash);
+    }
+
+    #[test]
+    fn a_struck_measurement_of_a_golden_step_is_not_an_over_budget_step() {
+        let golden = GOLDEN.replace("instr=12 upd=1 ckpt=1", "instr=12 upd=1 ckpt=1 search=10");
+        let struck = golden.replace("instr=12 ", "instr=500 ");
+        let v = classify(&golden, &run(&struck), 100);
+        assert_eq!(v.outcome, Outcome::Masked);
+        assert_eq!(
+            (v.what.as_deref(), v.worst_instr),
+            (Some("measurement"), 500)
+        );
+        // The search loop itself took longer: the work was over budget.
+        let slow = struck.replace("search=10", "search=400");
+        assert_eq!(
+            classify(&golden, &run(&slow), 100).outcome,
+            Outcome::OverBudget
+        );
+        // Another decision: the step is not the golden one.
+        let other = struck.replace("a=2", "a=3");
+        assert_eq!(
+            classify(&golden, &run(&other), 100).outcome,
+            Outcome::OverBudget
+        );
     }
 
     #[test]

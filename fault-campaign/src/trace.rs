@@ -86,6 +86,8 @@ pub struct Step {
     pub key: String,
     /// Instructions of the planning step.
     pub instr: u64,
+    /// Instructions of its search loop (`search=`; 0 if the line has none).
+    pub search: u64,
     /// What an integrity check found, if one failed.
     pub recovered: Option<String>,
     /// ` unrecovered`, ` unsound`, ` illegal` markers.
@@ -108,6 +110,7 @@ pub fn steps(output: &str) -> Vec<Step> {
             let mut s = Step {
                 key: String::new(),
                 instr: 0,
+                search: 0,
                 recovered: None,
                 unrecovered: false,
                 unsound: false,
@@ -117,10 +120,9 @@ pub fn steps(output: &str) -> Vec<Step> {
             for tok in l.split_whitespace() {
                 if let Some(v) = tok.strip_prefix("instr=") {
                     s.instr = v.parse().unwrap_or(u64::MAX);
-                } else if ["upd=", "ckpt=", "sim=", "search="]
-                    .iter()
-                    .any(|k| tok.starts_with(k))
-                {
+                } else if let Some(v) = tok.strip_prefix("search=") {
+                    s.search = v.parse().unwrap_or(u64::MAX);
+                } else if ["upd=", "ckpt=", "sim="].iter().any(|k| tok.starts_with(k)) {
                 } else if let Some(v) = tok.strip_prefix("recovered=") {
                     s.recovered = Some(v.into());
                 } else if tok == "unrecovered" {
@@ -179,12 +181,12 @@ mod tests {
 
     #[test]
     fn steps_split_measurements_and_markers_from_the_line() {
-        let out = "STEP cfg=x ep=0 t=3 a=1 r=0 digest=0x1 full=0 recovered=belief instr=7 upd=2 ckpt=3\n\
+        let out = "STEP cfg=x ep=0 t=3 a=1 r=0 digest=0x1 full=0 recovered=belief instr=7 upd=2 ckpt=3 sim=1 search=5\n\
                    STEP cfg=x ep=0 t=4 a=9 r=0 digest=0x2 full=0 unsound illegal instr=8 upd=1 ckpt=1\n";
         let s = steps(out);
         assert_eq!(s[0].key, "STEP cfg=x ep=0 t=3 a=1 r=0 digest=0x1 full=0");
         assert_eq!(s[0].recovered.as_deref(), Some("belief"));
-        assert_eq!(s[0].instr, 7);
+        assert_eq!((s[0].instr, s[0].search, s[1].search), (7, 5, 0));
         assert!(s[1].unsound && s[1].illegal && !s[1].unrecovered);
     }
 }
