@@ -1,6 +1,6 @@
 //! What an injection did, judged against the undisturbed ("golden") run of the same firmware.
 
-use crate::trace::{episode_lines, steps, Step};
+use crate::trace::{across_resets, episode_lines, field, steps, Step};
 use serde::Serialize;
 
 /// The outcome of one injection, worst first: the first that applies is the class.
@@ -64,7 +64,8 @@ impl Outcome {
     }
 
     /// Whether the goals count this outcome as a failure of the flight software (an
-    /// illegal action, a hang or over-budget step, a decision from an unsound belief).
+    /// illegal action, a hang or over-budget step, a crash, a decision from an unsound belief):
+    /// `--require-goals` fails the campaign on any of them.
     pub fn is_forbidden(self) -> bool {
         matches!(
             self,
@@ -73,17 +74,6 @@ impl Outcome {
                 | Self::IllegalAction
                 | Self::OverBudget
                 | Self::UnsoundDecision
-        )
-    }
-
-    /// Whether `--require-goals` fails the campaign on this outcome: the goals the campaign
-    /// meets today (no illegal action executed, no decision from an unsound belief, no crash).
-    /// Hangs and over-budget steps are counted and reported but not yet gated: the committed
-    /// campaign still has some (see `docs/fault-injection.md`).
-    pub fn is_gated(self) -> bool {
-        matches!(
-            self,
-            Self::Crash | Self::IllegalAction | Self::UnsoundDecision
         )
     }
 
@@ -118,21 +108,43 @@ pub struct Verdict {
     pub what: Option<String>,
     /// The largest planning step, in instructions.
     pub worst_instr: u64,
+    /// Processor resets (a fault or the watchdog) the mission was resumed after.
+    pub resets: u32,
 }
 
 /// Classifies `run` against `golden` with the per-step instruction budget `budget`.
+///
+/// A run whose processor was reset (by the fault handler or the watchdog) is judged by what its
+/// mission reported across the resets ([`across_resets`]); the reset is a detection (`what` =
+/// `reset`, at the step the mission resumed from) unless a check fired before it.
 pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
+    let (output, resets) = across_resets(&run.output);
     let g = steps(golden);
-    let r = steps(&run.output);
+    let r = steps(&output);
     let first_diff = first_difference(&g, &r);
     // A check fired: the agent's (`recovered=`) or the executor's interlock (`blocked`).
-    let detected_at = r.iter().position(|s| s.recovered.is_some() || s.blocked);
-    let what = detected_at.and_then(|i| {
-        let s = r.get(i)?;
-        s.recovered
-            .clone()
-            .or_else(|| s.blocked.then(|| "blocked_action".to_string()))
-    });
+    let checked_at = r.iter().position(|s| s.recovered.is_some() || s.blocked);
+    let reset_at = run
+        .output
+        .lines()
+        .find_map(|l| l.get(l.find("RESUME ")?..))
+        .and_then(|l| field(l, "t")?.parse::<usize>().ok())
+        .or((resets > 0).then_some(0));
+    let detected_at = match (checked_at, reset_at) {
+        (Some(c), Some(r)) => Some(c.min(r)),
+        (c, r) => c.or(r),
+    };
+    let check_first = checked_at.is_some_and(|c| reset_at.is_none_or(|t| c <= t));
+    let what = if check_first {
+        checked_at.and_then(|i| {
+            let s = r.get(i)?;
+            s.recovered
+                .clone()
+                .or_else(|| s.blocked.then(|| "blocked_action".to_string()))
+        })
+    } else {
+        reset_at.map(|_| "reset".to_string())
+    };
     let worst_instr = r.iter().map(|s| s.instr).max().unwrap_or(0);
     // A step over the budget whose line is the golden step's and whose search loop took what
     // the golden one did ran the golden work: the upset struck the step's own measurement (its
@@ -164,8 +176,8 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
         .iter()
         .enumerate()
         .any(|(i, s)| s.illegal && i < diverged_from);
-    let finished = run.output.lines().any(|l| l.starts_with("RESULT "));
-    let same = first_diff.is_none() && episode_lines(golden) == episode_lines(&run.output);
+    let finished = output.lines().any(|l| l.starts_with("RESULT "));
+    let same = first_diff.is_none() && episode_lines(golden) == episode_lines(&output);
     let outcome = if run.status.is_none() {
         Outcome::Hang
     } else if !finished || !matches!(run.status, Some(0 | 1)) {
@@ -196,6 +208,7 @@ pub fn classify(golden: &str, run: &Run, budget: u64) -> Verdict {
         detected_at,
         what,
         worst_instr,
+        resets,
     }
 }
 
@@ -325,6 +338,37 @@ mod tests {
         assert_eq!(
             classify(&golden, &run(&other), 100).outcome,
             Outcome::OverBudget
+        );
+    }
+
+    #[test]
+    fn a_mission_resumed_after_a_reset_is_judged_across_it() {
+        let golden = format!("LAYOUT cfg=x\n{GOLDEN}");
+        // Reset while step 1 was being decided; resumed from step 1's checkpoint.
+        let resumed = golden.replace(
+            "STEP cfg=x ep=0 t=1",
+            "LAYOUT cfg=x\nRESUME cfg=x ep=0 t=1 resumes=0\nSTEP cfg=x ep=0 t=1",
+        );
+        let v = classify(&golden, &run(&resumed), 100);
+        assert_eq!(v.outcome, Outcome::DetectedRecovered);
+        assert_eq!(
+            (v.resets, v.detected_at, v.what.as_deref()),
+            (1, Some(1), Some("reset"))
+        );
+        let other = resumed.replace("a=2", "a=3");
+        assert_eq!(
+            classify(&golden, &run(&other), 100).outcome,
+            Outcome::DetectedDiverged
+        );
+        // A resume refused: the mission stopped.
+        let at = golden.find("STEP cfg=x ep=0 t=1").unwrap_or_default();
+        let refused = format!(
+            "{}LAYOUT cfg=x\nRESUME cfg=x ep=0 t=1 resumes=3 error=reset_loop\n",
+            &golden[..at]
+        );
+        assert_eq!(
+            classify(&golden, &run(&refused), 100).outcome,
+            Outcome::Crash
         );
     }
 

@@ -47,8 +47,8 @@ struct Args {
     /// Skip measuring what the integrity checks cost (a second build without them).
     #[arg(long)]
     skip_cost: bool,
-    /// Exit non-zero if any injection ended in an illegal action, a crash or a decision from an
-    /// unsound belief (hangs and over-budget steps are reported, not gated).
+    /// Exit non-zero if any injection ended in an illegal action, a hang, an over-budget step, a
+    /// crash or a decision from an unsound belief.
     #[arg(long)]
     require_goals: bool,
 }

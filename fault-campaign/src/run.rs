@@ -68,6 +68,7 @@ struct Record {
     detected_at: Option<usize>,
     what: Option<String>,
     worst_instr: u64,
+    resets: u32,
 }
 
 /// The workspace root (this crate's parent folder).
@@ -129,6 +130,13 @@ fn build(config: &str, checks: bool) -> Result<(), String> {
         Err(format!("building fw-{config} failed ({st})"))
     }
 }
+
+/// The least wall time after which a run that has not exited is a hang. The firmware's watchdog
+/// resets it within 50 M instructions of its last report, but QEMU runs code it has not seen
+/// before far slower than the mission's: a return into zeroed memory executes 50 M
+/// instructions of `movs r0, r0`, each block translated afresh, in about 170 s here (Cuprite,
+/// injection 1112). The limit leaves that room, so a hang is a run the watchdog did not end.
+const HANG_LIMIT: Duration = Duration::from_secs(600);
 
 /// Runs the firmware under QEMU with the semihosting arguments `args`, killed after `limit`.
 fn qemu(elf: &Path, args: &[String], limit: Duration) -> Result<Run, String> {
@@ -283,7 +291,7 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
         .sum();
     let max_ticks = u32::try_from(mission / INSTRUCTIONS_PER_TICK).unwrap_or(u32::MAX);
     let injections = draw(&regs, s.injections, s.seed, max_ticks);
-    let limit = (wall * 10).max(Duration::from_secs(20));
+    let limit = (wall * 10).max(HANG_LIMIT);
     eprintln!(
         "fw-{}: golden run {:.2} s, {} steps, {} instructions in steps; {} injections on {} jobs",
         s.config,
@@ -330,6 +338,7 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
             detected_at: v.detected_at,
             what: v.what,
             worst_instr: v.worst_instr,
+            resets: v.resets,
         });
     }
     let cost = if s.cost {
@@ -345,11 +354,14 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
         .filter(|r| {
             Outcome::ALL
                 .iter()
-                .any(|o| o.name() == r.outcome && o.is_gated())
+                .any(|o| o.name() == r.outcome && o.is_forbidden())
         })
         .count();
     if gated > 0 {
-        eprintln!("{gated} injections ended in an illegal action, a crash or an unsound decision");
+        eprintln!(
+            "{gated} injections ended in an illegal action, a hang, an over-budget step, a crash \
+             or an unsound decision"
+        );
     }
     Ok(!s.require_goals || gated == 0)
 }
@@ -524,13 +536,13 @@ fn summarise(
 /// rename, so that a failure leaves the previous results whole.
 fn write_results(s: &Settings, records: &[Record], summary: &Summary) -> Result<(), String> {
     let mut csv = String::from(
-        "index,region,addr,bit,ticks,outcome,first_diff,detected_at,what,worst_instr\n",
+        "index,region,addr,bit,ticks,outcome,first_diff,detected_at,what,worst_instr,resets\n",
     );
     let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
     for r in records {
         let i = &r.injection;
         csv.push_str(&format!(
-            "{},{},{:#010x},{},{},{},{},{},{},{}\n",
+            "{},{},{:#010x},{},{},{},{},{},{},{},{}\n",
             i.index,
             i.region,
             i.addr,
@@ -540,7 +552,8 @@ fn write_results(s: &Settings, records: &[Record], summary: &Summary) -> Result<
             opt(r.first_diff),
             opt(r.detected_at),
             r.what.clone().unwrap_or_default(),
-            r.worst_instr
+            r.worst_instr,
+            r.resets
         ));
     }
     let json = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;

@@ -151,6 +151,67 @@ pub fn episode_lines(output: &str) -> Vec<&str> {
         .collect()
 }
 
+/// The output of a run as its mission reported it across processor resets, and the number of
+/// resets.
+///
+/// Every boot of a campaign firmware prints its `LAYOUT` line first; a reset can cut the line
+/// being printed, so a `LAYOUT` inside a line starts a boot too. A boot that resumes the
+/// mission (`RESUME cfg=… ep=E t=T`) repeats every report from step `T` of episode `E` on: the
+/// reports the earlier boots had made from there (the steps after the last committed
+/// checkpoint, at most one, and a summary) are dropped, and the resumed boot's follow. A boot
+/// without `RESUME` started the mission again (a reset before its first checkpoint), so
+/// everything before it is dropped.
+pub fn across_resets(output: &str) -> (String, u32) {
+    /// Marks where a boot began in the kept lines (no output line holds a NUL).
+    const BOOT: &str = "\0BOOT";
+    let mut kept: Vec<&str> = vec![];
+    let mut resets = 0;
+    let lines = output.lines().flat_map(|l| match l.find("LAYOUT ") {
+        Some(i) if i > 0 => vec![&l[..i], &l[i..]],
+        _ => vec![l],
+    });
+    let mut boots = 0;
+    for line in lines {
+        if line.starts_with("LAYOUT ") {
+            boots += 1;
+            if boots > 1 {
+                resets += 1;
+                // Until a RESUME says otherwise, this boot starts the mission again.
+                kept.push(BOOT);
+            }
+            kept.push(line);
+            continue;
+        }
+        if line.starts_with("RESUME ") && field(line, "error").is_none() {
+            let at = |l: &str, k: &str| field(l, k).and_then(|v| v.parse::<u64>().ok());
+            let (e, t) = (at(line, "ep").unwrap_or(0), at(line, "t").unwrap_or(0));
+            // The resumed boot's own header lines go, and the earlier boots' reports from
+            // step T of episode E on (and any end-of-run lines).
+            let boot = kept.iter().rposition(|l| *l == BOOT).unwrap_or(kept.len());
+            kept.truncate(boot);
+            kept.retain(|l| {
+                let (le, lt) = (at(l, "ep").unwrap_or(0), at(l, "t").unwrap_or(0));
+                if l.starts_with("STEP ") {
+                    (le, lt) < (e, t)
+                } else if l.starts_with("EPISODE ") {
+                    le < e
+                } else {
+                    *l != BOOT && !l.starts_with("STACK ") && !l.starts_with("RESULT ")
+                }
+            });
+            continue;
+        }
+        kept.push(line);
+    }
+    // Boots that did not resume: the mission started again from there.
+    if let Some(b) = kept.iter().rposition(|l| *l == BOOT) {
+        kept.drain(..=b);
+    }
+    let mut out = kept.join("\n");
+    out.push('\n');
+    (out, resets)
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -188,5 +249,45 @@ mod tests {
         assert_eq!(s[0].recovered.as_deref(), Some("belief"));
         assert_eq!((s[0].instr, s[0].search, s[1].search), (7, 5, 0));
         assert!(s[1].unsound && s[1].illegal && !s[1].unrecovered);
+    }
+
+    const GOLDEN: &str = "LAYOUT cfg=x\nFW cfg=x\nINIT cfg=x ep=0\n\
+        STEP cfg=x ep=0 t=0 a=1\nSTEP cfg=x ep=0 t=1 a=2\nSTEP cfg=x ep=0 t=2 a=3\n\
+        EPISODE cfg=x ep=0 steps=3\nSTACK cfg=x\nRESULT cfg=x ok=1\n";
+
+    #[test]
+    fn a_run_without_a_reset_is_its_own_output() {
+        assert_eq!(across_resets(GOLDEN), (GOLDEN.to_string(), 0));
+    }
+
+    #[test]
+    fn a_resumed_boot_repeats_the_reports_from_its_step_on() {
+        // Reset while step 2 was printed (cut line), after step 1's checkpoint was committed.
+        let run = "LAYOUT cfg=x\nINJECT ticks=1\nFW cfg=x\nINIT cfg=x ep=0\n\
+            STEP cfg=x ep=0 t=0 a=1\nSTEP cfg=x ep=0 t=1 a=2\nSTEP cfg=x ep=0 t=2 a=LAYOUT cfg=x\n\
+            FW cfg=x\nRESUME cfg=x ep=0 t=2 resumes=0\n\
+            STEP cfg=x ep=0 t=2 a=3\nEPISODE cfg=x ep=0 steps=3\nSTACK cfg=x\nRESULT cfg=x ok=1\n";
+        let (out, resets) = across_resets(run);
+        assert_eq!(resets, 1);
+        assert_eq!(steps(&out), steps(GOLDEN));
+        assert_eq!(episode_lines(&out), episode_lines(GOLDEN));
+        assert_eq!(out.matches("RESULT").count(), 1);
+        // Reset after the summary: the resumed boot reports it again, once.
+        let run = GOLDEN.replace(
+            "STACK cfg=x\nRESULT cfg=x ok=1\n",
+            "LAYOUT cfg=x\nFW cfg=x\nRESUME cfg=x ep=0 t=3 resumes=0\n\
+             EPISODE cfg=x ep=0 steps=3\nSTACK cfg=x\nRESULT cfg=x ok=1\n",
+        );
+        let (out, _) = across_resets(&run);
+        assert_eq!(episode_lines(&out), episode_lines(GOLDEN));
+        assert_eq!(steps(&out), steps(GOLDEN));
+    }
+
+    #[test]
+    fn a_boot_without_resume_starts_the_mission_again() {
+        let run =
+            format!("LAYOUT cfg=x\nINJECT ticks=1\nFW cfg=x\nINIT cfg=x ep=0 digest=0x9\n{GOLDEN}");
+        let (out, resets) = across_resets(&run);
+        assert_eq!((out.as_str(), resets), (GOLDEN, 1));
     }
 }

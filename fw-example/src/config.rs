@@ -10,9 +10,11 @@
 
 use crate::line::Line;
 use crate::mission::{
-    episode_seeds, restart_check, run_episode, EpisodeSummary, Event, Mission, MissionAgent,
-    MissionError, Recovery, RestartError, RestartReport, RESTART_AT, RESTART_EPISODE,
+    episode_seeds, restart_check, resume_episode, run_episode, EpisodeSummary, Event, Mission,
+    MissionAgent, MissionError, RestartError, RestartReport, ResumeError, RESTART_AT,
+    RESTART_EPISODE,
 };
+use crate::recovery::{slot_bytes, Found, Recovery};
 use shm_core::planner::{Budget, NoTicks, Ticks};
 use shm_core::problem::Problem;
 use shm_core::rng::Rng;
@@ -39,8 +41,9 @@ pub trait Configuration {
     const EPISODES: u64;
     /// Bytes of one checkpoint slot: the largest checkpoint of this agent.
     const CHECKPOINT_BYTES: usize;
-    /// Bytes of the recovery buffer: two checkpoint slots (see [`Recovery`]).
-    const RECOVERY_BYTES: usize = 2 * Self::CHECKPOINT_BYTES;
+    /// Bytes of the recovery buffer: two checkpoint slots, each a mission record and a
+    /// checkpoint (see [`Recovery`]).
+    const RECOVERY_BYTES: usize = 2 * slot_bytes(Self::CHECKPOINT_BYTES);
     /// Storage for the scenario before [`Configuration::init_problem`] (all zero bytes where
     /// possible, so that a `static` of it costs no flash).
     const PLACEHOLDER: Self::Scenario;
@@ -75,7 +78,8 @@ pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
     ticks: &mut T,
     on_event: F,
 ) -> Result<EpisodeSummary, MissionError> {
-    let recovery = recovery_buf.map(|buf| Recovery::new(buf, C::init_problem));
+    let ep = u32::try_from(index).unwrap_or(u32::MAX);
+    let recovery = recovery_buf.map(|buf| Recovery::new(buf, ep, C::init_problem));
     run_episode(
         p,
         agent,
@@ -84,6 +88,32 @@ pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
         C::initial_state,
         C::initial_state,
         recovery,
+        ticks,
+        on_event,
+    )
+}
+
+/// Resumes the episode of configuration `C` that the recovery buffer's later valid record
+/// (`found`, from [`crate::recovery::find`]) names, after a reset ([`resume_episode`]): the
+/// scenario `p` must have been built again first. Returns the episode and its summary.
+///
+/// # Errors
+/// [`ResumeError`].
+pub fn resume<C: Configuration, T: Ticks, F: FnMut(&Event)>(
+    p: &mut C::Scenario,
+    agent: &mut C::Agent,
+    buf: &mut [u8],
+    found: &Found,
+    ticks: &mut T,
+    on_event: F,
+) -> Result<(u32, EpisodeSummary), ResumeError> {
+    resume_episode(
+        p,
+        agent,
+        &C::MISSION,
+        buf,
+        found,
+        C::init_problem,
         ticks,
         on_event,
     )
@@ -148,6 +178,19 @@ impl<C: Configuration, T: Ticks> crate::trace::Runs<T> for Job<'_, C> {
 
     fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError> {
         restart::<C, T>(self.problem, self.agent, self.buf, ticks)
+    }
+
+    fn resume(
+        &mut self,
+        found: &Found,
+        ticks: &mut T,
+        on_event: &mut dyn FnMut(&Event),
+    ) -> Result<(u32, EpisodeSummary), ResumeError> {
+        resume::<C, T, _>(self.problem, self.agent, self.buf, found, ticks, on_event)
+    }
+
+    fn end_mission(&mut self) {
+        crate::recovery::clear(self.buf);
     }
 }
 

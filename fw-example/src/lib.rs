@@ -7,6 +7,8 @@
 //! * [`mission`]: the episode loop (the agent decides, the simulated world acts, the agent
 //!   observes), shared by the firmware and the host test so that both run one code path.
 //! * [`digest`]: a deterministic serialisation of a particle belief and its CRC-32.
+//! * [`recovery`]: the two checkpoint slots and their mission records, from which a mission is
+//!   restored after a failed integrity check and resumed after a reset.
 //! * [`mod@line`]: panic-free text formatting of the trace lines (no `core::fmt`).
 //! * [`config`]: the [`config::Configuration`] trait a firmware configuration implements, and
 //!   the generic code that runs any configuration (episodes, restart check, sizes).
@@ -24,13 +26,14 @@ pub mod configs;
 pub mod digest;
 pub mod line;
 pub mod mission;
+pub mod recovery;
 pub mod trace;
 
 #[cfg(target_os = "none")]
 pub mod fw;
 
 /// The complete firmware of one configuration type (a [`config::Configuration`]): its agent,
-/// recovery buffer (two checkpoint slots) and scenario as `static`s (Rust has no generic statics, hence this one
+/// recovery buffer (two checkpoint slots, in `.uninit` so that it outlives a reset) and scenario as `static`s (Rust has no generic statics, hence this one
 /// macro), and an entry point that hands them to the generic `fw::main` (firmware targets only). On the host the
 /// binary is a stub that says what it is. Every `src/bin/*.rs` is this macro applied to one
 /// configuration, so the binaries cannot drift.
@@ -39,23 +42,49 @@ macro_rules! firmware_main {
     ($cfg:ty) => {
         #[cfg(target_os = "none")]
         mod firmware {
+            use core::sync::atomic::{AtomicBool, Ordering};
             use static_cell::ConstStaticCell;
             use $crate::config::Configuration;
 
             type Cfg = $cfg;
+            const RECOVERY_BYTES: usize = <Cfg as Configuration>::RECOVERY_BYTES;
             static AGENT: ConstStaticCell<<Cfg as Configuration>::Agent> =
                 ConstStaticCell::new(<Cfg as Configuration>::EMPTY_AGENT);
-            static CHECKPOINT: ConstStaticCell<[u8; <Cfg as Configuration>::RECOVERY_BYTES]> =
-                ConstStaticCell::new([0; <Cfg as Configuration>::RECOVERY_BYTES]);
             static SCENARIO: ConstStaticCell<<Cfg as Configuration>::Scenario> =
                 ConstStaticCell::new(<Cfg as Configuration>::PLACEHOLDER);
+            /// The recovery buffer (two checkpoint slots with their mission records) in RAM
+            /// the runtime does not clear at reset, so that a reset finds the mission's last
+            /// checkpoints (`fw_example::recovery`).
+            #[allow(unsafe_code)]
+            #[link_section = ".uninit.shm_recovery"]
+            static mut RECOVERY: core::mem::MaybeUninit<[u8; RECOVERY_BYTES]> =
+                core::mem::MaybeUninit::uninit();
+            static RECOVERY_TAKEN: AtomicBool = AtomicBool::new(false);
+
+            /// The recovery buffer, the first time only.
+            fn recovery() -> Option<&'static mut [u8]> {
+                if RECOVERY_TAKEN.swap(true, Ordering::Relaxed) {
+                    return None;
+                }
+                // SAFETY: the flag (in `.bss`, cleared at every reset) hands the buffer out
+                // once, so this is the only reference to it. Every bit pattern is a valid
+                // `[u8; N]`, and the bytes are what the RAM holds: zero at power-up under QEMU,
+                // the last run's after a reset (`.uninit` is NOLOAD and the runtime leaves it
+                // alone). Rust's abstract machine has no memory that outlives a reset; to the
+                // compiler the static is an opaque object reached only through this reference,
+                // which is the pattern cortex-m-rt documents `.uninit` for. Nothing trusts the
+                // bytes before `recovery::find` has checked a record's CRC-32, and the
+                // checkpoint's own frame check.
+                #[allow(unsafe_code)]
+                let buf = unsafe { &mut *(&raw mut RECOVERY).cast::<[u8; RECOVERY_BYTES]>() };
+                Some(buf.as_mut_slice())
+            }
 
             #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
             #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
             fn main() -> ! {
                 // `try_take`: `take` would carry a panic path for the second call.
-                let buf = CHECKPOINT.try_take().map(|b| b.as_mut_slice());
-                $crate::fw::main::<Cfg>(AGENT.try_take(), buf, SCENARIO.try_take())
+                $crate::fw::main::<Cfg>(AGENT.try_take(), recovery(), SCENARIO.try_take())
             }
         }
 

@@ -25,6 +25,7 @@ use shm_core::rng::{rng_from_seed, Rng};
 pub use shm_core::planner::NoTicks;
 
 use crate::digest::BeliefDigest;
+use crate::recovery::{Found, Recovery};
 
 /// What the mission loop needs of a configuration's agent: the core's [`Agent`] with SHM
 /// branching and either belief, started the way its belief starts. The compiler checks that a
@@ -92,9 +93,10 @@ pub trait MissionAgent<P: Problem> {
     /// [`Agent::set_deadline`].
     fn set_deadline(&mut self, deadline: Option<u64>);
 
-    /// Configures the agent again with the mission's search parameters and budget (from the
-    /// firmware image), as a recovery does before it loads the checkpoint: a checkpoint holds
-    /// the belief, the generator and the step count, not the configuration.
+    /// Configures the agent again with the mission's search parameters, budget and integrity
+    /// checks (from the firmware image), as a recovery or a resume does before it loads the
+    /// checkpoint: a checkpoint holds the belief, the generator and the step count, not the
+    /// configuration.
     ///
     /// # Errors
     /// As [`Agent::configure`].
@@ -184,7 +186,9 @@ macro_rules! mission_agent_common {
         }
 
         fn reconfigure(&mut self, mission: &Mission) -> Result<(), AgentError> {
-            self.configure(mission.search, mission.budget)
+            self.configure(mission.search, mission.budget)?;
+            self.set_integrity_checks(!cfg!(feature = "no-integrity-checks"));
+            Ok(())
         }
 
         fn steps(&self) -> u32 {
@@ -369,81 +373,6 @@ struct Runner<'a, P: Problem, A: MissionAgent<P>> {
     recovery: Option<Recovery<'a, P>>,
 }
 
-/// Rebuilds a scenario's tables in place from their source (flash, a blob).
-pub type Rebuild<P> = fn(&mut P) -> Result<(), &'static str>;
-
-/// What an episode needs to recover from a failed integrity check: two checkpoint slots, one
-/// holding the agent's checkpoint after the last step and one the next save goes into, and how
-/// to rebuild the scenario.
-///
-/// Two slots, because a save can be refused after it has written: an upset of the belief while
-/// the frame is being written may be in the frame ([`shm_core::agent::Agent::save_checked`]
-/// checks the seals after the save too). The last good checkpoint must then still be there to
-/// restore, so a save never goes over it.
-pub struct Recovery<'a, P> {
-    slots: [&'a mut [u8]; 2],
-    /// Bytes of the last checkpoint (0: none yet).
-    len: usize,
-    /// The slot that holds it.
-    last: usize,
-    rebuild: Rebuild<P>,
-}
-
-impl<'a, P> Recovery<'a, P> {
-    /// Recovery with the two halves of `buf` as the checkpoint slots (each must hold the
-    /// agent's largest checkpoint: `buf` is at least twice it) and `rebuild` for the tables.
-    pub fn new(buf: &'a mut [u8], rebuild: Rebuild<P>) -> Self {
-        let (a, b) = buf.split_at_mut(buf.len() / 2);
-        Self {
-            slots: [a, b],
-            len: 0,
-            last: 0,
-            rebuild,
-        }
-    }
-
-    /// Writes a checkpoint with `save` into the slot that does not hold the last one, which it
-    /// becomes if `save` succeeds. Returns what a refused save found damaged (the last
-    /// checkpoint is then still the one to restore); a save refused for another reason (a slot
-    /// too small) leaves no checkpoint.
-    fn save_with<F>(&mut self, save: F) -> Option<Corruption>
-    where
-        F: FnOnce(&mut [u8]) -> Result<usize, AgentError>,
-    {
-        let next = self.last ^ 1;
-        let slot = self.slots.get_mut(next)?;
-        match save(slot) {
-            Ok(n) => {
-                self.last = next;
-                self.len = n;
-                None
-            }
-            Err(AgentError::Corrupted(c)) => Some(c),
-            Err(_) => {
-                self.len = 0;
-                None
-            }
-        }
-    }
-
-    /// The last checkpoint (empty if there is none).
-    fn last_checkpoint(&self) -> &[u8] {
-        self.slots
-            .get(self.last)
-            .and_then(|s| s.get(..self.len))
-            .unwrap_or_default()
-    }
-}
-
-impl<P> core::fmt::Debug for Recovery<'_, P> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("Recovery")
-            .field("len", &self.len)
-            .field("last", &self.last)
-            .finish()
-    }
-}
-
 impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
     /// Whether the episode is over (terminal true state or the step limit).
     fn done(&self) -> bool {
@@ -456,7 +385,7 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         let Some(rec) = self.recovery.as_mut() else {
             return false;
         };
-        if what == Corruption::Tables && (rec.rebuild)(self.problem).is_err() {
+        if what == Corruption::Tables && (rec.rebuild())(self.problem).is_err() {
             return false;
         }
         let blob = rec.last_checkpoint();
@@ -468,15 +397,27 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
                 .is_ok()
     }
 
-    /// Saves the agent (not the world: it is the environment) as the recovery checkpoint into
-    /// the slot that does not hold the last one, checking its seals before and after: the last
-    /// checkpoint stays the one to restore if they are broken. Returns what was found damaged,
-    /// if anything.
+    /// Saves the agent and the world as the recovery checkpoint, with the mission record (step,
+    /// discount, summary), into the slot that does not hold the last one, checking the agent's
+    /// seals before and after: the last checkpoint stays the one to restore if they are broken.
+    /// Returns what was found damaged, if anything. (A restore after a failed check takes the
+    /// agent only: the world has moved on. A resume after a reset takes both.)
     fn checkpoint(&mut self) -> Option<Corruption> {
         let (agent, problem) = (&*self.agent, &*self.problem);
+        let world = Some((&self.state, &self.world));
         self.recovery
             .as_mut()?
-            .save_with(|slot| agent.save_checked(problem, CHECKPOINT_TAG, None, slot))
+            .save_with(self.t, self.disc, &self.sum, |slot| {
+                agent.save_checked(problem, CHECKPOINT_TAG, world, slot)
+            })
+    }
+
+    /// Makes the checkpoint saved with the step just reported the one to restore and to resume
+    /// from ([`Recovery::commit`]).
+    fn commit(&mut self) {
+        if let Some(r) = self.recovery.as_mut() {
+            r.commit();
+        }
     }
 
     /// Arms the agent's per-step watchdog: [`STEP_DEADLINE`] ticks from now.
@@ -571,6 +512,18 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         }
         let deprived = !matches!(observed, Ok(UpdateEvent::Normal));
         let update_ticks = ticks.now().wrapping_sub(u0);
+        // The world and the summary move on before the checkpoint, which records them.
+        self.state = step.state;
+        let sum = &mut self.sum;
+        sum.discounted_return += self.disc * step.reward;
+        sum.total_reward += step.reward;
+        self.disc *= self.problem.discount();
+        let t = self.t;
+        self.t += 1;
+        sum.steps = self.t;
+        sum.deprivations += u16::from(deprived);
+        sum.plan_failures += u16::from(fallback.is_some());
+        sum.worst_plan_ticks = sum.worst_plan_ticks.max(plan_ticks);
         let c0 = ticks.now();
         if let Some(c) = self.checkpoint() {
             // Damage since the update's seal: the previous checkpoint is intact; restore it,
@@ -587,17 +540,6 @@ impl<P: Problem, A: MissionAgent<P>> Runner<'_, P, A> {
         } else {
             0
         };
-        self.state = step.state;
-        let sum = &mut self.sum;
-        sum.discounted_return += self.disc * step.reward;
-        sum.total_reward += step.reward;
-        self.disc *= self.problem.discount();
-        let t = self.t;
-        self.t += 1;
-        sum.steps = self.t;
-        sum.deprivations += u16::from(deprived);
-        sum.plan_failures += u16::from(fallback.is_some());
-        sum.worst_plan_ticks = sum.worst_plan_ticks.max(plan_ticks);
         Some(StepRecord {
             t,
             action,
@@ -647,7 +589,7 @@ fn interlock<P: Problem>(problem: &P, state: &P::State, a: Action) -> (Action, b
 
 /// Starts an episode: draws the truth from the world stream, configures the agent and starts
 /// its mission from the agent stream (the agent fills its belief from `prior`); with
-/// `recovery`, saves the first recovery checkpoint.
+/// `recovery`, saves the first recovery checkpoint (committed once the start is reported).
 #[allow(clippy::too_many_arguments)]
 fn start<'a, P, A, Tr, Pr>(
     problem: &'a mut P,
@@ -716,10 +658,76 @@ where
     on_event(&Event::Start {
         digest: run.agent.digest(),
     });
+    run.commit();
     while let Some(rec) = run.step(ticks) {
         on_event(&Event::Step(rec));
+        run.commit();
     }
     Ok(run.finish())
+}
+
+/// Why a mission could not be resumed from its recovery buffer after a reset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ResumeError {
+    /// The record has already been resumed [`crate::recovery::MAX_RESUMES`] times: the reset
+    /// repeats at the same point.
+    ResetLoop,
+    /// The agent refused its configuration or the checkpoint.
+    Agent(AgentError),
+    /// The checkpoint holds no world.
+    NoWorld,
+}
+
+/// Resumes an episode after a reset from the recovery buffer `buf`, whose later valid slot
+/// [`crate::recovery::find`] returned as `found`: configures the agent again, loads the agent
+/// and the world from that slot's checkpoint, takes step, discount and summary from its
+/// record, and runs the episode to its end as [`run_episode`] would have (`on_event` sees every
+/// step after the checkpoint). With the same world the steps are those of the uninterrupted
+/// episode. Returns the episode's index and summary.
+///
+/// # Errors
+/// [`ResumeError`]; the buffer's record then still counts the attempt.
+#[allow(clippy::too_many_arguments)]
+pub fn resume_episode<P, A, T, F>(
+    problem: &mut P,
+    agent: &mut A,
+    mission: &Mission,
+    buf: &mut [u8],
+    found: &Found,
+    rebuild: crate::recovery::Rebuild<P>,
+    ticks: &mut T,
+    mut on_event: F,
+) -> Result<(u32, EpisodeSummary), ResumeError>
+where
+    P: Problem,
+    A: MissionAgent<P>,
+    T: Ticks,
+    F: FnMut(&Event),
+{
+    let recovery = Recovery::resume(buf, found, rebuild).ok_or(ResumeError::ResetLoop)?;
+    agent.reconfigure(mission).map_err(ResumeError::Agent)?;
+    let loaded = agent
+        .load(&*problem, CHECKPOINT_TAG, recovery.last_checkpoint())
+        .map_err(ResumeError::Agent)?;
+    let (state, world) = loaded.ok_or(ResumeError::NoWorld)?;
+    let r = &found.record;
+    let mut run = Runner {
+        problem,
+        agent,
+        mission,
+        state,
+        world,
+        t: r.t,
+        disc: r.disc,
+        sum: r.sum,
+        recovery: Some(recovery),
+    };
+    while let Some(rec) = run.step(ticks) {
+        on_event(&Event::Step(rec));
+        run.commit();
+    }
+    Ok((found.record.episode, run.finish()))
 }
 
 /// The outcome of a checkpoint-and-restart check ([`restart_check`]).

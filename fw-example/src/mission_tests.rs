@@ -1,6 +1,7 @@
 //! The mission's recovery path on the host: an upset of the scenario's tables between two steps
 //! is found by the next decision, the scenario is rebuilt, the checkpoint restored, and the
-//! episode goes on exactly as the undisturbed one.
+//! episode goes on exactly as the undisturbed one; and a mission resumed after a reset from its
+//! recovery buffer goes on exactly as the uninterrupted one.
 
 extern crate std;
 
@@ -120,7 +121,7 @@ fn trace(
     };
     let mut agent = std::boxed::Box::new(A::new(ShmBranching));
     let mut buf = std::vec![0u8; 16 * 1024];
-    let recovery = recover.then(|| Recovery::new(&mut buf[..], rebuild));
+    let recovery = recover.then(|| Recovery::new(&mut buf[..], 0, rebuild));
     let mut out = Vec::new();
     run_episode(
         &mut p,
@@ -191,31 +192,118 @@ fn the_interlock_executes_the_safe_action_instead_of_an_illegal_one() {
 }
 
 #[test]
-fn a_save_refused_after_it_wrote_leaves_the_last_checkpoint_to_restore() {
-    fn nothing(_: &mut Upsettable<'_>) -> Result<(), &'static str> {
-        Ok(())
-    }
-    let mut buf = [0u8; 16];
-    let mut rec = Recovery::new(&mut buf[..], nothing);
-    let write = |frame: &'static [u8], result: Result<usize, AgentError>| {
-        move |slot: &mut [u8]| {
-            slot[..frame.len()].copy_from_slice(frame);
-            result
-        }
+fn a_mission_resumed_after_a_reset_goes_on_as_the_uninterrupted_one() {
+    let word = Cell::new(WORD);
+    let mut p = Upsettable {
+        vent: Vent,
+        word: &word,
     };
-    assert_eq!(rec.save_with(write(b"one", Ok(3))), None);
-    assert_eq!(rec.last_checkpoint(), b"one");
-    // A save whose check after writing failed: its slot is not the last checkpoint's.
-    let refused = Err(AgentError::Corrupted(Corruption::Belief));
-    assert_eq!(
-        rec.save_with(write(b"bad", refused)),
-        Some(Corruption::Belief)
-    );
-    assert_eq!(rec.last_checkpoint(), b"one");
-    assert_eq!(rec.save_with(write(b"two", Ok(3))), None);
-    assert_eq!(rec.last_checkpoint(), b"two");
-    assert_eq!(rec.save_with(write(b"six", Ok(3))), None);
-    assert_eq!(rec.last_checkpoint(), b"six");
-    // The saves alternate between the halves.
-    assert_eq!((&buf[..3], &buf[8..11]), (&b"two"[..], &b"six"[..]));
+    let truth = |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r);
+    let run = |p: &mut Upsettable<'_>, mission: &Mission, buf: &mut [u8]| {
+        let mut agent = std::boxed::Box::new(A::new(ShmBranching));
+        let mut steps = Vec::new();
+        let sum = run_episode(
+            p,
+            &mut *agent,
+            mission,
+            episode_seeds(3, 0),
+            truth,
+            truth,
+            Some(Recovery::new(buf, 0, rebuild)),
+            &mut NoTicks,
+            |ev| {
+                if let Event::Step(s) = ev {
+                    steps.push((s.t, s.action, s.reward.to_bits(), s.digest));
+                }
+            },
+        )
+        .unwrap();
+        (steps, sum)
+    };
+    let mut buf = std::vec![0u8; 16 * 1024];
+    let (golden, golden_sum) = run(&mut p, &MISSION, &mut buf);
+    assert!(golden.len() > 4, "{golden:?}");
+    for k in 0..=golden.len() as u16 {
+        // The mission is cut after step k (as a reset would cut it) ...
+        let mut buf = std::vec![0u8; 16 * 1024];
+        let cut = Mission {
+            max_steps: k,
+            ..MISSION
+        };
+        let (before, _) = run(&mut p, &cut, &mut buf);
+        assert_eq!(before.len(), usize::from(k));
+        // ... and resumed by a new agent from the buffer alone.
+        let found = crate::recovery::find(&buf).unwrap();
+        assert_eq!(found.record.t, k);
+        let mut agent = std::boxed::Box::new(A::new(ShmBranching));
+        let mut after = Vec::new();
+        let (ep, sum) = resume_episode(
+            &mut p,
+            &mut *agent,
+            &MISSION,
+            &mut buf,
+            &found,
+            rebuild,
+            &mut NoTicks,
+            |ev| {
+                if let Event::Step(s) = ev {
+                    after.push((s.t, s.action, s.reward.to_bits(), s.digest));
+                }
+            },
+        )
+        .unwrap();
+        assert_eq!(ep, 0);
+        let whole: Vec<_> = before.iter().chain(&after).copied().collect();
+        assert_eq!(whole, golden, "cut after step {k}");
+        assert_eq!(sum, golden_sum, "cut after step {k}");
+    }
+}
+
+#[test]
+fn a_reset_that_repeats_at_the_same_point_is_not_resumed_again() {
+    let word = Cell::new(WORD);
+    let mut p = Upsettable {
+        vent: Vent,
+        word: &word,
+    };
+    let truth = |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r);
+    let mut buf = std::vec![0u8; 16 * 1024];
+    let mut agent = std::boxed::Box::new(A::new(ShmBranching));
+    let cut = Mission {
+        max_steps: 2,
+        ..MISSION
+    };
+    run_episode(
+        &mut p,
+        &mut *agent,
+        &cut,
+        episode_seeds(3, 0),
+        truth,
+        truth,
+        Some(Recovery::new(&mut buf[..], 0, rebuild)),
+        &mut NoTicks,
+        |_| {},
+    )
+    .unwrap();
+    // Each resume is cut short again at the same point (the mission of two steps is over at
+    // once), so the record is resumed until the limit, then refused.
+    let limit = crate::recovery::MAX_RESUMES;
+    for n in 0..=limit {
+        let found = crate::recovery::find(&buf).unwrap();
+        let r = resume_episode(
+            &mut p,
+            &mut *agent,
+            &cut,
+            &mut buf,
+            &found,
+            rebuild,
+            &mut NoTicks,
+            |_| {},
+        );
+        if n < limit {
+            assert!(r.is_ok(), "resume {n}: {r:?}");
+        } else {
+            assert_eq!(r, Err(ResumeError::ResetLoop));
+        }
+    }
 }

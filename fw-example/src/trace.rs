@@ -26,7 +26,10 @@
 #![forbid(unsafe_code)]
 
 use crate::line::Line;
-use crate::mission::{EpisodeSummary, Event, MissionError, RestartError, RestartReport};
+use crate::mission::{
+    EpisodeSummary, Event, MissionError, RestartError, RestartReport, ResumeError,
+};
+use crate::recovery::{Found, Record};
 use shm_core::agent::{AgentError, Fallback};
 use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::CodecError;
@@ -221,12 +224,12 @@ pub fn summary_line(line: &mut Line, cfg: &str, ep: u64, s: &EpisodeSummary) {
     line.key("plan_failed").u64(u64::from(s.plan_failures));
 }
 
-/// Runs `episodes` episodes through `episode` and hands every trace line to `emit`; with
+/// Runs the episodes `episodes` through `episode` and hands every trace line to `emit`; with
 /// `with_instr` the STEP lines end with ` instr=N` (the planning step's ticks). Returns whether
 /// every episode ran without error, and the largest per-step tick count.
 pub fn run_episodes<T, E>(
     cfg: &str,
-    episodes: u64,
+    episodes: core::ops::Range<u64>,
     counter: &mut T,
     with_instr: bool,
     mut episode: E,
@@ -239,22 +242,10 @@ where
     let mut l = Line::new();
     let mut ok = true;
     let mut worst = 0u64;
-    for ep in 0..episodes {
+    for ep in episodes {
         let mut on_event = |ev: &Event| {
-            event_line(&mut l, cfg, ep, ev);
+            full_event_line(&mut l, cfg, ep, ev, with_instr);
             if let Event::Step(r) = ev {
-                if with_instr {
-                    l.key("instr")
-                        .u64(r.plan_ticks)
-                        .key("upd")
-                        .u64(r.update_ticks)
-                        .key("ckpt")
-                        .u64(r.checkpoint_ticks)
-                        .key("sim")
-                        .u64(r.stats.sim_ticks_max)
-                        .key("search")
-                        .u64(r.stats.search_ticks);
-                }
                 worst = worst.max(r.plan_ticks);
             }
             emit(&l);
@@ -283,6 +274,47 @@ where
     (ok, worst)
 }
 
+/// [`event_line`], and with `with_instr` the instruction counts of a step.
+pub fn full_event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event, with_instr: bool) {
+    event_line(line, cfg, ep, ev);
+    if let (Event::Step(r), true) = (ev, with_instr) {
+        line.key("instr")
+            .u64(r.plan_ticks)
+            .key("upd")
+            .u64(r.update_ticks)
+            .key("ckpt")
+            .u64(r.checkpoint_ticks)
+            .key("sim")
+            .u64(r.stats.sim_ticks_max)
+            .key("search")
+            .u64(r.stats.search_ticks);
+    }
+}
+
+/// The line a firmware prints when it resumes a mission after a reset:
+/// `RESUME cfg=<name> ep=<episode> t=<step> resumes=<n>` (the record's step and its resumes
+/// before this one), and ` error=<why>` if it cannot.
+pub fn resume_line(line: &mut Line, cfg: &str, r: &Record, error: Option<ResumeError>) {
+    line.clear();
+    line.str("RESUME")
+        .key("cfg")
+        .str(cfg)
+        .key("ep")
+        .u64(u64::from(r.episode))
+        .key("t")
+        .u64(u64::from(r.t))
+        .key("resumes")
+        .u64(u64::from(r.resumes));
+    if let Some(e) = error {
+        let name = match e {
+            ResumeError::ResetLoop => "reset_loop",
+            ResumeError::NoWorld => "no_world",
+            ResumeError::Agent(a) => agent_error_name(&a),
+        };
+        line.key("error").str(name);
+    }
+}
+
 /// What a configuration can run: its episodes and its checkpoint-and-restart check (one value
 /// borrowing the planner storage for both, so the firmware's statics are taken once).
 pub trait Runs<T: Ticks> {
@@ -295,6 +327,19 @@ pub trait Runs<T: Ticks> {
     ) -> Result<EpisodeSummary, MissionError>;
     /// The checkpoint-and-restart check.
     fn restart(&mut self, ticks: &mut T) -> Result<RestartReport, RestartError>;
+    /// The episode the recovery buffer's record `found` names, resumed after a reset to its
+    /// end; its index and summary.
+    ///
+    /// # Errors
+    /// [`ResumeError`].
+    fn resume(
+        &mut self,
+        found: &Found,
+        ticks: &mut T,
+        on_event: &mut dyn FnMut(&Event),
+    ) -> Result<(u32, EpisodeSummary), ResumeError>;
+    /// Makes the recovery buffer's records invalid: the mission is over.
+    fn end_mission(&mut self);
 }
 
 /// [`run_episodes`], then the checkpoint-and-restart check, whose line follows the episodes'.
@@ -310,12 +355,13 @@ pub fn run_all<T: Ticks, J: Runs<T>>(
 ) -> (bool, u64) {
     let (ok, worst) = run_episodes(
         cfg,
-        episodes,
+        0..episodes,
         counter,
         with_instr,
         |ep, t: &mut T, f: &mut dyn FnMut(&Event)| job.episode(ep, t, f),
         emit,
     );
+    job.end_mission();
     let r = job.restart(counter);
     let mut l = Line::new();
     restart_line(&mut l, cfg, crate::mission::RESTART_EPISODE, &r);

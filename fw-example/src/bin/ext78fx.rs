@@ -1,5 +1,7 @@
 //! Firmware: `ext78` with the fixed-point likelihood path (the soft-float comparison).
 #![cfg_attr(target_os = "none", no_std, no_main)]
-#![forbid(unsafe_code)]
+// `deny`, not `forbid`: the recovery buffer the macro declares lives in `.uninit` (see
+// `fw_example::firmware_main!`), which takes one `unsafe` block there.
+#![deny(unsafe_code)]
 
 fw_example::firmware_main!(fw_example::configs::ext78fx::Config);

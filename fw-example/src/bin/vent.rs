@@ -1,5 +1,7 @@
 //! Firmware: hydrothermal vent prospecting (the worked example of a user's own problem), 20 fixed-seed episodes with the SHM planner, then a checkpoint-and-restart check.
 #![cfg_attr(target_os = "none", no_std, no_main)]
-#![forbid(unsafe_code)]
+// `deny`, not `forbid`: the recovery buffer the macro declares lives in `.uninit` (see
+// `fw_example::firmware_main!`), which takes one `unsafe` block there.
+#![deny(unsafe_code)]
 
 fw_example::firmware_main!(fw_example::configs::vent::Config);

@@ -25,6 +25,20 @@ static FAULT_TICKS: AtomicU32 = AtomicU32::new(0);
 static FAULT_ADDR: AtomicU32 = AtomicU32::new(0);
 static FAULT_BIT: AtomicU32 = AtomicU32::new(0);
 
+/// Set to [`INJECTED_MAGIC`] when the bit has been flipped, in RAM a reset leaves alone
+/// (`.uninit`): after the reset the upset caused, [`arm`] must not inject again, or the run
+/// would fault and reset for ever. Zero at power-up under QEMU.
+#[link_section = ".uninit.shm_campaign"]
+static mut INJECTED: core::mem::MaybeUninit<u32> = core::mem::MaybeUninit::uninit();
+const INJECTED_MAGIC: u32 = 0x1A1E_C7ED;
+
+fn injected() -> bool {
+    // SAFETY: a word-aligned static read by value: no reference to it exists. Its bits are the
+    // RAM's (zero at power-up under QEMU, what the injection wrote before a reset); every
+    // pattern is a valid `u32`.
+    unsafe { core::ptr::read_volatile((&raw const INJECTED).cast::<u32>()) == INJECTED_MAGIC }
+}
+
 /// RAM the firmware declares (`memory-cortex-m.x`: 256 KiB at 0x2000_0000): the only addresses a fault
 /// may target.
 const RAM: core::ops::Range<u32> = 0x2000_0000..0x2004_0000;
@@ -49,7 +63,8 @@ fn write(addr: usize, v: u32) {
 }
 
 /// Reads the injection from the semihosting arguments `<ticks> <address> <bit>` and arms the
-/// timer (nothing without them, or for an address outside RAM or a bit above 7). Returns the
+/// timer (nothing without them, for an address outside RAM or a bit above 7, or after a reset
+/// once the injection has been made). Returns the
 /// injection, for the trace header.
 pub fn arm() -> Option<(u32, u32, u32)> {
     let args = semihosting::experimental::env::args::<128>().ok()?;
@@ -67,7 +82,7 @@ pub fn arm() -> Option<(u32, u32, u32)> {
         (t, addr, bit) = (addr, bit, num());
     }
     let (t, addr, bit) = (t?, addr?, bit?);
-    if t == 0 || !RAM.contains(&addr) || bit > 7 {
+    if t == 0 || !RAM.contains(&addr) || bit > 7 || injected() {
         return None;
     }
     FAULT_ADDR.store(addr, Ordering::Relaxed);
@@ -102,4 +117,7 @@ unsafe fn DefaultHandler(_irqn: i16) {
         let p = addr as *mut u8;
         core::ptr::write_volatile(p, core::ptr::read_volatile(p) ^ mask);
     }
+    // SAFETY: the static's own word, written by value (no reference to it exists); this handler
+    // is the only writer, and it runs once.
+    unsafe { core::ptr::write_volatile((&raw mut INJECTED).cast::<u32>(), INJECTED_MAGIC) };
 }

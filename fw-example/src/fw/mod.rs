@@ -1,5 +1,6 @@
 //! Firmware runtime glue (firmware targets only): output and exit through semihosting, the
-//! instruction counter, stack painting and the panic handler.
+//! instruction counter, stack painting, the panic handler, and (Cortex-M4F) reset on a fault or
+//! a watchdog expiry with the mission resumed from its recovery buffer.
 //!
 //! ## Counting instructions, exactly and deterministically
 //! QEMU runs with `-icount shift=0` (see `.cargo/config.toml`): the virtual clock advances exactly
@@ -15,6 +16,8 @@
 #[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
 pub mod campaign;
 pub mod counter;
+#[cfg(target_arch = "arm")]
+pub mod reset;
 pub mod stack;
 
 #[cfg(feature = "defmt")]
@@ -22,19 +25,24 @@ mod defmt_sink;
 
 use crate::line::Line;
 
-/// Writes a line and a newline to the semihosting console.
+/// Writes a line and a newline to the semihosting console, and kicks the watchdog.
 #[cfg(not(feature = "defmt"))]
 pub fn emit(line: &Line) {
     use semihosting::io::Write;
+    #[cfg(target_arch = "arm")]
+    reset::kick();
     if let Ok(mut out) = semihosting::io::stdout() {
         let _ = out.write_all(line.as_bytes());
         let _ = out.write_all(b"\n");
     }
 }
 
-/// Logs a line through defmt (the decoded output equals the text trace).
+/// Logs a line through defmt (the decoded output equals the text trace), and kicks the
+/// watchdog.
 #[cfg(feature = "defmt")]
 pub fn emit(line: &Line) {
+    #[cfg(target_arch = "arm")]
+    reset::kick();
     defmt::println!("{=str}", line.as_str());
 }
 
@@ -91,14 +99,18 @@ pub struct Resources {
 }
 
 /// The firmware of configuration `C`, given its statics (each `None` if already taken): paints
-/// the stack, builds the scenario in place (no copy of it on the stack), runs the episodes and
-/// the restart check with the instruction counter, and exits through semihosting.
+/// the stack, arms the watchdog (Cortex-M4F), builds the scenario in place (no copy of it on the
+/// stack), then either resumes the mission the recovery buffer holds (after a reset) or runs the
+/// episodes and the restart check from the start, with the instruction counter, and exits
+/// through semihosting.
 pub fn main<C: crate::config::Configuration>(
     agent: Option<&'static mut C::Agent>,
     buf: Option<&'static mut [u8]>,
     scenario: Option<&'static mut C::Scenario>,
 ) -> ! {
     stack::paint();
+    #[cfg(target_arch = "arm")]
+    reset::arm();
     let Some(mut counter) = counter::Counter::take() else {
         exit(false)
     };
@@ -154,20 +166,30 @@ pub fn main<C: crate::config::Configuration>(
             emit(&l);
         }
     }
+    let resume = crate::recovery::find(buf);
     let mut job = crate::config::Job::<C> {
         problem: p,
         agent,
         buf,
     };
-    let ok = run(C::NAME, C::EPISODES, res, &mut counter, &mut job);
+    let ok = run(C::NAME, C::EPISODES, res, &mut counter, &mut job, resume);
     exit(ok)
 }
 
-/// Runs `episodes` episodes through `episode`, printing the trace (with the instruction counts of
-/// every planning step and belief update), then the checkpoint-and-restart check,
-/// then the stack high-water mark; returns whether every episode ran without error and the
-/// restarted run was identical.
-pub fn run<T, J>(cfg: &str, episodes: u64, res: Resources, counter: &mut T, job: &mut J) -> bool
+/// Runs the episodes through `job`, printing the trace (with the instruction counts of every
+/// planning step and belief update), then the checkpoint-and-restart check, then the stack
+/// high-water mark; returns whether every episode ran without error and the restarted run was
+/// identical. With `resume` (the recovery buffer's record after a reset) the episode it names
+/// is resumed first, after a `RESUME` line, and the mission goes on from there; a record that
+/// cannot be resumed ends the run (`RESUME … error=`).
+pub fn run<T, J>(
+    cfg: &str,
+    episodes: u64,
+    res: Resources,
+    counter: &mut T,
+    job: &mut J,
+    resume: Option<crate::recovery::Found>,
+) -> bool
 where
     T: shm_core::planner::Ticks,
     J: crate::trace::Runs<T>,
@@ -185,18 +207,56 @@ where
     emit(&l);
     // A fault-campaign build runs the first episode only, without the restart check: each
     // injection is one short mission compared with the undisturbed one.
-    #[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
-    let (ok, worst) = crate::trace::run_episodes(
+    let campaign = cfg!(all(feature = "fault-campaign", target_arch = "arm"));
+    let episodes = if campaign { 1 } else { episodes };
+    let (mut ok, mut worst, mut first) = (true, 0u64, 0u64);
+    if let Some(found) = resume {
+        crate::trace::resume_line(&mut l, cfg, &found.record, None);
+        emit(&l);
+        let ep = u64::from(found.record.episode);
+        let mut on_event = |ev: &crate::mission::Event| {
+            crate::trace::full_event_line(&mut l, cfg, ep, ev, true);
+            if let crate::mission::Event::Step(r) = ev {
+                worst = worst.max(r.plan_ticks);
+            }
+            emit(&l);
+        };
+        match job.resume(&found, counter, &mut on_event) {
+            Ok((ep, s)) => {
+                crate::trace::summary_line(&mut l, cfg, u64::from(ep), &s);
+                emit(&l);
+                ok &= s.plan_failures == 0;
+                first = u64::from(ep) + 1;
+            }
+            Err(e) => {
+                crate::trace::resume_line(&mut l, cfg, &found.record, Some(e));
+                emit(&l);
+                job.end_mission();
+                return false;
+            }
+        }
+    }
+    let (ran_ok, ran_worst) = crate::trace::run_episodes(
         cfg,
-        1,
+        first..episodes,
         counter,
         true,
         |ep, t: &mut T, f: &mut dyn FnMut(&crate::mission::Event)| job.episode(ep, t, f),
         &mut |l: &Line| emit(l),
     );
-    #[cfg(not(all(feature = "fault-campaign", target_arch = "arm")))]
-    let (ok, worst) =
-        crate::trace::run_all(cfg, episodes, counter, true, job, &mut |l: &Line| emit(l));
+    ok &= ran_ok;
+    worst = worst.max(ran_worst);
+    job.end_mission();
+    if !campaign {
+        // The restart check prints nothing for whole episodes: a ground test, without the
+        // watchdog (see `reset`).
+        #[cfg(target_arch = "arm")]
+        reset::stop();
+        let r = job.restart(counter);
+        crate::trace::restart_line(&mut l, cfg, crate::mission::RESTART_EPISODE, &r);
+        emit(&l);
+        ok &= r.is_ok_and(|r| r.identical());
+    }
     let (used, region) = stack::high_water();
     l.clear();
     l.str("STACK")
