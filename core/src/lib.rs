@@ -180,4 +180,4 @@ pub use belief::{ParticleBelief, UpdateEvent};
 pub use planner::arena::Tree;
 pub use planner::search::Branching;
 pub use planner::{Budget, NoTicks, SearchConfig, Ticks};
-pub use problem::{Action, ObservationError, Problem};
+pub use problem::{Action, ActionPrior, ObservationError, Problem};

@@ -135,6 +135,31 @@ impl<'a, O> Validated<'a, O> {
     }
 }
 
+/// Preferred actions for the tree's action selection ([`Problem::action_prior`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActionPrior {
+    /// Bit a set = action a is preferred.
+    pub mask: u32,
+    /// Pseudo-visits a preferred action starts with (≥ 0).
+    pub visits: f32,
+    /// Mean return those pseudo-visits carry.
+    pub value: f32,
+    /// The tree tries only preferred actions where any is legal (POMCP's "smart" knowledge
+    /// restricted to the preferred set); otherwise the others follow once every preferred
+    /// action has been tried.
+    pub exclusive: bool,
+}
+
+impl ActionPrior {
+    /// No preference: the plain UCB1.
+    pub const NONE: Self = Self {
+        mask: 0,
+        visits: 0.0,
+        value: 0.0,
+        exclusive: false,
+    };
+}
+
 /// A POMDP scenario as the planners see it.
 pub trait Problem {
     /// A full state s = (y, s_r): hidden physical properties and the rest.
@@ -255,6 +280,18 @@ pub trait Problem {
     fn legal_actions(&self, s: &Self::State) -> u32 {
         let _ = s;
         all_actions(self.num_actions())
+    }
+
+    /// Domain knowledge for the tree's action selection (POMCP's "preferred actions" in the
+    /// tree): the actions worth trying in `s`, each of which UCB1 then treats as if it had
+    /// already been tried [`ActionPrior::visits`] times with mean return
+    /// [`ActionPrior::value`]. Like [`Self::legal_actions`] it may depend only on the fully
+    /// observable part of the state. The prior only steers which action the descent tries;
+    /// the Q values backed up, and so the action chosen at the root, stay the simulations'
+    /// own. The default prefers nothing, and the search is then exactly the plain UCB1.
+    fn action_prior(&self, s: &Self::State) -> ActionPrior {
+        let _ = s;
+        ActionPrior::NONE
     }
 
     /// Folds an observation into the fully observable part of a state (the rover's record of

@@ -9,7 +9,9 @@
 //! `size` is the grid side n, `start` and `rocks` are 0-indexed (x, y) cells (x east, y north),
 //! and `good[i]` is the true quality of rock i. Trial i replays map i mod (number of maps).
 
-use crate::cli::values::{count_u32, count_usize, depth, f32_of, non_negative, threads, usize_in};
+use crate::cli::values::{
+    count_u32, count_usize, depth, f32_of, non_negative, threads, tree_prior, usize_in, PriorArg,
+};
 use crate::episode::HOST_BELIEF;
 use crate::episode::{
     run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind, Workspace,
@@ -67,6 +69,15 @@ pub struct ClassicArgs {
     /// (0 to 100).
     #[arg(long, default_value_t = shm_scenarios::rocksample::DEFAULT_ROLLOUT_RANDOM, value_parser = clap::value_parser!(u8).range(0..=100))]
     pub rollout_random: u8,
+    /// Evidence, in 1/8 nat of log-odds (0 to 127), the rollout policy needs before it samples
+    /// or passes by a rock without checking it at distance 0 first.
+    #[arg(long, default_value_t = shm_scenarios::rocksample::DEFAULT_ROLLOUT_CONFIDENCE, value_parser = clap::value_parser!(i8).range(0..=127))]
+    pub rollout_confidence: i8,
+    /// The tree's preferred actions (POMCP's "smart" knowledge, `TreePrior` in the scenario):
+    /// `visits,value,sure` or `visits,value,sure,x` (x: the tree tries only preferred
+    /// actions), for example `0,0,16,x`; `none` (the default) for the plain UCB1.
+    #[arg(long, default_value = "none", value_parser = tree_prior)]
+    pub tree_prior: PriorArg,
     /// Episode step limit.
     #[arg(long, default_value_t = 200, value_parser = count_usize())]
     pub max_steps: usize,
@@ -178,6 +189,8 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
         Instance::Rs15x15 => RockSample::rs_15_15(15),
     };
     problem.set_rollout_random(args.rollout_random);
+    problem.set_rollout_confidence(args.rollout_confidence);
+    problem.set_tree_prior(args.tree_prior.0);
     let name = match (&args.instances, args.instance) {
         (Some(p), _) => p.display().to_string(),
         (None, Instance::Rs7x8) => "RS(7,8)".into(),
@@ -219,6 +232,8 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                             let (p, bits) = &m[i % m.len()];
                             let mut p = *p;
                             p.set_rollout_random(args.rollout_random);
+                            p.set_rollout_confidence(args.rollout_confidence);
+                            p.set_tree_prior(args.tree_prior.0);
                             (p, p.initial_state(*bits))
                         }
                         None => {

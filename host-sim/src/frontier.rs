@@ -7,7 +7,7 @@
 //! run on a loaded machine, or on both cores at once, still measures the work of one core.
 //! Raw search speed is each point's simulations over its total planning CPU time.
 
-use crate::cli::values::{count_u32, count_usize, threads};
+use crate::cli::values::{count_u32, count_usize, threads, tree_prior, PriorArg};
 use crate::episode::{pool, Workspace};
 use crate::episode::{run_episode, trial_seeds, EpisodeConfig, EpisodeResult, PlannerKind};
 use crate::figure::{
@@ -74,6 +74,11 @@ pub struct FrontierArgs {
     /// Keep the subtree of the real action and observation across steps.
     #[arg(long)]
     pub reuse: bool,
+    /// The tree's preferred actions on the standard RockSamples (`rocksample-classic
+    /// --tree-prior`); given twice, `none` and one prior, each planner runs with and without
+    /// it (the prior's points are labelled "… + prior").
+    #[arg(long, default_value = "none", value_parser = tree_prior)]
+    pub tree_prior: Vec<PriorArg>,
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -96,12 +101,27 @@ impl FrontierArgs {
         if self.planners.contains(&PlannerKind::Random) {
             return Err("--planners: random is not a planner with a budget".into());
         }
+        let priors = self.tree_prior.iter().filter(|p| p.0.is_some()).count();
+        let nones = self.tree_prior.len() - priors;
+        if priors > 1 || nones > 1 {
+            return Err(
+                "--tree-prior: at most one prior and one none (their points would share a label)"
+                    .into(),
+            );
+        }
+        if priors > 0 && self.problems.contains(&FrontierProblem::Ext1515) {
+            return Err("--tree-prior: RockSample's prior does not apply to ext1515-50d".into());
+        }
         if self.replot {
             let json = self.out.join("frontier.json");
             read_points(&json).map_err(|e| format!("--out {e}"))?;
         }
         crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
     }
+}
+
+fn no_prior() -> String {
+    "none".into()
 }
 
 fn read_points(json: &std::path::Path) -> Result<Vec<Point>, String> {
@@ -120,6 +140,9 @@ pub struct Point {
     pub sims: u32,
     /// Tree reuse across steps.
     pub reuse: bool,
+    /// The tree's preferred actions (`--tree-prior`), `none` for the plain UCB1.
+    #[serde(default = "no_prior")]
+    pub tree_prior: String,
     /// Episodes.
     pub trials: usize,
     /// Discounted return, mean ± 95 % CI.
@@ -159,20 +182,22 @@ pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
     );
     for &problem in &args.problems {
         for &planner in &args.planners {
-            for &sims in &args.sims {
-                let results = pool.install(|| episodes(problem, planner, sims, args));
-                let p = point(problem, planner, sims, args.reuse, &results);
-                println!(
-                    "{:<22} {:<8} {:>7} {:>16} {:>10.3} {:>10.3} {:>12.0}",
-                    p.problem,
-                    p.planner,
-                    p.sims,
-                    p.discounted_return.to_string(),
-                    p.median_cpu_ms,
-                    p.median_wall_ms,
-                    p.sims_per_cpu_second
-                );
-                points.push(p);
+            for &prior in &args.tree_prior {
+                for &sims in &args.sims {
+                    let results = pool.install(|| episodes(problem, planner, prior, sims, args));
+                    let p = point(problem, planner, prior, sims, args.reuse, &results);
+                    println!(
+                        "{:<22} {:<8} {:>7} {:>16} {:>10.3} {:>10.3} {:>12.0}",
+                        p.problem,
+                        p.planner,
+                        p.sims,
+                        p.discounted_return.to_string(),
+                        p.median_cpu_ms,
+                        p.median_wall_ms,
+                        p.sims_per_cpu_second
+                    );
+                    points.push(p);
+                }
             }
         }
     }
@@ -191,16 +216,18 @@ pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
 fn episodes(
     problem: FrontierProblem,
     planner: PlannerKind,
+    prior: PriorArg,
     sims: u32,
     args: &FrontierArgs,
 ) -> Vec<EpisodeResult> {
     match problem {
         FrontierProblem::Rs78 | FrontierProblem::Rs1111 => {
-            let p = if problem == FrontierProblem::Rs78 {
+            let mut p = if problem == FrontierProblem::Rs78 {
                 RockSample::rs_7_8()
             } else {
                 RockSample::rs_11_11()
             };
+            p.set_tree_prior(prior.0);
             // The settings of `rocksample-classic`.
             let cfg = EpisodeConfig {
                 planner,
@@ -262,6 +289,7 @@ where
 fn point(
     problem: FrontierProblem,
     planner: PlannerKind,
+    prior: PriorArg,
     sims: u32,
     reuse: bool,
     results: &[EpisodeResult],
@@ -280,9 +308,13 @@ fn point(
     let steps: usize = results.iter().map(|r| r.steps).sum();
     Point {
         problem: problem.name().into(),
-        planner: planner.to_string(),
+        planner: match prior.0 {
+            None => planner.to_string(),
+            Some(_) => format!("{planner} + prior"),
+        },
         sims,
         reuse,
+        tree_prior: prior.to_string(),
         trials: results.len(),
         discounted_return: mean_ci(&returns),
         median_cpu_ms: median(&cpu) * 1e3,
@@ -335,6 +367,18 @@ fn two_significant(v: f64) -> f64 {
 const SHM_COLOR: RGBColor = RGBColor(0x1f, 0x77, 0xb4);
 const POMCPOW_COLOR: RGBColor = RGBColor(0xd6, 0x27, 0x28);
 
+/// The planners a frontier may hold, as they are drawn.
+const SERIES: [(&str, RGBColor, Marker); 4] = [
+    ("SHM", SHM_COLOR, Marker::Circle),
+    ("POMCPOW", POMCPOW_COLOR, Marker::Triangle),
+    ("SHM + prior", RGBColor(0x2c, 0xa0, 0x2c), Marker::Square),
+    (
+        "POMCPOW + prior",
+        RGBColor(0xff, 0x7f, 0x0e),
+        Marker::Triangle,
+    ),
+];
+
 /// One panel per problem: return (± 95 % CI) against median CPU ms per step, log-scaled, one
 /// line per planner through its budgets.
 pub fn svg(points: &[Point]) -> String {
@@ -349,11 +393,12 @@ pub fn svg(points: &[Point]) -> String {
     render(w, head + 420, |root| {
         title(root, "Return against planning CPU time per step")?;
         let (top, body) = root.split_vertically(head);
-        let items = [
-            LegendItem::new("SHM", SHM_COLOR, Marker::Circle),
-            LegendItem::new("POMCPOW", POMCPOW_COLOR, Marker::Triangle),
-        ];
-        legend(&top.margin(46, 4, 20, 20), &items, 2)?;
+        let items: Vec<LegendItem> = SERIES
+            .iter()
+            .filter(|(name, _, _)| points.iter().any(|p| p.planner == *name))
+            .map(|&(name, color, marker)| LegendItem::new(name, color, marker))
+            .collect();
+        legend(&top.margin(46, 4, 20, 20), &items, items.len().clamp(1, 2))?;
         for (area, name) in body.split_evenly((1, n)).iter().zip(&problems) {
             let here: Vec<&Point> = points.iter().filter(|p| p.problem == *name).collect();
             let xs: Vec<f64> = here
@@ -389,10 +434,7 @@ pub fn svg(points: &[Point]) -> String {
                 .axis_desc_style(font(LABEL_SIZE))
                 .draw()
                 .map_err(err)?;
-            for (planner, color, marker) in [
-                ("SHM", SHM_COLOR, Marker::Circle),
-                ("POMCPOW", POMCPOW_COLOR, Marker::Triangle),
-            ] {
+            for &(planner, color, marker) in &SERIES {
                 let mut pts: Vec<(f64, f64, f64)> = here
                     .iter()
                     .filter(|p| p.planner == planner)
@@ -430,6 +472,7 @@ mod tests {
             planner: planner.into(),
             sims,
             reuse: false,
+            tree_prior: "none".into(),
             trials: 200,
             discounted_return: MeanCi {
                 mean,

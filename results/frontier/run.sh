@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Reproduces results/frontier/: return (± 95 % CI) against the median thread-CPU time of a
-# planning step, SHM and POMCPOW, over a sweep of simulation budgets. Returns are deterministic
+# planning step, SHM and POMCPOW (with and without RockSample's tree prior), over a sweep of
+# simulation budgets. Returns are deterministic
 # for the seed; CPU times are this machine's (one core per worker thread).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release -p host-sim
 sim=target/release/shm-sim
-$sim frontier --problems rs78 --sims 250,1000,4000,16000 --trials 200 --out results/frontier/rs78
+$sim frontier --problems rs78 --sims 250,1000,2000,4000,8000,16000 --trials 200 --tree-prior none --tree-prior 0,0,16,x --out results/frontier/rs78
+$sim frontier --problems rs78 --planners shm --sims 6000 --trials 200 --tree-prior 0,0,16,x --out results/frontier/rs78-prior-6k
 $sim frontier --problems rs78 --planners shm --sims 1000,4000,16000 --trials 200 --reuse --out results/frontier/rs78-reuse
 $sim frontier --problems rs1111,ext1515-50d --sims 1000,4000 --trials 100 --ext-trials 40 --out results/frontier/rs1111-ext
 $sim frontier --problems rs1111 --planners shm --sims 12000 --trials 100 --out results/frontier/rs1111-12k
+$sim frontier --problems rs1111 --planners shm --sims 1000,4000,12000 --trials 100 --tree-prior 0,0,16,x --out results/frontier/rs1111-prior

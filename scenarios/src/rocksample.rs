@@ -31,7 +31,9 @@ use crate::grid::{
     RockLayout, MAX_ROCKS,
 };
 use rand_core::RngCore;
-use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
+use shm_core::problem::{
+    Action, ActionPrior, ConstInit, ObservationError, Problem, Step, MAX_INFERRED,
+};
 use shm_core::rng::{below, bernoulli};
 
 /// Observation of a non-check action.
@@ -117,6 +119,27 @@ pub struct RockSample {
     /// Percent of rollout steps that move at random instead of following the rollout policy
     /// ([`Self::set_rollout_random`]); 50 unless set.
     rollout_random: u8,
+    /// Evidence (1/8 nat) a rock's record must pass before the rollout policy acts on it
+    /// without checking it at distance 0 ([`Self::set_rollout_confidence`]); 0 unless set.
+    rollout_confidence: i8,
+    /// The tree's preferred actions ([`Self::set_tree_prior`]); off unless set.
+    tree_prior: Option<TreePrior>,
+}
+
+/// RockSample's preferred actions for the tree ([`Problem::action_prior`]), after POMCP's:
+/// on a rock believed good (evidence at least `sure`), sample it; when no rock is left that is
+/// not believed bad, head east for the exit; otherwise the moves that bring the rover nearer a
+/// rock not believed bad, and the checks of the rocks whose evidence is still within ±`sure`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TreePrior {
+    /// Pseudo-visits of a preferred action.
+    pub visits: f32,
+    /// Their mean return.
+    pub value: f32,
+    /// Only preferred actions are tried.
+    pub exclusive: bool,
+    /// Evidence (1/8 nat) beyond which a rock counts as known.
+    pub sure: i8,
 }
 
 /// Largest grid side whose accuracies are tabulated (RS(15, 15) fits).
@@ -173,6 +196,9 @@ pub const GAMMA: f32 = 0.95;
 /// Percent of rollout steps that move at random by default.
 pub const DEFAULT_ROLLOUT_RANDOM: u8 = 50;
 
+/// The rollout policy's default confidence threshold, in evidence units (1/8 nat).
+pub const DEFAULT_ROLLOUT_CONFIDENCE: i8 = 0;
+
 impl RockSample {
     /// A placeholder (a 1 × 1 grid without rocks) for `static` storage that is then assigned a
     /// real instance; valid but useless.
@@ -183,6 +209,8 @@ impl RockSample {
         half_efficiency: 20.0,
         accuracy: AccuracyTable::ZERO,
         rollout_random: DEFAULT_ROLLOUT_RANDOM,
+        rollout_confidence: DEFAULT_ROLLOUT_CONFIDENCE,
+        tree_prior: None,
     };
 
     /// A validated instance on an n × n grid.
@@ -291,6 +319,72 @@ impl RockSample {
         self.rollout_random
     }
 
+    /// Sets how sure the rollout policy must be of a rock before it acts on the rover's
+    /// record alone, in evidence units (1/8 nat of log-odds, 0 to 127): it samples a rock
+    /// whose evidence is above `t` without checking it, passes by a rock whose evidence is
+    /// below −`t`, and walks to every other rock to check it at distance 0 (an exact check)
+    /// first. At 0 one noisy check from afar decides (sample if it said good, never visit if
+    /// it said bad). Returns whether `t` was taken (negative values are refused).
+    pub fn set_rollout_confidence(&mut self, t: i8) -> bool {
+        if t < 0 {
+            return false;
+        }
+        self.rollout_confidence = t;
+        true
+    }
+
+    /// Sets (or with `None` removes) the tree's preferred actions. Returns whether the prior
+    /// was taken: its visits must be finite and non-negative, its value finite and `sure`
+    /// non-negative.
+    pub fn set_tree_prior(&mut self, prior: Option<TreePrior>) -> bool {
+        if let Some(p) = prior {
+            if !(p.visits.is_finite() && p.visits >= 0.0 && p.value.is_finite() && p.sure >= 0) {
+                return false;
+            }
+        }
+        self.tree_prior = prior;
+        true
+    }
+
+    /// The tree's preferred actions, if set.
+    pub fn tree_prior(&self) -> Option<TreePrior> {
+        self.tree_prior
+    }
+
+    /// The preferred actions of [`TreePrior`] in `s`.
+    fn preferred_actions(&self, s: &RsState, sure: i8) -> u32 {
+        if let Some(i) = self.layout.rock_at(s.rover) {
+            if s.evidence(i) != SAMPLED && s.evidence(i) >= sure {
+                return 1 << SAMPLE;
+            }
+        }
+        let (mut m, mut open) = (0u32, false);
+        for (i, (c, &e)) in self.layout.cells().iter().zip(&s.evidence).enumerate() {
+            if e == SAMPLED {
+                continue;
+            }
+            if e >= 0 {
+                open = true;
+                m |= u32::from(c.y > s.rover.y)
+                    | u32::from(c.y < s.rover.y) << 1
+                    | u32::from(c.x > s.rover.x) << 2
+                    | u32::from(c.x < s.rover.x) << 3;
+            }
+            if e > -sure && e < sure {
+                m |= 1 << (usize::from(CHECK_BASE) + i);
+            }
+        }
+        if !open {
+            return 1 << 2;
+        }
+        m
+    }
+
+    /// The rollout policy's confidence threshold (evidence units).
+    pub fn rollout_confidence(&self) -> i8 {
+        self.rollout_confidence
+    }
+
     /// Whether this rollout step moves at random (see [`Self::set_rollout_random`]).
     #[inline]
     fn random_rollout_step<R: RngCore>(&self, rng: &mut R) -> bool {
@@ -375,11 +469,21 @@ impl RockSample {
     /// rocks (key = distance · 32 + index, closed rocks `u32::MAX`), which is where the
     /// rollout spends its time. (Scanning all [`MAX_ROCKS`] slots instead vectorises on the
     /// host but costs the Cortex-M4F 11 % more instructions per step on RS(7, 8).)
+    /// (At the default confidence of 0 the test is the sign of the evidence: a scan with a
+    /// threshold in a register costs the Cortex-M4F 4 % more instructions per step.)
     fn nearest_open_rock(&self, s: &RsState) -> Option<(usize, u32)> {
+        match self.rollout_confidence {
+            0 => self.nearest_rock_where(s, |e| e >= 0),
+            t => self.nearest_rock_where(s, |e| e >= -t),
+        }
+    }
+
+    #[inline(always)]
+    fn nearest_rock_where(&self, s: &RsState, open: impl Fn(i8) -> bool) -> Option<(usize, u32)> {
         let mut best = u32::MAX;
         for (i, (c, &e)) in self.layout.cells().iter().zip(&s.evidence).enumerate() {
             let key = (s.rover.manhattan(c) << 5) | i as u32;
-            best = best.min(if e >= 0 { key } else { u32::MAX });
+            best = best.min(if open(e) { key } else { u32::MAX });
         }
         (best != u32::MAX).then_some(((best & 31) as usize, best >> 5))
     }
@@ -398,6 +502,16 @@ impl Problem for RockSample {
         s.u32(u32::from(self.size) | self.start.word() << 8);
         self.layout.seal(s);
         s.f32(self.half_efficiency);
+        // The rollout's and the tree's settings steer every decision too.
+        s.u32(u32::from(self.rollout_random) | (self.rollout_confidence as u8 as u32) << 8);
+        match self.tree_prior {
+            None => s.u32(0),
+            Some(p) => {
+                s.u32(1 | u32::from(p.exclusive) << 1 | (p.sure as u8 as u32) << 8);
+                s.f32(p.visits);
+                s.f32(p.value);
+            }
+        }
         for (e, l) in self.accuracy.eta.iter().zip(&self.accuracy.llr) {
             s.f32(*e);
             s.f32(*l);
@@ -587,6 +701,18 @@ impl Problem for RockSample {
         m
     }
 
+    fn action_prior(&self, s: &RsState) -> ActionPrior {
+        match self.tree_prior {
+            Some(p) => ActionPrior {
+                mask: self.preferred_actions(s, p.sure),
+                visits: p.visits,
+                value: p.value,
+                exclusive: p.exclusive,
+            },
+            None => ActionPrior::NONE,
+        }
+    }
+
     fn is_valid_state(&self, s: &RsState) -> bool {
         let k = self.num_rocks();
         s.rover.x < self.size
@@ -633,7 +759,7 @@ impl Problem for RockSample {
                     None => (None, None),
                 };
                 match here {
-                    Some((i, e)) if e > 0 => {
+                    Some((i, e)) if e > self.rollout_confidence => {
                         // Sample the rock under the rover.
                         if let Some(x) = st.evidence.get_mut(i) {
                             *x = SAMPLED;
@@ -683,7 +809,7 @@ impl Problem for RockSample {
         // unknown (check); otherwise the target is the nearest rock not believed bad.
         let target = match self.nearest_open_rock(s) {
             Some((i, 0)) => {
-                return if s.evidence(i) > 0 {
+                return if s.evidence(i) > self.rollout_confidence {
                     SAMPLE
                 } else {
                     CHECK_BASE + i as u8
@@ -885,5 +1011,82 @@ mod tests {
         let mut buf = [0u8; 128];
         let n = postcard::to_slice(&s, &mut buf).unwrap().len();
         assert_eq!(n, RsState::MAX_ENCODED_LEN);
+    }
+
+    const PRIOR: TreePrior = TreePrior {
+        visits: 0.0,
+        value: 0.0,
+        exclusive: true,
+        sure: 16,
+    };
+
+    fn check_bit(i: usize) -> u32 {
+        1 << (usize::from(CHECK_BASE) + i)
+    }
+
+    #[test]
+    fn the_tree_prior_is_off_unless_set_and_refuses_nonsense() {
+        let mut p = RockSample::rs_7_8();
+        assert_eq!(p.action_prior(&p.initial_state(0)), ActionPrior::NONE);
+        for bad in [
+            TreePrior {
+                visits: -1.0,
+                ..PRIOR
+            },
+            TreePrior {
+                visits: f32::NAN,
+                ..PRIOR
+            },
+            TreePrior {
+                value: f32::INFINITY,
+                ..PRIOR
+            },
+            TreePrior { sure: -1, ..PRIOR },
+        ] {
+            assert!(!p.set_tree_prior(Some(bad)), "{bad:?}");
+            assert_eq!(p.tree_prior(), None);
+        }
+        assert!(p.set_tree_prior(Some(PRIOR)));
+        let a = p.action_prior(&p.initial_state(0));
+        assert_eq!((a.visits, a.value, a.exclusive), (0.0, 0.0, true));
+        assert!(p.set_tree_prior(None));
+        assert_eq!(p.action_prior(&p.initial_state(0)), ActionPrior::NONE);
+    }
+
+    #[test]
+    fn preferred_actions_follow_the_record() {
+        let mut p = RockSample::rs_7_8();
+        assert!(p.set_tree_prior(Some(PRIOR)));
+        let mask = |s: &RsState| p.action_prior(s).mask;
+        // The start (0, 3): every rock unknown, so every check; rocks lie north, south and
+        // east, none west.
+        let start = p.initial_state(0);
+        let checks: u32 = (0..8).map(check_bit).sum();
+        assert_eq!(mask(&start), checks | 1 << 0 | 1 << 1 | 1 << 2);
+        // Known rocks are not checked again; a rock believed bad draws the rover nowhere.
+        let mut s = start;
+        s.evidence = [
+            -40, -40, -40, -40, -40, -40, -40, 16, 0, 0, 0, 0, 0, 0, 0, 0,
+        ];
+        // Only rock 7 at (1, 6) is open: north and east; no check is uncertain.
+        assert_eq!(mask(&s), 1 << 0 | 1 << 2);
+        s.evidence[7] = 15;
+        assert_eq!(mask(&s), 1 << 0 | 1 << 2 | check_bit(7));
+        // On a rock believed good: sample, and nothing else.
+        s.rover = Cell::new(1, 6);
+        s.evidence[7] = 16;
+        assert_eq!(mask(&s), 1 << SAMPLE);
+        // On an uncertain rock: check it (no move is needed to reach it).
+        s.evidence[7] = 3;
+        assert_eq!(mask(&s), check_bit(7));
+        // Every rock sampled or believed bad: the exit.
+        s.evidence[7] = SAMPLED;
+        assert_eq!(mask(&s), 1 << 2);
+        // The mask reads only the record: the hidden qualities change nothing.
+        let mut t = s;
+        t.rocks = 0xFF;
+        t.evidence[7] = 3;
+        s.evidence[7] = 3;
+        assert_eq!(mask(&s), mask(&t));
     }
 }

@@ -19,7 +19,7 @@
 //! branches (see [`super::shm`]); this is the same estimator in expectation and keeps the work of
 //! a simulation linear in depth, which is what lets the per-step work have a declared bound.
 
-use super::arena::{ArenaError, EdgeId, NodeId, Tree};
+use super::arena::{ArenaError, Edge, EdgeId, NodeId, Tree};
 use super::budget::{Budget, StopReason, Ticks};
 use super::config::{widening_limit, ConfigError, SearchConfig};
 use crate::belief::Belief;
@@ -366,16 +366,33 @@ where
         0 => all_mask,
         m => m,
     };
-    let allowed = allowed.min(legal.count_ones());
-    let untried = legal & !n.tried;
+    // The scenario's preferred actions, if any is legal (none: the plain UCB1, unchanged).
+    let prior = problem.action_prior(s);
+    let preferred = if prior.visits.is_finite() && prior.visits >= 0.0 && prior.value.is_finite() {
+        prior.mask & legal
+    } else {
+        0
+    };
+    let candidates = if preferred != 0 && prior.exclusive {
+        preferred
+    } else {
+        legal
+    };
+    let allowed = allowed.min(candidates.count_ones());
+    let untried = candidates & !n.tried;
     if u32::from(n.num_edges) < allowed && untried != 0 {
-        // Prefer the rollout policy's action (domain knowledge), else a random untried one.
+        // Preferred actions first; among them the rollout policy's action (domain knowledge),
+        // else a random untried one.
+        let pool = match untried & preferred {
+            0 => untried,
+            p => p,
+        };
         let pref = problem.rollout_action(s, rng);
-        let a = if usize::from(pref) < na && untried & (1u32 << pref) != 0 {
+        let a = if usize::from(pref) < na && pool & (1u32 << pref) != 0 {
             pref
         } else {
-            let k = below(rng, untried.count_ones() as usize);
-            nth_set_bit(untried, k)
+            let k = below(rng, pool.count_ones() as usize);
+            nth_set_bit(pool, k)
         };
         match tree.add_edge(node, a) {
             Ok(e) => return Some(e),
@@ -384,13 +401,46 @@ where
     }
     let parent_visits = tree.node(node).visits.max(1) as f32;
     let log_n = libm::logf(parent_visits);
-    let mut best: Option<(EdgeId, f32)> = None;
-    for (id, e) in tree.edges_of(node) {
-        let score = if e.visits == 0 {
+    let ucb = |e: &Edge| {
+        if e.visits == 0 {
             f32::INFINITY
         } else {
             e.q + cfg.ucb_c * libm::sqrtf(log_n / e.visits as f32)
-        };
+        }
+    };
+    // The actions whose pseudo-visits join the UCB1 score. With none (no prior, or a prior
+    // without pseudo-visits) the loop is the plain UCB1's, without a per-edge test.
+    let steered = if prior.visits > 0.0 { preferred } else { 0 };
+    if steered == 0 {
+        return best_edge(tree, node, ucb);
+    }
+    best_edge(tree, node, |e| {
+        if steered & (1u32 << (e.action & 31)) != 0 {
+            // A preferred action: its pseudo-visits join its own in the mean and the bonus.
+            let n = e.visits as f32 + prior.visits;
+            (e.q * e.visits as f32 + prior.value * prior.visits) / n
+                + cfg.ucb_c * libm::sqrtf(log_n / n)
+        } else {
+            ucb(e)
+        }
+    })
+}
+
+/// The edge of `node` with the highest `score`, the first on a tie.
+#[inline(always)]
+fn best_edge<S, X, F, const N: usize, const E: usize, const PT: usize>(
+    tree: &Tree<S, X, N, E, PT>,
+    node: NodeId,
+    score: F,
+) -> Option<EdgeId>
+where
+    S: ConstInit,
+    X: ConstInit,
+    F: Fn(&Edge) -> f32,
+{
+    let mut best: Option<(EdgeId, f32)> = None;
+    for (id, e) in tree.edges_of(node) {
+        let score = score(e);
         match best {
             Some((_, b)) if b >= score => {}
             _ => best = Some((id, score)),

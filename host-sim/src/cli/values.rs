@@ -100,6 +100,57 @@ pub fn f32_of(rule: fn(&str) -> Result<f64, String>) -> impl TypedValueParser<Va
     }
 }
 
+/// `--tree-prior`: RockSample's preferred actions for the tree, or none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PriorArg(pub Option<shm_scenarios::rocksample::TreePrior>);
+
+impl std::fmt::Display for PriorArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            None => f.write_str("none"),
+            Some(p) => {
+                write!(f, "{},{},{}", p.visits, p.value, p.sure)?;
+                if p.exclusive {
+                    f.write_str(",x")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Parses `none`, `visits,value,sure` or `visits,value,sure,x`: pseudo-visits (finite, ≥ 0),
+/// their mean return (finite), the evidence in 1/8 nat beyond which a rock counts as known
+/// (0 to 127), and `x` to try only preferred actions.
+pub fn tree_prior(v: &str) -> Result<PriorArg, String> {
+    if v == "none" {
+        return Ok(PriorArg(None));
+    }
+    let parts: Vec<&str> = v.split(',').map(str::trim).collect();
+    let bad = || format!("'{v}': expected none, visits,value,sure or visits,value,sure,x");
+    if !(3..=4).contains(&parts.len()) || parts.get(3).is_some_and(|x| *x != "x") {
+        return Err(bad());
+    }
+    let visits = real(parts[0])?;
+    let value = real(parts[1])?;
+    if visits < 0.0 || !(visits as f32).is_finite() || !(value as f32).is_finite() {
+        return Err(format!(
+            "'{v}': visits must be ≥ 0, and both must fit a 32-bit float"
+        ));
+    }
+    let sure: i8 = parts[2]
+        .parse()
+        .ok()
+        .filter(|s: &i8| *s >= 0)
+        .ok_or_else(|| format!("'{v}': sure must be an integer from 0 to 127"))?;
+    Ok(PriorArg(Some(shm_scenarios::rocksample::TreePrior {
+        visits: visits as f32,
+        value: value as f32,
+        exclusive: parts.len() == 4,
+        sure,
+    })))
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
@@ -120,6 +171,33 @@ mod tests {
         assert_eq!(unit_closed("1"), Ok(1.0));
         assert!(unit_half_open("1").is_err());
         assert_eq!(unit_half_open("0"), Ok(0.0));
+    }
+
+    #[test]
+    fn tree_prior_takes_its_two_forms_and_refuses_the_rest() {
+        assert_eq!(tree_prior("none"), Ok(PriorArg(None)));
+        let p = tree_prior("0,0,16,x").unwrap();
+        assert_eq!(p.to_string(), "0,0,16,x");
+        assert!(p.0.unwrap().exclusive);
+        let q = tree_prior("10, 2.5, 8").unwrap();
+        assert_eq!(q.to_string(), "10,2.5,8");
+        assert!(!q.0.unwrap().exclusive);
+        for bad in [
+            "",
+            "x",
+            "1,2",
+            "1,2,3,y",
+            "1,2,3,x,5",
+            "-1,0,16",
+            "0,0,-1",
+            "0,0,128",
+            "NaN,0,16",
+            "0,inf,16",
+            "1e39,0,16",
+            "0,0,1.5",
+        ] {
+            assert!(tree_prior(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]
