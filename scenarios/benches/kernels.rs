@@ -1,6 +1,6 @@
 //! Benchmarks of the core kernels: one SHM planning step (`Agent::decide`) on RS(7,8) at 1000
 //! and at 10 000 simulations (the raw search speed in simulations per second is the simulation
-//! count over the step time), re-rooting that step's tree at the most visited grandchild in place
+//! count over the step time), and at 8 000 with the tree's preferred actions, re-rooting that step's tree at the most visited grandchild in place
 //! (`reroot/in_place_*`, `Tree::reroot`) and into a second arena (`reroot/into_*`,
 //! `Tree::reroot_into`), and the low-rank Gaussian
 //! log-density at d = 50, r = 5.
@@ -8,13 +8,13 @@
 //! `cargo bench -p shm-scenarios --bench kernels`
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, BatchSize, Criterion};
 use shm_core::agent::{Agent, ShmAgent};
 use shm_core::model::gaussian::LowRankGaussian;
 use shm_core::planner::arena::NodeId;
 use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::rng::{rng_from_seed, standard_normal};
-use shm_scenarios::rocksample::RockSample;
+use shm_scenarios::rocksample::{RockSample, TreePrior};
 use std::hint::black_box;
 
 /// An SHM agent for RS(7,8) with `sims` simulations per step and horizon 60, started from a
@@ -44,6 +44,28 @@ fn planning_step(c: &mut Criterion) {
             })
         });
     }
+}
+
+/// The same step with the tree's preferred actions (`--tree-prior 0,0,16,x`, the frontier's
+/// prior), at the budget the planning-quality issue's 20 ms target is about. (A function of
+/// its own: in one frame with the two above, the agents overflow the bench's stack.)
+fn planning_step_prior(c: &mut Criterion) {
+    let p = RockSample::rs_7_8();
+    let mut q = p.clone();
+    let prior = TreePrior {
+        visits: 0.0,
+        value: 0.0,
+        exclusive: true,
+        sure: 16,
+    };
+    assert!(q.set_tree_prior(Some(prior)));
+    let mut agent = rs78_agent::<131072, 262144>(&q, 8000);
+    c.bench_function("shm_plan_step_rs78_prior_8000sims", |b| {
+        b.iter(|| {
+            let d = agent.decide(&q, &mut NoTicks).unwrap();
+            black_box(d.action)
+        })
+    });
 }
 
 /// The two ways to keep the subtree of the real action and observation (docs/design.md,
@@ -114,5 +136,28 @@ fn log_density(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, planning_step, reroot, log_density);
-criterion_main!(benches);
+criterion_group!(
+    benches,
+    planning_step,
+    planning_step_prior,
+    reroot,
+    log_density
+);
+
+/// `criterion_main!`'s body on a thread with a big stack: the agents' arenas are built by
+/// value (`Agent::new` is a `const fn`) before they are boxed, and overflow the main thread's
+/// 8 MiB.
+fn main() {
+    let run = || {
+        benches();
+        Criterion::default().configure_from_args().final_summary();
+    };
+    match std::thread::Builder::new().stack_size(1 << 30).spawn(run) {
+        Ok(h) => {
+            if h.join().is_err() {
+                std::process::exit(101);
+            }
+        }
+        Err(_) => std::process::exit(2),
+    }
+}
