@@ -330,6 +330,16 @@ fn point(
     }
 }
 
+/// `s` as one CSV field (RFC 4180): quoted, with quotes doubled, when it holds a comma, a
+/// quote or a line break; problem names such as `RS(7,8)` do.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 /// The points as CSV, one row each.
 pub fn csv(points: &[Point]) -> String {
     let mut s = String::from(
@@ -338,8 +348,8 @@ pub fn csv(points: &[Point]) -> String {
     for p in points {
         s.push_str(&format!(
             "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.0},{:.2},{:.1}\n",
-            p.problem,
-            p.planner,
+            csv_field(&p.problem),
+            csv_field(&p.planner),
             p.sims,
             p.reuse,
             p.trials,
@@ -507,5 +517,44 @@ mod tests {
         assert!(texts.iter().any(|t| t == "RS(7,8)"));
         assert!(!texts.iter().any(|t| t.contains("3.162")), "{texts:?}");
         assert_eq!(csv(&pts).lines().count(), 5);
+    }
+
+    /// Splits one CSV line into its fields, honouring RFC 4180 quotes.
+    fn fields(line: &str) -> Vec<String> {
+        let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+        let mut chars = line.chars().peekable();
+        while let Some(c) = chars.next() {
+            match c {
+                '"' if quoted && chars.peek() == Some(&'"') => {
+                    cur.push('"');
+                    chars.next();
+                }
+                '"' => quoted = !quoted,
+                ',' if !quoted => out.push(std::mem::take(&mut cur)),
+                c => cur.push(c),
+            }
+        }
+        out.push(cur);
+        out
+    }
+
+    #[test]
+    fn every_csv_row_has_the_header_s_fields_though_the_problem_name_has_a_comma() {
+        let pts = [
+            pt("SHM", 250, 0.4, 15.9),
+            pt("SHM + \"prior\"", 1000, 1.7, 19.2),
+        ];
+        let text = csv(&pts);
+        let mut lines = text.lines();
+        let header = fields(lines.next().unwrap_or_default());
+        for line in lines {
+            let f = fields(line);
+            assert_eq!(f.len(), header.len(), "{line}");
+            assert_eq!(f[0], "RS(7,8)");
+        }
+        assert_eq!(
+            fields(text.lines().nth(2).unwrap_or_default())[1],
+            "SHM + \"prior\""
+        );
     }
 }

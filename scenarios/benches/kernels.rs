@@ -50,8 +50,7 @@ fn planning_step(c: &mut Criterion) {
 /// prior), at the budget the planning-quality issue's 20 ms target is about. (A function of
 /// its own: in one frame with the two above, the agents overflow the bench's stack.)
 fn planning_step_prior(c: &mut Criterion) {
-    let p = RockSample::rs_7_8();
-    let mut q = p.clone();
+    let mut q = RockSample::rs_7_8();
     let prior = TreePrior {
         visits: 0.0,
         value: 0.0,
