@@ -3,7 +3,8 @@
 //! count over the step time), and at 8 000 with the tree's preferred actions, re-rooting that step's tree at the most visited grandchild in place
 //! (`reroot/in_place_*`, `Tree::reroot`) and into a second arena (`reroot/into_*`,
 //! `Tree::reroot_into`), and the low-rank Gaussian
-//! log-density at d = 50, r = 5.
+//! log-density at d = 50, r = 5, and one rollout of the default policy from the start
+//! (`rollout_rs78_start_60steps`).
 //!
 //! `cargo bench -p shm-scenarios --bench kernels`
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
@@ -135,8 +136,25 @@ fn log_density(c: &mut Criterion) {
     });
 }
 
+/// One default-policy rollout of 60 steps from a random RS(7,8) start state (the rollouts a
+/// planning step from the start spends about half its time in), the generator carried on.
+fn rollout(c: &mut Criterion) {
+    use shm_core::problem::Problem;
+    let p = RockSample::rs_7_8();
+    let mut rng = rng_from_seed(3);
+    let starts: Vec<_> = (0..64).map(|_| p.sample_initial(&mut rng)).collect();
+    let mut k = 0usize;
+    c.bench_function("rollout_rs78_start_60steps", |b| {
+        b.iter(|| {
+            k = (k + 1) % starts.len();
+            black_box(p.rollout(black_box(&starts[k]), 60, &mut rng))
+        })
+    });
+}
+
 criterion_group!(
     benches,
+    rollout,
     planning_step,
     planning_step_prior,
     reroot,

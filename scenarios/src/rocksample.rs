@@ -67,6 +67,14 @@ pub struct RsState {
 /// Evidence value of a rock the rover has sampled (it is bad from then on).
 pub const SAMPLED: i8 = i8::MIN;
 
+/// The rollout's "no move" (a sample or a check), after the four moves in action order.
+const NO_MOVE: usize = 4;
+/// Change of x of each move in action order, then of [`NO_MOVE`] (padded to 8 entries so that
+/// an index masked with 7 needs no bounds check).
+const MOVE_DX: [i16; 8] = [0, 0, 1, -1, 0, 0, 0, 0];
+/// Change of y, as [`MOVE_DX`].
+const MOVE_DY: [i16; 8] = [1, -1, 0, 0, 0, 0, 0, 0];
+
 /// Evidence units per nat.
 const EVIDENCE_SCALE: f32 = 8.0;
 
@@ -116,6 +124,10 @@ pub struct RockSample {
     /// lookup replaces a square root, an `exp2f` and a `logf` there (the entries are the very
     /// values those would give, so decisions are unchanged). Larger grids compute them.
     accuracy: AccuracyTable,
+    /// For each cell of a grid up to [`TABLE_SIDE`], the rocks by Manhattan distance from it
+    /// (ties by index): the rollout policy's nearest open rock is the first open one in its
+    /// cell's list, which replaces a distance scan over every rock at every policy step.
+    nearest: NearestTable,
     /// Percent of rollout steps that move at random instead of following the rollout policy
     /// ([`Self::set_rollout_random`]); 50 unless set.
     rollout_random: u8,
@@ -173,6 +185,60 @@ impl AccuracyTable {
 }
 
 /// η(d) = ½(1 + 2^(−d/d₀)) at d = √d².
+/// The rocks of a layout by distance from each cell of a [`TABLE_SIDE`] grid (see
+/// [`RockSample`]'s `nearest`): row `y · TABLE_SIDE + x` lists the rock indices by (Manhattan
+/// distance, index); entries past the layout's rock count are unused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct NearestTable {
+    order: [[u8; MAX_ROCKS]; TABLE_CELLS],
+}
+
+/// Cells of a [`TABLE_SIDE`] grid.
+const TABLE_CELLS: usize = TABLE_SIDE as usize * TABLE_SIDE as usize;
+
+impl NearestTable {
+    const ZERO: Self = Self {
+        order: [[0; MAX_ROCKS]; TABLE_CELLS],
+    };
+
+    fn fill(&mut self, layout: &RockLayout) {
+        let cells = layout.cells();
+        for (c, row) in self.order.iter_mut().enumerate() {
+            let here = Cell::new(
+                (c % TABLE_SIDE as usize) as u8,
+                (c / TABLE_SIDE as usize) as u8,
+            );
+            let key = |i: u8| {
+                let d = cells
+                    .get(usize::from(i))
+                    .map_or(u32::MAX >> 5, |r| here.manhattan(r));
+                (d << 5) | u32::from(i)
+            };
+            for (i, slot) in row.iter_mut().enumerate() {
+                *slot = i as u8;
+            }
+            // Insertion sort by key: at most MAX_ROCKS entries, once per layout.
+            for j in 1..row.len() {
+                let mut k = j;
+                while k > 0 && key(row[k - 1]) > key(row[k]) {
+                    row.swap(k - 1, k);
+                    k -= 1;
+                }
+            }
+        }
+    }
+
+    /// The rocks of cell `c` by distance, or `None` off the table.
+    #[inline(always)]
+    fn of(&self, c: Cell) -> Option<&[u8; MAX_ROCKS]> {
+        if c.x >= TABLE_SIDE || c.y >= TABLE_SIDE {
+            return None;
+        }
+        self.order
+            .get(usize::from(c.y) * TABLE_SIDE as usize + usize::from(c.x))
+    }
+}
+
 fn eta_of_d2(d2: u32, half_efficiency: f32) -> f32 {
     0.5 * (1.0 + libm::exp2f(-libm::sqrtf(d2 as f32) / half_efficiency))
 }
@@ -208,6 +274,7 @@ impl RockSample {
         layout: RockLayout::EMPTY,
         half_efficiency: 20.0,
         accuracy: AccuracyTable::ZERO,
+        nearest: NearestTable::ZERO,
         rollout_random: DEFAULT_ROLLOUT_RANDOM,
         rollout_confidence: DEFAULT_ROLLOUT_CONFIDENCE,
         tree_prior: None,
@@ -293,6 +360,7 @@ impl RockSample {
         self.layout = layout;
         self.half_efficiency = HALF_EFFICIENCY;
         self.accuracy.fill(HALF_EFFICIENCY);
+        self.nearest.fill(&self.layout);
     }
 
     /// Makes `self` RS(7, 8) in place: [`Self::rs_7_8`] without a copy of the instance on
@@ -488,6 +556,127 @@ impl RockSample {
         (best != u32::MAX).then_some(((best & 31) as usize, best >> 5))
     }
 
+    /// [`Problem::rollout`] at the default ½ random moves, the loop every search runs, on a
+    /// grid up to [`TABLE_SIDE`]: the same draws and the same arithmetic as the general loop
+    /// (a test compares them), but the nearest open rock is the first open one in the rover's
+    /// cell's list of [`NearestTable`], with the open rocks kept as a bit mask that changes only
+    /// when the policy checks or samples, and a move is applied by table and comparison instead
+    /// of a branch on its direction (half the moves have a random direction, which no branch
+    /// predictor learns). Returns `None` off the table (the caller runs the general loop).
+    #[inline(always)]
+    fn rollout_half_random<R: RngCore>(
+        &self,
+        s: &RsState,
+        steps: usize,
+        rng: &mut R,
+    ) -> Option<(f32, u32)> {
+        if self.size > TABLE_SIDE || s.rover.x >= self.size || s.rover.y >= self.size {
+            return None;
+        }
+        let k = self.num_rocks();
+        let lo = self.rollout_confidence.saturating_neg();
+        let mut open = 0u32;
+        for (i, &e) in s.evidence.iter().take(k).enumerate() {
+            open |= u32::from(e >= lo) << i;
+        }
+        // The record and the qualities stay in `st`; the rover, which every step reads and
+        // writes, stays in registers.
+        let mut st = *s;
+        let mut rover = st.rover;
+        let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
+        let size = i16::from(self.size);
+        if !st.exited {
+            for _ in 0..steps {
+                taken += 1;
+                let mut reward = 0.0f32;
+                // `below(rng, 2) == 0`, then `below(rng, 4)`, as `random_rollout_step` draws
+                // them.
+                let m = if rng.next_u32() >> 31 == 0 {
+                    (rng.next_u32() >> 30) as usize
+                } else {
+                    self.policy_step(&mut st, rover, &mut open, lo, &mut reward)
+                };
+                let (dx, dy) = (MOVE_DX[m & 7], MOVE_DY[m & 7]);
+                let (x, y) = (i16::from(rover.x) + dx, i16::from(rover.y) + dy);
+                // `apply_move`: a move checks only the edge it moves toward; east off the grid
+                // exits.
+                let exit = dx > 0 && x >= size;
+                let inside = x >= 0 && y >= 0 && (dx <= 0 || x < size) && (dy <= 0 || y < size);
+                if inside {
+                    rover = Cell::new(x as u8, y as u8);
+                }
+                if exit {
+                    reward = 10.0;
+                }
+                g += disc * reward;
+                disc *= GAMMA;
+                if exit {
+                    break;
+                }
+            }
+        }
+        Some((g, taken))
+    }
+
+    /// One step of the rollout policy (not a random move) on `st` in place, `open` the mask of
+    /// rocks whose evidence is at least `lo`: samples or checks the open rock under the rover
+    /// (writing the reward, updating `open`) and returns [`NO_MOVE`], or returns the move
+    /// toward the nearest open rock (east when none is left).
+    #[inline(always)]
+    fn policy_step(
+        &self,
+        st: &mut RsState,
+        rover: Cell,
+        open: &mut u32,
+        lo: i8,
+        reward: &mut f32,
+    ) -> usize {
+        let Some(order) = self.nearest.of(rover).filter(|_| *open != 0) else {
+            return 2;
+        };
+        let Some(i) = order
+            .iter()
+            .map(|&i| usize::from(i))
+            .find(|&i| *open >> (i & 31) & 1 != 0)
+        else {
+            return 2;
+        };
+        let Some(c) = self.layout.cell(i) else {
+            return 2;
+        };
+        if c == rover {
+            let e = st.evidence(i);
+            if e > self.rollout_confidence {
+                if let Some(x) = st.evidence.get_mut(i) {
+                    *x = SAMPLED;
+                }
+                let (rocks, r) = sample_rock(st.rocks, i, 10.0);
+                st.rocks = rocks;
+                *reward = r;
+                *open &= !(1 << i);
+            } else {
+                // A check at distance 0: the outcome is the truth, with the evidence of
+                // `check_evidence` at squared distance 0 (the table's first entry: no call,
+                // which would cost the loop its registers).
+                let llr = self.accuracy.llr[0];
+                st.add_evidence(i, if st.is_good(i) { llr } else { -llr });
+                if st.evidence(i) < lo {
+                    *open &= !(1 << i);
+                }
+            }
+            return NO_MOVE;
+        }
+        if c.x > rover.x {
+            2
+        } else if c.x < rover.x {
+            3
+        } else if c.y > rover.y {
+            0
+        } else {
+            1
+        }
+    }
+
     fn check_rock(&self, a: Action) -> Option<usize> {
         let i = usize::from(a.checked_sub(CHECK_BASE)?);
         (i < self.num_rocks()).then_some(i)
@@ -515,6 +704,9 @@ impl Problem for RockSample {
         for (e, l) in self.accuracy.eta.iter().zip(&self.accuracy.llr) {
             s.f32(*e);
             s.f32(*l);
+        }
+        for row in &self.nearest.order {
+            s.bytes(row);
         }
     }
 
@@ -741,6 +933,11 @@ impl Problem for RockSample {
     /// draws and computes exactly what the default loop over [`Self::rollout_action`] and
     /// [`Self::step`] does (a test compares the two on random states).
     fn rollout<R: RngCore>(&self, s: &RsState, steps: usize, rng: &mut R) -> (f32, u32) {
+        if self.rollout_random == DEFAULT_ROLLOUT_RANDOM {
+            if let Some(done) = self.rollout_half_random(s, steps, rng) {
+                return done;
+            }
+        }
         let mut st = *s;
         let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
         let cells = self.layout.cells();
@@ -862,9 +1059,12 @@ mod tests {
 
     #[test]
     fn the_specialised_rollout_is_the_default_loop_bit_for_bit() {
-        let mut problems = [RockSample::rs_7_8(); 5];
+        // The first three take the table-driven loop of the default ½ random moves (RS(7,8),
+        // RS(11,11), and RS(7,8) with a confidence threshold), the others the general loop.
+        let mut problems = [RockSample::rs_7_8(); 6];
         problems[1] = RockSample::rs_11_11();
-        for (p, pct) in problems.iter_mut().skip(2).zip([0u8, 25, 100]) {
+        assert!(problems[2].set_rollout_confidence(16));
+        for (p, pct) in problems.iter_mut().skip(3).zip([0u8, 25, 100]) {
             assert!(p.set_rollout_random(pct));
         }
         assert!(!RockSample::rs_7_8().set_rollout_random(101));
@@ -876,10 +1076,12 @@ mod tests {
                 let mut s = p.sample_initial(&mut draw);
                 s.rover = Cell::new(below(&mut draw, 7) as u8, below(&mut draw, 7) as u8);
                 for i in 0..p.num_rocks() {
-                    s.evidence[i] = match below(&mut draw, 4) {
+                    s.evidence[i] = match below(&mut draw, 6) {
                         0 => 0,
                         1 => 20,
                         2 => -20,
+                        3 => 10,
+                        4 => -10,
                         _ => {
                             s.rocks &= !(1 << i);
                             SAMPLED
@@ -1088,5 +1290,18 @@ mod tests {
         t.evidence[7] = 3;
         s.evidence[7] = 3;
         assert_eq!(mask(&s), mask(&t));
+    }
+}
+
+#[cfg(test)]
+mod size_tests {
+    use super::*;
+
+    /// The instance is a firmware `static` (the rs78 configuration): its size is part of the
+    /// RAM budget. The accuracy table (2 × 451 f32) and the nearest-rock table (256 × 16
+    /// bytes) are most of it.
+    #[test]
+    fn the_instance_size_is_pinned() {
+        assert_eq!(core::mem::size_of::<RockSample>(), 7760);
     }
 }
