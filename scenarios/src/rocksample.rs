@@ -186,8 +186,11 @@ impl AccuracyTable {
 
 /// η(d) = ½(1 + 2^(−d/d₀)) at d = √d².
 /// The rocks of a layout by distance from each cell of a [`TABLE_SIDE`] grid (see
-/// [`RockSample`]'s `nearest`): row `y · TABLE_SIDE + x` lists the rock indices by (Manhattan
-/// distance, index); entries past the layout's rock count are unused.
+/// [`RockSample`]'s `nearest`): row `y · TABLE_SIDE + x` lists the rocks by (Manhattan distance,
+/// index), each entry the rock's index in its low four bits and, above them, the rollout
+/// policy's move toward it from that cell ([`NO_MOVE`] on the rock itself). Entries past the
+/// layout's rock count are unused. With the move in the entry, a policy step is one load of the
+/// row and a scan of it, with no further load on the chain from one rover cell to the next.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct NearestTable {
     order: [[u8; MAX_ROCKS]; TABLE_CELLS],
@@ -195,6 +198,9 @@ struct NearestTable {
 
 /// Cells of a [`TABLE_SIDE`] grid.
 const TABLE_CELLS: usize = TABLE_SIDE as usize * TABLE_SIDE as usize;
+
+/// A rock index fits an entry's low four bits.
+const _: () = assert!(MAX_ROCKS <= 16);
 
 impl NearestTable {
     const ZERO: Self = Self {
@@ -214,21 +220,28 @@ impl NearestTable {
                     .map_or(u32::MAX >> 5, |r| here.manhattan(r));
                 (d << 5) | u32::from(i)
             };
-            for (i, slot) in row.iter_mut().enumerate() {
+            let mut ranked = [0u8; MAX_ROCKS];
+            for (i, slot) in ranked.iter_mut().enumerate() {
                 *slot = i as u8;
             }
             // Insertion sort by key: at most MAX_ROCKS entries, once per layout.
-            for j in 1..row.len() {
+            for j in 1..ranked.len() {
                 let mut k = j;
-                while k > 0 && key(row[k - 1]) > key(row[k]) {
-                    row.swap(k - 1, k);
+                while k > 0 && key(ranked[k - 1]) > key(ranked[k]) {
+                    ranked.swap(k - 1, k);
                     k -= 1;
                 }
+            }
+            for (slot, &i) in row.iter_mut().zip(&ranked) {
+                let mv = cells
+                    .get(usize::from(i))
+                    .map_or(NO_MOVE, |&r| move_toward(here, r));
+                *slot = i | (mv as u8) << 4;
             }
         }
     }
 
-    /// The rocks of cell `c` by distance, or `None` off the table.
+    /// The ranked entries of cell `c`, or `None` off the table.
     #[inline(always)]
     fn of(&self, c: Cell) -> Option<&[u8; MAX_ROCKS]> {
         if c.x >= TABLE_SIDE || c.y >= TABLE_SIDE {
@@ -236,6 +249,22 @@ impl NearestTable {
         }
         self.order
             .get(usize::from(c.y) * TABLE_SIDE as usize + usize::from(c.x))
+    }
+}
+
+/// The rollout policy's move from `from` toward `to` (east or west first, then north or south;
+/// [`NO_MOVE`] when they are the same cell), as the general rollout loop chooses it.
+fn move_toward(from: Cell, to: Cell) -> usize {
+    if to.x > from.x {
+        2
+    } else if to.x < from.x {
+        3
+    } else if to.y > from.y {
+        0
+    } else if to.y < from.y {
+        1
+    } else {
+        NO_MOVE
     }
 }
 
@@ -634,17 +663,11 @@ impl RockSample {
         let Some(order) = self.nearest.of(rover).filter(|_| *open != 0) else {
             return 2;
         };
-        let Some(i) = order
-            .iter()
-            .map(|&i| usize::from(i))
-            .find(|&i| *open >> (i & 31) & 1 != 0)
-        else {
+        let Some(entry) = order.iter().find(|&&b| *open >> (b & 15) & 1 != 0) else {
             return 2;
         };
-        let Some(c) = self.layout.cell(i) else {
-            return 2;
-        };
-        if c == rover {
+        let (i, mv) = (usize::from(entry & 15), usize::from(entry >> 4));
+        if mv == NO_MOVE {
             let e = st.evidence(i);
             if e > self.rollout_confidence {
                 if let Some(x) = st.evidence.get_mut(i) {
@@ -664,17 +687,8 @@ impl RockSample {
                     *open &= !(1 << i);
                 }
             }
-            return NO_MOVE;
         }
-        if c.x > rover.x {
-            2
-        } else if c.x < rover.x {
-            3
-        } else if c.y > rover.y {
-            0
-        } else {
-            1
-        }
+        mv
     }
 
     fn check_rock(&self, a: Action) -> Option<usize> {
