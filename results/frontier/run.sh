@@ -9,6 +9,7 @@ cargo build --release -p host-sim
 sim=target/release/shm-sim
 $sim frontier --problems rs78 --sims 250,1000,2000,4000,8000,16000 --trials 200 --tree-prior none --tree-prior 0,0,16,x --out results/frontier/rs78
 $sim frontier --problems rs78 --planners shm --sims 6000 --trials 200 --tree-prior 0,0,16,x --out results/frontier/rs78-prior-6k
+$sim frontier --problems rs78 --planners shm --sims 10000 --trials 200 --out results/frontier/rs78-10k
 $sim frontier --problems rs78 --planners shm --sims 1000,4000,16000 --trials 200 --reuse --out results/frontier/rs78-reuse
 $sim frontier --problems rs1111,ext1515-50d --sims 1000,4000 --trials 100 --ext-trials 40 --out results/frontier/rs1111-ext
 $sim frontier --problems rs1111 --planners shm --sims 12000 --trials 100 --out results/frontier/rs1111-12k
