@@ -125,8 +125,9 @@ pub struct RockSample {
     /// values those would give, so decisions are unchanged). Larger grids compute them.
     accuracy: AccuracyTable,
     /// For each cell of a grid up to [`TABLE_SIDE`], the rocks by Manhattan distance from it
-    /// (ties by index): the rollout policy's nearest open rock is the first open one in its
-    /// cell's list, which replaces a distance scan over every rock at every policy step.
+    /// (ties by index), each with the policy's move toward it: the rollout's nearest open rock
+    /// is the first open one in the rover's cell's list, which replaces a distance scan over
+    /// every rock at every policy step.
     nearest: NearestTable,
     /// Percent of rollout steps that move at random instead of following the rollout policy
     /// ([`Self::set_rollout_random`]); 50 unless set.
@@ -184,7 +185,6 @@ impl AccuracyTable {
     }
 }
 
-/// η(d) = ½(1 + 2^(−d/d₀)) at d = √d².
 /// The rocks of a layout by distance from each cell of a [`TABLE_SIDE`] grid (see
 /// [`RockSample`]'s `nearest`): row `y · TABLE_SIDE + x` lists the rocks by (Manhattan distance,
 /// index), each entry the rock's index in its low four bits and, above them, the rollout
@@ -268,6 +268,7 @@ fn move_toward(from: Cell, to: Cell) -> usize {
     }
 }
 
+/// η(d) = ½(1 + 2^(−d/d₀)) at d = √d².
 fn eta_of_d2(d2: u32, half_efficiency: f32) -> f32 {
     0.5 * (1.0 + libm::exp2f(-libm::sqrtf(d2 as f32) / half_efficiency))
 }
@@ -563,8 +564,9 @@ impl RockSample {
     /// The nearest rock not believed bad (evidence ≥ 0, never sampled) by Manhattan distance,
     /// the lowest index on a tie, with its distance. Rock cells are distinct, so at most one
     /// rock is at distance 0: the one under the rover. The scan is branch-free over the
-    /// rocks (key = distance · 32 + index, closed rocks `u32::MAX`), which is where the
-    /// rollout spends its time. (Scanning all [`MAX_ROCKS`] slots instead vectorises on the
+    /// rocks (key = distance · 32 + index, closed rocks `u32::MAX`). The rollout at the
+    /// default ½ random moves reads [`NearestTable`] instead; this scan serves the tree's
+    /// [`Problem::rollout_action`] and the general rollout loop. (Scanning all [`MAX_ROCKS`] slots instead vectorises on the
     /// host but costs the Cortex-M4F 11 % more instructions per step on RS(7, 8).)
     /// (At the default confidence of 0 the test is the sign of the evidence: a scan with a
     /// threshold in a register costs the Cortex-M4F 4 % more instructions per step.)
@@ -1305,11 +1307,6 @@ mod tests {
         s.evidence[7] = 3;
         assert_eq!(mask(&s), mask(&t));
     }
-}
-
-#[cfg(test)]
-mod size_tests {
-    use super::*;
 
     /// The instance is a firmware `static` (the rs78 configuration): its size is part of the
     /// RAM budget. The accuracy table (2 × 451 f32) and the nearest-rock table (256 × 16
