@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Reproduces results/frontier/ab.txt: the search speed of the current code against an earlier
-# commit (default 934fc26, the rollout before its nearest-rock table), interleaved in one run
-# so that the machine's drift falls on both alike. Each round runs, old then new: the criterion
-# step at 10 000 simulations from the RS(7,8) start state, the criterion rollout from a start
-# state, and a 100-episode SHM frontier point at 10 000 simulations (median thread-CPU time per
-# step). Returns must be equal (the change is bit-identical); the medians are printed per round.
+# commit (default 6e6c3f6, the search loop before its branching rule deposited in place),
+# interleaved in one run so that the machine's drift falls on both alike. Each round runs, old
+# then new: the criterion step at 10 000 simulations from the RS(7,8) start state, the
+# criterion rollout from a start state, and a 100-episode SHM frontier point at 10 000
+# simulations (median thread-CPU time per step). Returns must be equal (the change is
+# bit-identical); the medians are printed per round.
 #
 #   bash results/frontier/ab.sh [old-commit]
 #
@@ -12,7 +13,7 @@
 # minutes); OLD_SIM and OLD_BENCH name prebuilt old binaries instead.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-old=${1:-934fc26}
+old=${1:-6e6c3f6}
 cargo build -q --release -p host-sim
 new_sim=target/release/shm-sim
 new_bench=$(cargo bench -p shm-scenarios --bench kernels --no-run 2>&1 | sed -n 's/.*Executable .*(\(.*\))/\1/p')

@@ -231,7 +231,8 @@ proptest! {
                 .filter(|x| x.is_finite() && **x > 0.0)
                 .count()
                 .max(1);
-            ShmBranching.branch(&mut *t, p, &cfg, e, &s2, a, &mut rng).unwrap();
+            let mut deposited = s2;
+            ShmBranching.branch(&mut *t, p, &cfg, e, &mut deposited, a, &mut rng).unwrap();
             prop_assert_eq!(usize::from(t.edge(e).num_children), positive, "action {}", a);
         }
     }

@@ -49,11 +49,11 @@ impl<P: Problem, B: Branching<P>> Branching<P> for ContinueDescent<B> {
         problem: &P,
         cfg: &SearchConfig,
         edge: EdgeId,
-        s_next: &P::State,
+        s: &mut P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), ArenaError> {
-        self.0.branch(tree, problem, cfg, edge, s_next, a, rng)
+    ) -> Result<(NodeId, bool), ArenaError> {
+        self.0.branch(tree, problem, cfg, edge, s, a, rng)
     }
 
     fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(
@@ -98,14 +98,14 @@ impl<P: Problem, B: Branching<P>> Branching<P> for ParticleDescent<B> {
         problem: &P,
         cfg: &SearchConfig,
         edge: EdgeId,
-        s_next: &P::State,
+        s: &mut P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), ArenaError> {
-        let (child, is_new, deposited) = self.0.branch(tree, problem, cfg, edge, s_next, a, rng)?;
+    ) -> Result<(NodeId, bool), ArenaError> {
+        let (child, is_new) = self.0.branch(tree, problem, cfg, edge, s, a, rng)?;
         // A full pool or node only stops the child's belief from growing.
-        let _ = tree.add_particle(child, deposited, 0.0, cfg.max_node_particles);
-        Ok((child, is_new, deposited))
+        let _ = tree.add_particle(child, *s, 0.0, cfg.max_node_particles);
+        Ok((child, is_new))
     }
 
     fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(
@@ -242,9 +242,12 @@ mod tests {
         let mut first: Option<NodeId> = None;
         let mut arrivals = [0u32; 16];
         for s in 10u8..30 {
-            let (child, _, dep) = b.branch(&mut t, &Three, &c, e, &s, 1, &mut rng).unwrap();
-            let (pchild, _, pdep) = ShmBranching
-                .branch(&mut plain, &Three, &c, pe, &s, 1, &mut prng)
+            let (mut dep, mut pdep) = (s, s);
+            let (child, _) = b
+                .branch(&mut t, &Three, &c, e, &mut dep, 1, &mut rng)
+                .unwrap();
+            let (pchild, _) = ShmBranching
+                .branch(&mut plain, &Three, &c, pe, &mut pdep, 1, &mut prng)
                 .unwrap();
             assert_eq!((child, dep), (pchild, pdep));
             arrivals[child.0 as usize] += 1;
@@ -285,11 +288,14 @@ mod tests {
         let c = cfg(256);
         let (mut rng, mut prng) = (rng_from_seed(9), rng_from_seed(9));
         for s in [3u8, 3, 4, 3, 4, 5] {
-            let got = b.branch(&mut t, &Three, &c, e, &s, 1, &mut rng).unwrap();
-            let want = ContinuousBranching
-                .branch(&mut plain, &Three, &c, pe, &s, 1, &mut prng)
+            let (mut got_s, mut want_s) = (s, s);
+            let got = b
+                .branch(&mut t, &Three, &c, e, &mut got_s, 1, &mut rng)
                 .unwrap();
-            assert_eq!(got, want);
+            let want = ContinuousBranching
+                .branch(&mut plain, &Three, &c, pe, &mut want_s, 1, &mut prng)
+                .unwrap();
+            assert_eq!((got, got_s), (want, want_s));
         }
         assert_eq!(t.particles_used(), plain.particles_used());
         // POMCPOW draws from the node; the wrapper hands back what it was given.

@@ -40,10 +40,10 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         problem: &P,
         cfg: &SearchConfig,
         edge: EdgeId,
-        s_next: &P::State,
+        s: &mut P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), ArenaError> {
+    ) -> Result<(NodeId, bool), ArenaError> {
         let e = *tree.edge(edge);
         let sensing = problem.is_sensing(a);
         let limit = if sensing {
@@ -53,7 +53,7 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         };
         let (child, is_new) = if u32::from(e.num_children) < limit {
             let o = if sensing {
-                problem.sample_observation(s_next, a, rng)
+                problem.sample_observation(s, a, rng)
             } else {
                 problem.null_observation()
             };
@@ -87,17 +87,18 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         if let Some(n) = tree.node_mut(child) {
             n.branch_weight += 1.0;
         }
-        let mut deposited = *s_next;
+        // The likelihood of the transition's state, then the observation folded into it.
         let log_w = match (sensing, tree.payload(child)) {
             (true, Some(o)) => {
-                problem.observe_into_state(&mut deposited, a, o);
-                problem.observation_log_likelihood(o, s_next, a)
+                let log_w = problem.observation_log_likelihood(o, s, a);
+                problem.observe_into_state(s, a, o);
+                log_w
             }
             _ => 0.0,
         };
         // A full particle pool only stops the child's belief from growing.
-        let _ = tree.add_particle(child, deposited, log_w, cfg.max_node_particles);
-        Ok((child, is_new, deposited))
+        let _ = tree.add_particle(child, *s, log_w, cfg.max_node_particles);
+        Ok((child, is_new))
     }
 
     fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(

@@ -36,10 +36,15 @@ pub trait Branching<P: Problem> {
     /// What each node remembers for this rule (the observation for POMCPOW, nothing for SHM).
     type Payload: ConstInit;
 
-    /// Picks (creating if needed) the child of `edge` for the transition to `s_next`, and
-    /// deposits `s_next` into the children's beliefs. Returns the child, whether it is new, and
-    /// the state as deposited in it (with the observation folded in, see
-    /// [`Problem::observe_into_state`]), from which a rollout starts.
+    /// Picks (creating if needed) the child of `edge` for the transition to the state `s`
+    /// holds, and deposits it into the children's beliefs. Returns the child and whether it is
+    /// new, and leaves in `s` the state as deposited in that child (with the observation folded
+    /// in, see [`Problem::observe_into_state`]), from which a rollout starts. On an error `s` is
+    /// unchanged.
+    ///
+    /// In place rather than returned: the search loop runs this once per simulation step, and
+    /// a state moved through the `Result` costs copies (and on x86 a stalled store) that the
+    /// loop's profile showed.
     #[allow(clippy::too_many_arguments)]
     fn branch<R: RngCore, const N: usize, const E: usize, const PT: usize>(
         &self,
@@ -47,10 +52,10 @@ pub trait Branching<P: Problem> {
         problem: &P,
         cfg: &SearchConfig,
         edge: EdgeId,
-        s_next: &P::State,
+        s: &mut P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), ArenaError>;
+    ) -> Result<(NodeId, bool), ArenaError>;
 
     /// The state the descent continues from at an existing `child`, given the state `deposited`
     /// that the transition brought there.
@@ -261,7 +266,7 @@ where
                 break;
             };
             let a = tree.edge(edge).action;
-            let step = problem.step(&s, a, rng);
+            let mut step = problem.step(&s, a, rng);
             stats.transitions += 1;
             if let Some(p) = path.get_mut(len) {
                 *p = PathStep {
@@ -271,14 +276,16 @@ where
                 };
             }
             len += 1;
-            match branching.branch(tree, problem, cfg, edge, &step.state, a, rng) {
-                Ok((child, is_new, deposited)) => {
+            // On success `step.state` is the state as deposited in the child.
+            match branching.branch(tree, problem, cfg, edge, &mut step.state, a, rng) {
+                Ok((child, is_new)) => {
                     if is_new {
-                        leaf_value = rollout(problem, &deposited, max_depth - len, rng, &mut stats);
+                        leaf_value =
+                            rollout(problem, &step.state, max_depth - len, rng, &mut stats);
                         leaf_node = Some(child);
                         break;
                     }
-                    s = branching.next_state(tree, child, deposited, rng);
+                    s = branching.next_state(tree, child, step.state, rng);
                     node = child;
                 }
                 Err(_) => {
@@ -427,6 +434,8 @@ where
 }
 
 /// The edge of `node` with the highest `score`, the first on a tie.
+// `!(best >= s)` is meant: unlike `best < s` it is true for a NaN on either side.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 #[inline(always)]
 fn best_edge<S, X, F, const N: usize, const E: usize, const PT: usize>(
     tree: &Tree<S, X, N, E, PT>,
@@ -438,15 +447,20 @@ where
     X: ConstInit,
     F: Fn(&Edge) -> f32,
 {
-    let mut best: Option<(EdgeId, f32)> = None;
-    for (id, e) in tree.edges_of(node) {
-        let score = score(e);
-        match best {
-            Some((_, b)) if b >= score => {}
-            _ => best = Some((id, score)),
+    // The first edge seeds the best; a later one replaces it unless the best is at least as
+    // high (so a NaN score replaces and is replaced, as an `Option` fold would have it), in
+    // a loop without a per-edge `Option` test.
+    let mut edges = tree.edges_of(node);
+    let (mut best_id, first) = edges.next()?;
+    let mut best = score(first);
+    for (id, e) in edges {
+        let s = score(e);
+        if !(best >= s) {
+            best = s;
+            best_id = id;
         }
     }
-    best.map(|(id, _)| id)
+    Some(best_id)
 }
 
 fn nth_set_bit(mask: u32, k: usize) -> Action {

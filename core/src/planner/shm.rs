@@ -52,13 +52,13 @@ impl<P: Problem> Branching<P> for ShmBranching {
         problem: &P,
         cfg: &SearchConfig,
         edge: EdgeId,
-        s_next: &P::State,
+        s: &mut P::State,
         a: Action,
         rng: &mut R,
-    ) -> Result<(NodeId, bool, P::State), ArenaError> {
+    ) -> Result<(NodeId, bool), ArenaError> {
         let mut p = [0.0f32; MAX_INFERRED];
         let k = if problem.is_sensing(a) {
-            problem.expected_inferred_posterior(s_next, a, &mut p);
+            problem.expected_inferred_posterior(s, a, &mut p);
             clean_probs(&mut p, problem.num_inferred(a))
         } else {
             p[0] = 1.0;
@@ -88,8 +88,10 @@ impl<P: Problem> Branching<P> for ShmBranching {
         }
         let u = uniform01(rng) * total;
         let mut acc = 0.0f32;
-        let mut chosen: Option<(NodeId, bool, P::State)> = None;
-        let mut last_kept: Option<(NodeId, bool, P::State)> = None;
+        // The drawn branch and the last kept one, by index: only the branch returned gets its
+        // deposited state (no state copy per kept branch).
+        let mut chosen: Option<(NodeId, bool, usize)> = None;
+        let mut last_kept: Option<(NodeId, bool, usize)> = None;
         for i in 0..k {
             if !keep[i] {
                 continue;
@@ -117,17 +119,17 @@ impl<P: Problem> Branching<P> for ShmBranching {
             if let Some(n) = tree.node_mut(child) {
                 n.branch_weight += pi;
             }
-            let mut deposited = *s_next;
-            if problem.is_sensing(a) {
-                problem.infer_into_state(&mut deposited, a, i);
-            }
             acc += p[i];
             if chosen.is_none() && u < acc {
-                chosen = Some((child, is_new, deposited));
+                chosen = Some((child, is_new, i));
             }
-            last_kept = Some((child, is_new, deposited));
+            last_kept = Some((child, is_new, i));
         }
-        chosen.or(last_kept).ok_or(ArenaError::Nodes)
+        let (child, is_new, i) = chosen.or(last_kept).ok_or(ArenaError::Nodes)?;
+        if problem.is_sensing(a) {
+            problem.infer_into_state(s, a, i);
+        }
+        Ok((child, is_new))
     }
 
     fn next_state<R: RngCore, const N: usize, const E: usize, const PT: usize>(
@@ -262,8 +264,8 @@ mod tests {
             epsilon,
             ..SearchConfig::DEFAULT
         };
-        let (child, is_new, _) = ShmBranching
-            .branch(&mut t, &Three, &cfg, e, &0, 1, &mut rng_from_seed(seed))
+        let (child, is_new) = ShmBranching
+            .branch(&mut t, &Three, &cfg, e, &mut 0, 1, &mut rng_from_seed(seed))
             .unwrap();
         assert!(is_new);
         (t, e, child)
