@@ -172,7 +172,8 @@ macro_rules! ext_config {
         $(#[$doc:meta])* $m:ident, $name:literal, map = $map:ident, dim = $d:literal, table = $t:literal,
         arithmetic = $arith:ident,
         nodes = $n:literal, edges = $e:literal, belief = $b:literal,
-        sims = $sims:literal, depth = $depth:literal, max_steps = $steps:literal, seed = $seed:literal
+        sims = $sims:literal, depth = $depth:literal, transitions = $tr:expr,
+        max_steps = $steps:literal, seed = $seed:literal
     ) => {
         $(#[$doc])*
         pub mod $m {
@@ -215,7 +216,7 @@ macro_rules! ext_config {
                     max_simulations: $sims,
                     max_depth: $depth,
                     max_nodes: NODES as u32,
-                    max_transitions: u32::MAX,
+                    max_transitions: $tr,
                     deadline: None,
                 },
                 particles: BELIEF,
@@ -279,14 +280,23 @@ ext_config!(
     /// Extended RockSample 7×7, 8 rocks, D = 10: the main firmware configuration (≤ 128 KiB).
     ext78, "ext78", map = M7x7, dim = 10, table = 73, arithmetic = Float,
     nodes = 1280, edges = 512, belief = 256,
-    sims = 500, depth = 30, max_steps = 80, seed = 0x5348_4D5F_4558_3738
+    sims = 500, depth = 30, transitions = u32::MAX, max_steps = 80, seed = 0x5348_4D5F_4558_3738
 );
+
+/// The generative steps (tree and rollout) one ext1515 planning step may spend: 500 × 40 of
+/// the 500 × 45 its simulations could. Without a cap the work of a step follows how far its
+/// rollouts run (the step's transitions and instructions correlate at 0.98 over the 20
+/// episodes), and the worst step cost 1.59 × the median on the M4F, over the 1.5 by which
+/// the budget is to bound the work; the cap binds in about one step in seven
+/// (`docs/firmware.md`, "ext1515's step budget").
+pub const EXT1515_TRANSITIONS: u32 = 20_000;
 
 ext_config!(
     /// Extended RockSample 15×15, 15 rocks, D = 50 (≤ 256 KiB).
     ext1515, "ext1515", map = M15x15, dim = 50, table = 393, arithmetic = Float,
     nodes = 1536, edges = 512, belief = 512,
-    sims = 500, depth = 45, max_steps = 120, seed = 0x5348_4D5F_4558_3135
+    sims = 500, depth = 45, transitions = EXT1515_TRANSITIONS, max_steps = 120,
+    seed = 0x5348_4D5F_4558_3135
 );
 
 ext_config!(
@@ -294,14 +304,15 @@ ext_config!(
     /// comparison of issue 5. Same seeds as `ext78`.
     ext78fx, "ext78fx", map = M7x7, dim = 10, table = 73, arithmetic = Fixed,
     nodes = 1280, edges = 512, belief = 256,
-    sims = 500, depth = 30, max_steps = 80, seed = 0x5348_4D5F_4558_3738
+    sims = 500, depth = 30, transitions = u32::MAX, max_steps = 80, seed = 0x5348_4D5F_4558_3738
 );
 
 ext_config!(
     /// `ext1515` with the fixed-point likelihood path. Same seeds as `ext1515`.
     ext1515fx, "ext1515fx", map = M15x15, dim = 50, table = 393, arithmetic = Fixed,
     nodes = 1536, edges = 512, belief = 512,
-    sims = 500, depth = 45, max_steps = 120, seed = 0x5348_4D5F_4558_3135
+    sims = 500, depth = 45, transitions = EXT1515_TRANSITIONS, max_steps = 120,
+    seed = 0x5348_4D5F_4558_3135
 );
 
 /// Cuprite geologic exploration with the trained model blob embedded in the firmware image and

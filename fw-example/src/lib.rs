@@ -27,6 +27,7 @@ pub mod digest;
 pub mod line;
 pub mod mission;
 pub mod recovery;
+pub mod systick;
 pub mod trace;
 
 #[cfg(target_os = "none")]

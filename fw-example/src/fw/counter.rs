@@ -50,14 +50,15 @@ mod imp {
 
     pub fn ticks() -> u64 {
         cortex_m::interrupt::free(|_| {
-            let mut wraps = WRAPS.load(Ordering::Relaxed);
-            let mut cur = SYST::get_current();
-            if SCB::is_pendst_pending() {
-                // Wrapped since the exception last ran: it cannot run inside this section.
-                cur = SYST::get_current();
-                wraps = wraps.wrapping_add(1);
-            }
-            u64::from(wraps) * (u64::from(RELOAD) + 1) + u64::from(RELOAD - cur.min(RELOAD))
+            let wraps = WRAPS.load(Ordering::Relaxed);
+            let cur = SYST::get_current();
+            crate::systick::elapsed(
+                RELOAD,
+                wraps,
+                cur,
+                SCB::is_pendst_pending(),
+                SYST::get_current,
+            )
         })
     }
 }
