@@ -288,7 +288,7 @@ ext_config!(
 /// rollouts run (the step's transitions and instructions correlate at 0.98 over the 20
 /// episodes), and the worst step cost 1.59 × the median on the M4F, over the 1.5 by which
 /// the budget is to bound the work; the cap binds in about one step in seven
-/// (`docs/firmware.md`, "ext1515's step budget").
+/// (`docs/firmware.md`, "ext1515's step budget, and the SysTick clock").
 pub const EXT1515_TRANSITIONS: u32 = 20_000;
 
 ext_config!(

@@ -11,12 +11,14 @@
 /// (2²⁴ ticks, 671 M instructions) ahead for one reading, which tripped the step deadline
 /// of a planning step that read it (the ext1515 restart check diverged on the M4F).
 pub fn elapsed(reload: u32, wraps: u32, cur: u32, pending: bool, reread: impl Fn() -> u32) -> u64 {
-    let (wraps, cur) = match (pending, cur) {
-        (false, c) => (wraps, c),
-        (true, _) => match reread() {
+    let (wraps, cur) = if !pending {
+        (wraps, cur)
+    } else {
+        // Still at 0: the end of the counted period, not yet a new one.
+        match reread() {
             0 => (wraps, 0),
-            c => (wraps.wrapping_add(1), c),
-        },
+            again => (wraps.wrapping_add(1), again),
+        }
     };
     u64::from(wraps) * (u64::from(reload) + 1) + u64::from(reload - cur.min(reload))
 }
