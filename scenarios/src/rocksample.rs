@@ -611,9 +611,9 @@ impl RockSample {
             open |= u32::from(e >= lo) << i;
         }
         // The record and the qualities stay in `st`; the rover, which every step reads and
-        // writes, stays in registers.
+        // writes, stays in registers as two coordinates.
         let mut st = *s;
-        let mut rover = st.rover;
+        let (mut rx, mut ry) = (i16::from(st.rover.x), i16::from(st.rover.y));
         let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
         let size = i16::from(self.size);
         if !st.exited {
@@ -625,17 +625,19 @@ impl RockSample {
                 let m = if rng.next_u32() >> 31 == 0 {
                     (rng.next_u32() >> 30) as usize
                 } else {
+                    let rover = Cell::new(rx as u8, ry as u8);
                     self.policy_step(&mut st, rover, &mut open, lo, &mut reward)
                 };
-                let (dx, dy) = (MOVE_DX[m & 7], MOVE_DY[m & 7]);
-                let (x, y) = (i16::from(rover.x) + dx, i16::from(rover.y) + dy);
-                // `apply_move`: a move checks only the edge it moves toward; east off the grid
-                // exits.
-                let exit = dx > 0 && x >= size;
-                let inside = x >= 0 && y >= 0 && (dx <= 0 || x < size) && (dy <= 0 || y < size);
-                if inside {
-                    rover = Cell::new(x as u8, y as u8);
-                }
+                let (x, y) = (rx + MOVE_DX[m & 7], ry + MOVE_DY[m & 7]);
+                // `apply_move`. The rover is on the grid, so a move leaves it only across the
+                // edge it moves toward: a coordinate off [0, size) is that edge, and x = size
+                // is east off the grid, the exit. Bitwise, not short-circuit: the short-circuit
+                // form compiles to a branch per test, on a direction that half the moves draw
+                // at random, and those branches were a third of the rollout's mispredictions.
+                let inside = ((x as u16) < size as u16) & ((y as u16) < size as u16);
+                let exit = x >= size;
+                rx = if inside { x } else { rx };
+                ry = if inside { y } else { ry };
                 if exit {
                     reward = 10.0;
                 }
