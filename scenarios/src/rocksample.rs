@@ -201,6 +201,8 @@ const TABLE_CELLS: usize = TABLE_SIDE as usize * TABLE_SIDE as usize;
 
 /// A rock index fits an entry's low four bits.
 const _: () = assert!(MAX_ROCKS <= 16);
+/// [`NearestTable::row`]'s index is `y · 16 + x`, masked to the table.
+const _: () = assert!(TABLE_SIDE == 16 && TABLE_CELLS == 256);
 
 impl NearestTable {
     const ZERO: Self = Self {
@@ -241,14 +243,12 @@ impl NearestTable {
         }
     }
 
-    /// The ranked entries of cell `c`, or `None` off the table.
+    /// The ranked entries of cell (x, y), for 0 ≤ x, y < [`TABLE_SIDE`] (the rollout's rover,
+    /// on a grid that fits the table). The row index is masked to the table, so it needs no
+    /// bounds test (the policy step's cost, per step of most rollouts).
     #[inline(always)]
-    fn of(&self, c: Cell) -> Option<&[u8; MAX_ROCKS]> {
-        if c.x >= TABLE_SIDE || c.y >= TABLE_SIDE {
-            return None;
-        }
-        self.order
-            .get(usize::from(c.y) * TABLE_SIDE as usize + usize::from(c.x))
+    fn row(&self, x: i16, y: i16) -> &[u8; MAX_ROCKS] {
+        &self.order[((y as usize) << 4 | x as usize) & (TABLE_CELLS - 1)]
     }
 }
 
@@ -451,7 +451,7 @@ impl RockSample {
 
     /// The preferred actions of [`TreePrior`] in `s`.
     fn preferred_actions(&self, s: &RsState, sure: i8) -> u32 {
-        if let Some(i) = self.layout.rock_at(s.rover) {
+        if let Some(i) = self.rock_under(s.rover) {
             if s.evidence(i) != SAMPLED && s.evidence(i) >= sure {
                 return 1 << SAMPLE;
             }
@@ -526,6 +526,17 @@ impl RockSample {
     /// A start state with uniformly random qualities (a draw from the initial belief).
     pub fn sample_initial<R: RngCore>(&self, rng: &mut R) -> RsState {
         self.initial_state(rng.next_u32())
+    }
+
+    /// The rock at cell `c`, if any: on a grid that fits [`NearestTable`], the first entry of
+    /// the cell's row, the one rock at distance 0 if there is one (no scan of the layout).
+    fn rock_under(&self, c: Cell) -> Option<usize> {
+        if self.size <= TABLE_SIDE && c.x < self.size && c.y < self.size {
+            let first = self.nearest.row(i16::from(c.x), i16::from(c.y))[0];
+            let i = usize::from(first & 15);
+            return (usize::from(first >> 4) == NO_MOVE && i < self.num_rocks()).then_some(i);
+        }
+        self.layout.rock_at(c)
     }
 
     fn rock_mask(&self) -> u32 {
@@ -625,8 +636,13 @@ impl RockSample {
                 let m = if rng.next_u32() >> 31 == 0 {
                     (rng.next_u32() >> 30) as usize
                 } else {
-                    let rover = Cell::new(rx as u8, ry as u8);
-                    self.policy_step(&mut st, rover, &mut open, lo, &mut reward)
+                    self.policy_step(
+                        &mut st,
+                        self.nearest.row(rx, ry),
+                        &mut open,
+                        lo,
+                        &mut reward,
+                    )
                 };
                 let (x, y) = (rx + MOVE_DX[m & 7], ry + MOVE_DY[m & 7]);
                 // `apply_move`. The rover is on the grid, so a move leaves it only across the
@@ -659,14 +675,14 @@ impl RockSample {
     fn policy_step(
         &self,
         st: &mut RsState,
-        rover: Cell,
+        order: &[u8; MAX_ROCKS],
         open: &mut u32,
         lo: i8,
         reward: &mut f32,
     ) -> usize {
-        let Some(order) = self.nearest.of(rover).filter(|_| *open != 0) else {
+        if *open == 0 {
             return 2;
-        };
+        }
         let Some(entry) = order.iter().find(|&&b| *open >> (b & 15) & 1 != 0) else {
             return 2;
         };
@@ -898,17 +914,20 @@ impl Problem for RockSample {
         if s.rover.x > 0 {
             m |= 1 << 3;
         }
-        if let Some(i) = self.layout.rock_at(s.rover) {
-            if s.evidence(i) != SAMPLED {
+        // The rocks never sampled, over the whole record and then masked to the layout: a
+        // fixed-length loop, which compiles to a vector compare (the search asks at every
+        // node it visits).
+        let mut unsampled = 0u32;
+        for (i, &e) in s.evidence.iter().enumerate() {
+            unsampled |= u32::from(e != SAMPLED) << i;
+        }
+        let unsampled = unsampled & self.rock_mask();
+        if let Some(i) = self.rock_under(s.rover) {
+            if unsampled >> i & 1 != 0 {
                 m |= 1 << SAMPLE;
             }
         }
-        for i in 0..self.num_rocks() {
-            if s.evidence(i) != SAMPLED {
-                m |= 1 << (usize::from(CHECK_BASE) + i);
-            }
-        }
-        m
+        m | unsampled << CHECK_BASE
     }
 
     fn action_prior(&self, s: &RsState) -> ActionPrior {
@@ -1308,6 +1327,70 @@ mod tests {
         t.evidence[7] = 3;
         s.evidence[7] = 3;
         assert_eq!(mask(&s), mask(&t));
+    }
+
+    /// The legal actions are the moves off no edge, the sample on an unsampled rock under the
+    /// rover and the checks of unsampled rocks: never an action the instance does not have,
+    /// as a direct count over the record says.
+    #[test]
+    fn legal_actions_are_the_unsampled_rocks_checks_and_the_moves() {
+        let mut draw = rng_from_seed(12);
+        for p in [RockSample::rs_7_8(), RockSample::rs_11_11()] {
+            for _ in 0..500 {
+                let mut s = p.sample_initial(&mut draw);
+                s.rover = Cell::new(below(&mut draw, 7) as u8, below(&mut draw, 7) as u8);
+                if below(&mut draw, 3) == 0 {
+                    s.rover = p.layout.cells()[below(&mut draw, p.num_rocks())];
+                }
+                for i in 0..p.num_rocks() {
+                    if below(&mut draw, 3) == 0 {
+                        s.evidence[i] = SAMPLED;
+                        s.rocks &= !(1 << i);
+                    }
+                }
+                let m = p.legal_actions(&s);
+                assert_eq!(m >> p.num_actions(), 0, "{m:b}");
+                let mut want = 1 << 2;
+                want |= u32::from(s.rover.y + 1 < p.size) | u32::from(s.rover.y > 0) << 1;
+                want |= u32::from(s.rover.x > 0) << 3;
+                for (i, c) in p.layout.cells().iter().enumerate() {
+                    if s.evidence[i] != SAMPLED {
+                        want |= 1 << (usize::from(CHECK_BASE) + i);
+                        if *c == s.rover {
+                            want |= 1 << SAMPLE;
+                        }
+                    }
+                }
+                assert_eq!(m, want, "{s:?}");
+            }
+        }
+    }
+
+    /// `rock_under` reads the nearest-rock table on grids that fit it: it must name the
+    /// layout's rock at every cell, and none where there is none.
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn the_rock_under_the_rover_is_the_layouts() {
+        let problems = [
+            RockSample::rs_7_8(),
+            RockSample::rs_11_11(),
+            RockSample::rs_15_15(1),
+            RockSample::rs_15_15(7),
+            RockSample::PLACEHOLDER,
+            // No rocks, on a filled table: every row is padding.
+            RockSample::new(5, Cell::new(0, 2), &[]).unwrap(),
+        ];
+        for p in &problems {
+            let mut rocks = 0;
+            for x in 0..p.size {
+                for y in 0..p.size {
+                    let c = Cell::new(x, y);
+                    assert_eq!(p.rock_under(c), p.layout.rock_at(c), "{c:?}");
+                    rocks += usize::from(p.rock_under(c).is_some());
+                }
+            }
+            assert_eq!(rocks, p.num_rocks());
+        }
     }
 
     /// The instance is a firmware `static` (the rs78 configuration): its size is part of the
