@@ -917,11 +917,11 @@ impl Problem for RockSample {
         // The rocks never sampled, over the whole record and then masked to the layout: a
         // fixed-length loop, which compiles to a vector compare (the search asks at every
         // node it visits).
-        let mut unsampled = 0u32;
+        let mut sampled = 0u32;
         for (i, &e) in s.evidence.iter().enumerate() {
-            unsampled |= u32::from(e != SAMPLED) << i;
+            sampled |= u32::from(e == SAMPLED) << i;
         }
-        let unsampled = unsampled & self.rock_mask();
+        let unsampled = !sampled & self.rock_mask();
         if let Some(i) = self.rock_under(s.rover) {
             if unsampled >> i & 1 != 0 {
                 m |= 1 << SAMPLE;
