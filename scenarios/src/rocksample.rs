@@ -649,7 +649,7 @@ impl RockSample {
                 // edge it moves toward: a coordinate off [0, size) is that edge, and x = size
                 // is east off the grid, the exit. Bitwise, not short-circuit: the short-circuit
                 // form compiles to a branch per test, on a direction that half the moves draw
-                // at random, and those branches were a third of the rollout's mispredictions.
+                // at random, which no predictor learns.
                 let inside = ((x as u16) < size as u16) & ((y as u16) < size as u16);
                 let exit = x >= size;
                 rx = if inside { x } else { rx };
@@ -1338,7 +1338,8 @@ mod tests {
         for p in [RockSample::rs_7_8(), RockSample::rs_11_11()] {
             for _ in 0..500 {
                 let mut s = p.sample_initial(&mut draw);
-                s.rover = Cell::new(below(&mut draw, 7) as u8, below(&mut draw, 7) as u8);
+                let side = usize::from(p.size);
+                s.rover = Cell::new(below(&mut draw, side) as u8, below(&mut draw, side) as u8);
                 if below(&mut draw, 3) == 0 {
                     s.rover = p.layout.cells()[below(&mut draw, p.num_rocks())];
                 }
