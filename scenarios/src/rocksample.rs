@@ -129,6 +129,13 @@ pub struct RockSample {
     /// is the first open one in the rover's cell's list, which replaces a distance scan over
     /// every rock at every policy step.
     nearest: NearestTable,
+    /// For each cell and each set of open rocks of a layout of at most [`FIRST_OPEN_ROCKS`]
+    /// rocks, the entry of `nearest`'s row the rollout policy acts on: one load instead of a
+    /// scan of the row, whose exit (which rock is the first open one) no branch predictor
+    /// learns. 64 KB, so behind the `rollout-table` feature: the host has it, the firmware
+    /// scans the row.
+    #[cfg(feature = "rollout-table")]
+    first_open: FirstOpenTable,
     /// Percent of rollout steps that move at random instead of following the rollout policy
     /// ([`Self::set_rollout_random`]); 50 unless set.
     rollout_random: u8,
@@ -252,6 +259,62 @@ impl NearestTable {
     }
 }
 
+/// The first entry of `row` whose rock is in `open`: the nearest open rock and the move toward
+/// it, as the rollout policy acts on it.
+#[inline(always)]
+fn first_open_in(row: &[u8; MAX_ROCKS], open: u32) -> Option<u8> {
+    row.iter().find(|&&b| open >> (b & 15) & 1 != 0).copied()
+}
+
+/// A [`FirstOpenTable`] entry for a mask without an open rock: rock 0 with the move east (not
+/// [`NO_MOVE`], so the rock is not read), what the policy does when no rock is left. The
+/// rollout never reads it (it tests for an empty mask first).
+#[cfg(feature = "rollout-table")]
+const EAST_ENTRY: u8 = 2 << 4;
+
+/// With the `rollout-table` feature, the rollout of a layout of at most this many rocks finds
+/// the nearest open rock in a table indexed by the cell and the mask of open rocks (2^8 entries
+/// per cell); larger layouts scan the cell's rocks by distance, as without the feature.
+#[cfg(feature = "rollout-table")]
+pub const FIRST_OPEN_ROCKS: usize = 8;
+
+/// Open-rock masks per cell of a [`FirstOpenTable`].
+#[cfg(feature = "rollout-table")]
+const FIRST_OPEN_MASKS: usize = 1 << FIRST_OPEN_ROCKS;
+
+/// [`first_open_in`] tabulated: for each cell of a [`TABLE_SIDE`] grid (row `y · 16 + x`, as
+/// in [`NearestTable`]) and each mask of open rocks, the entry it returns. Filled for every
+/// layout; the rollout reads it only for layouts of at most [`FIRST_OPEN_ROCKS`] rocks, whose
+/// open masks are its indices.
+#[cfg(feature = "rollout-table")]
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FirstOpenTable {
+    entry: [[u8; FIRST_OPEN_MASKS]; TABLE_CELLS],
+}
+
+#[cfg(feature = "rollout-table")]
+impl FirstOpenTable {
+    const ZERO: Self = Self {
+        entry: [[EAST_ENTRY; FIRST_OPEN_MASKS]; TABLE_CELLS],
+    };
+
+    fn fill(&mut self, nearest: &NearestTable) {
+        for (out, row) in self.entry.iter_mut().zip(&nearest.order) {
+            for (open, e) in out.iter_mut().enumerate() {
+                *e = first_open_in(row, open as u32).unwrap_or(EAST_ENTRY);
+            }
+        }
+    }
+
+    /// [`first_open_in`] of cell (x, y)'s row ([`EAST_ENTRY`] for none), for 0 ≤ x, y < [`TABLE_SIDE`] and `open` a mask
+    /// of rocks below [`FIRST_OPEN_ROCKS`]; both indices are masked to the table.
+    #[inline(always)]
+    fn get(&self, x: i16, y: i16, open: u32) -> u8 {
+        self.entry[((y as usize) << 4 | x as usize) & (TABLE_CELLS - 1)]
+            [open as usize & (FIRST_OPEN_MASKS - 1)]
+    }
+}
+
 /// The rollout policy's move from `from` toward `to` (east or west first, then north or south;
 /// [`NO_MOVE`] when they are the same cell), as the general rollout loop chooses it.
 fn move_toward(from: Cell, to: Cell) -> usize {
@@ -305,6 +368,8 @@ impl RockSample {
         half_efficiency: 20.0,
         accuracy: AccuracyTable::ZERO,
         nearest: NearestTable::ZERO,
+        #[cfg(feature = "rollout-table")]
+        first_open: FirstOpenTable::ZERO,
         rollout_random: DEFAULT_ROLLOUT_RANDOM,
         rollout_confidence: DEFAULT_ROLLOUT_CONFIDENCE,
         tree_prior: None,
@@ -391,6 +456,8 @@ impl RockSample {
         self.half_efficiency = HALF_EFFICIENCY;
         self.accuracy.fill(HALF_EFFICIENCY);
         self.nearest.fill(&self.layout);
+        #[cfg(feature = "rollout-table")]
+        self.first_open.fill(&self.nearest);
     }
 
     /// Makes `self` RS(7, 8) in place: [`Self::rs_7_8`] without a copy of the instance on
@@ -615,6 +682,29 @@ impl RockSample {
         if self.size > TABLE_SIDE || s.rover.x >= self.size || s.rover.y >= self.size {
             return None;
         }
+        #[cfg(feature = "rollout-table")]
+        if self.num_rocks() <= FIRST_OPEN_ROCKS {
+            let table = &self.first_open;
+            return Some(
+                self.half_random_loop(s, steps, rng, |x, y, open| Some(table.get(x, y, open))),
+            );
+        }
+        Some(self.half_random_loop(s, steps, rng, |x, y, open| {
+            first_open_in(self.nearest.row(x, y), open)
+        }))
+    }
+
+    /// The loop of [`Self::rollout_half_random`], on a grid that fits the tables, with
+    /// `first_open(x, y, open)` the entry of cell (x, y)'s [`NearestTable`] row the policy acts
+    /// on when `open` is not empty ([`first_open_in`], scanned or tabulated).
+    #[inline(always)]
+    fn half_random_loop<R: RngCore>(
+        &self,
+        s: &RsState,
+        steps: usize,
+        rng: &mut R,
+        first_open: impl Fn(i16, i16, u32) -> Option<u8>,
+    ) -> (f32, u32) {
         let k = self.num_rocks();
         let lo = self.rollout_confidence.saturating_neg();
         let mut open = 0u32;
@@ -638,7 +728,7 @@ impl RockSample {
                 } else {
                     self.policy_step(
                         &mut st,
-                        self.nearest.row(rx, ry),
+                        |open| first_open(rx, ry, open),
                         &mut open,
                         lo,
                         &mut reward,
@@ -664,18 +754,19 @@ impl RockSample {
                 }
             }
         }
-        Some((g, taken))
+        (g, taken)
     }
 
     /// One step of the rollout policy (not a random move) on `st` in place, `open` the mask of
-    /// rocks whose evidence is at least `lo`: samples or checks the open rock under the rover
-    /// (writing the reward, updating `open`) and returns [`NO_MOVE`], or returns the move
-    /// toward the nearest open rock (east when none is left).
+    /// rocks whose evidence is at least `lo` and `first_open(open)` the [`NearestTable`] entry of
+    /// the nearest of them: samples or checks the rock under the rover (writing the reward,
+    /// updating `open`) and returns [`NO_MOVE`], or returns the move toward the nearest open
+    /// rock (east when none is left).
     #[inline(always)]
     fn policy_step(
         &self,
         st: &mut RsState,
-        order: &[u8; MAX_ROCKS],
+        first_open: impl Fn(u32) -> Option<u8>,
         open: &mut u32,
         lo: i8,
         reward: &mut f32,
@@ -683,7 +774,7 @@ impl RockSample {
         if *open == 0 {
             return 2;
         }
-        let Some(entry) = order.iter().find(|&&b| *open >> (b & 15) & 1 != 0) else {
+        let Some(entry) = first_open(*open) else {
             return 2;
         };
         let (i, mv) = (usize::from(entry & 15), usize::from(entry >> 4));
@@ -1098,6 +1189,8 @@ mod tests {
     fn the_specialised_rollout_is_the_default_loop_bit_for_bit() {
         // The first three take the table-driven loop of the default ½ random moves (RS(7,8),
         // RS(11,11), and RS(7,8) with a confidence threshold), the others the general loop.
+        // With the `rollout-table` feature the two RS(7,8) read the first-open table, and
+        // RS(11,11) (11 rocks) scans its rows as the firmware does.
         let mut problems = [RockSample::rs_7_8(); 6];
         problems[1] = RockSample::rs_11_11();
         assert!(problems[2].set_rollout_confidence(16));
@@ -1133,6 +1226,34 @@ mod tests {
                     (g.to_bits(), n, rng.next_u32()),
                     (want.0.to_bits(), want.1, want.2)
                 );
+            }
+        }
+    }
+
+    /// The first-open table is the row scan it replaces, for every cell and every mask of
+    /// open rocks, on layouts of up to 8 rocks (a layout change refills it).
+    #[cfg(feature = "rollout-table")]
+    #[test]
+    #[allow(clippy::unwrap_used)]
+    fn the_first_open_table_is_the_row_scan() {
+        let mut p = RockSample::rs_7_8();
+        for layout in 0..3 {
+            if layout == 1 {
+                p = RockSample::new(5, Cell::new(0, 2), &[Cell::new(4, 4), Cell::new(1, 2)])
+                    .unwrap();
+            } else if layout == 2 {
+                p = RockSample::new(16, Cell::new(0, 0), &[Cell::new(15, 15)]).unwrap();
+            }
+            for y in 0..16i16 {
+                for x in 0..16i16 {
+                    let row = p.nearest.row(x, y);
+                    for open in 1..256u32 {
+                        let want = first_open_in(row, open).unwrap_or(EAST_ENTRY);
+                        assert_eq!(p.first_open.get(x, y, open), want, "({x}, {y}) {open:#b}");
+                    }
+                    // No rock among the first eight open: the way out east.
+                    assert_eq!(p.first_open.get(x, y, 0), EAST_ENTRY);
+                }
             }
         }
     }
@@ -1396,9 +1517,12 @@ mod tests {
 
     /// The instance is a firmware `static` (the rs78 configuration): its size is part of the
     /// RAM budget. The accuracy table (2 × 451 f32) and the nearest-rock table (256 × 16
-    /// bytes) are most of it.
+    /// bytes) are most of it; the host's first-open table (256 × 256 bytes) is the rest.
     #[test]
     fn the_instance_size_is_pinned() {
+        #[cfg(not(feature = "rollout-table"))]
         assert_eq!(core::mem::size_of::<RockSample>(), 7760);
+        #[cfg(feature = "rollout-table")]
+        assert_eq!(core::mem::size_of::<RockSample>(), 7760 + 256 * 256);
     }
 }
