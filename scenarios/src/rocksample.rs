@@ -283,9 +283,10 @@ pub const FIRST_OPEN_ROCKS: usize = 8;
 const FIRST_OPEN_MASKS: usize = 1 << FIRST_OPEN_ROCKS;
 
 /// [`first_open_in`] tabulated: for each cell of a [`TABLE_SIDE`] grid (row `y · 16 + x`, as
-/// in [`NearestTable`]) and each mask of open rocks, the entry it returns. Filled for every
-/// layout; the rollout reads it only for layouts of at most [`FIRST_OPEN_ROCKS`] rocks, whose
-/// open masks are its indices.
+/// in [`NearestTable`]) and each mask of open rocks, the entry it returns. The rollout reads it
+/// only on grids up to [`TABLE_SIDE`] with at most [`FIRST_OPEN_ROCKS`] rocks, at the grid's
+/// cells and the masks of its rocks: that part is filled (and sealed), the rest is
+/// [`EAST_ENTRY`].
 #[cfg(feature = "rollout-table")]
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct FirstOpenTable {
@@ -298,12 +299,37 @@ impl FirstOpenTable {
         entry: [[EAST_ENTRY; FIRST_OPEN_MASKS]; TABLE_CELLS],
     };
 
-    fn fill(&mut self, nearest: &NearestTable) {
-        for (out, row) in self.entry.iter_mut().zip(&nearest.order) {
-            for (open, e) in out.iter_mut().enumerate() {
-                *e = first_open_in(row, open as u32).unwrap_or(EAST_ENTRY);
+    fn fill(&mut self, nearest: &NearestTable, size: u8, rocks: usize) {
+        for out in &mut self.entry {
+            out.fill(EAST_ENTRY);
+        }
+        for c in Self::cells(size, rocks) {
+            if let (Some(out), Some(row)) = (self.entry.get_mut(c), nearest.order.get(c)) {
+                for (open, e) in out.iter_mut().enumerate().take(1 << rocks) {
+                    *e = first_open_in(row, open as u32).unwrap_or(EAST_ENTRY);
+                }
             }
         }
+    }
+
+    /// Seals the part the rollout reads: the grid's rows, each over the masks of its rocks.
+    fn seal(&self, size: u8, rocks: usize, s: &mut shm_core::integrity::Seal) {
+        for c in Self::cells(size, rocks) {
+            if let Some(row) = self.entry.get(c) {
+                s.bytes(row.get(..1 << rocks).unwrap_or(row));
+            }
+        }
+    }
+
+    /// The rows the rollout reads on a grid of side `size` with `rocks` rocks: every cell's,
+    /// or none when the rollout does not read the table.
+    fn cells(size: u8, rocks: usize) -> impl Iterator<Item = usize> {
+        let side = if size <= TABLE_SIDE && rocks <= FIRST_OPEN_ROCKS {
+            usize::from(size)
+        } else {
+            0
+        };
+        (0..side * side).map(move |i| ((i / side) << 4) | (i % side))
     }
 
     /// [`first_open_in`] of cell (x, y)'s row ([`EAST_ENTRY`] for none), for 0 ≤ x, y < [`TABLE_SIDE`] and `open` a mask
@@ -457,7 +483,8 @@ impl RockSample {
         self.accuracy.fill(HALF_EFFICIENCY);
         self.nearest.fill(&self.layout);
         #[cfg(feature = "rollout-table")]
-        self.first_open.fill(&self.nearest);
+        self.first_open
+            .fill(&self.nearest, self.size, self.layout.cells().len());
     }
 
     /// Makes `self` RS(7, 8) in place: [`Self::rs_7_8`] without a copy of the instance on
@@ -833,6 +860,8 @@ impl Problem for RockSample {
         for row in &self.nearest.order {
             s.bytes(row);
         }
+        #[cfg(feature = "rollout-table")]
+        self.first_open.seal(self.size, self.num_rocks(), s);
     }
 
     fn seal_state(&self, st: &RsState, s: &mut shm_core::integrity::Seal) {
@@ -1230,29 +1259,42 @@ mod tests {
         }
     }
 
-    /// The first-open table is the row scan it replaces, for every cell and every mask of
-    /// open rocks, on layouts of up to 8 rocks (a layout change refills it).
+    /// The first-open table is the row scan it replaces at every cell of the grid and every
+    /// mask of its rocks, on layouts of up to 8 rocks (a layout change refills it), and its
+    /// every read byte is sealed.
     #[cfg(feature = "rollout-table")]
     #[test]
     #[allow(clippy::unwrap_used)]
-    fn the_first_open_table_is_the_row_scan() {
+    fn the_first_open_table_is_the_row_scan_and_sealed() {
         let mut p = RockSample::rs_7_8();
         for layout in 0..3 {
             if layout == 1 {
-                p = RockSample::new(5, Cell::new(0, 2), &[Cell::new(4, 4), Cell::new(1, 2)])
-                    .unwrap();
+                p.set_layout(
+                    5,
+                    Cell::new(0, 2),
+                    RockLayout::new(&[Cell::new(4, 4), Cell::new(1, 2)], 5, 5).unwrap(),
+                );
             } else if layout == 2 {
                 p = RockSample::new(16, Cell::new(0, 0), &[Cell::new(15, 15)]).unwrap();
             }
-            for y in 0..16i16 {
-                for x in 0..16i16 {
+            let (size, k) = (i16::from(p.size), p.num_rocks());
+            let seal = |p: &RockSample| {
+                let mut s = shm_core::integrity::Seal::new();
+                p.seal_tables(&mut s);
+                s.value()
+            };
+            let sealed = seal(&p);
+            for y in 0..size {
+                for x in 0..size {
                     let row = p.nearest.row(x, y);
-                    for open in 1..256u32 {
+                    for open in 0..1u32 << k {
                         let want = first_open_in(row, open).unwrap_or(EAST_ENTRY);
                         assert_eq!(p.first_open.get(x, y, open), want, "({x}, {y}) {open:#b}");
                     }
-                    // No rock among the first eight open: the way out east.
-                    assert_eq!(p.first_open.get(x, y, 0), EAST_ENTRY);
+                    let mut q = p;
+                    let c = ((y as usize) << 4 | x as usize, (1usize << k) - 1);
+                    q.first_open.entry[c.0][c.1] ^= 0x40;
+                    assert_ne!(seal(&q), sealed, "({x}, {y}) unsealed");
                 }
             }
         }
