@@ -12,6 +12,12 @@
 //! * [`ext_fixed`]: extended RockSample's fixed-point likelihood path, for targets without an FPU.
 //! * [`grid`]: the grid geometry the RockSample variants share.
 //! * [`vent`]: hydrothermal vent prospecting, the worked example of a user's own problem.
+//!
+//! Features: `defmt` derives `defmt::Format` on the error enums; `rollout-table` (default)
+//! gives each [`rocksample::RockSample`] a 64 KB table that makes its rollout's policy step one
+//! load (layouts of up to [`rocksample::FIRST_OPEN_ROCKS`] rocks; the same decisions, bit for
+//! bit). A firmware turns default features off and keeps the instance at 7.6 KB, as this
+//! project's does.
 
 #![no_std]
 #![forbid(unsafe_code)]

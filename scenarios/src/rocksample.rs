@@ -275,12 +275,15 @@ const EAST_ENTRY: u8 = 2 << 4;
 /// With the `rollout-table` feature, the rollout of a layout of at most this many rocks finds
 /// the nearest open rock in a table indexed by the cell and the mask of open rocks (2^8 entries
 /// per cell); larger layouts scan the cell's rocks by distance, as without the feature.
-#[cfg(feature = "rollout-table")]
 pub const FIRST_OPEN_ROCKS: usize = 8;
 
 /// Open-rock masks per cell of a [`FirstOpenTable`].
 #[cfg(feature = "rollout-table")]
 const FIRST_OPEN_MASKS: usize = 1 << FIRST_OPEN_ROCKS;
+
+/// A mask of open rocks indexes a row, and an entry's rock is one of the layout's.
+#[cfg(feature = "rollout-table")]
+const _: () = assert!(FIRST_OPEN_ROCKS <= MAX_ROCKS && FIRST_OPEN_MASKS == 256);
 
 /// [`first_open_in`] tabulated: for each cell of a [`TABLE_SIDE`] grid (row `y · 16 + x`, as
 /// in [`NearestTable`]) and each mask of open rocks, the entry it returns. The rollout reads it
