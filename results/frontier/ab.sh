@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces results/frontier/ab.txt: the search speed of the current code against an earlier
-# commit (default 02c5972, RockSample's rollout before its branch-free move; 6e6c3f6 is the
-# search loop before its branching rule deposited in place),
+# commit (default 8532ee4, RockSample's rollout before its first-open table; 02c5972 is the
+# rollout before its branch-free move, 6e6c3f6 the search loop before its branching rule
+# deposited in place),
 # interleaved in one run so that the machine's drift falls on both alike. Each round runs, old
 # then new: the criterion step at 10 000 simulations from the RS(7,8) start state, the
 # criterion rollout from a start state, and a 100-episode SHM frontier point at 10 000
@@ -14,7 +15,7 @@
 # minutes); OLD_SIM and OLD_BENCH name prebuilt old binaries instead.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-old=${1:-02c5972}
+old=${1:-8532ee4}
 cargo build -q --release -p host-sim
 new_sim=target/release/shm-sim
 new_bench=$(cargo bench -p shm-scenarios --bench kernels --no-run 2>&1 | sed -n 's/.*Executable .*(\(.*\))/\1/p')
