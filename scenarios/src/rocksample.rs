@@ -302,14 +302,39 @@ impl FirstOpenTable {
         entry: [[EAST_ENTRY; FIRST_OPEN_MASKS]; TABLE_CELLS],
     };
 
+    /// Fills the part the rollout reads, the rest [`EAST_ENTRY`]. The first open entry of a
+    /// mask is the lowest-ranked of its rocks in the row, so each mask's entry comes from its
+    /// lowest set bit and the mask without it (one comparison per mask, not a scan: an
+    /// instance is built per episode, and RS(7,8) has 12 544 entries).
     fn fill(&mut self, nearest: &NearestTable, size: u8, rocks: usize) {
         for out in &mut self.entry {
             out.fill(EAST_ENTRY);
         }
         for c in Self::cells(size, rocks) {
-            if let (Some(out), Some(row)) = (self.entry.get_mut(c), nearest.order.get(c)) {
-                for (open, e) in out.iter_mut().enumerate().take(1 << rocks) {
-                    *e = first_open_in(row, open as u32).unwrap_or(EAST_ENTRY);
+            let (Some(out), Some(row)) = (self.entry.get_mut(c), nearest.order.get(c)) else {
+                continue;
+            };
+            // The rank of each rock in the row, and of each mask's entry so far.
+            let mut rank_of_rock = [u8::MAX; MAX_ROCKS];
+            for (j, &e) in row.iter().enumerate() {
+                if let Some(r) = rank_of_rock.get_mut(usize::from(e & 15)) {
+                    *r = j as u8;
+                }
+            }
+            let mut rank = [u8::MAX; FIRST_OPEN_MASKS];
+            for m in 1..(1usize << rocks).min(FIRST_OPEN_MASKS) {
+                let low = m.trailing_zeros() as usize;
+                let rest = m & (m - 1);
+                let r = rank_of_rock.get(low).copied().unwrap_or(u8::MAX);
+                let kept = rank.get(rest).copied().unwrap_or(u8::MAX);
+                let (best, entry) = if r < kept {
+                    (r, row.get(usize::from(r)).copied().unwrap_or(EAST_ENTRY))
+                } else {
+                    (kept, out.get(rest).copied().unwrap_or(EAST_ENTRY))
+                };
+                if let (Some(slot), Some(e)) = (rank.get_mut(m), out.get_mut(m)) {
+                    *slot = best;
+                    *e = entry;
                 }
             }
         }
@@ -335,8 +360,9 @@ impl FirstOpenTable {
         (0..side * side).map(move |i| ((i / side) << 4) | (i % side))
     }
 
-    /// [`first_open_in`] of cell (x, y)'s row ([`EAST_ENTRY`] for none), for 0 ≤ x, y < [`TABLE_SIDE`] and `open` a mask
-    /// of rocks below [`FIRST_OPEN_ROCKS`]; both indices are masked to the table.
+    /// [`first_open_in`] of cell (x, y)'s row ([`EAST_ENTRY`] for none), for
+    /// 0 ≤ x, y < [`TABLE_SIDE`] and `open` a mask of rocks below [`FIRST_OPEN_ROCKS`]; both
+    /// indices are masked to the table.
     #[inline(always)]
     fn get(&self, x: i16, y: i16, open: u32) -> u8 {
         self.entry[((y as usize) << 4 | x as usize) & (TABLE_CELLS - 1)]
@@ -1263,8 +1289,8 @@ mod tests {
     }
 
     /// The first-open table is the row scan it replaces at every cell of the grid and every
-    /// mask of its rocks, on layouts of up to 8 rocks (a layout change refills it), and its
-    /// every read byte is sealed.
+    /// mask of its rocks, on layouts of up to 8 rocks (a layout change refills it), and every
+    /// row it reads is sealed up to its last entry read.
     #[cfg(feature = "rollout-table")]
     #[test]
     #[allow(clippy::unwrap_used)]
