@@ -314,27 +314,24 @@ impl FirstOpenTable {
             let (Some(out), Some(row)) = (self.entry.get_mut(c), nearest.order.get(c)) else {
                 continue;
             };
-            // The rank of each rock in the row, and of each mask's entry so far.
-            let mut rank_of_rock = [u8::MAX; MAX_ROCKS];
+            // The rank of each rock in the row (every rock index is in it once).
+            let mut rank = [u8::MAX; MAX_ROCKS];
             for (j, &e) in row.iter().enumerate() {
-                if let Some(r) = rank_of_rock.get_mut(usize::from(e & 15)) {
+                if let Some(r) = rank.get_mut(usize::from(e & 15)) {
                     *r = j as u8;
                 }
             }
-            let mut rank = [u8::MAX; FIRST_OPEN_MASKS];
+            let rank_of = |rock: u8| rank.get(usize::from(rock & 15)).copied().unwrap_or(u8::MAX);
             for m in 1..(1usize << rocks).min(FIRST_OPEN_MASKS) {
-                let low = m.trailing_zeros() as usize;
                 let rest = m & (m - 1);
-                let r = rank_of_rock.get(low).copied().unwrap_or(u8::MAX);
-                let kept = rank.get(rest).copied().unwrap_or(u8::MAX);
-                let (best, entry) = if r < kept {
-                    (r, row.get(usize::from(r)).copied().unwrap_or(EAST_ENTRY))
-                } else {
-                    (kept, out.get(rest).copied().unwrap_or(EAST_ENTRY))
+                let low = rank_of(m.trailing_zeros() as u8);
+                let best = match out.get(rest) {
+                    Some(&e) if rest != 0 => low.min(rank_of(e)),
+                    _ => low,
                 };
-                if let (Some(slot), Some(e)) = (rank.get_mut(m), out.get_mut(m)) {
-                    *slot = best;
-                    *e = entry;
+                let entry = row.get(usize::from(best)).copied();
+                if let Some(e) = out.get_mut(m) {
+                    *e = entry.unwrap_or(EAST_ENTRY);
                 }
             }
         }
@@ -512,8 +509,10 @@ impl RockSample {
         self.accuracy.fill(HALF_EFFICIENCY);
         self.nearest.fill(&self.layout);
         #[cfg(feature = "rollout-table")]
-        self.first_open
-            .fill(&self.nearest, self.size, self.layout.cells().len());
+        {
+            let rocks = self.num_rocks();
+            self.first_open.fill(&self.nearest, self.size, rocks);
+        }
     }
 
     /// Makes `self` RS(7, 8) in place: [`Self::rs_7_8`] without a copy of the instance on
