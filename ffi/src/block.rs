@@ -24,7 +24,8 @@ use core::mem::{align_of, size_of};
 use core::ptr;
 
 use fw_example::config::Configuration;
-use fw_example::mission::{MissionAgent, NoTicks, CHECKPOINT_TAG};
+use shm_flight::agent::MissionAgent;
+use shm_flight::runtime::{NoTicks, CHECKPOINT_TAG};
 use shm_core::agent::Decision;
 use shm_core::belief::UpdateEvent;
 use shm_core::problem::{Action, Problem};

@@ -13,7 +13,7 @@ use core::ffi::c_void;
 use std::ffi::CStr;
 
 use fw_example::config::Configuration;
-use fw_example::mission::Mission;
+use shm_flight::runtime::Mission;
 use shm_core::agent::{Agent as CoreAgent, ShmAgent};
 use shm_core::belief::ParticleBelief;
 use shm_core::planner::{Budget, SearchConfig, ShmBranching, ShmTree};

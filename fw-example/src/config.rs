@@ -9,15 +9,18 @@
 #![forbid(unsafe_code)]
 
 use crate::line::Line;
-use crate::mission::{
-    episode_seeds, restart_check, resume_episode, run_episode, EpisodeSummary, Event, Mission,
-    MissionAgent, MissionError, RestartError, RestartReport, ResumeError, RESTART_AT,
-    RESTART_EPISODE,
-};
-use crate::recovery::{slot_bytes, Found, Recovery};
+use crate::world::{episode_seeds, SimWorld};
 use shm_core::planner::{Budget, NoTicks, Ticks};
-use shm_core::problem::Problem;
+use shm_core::problem::{ConstInit, Problem};
 use shm_core::rng::Rng;
+use shm_flight::agent::MissionAgent;
+use shm_flight::platform::{NoWatchdog, Watchdog};
+use shm_flight::recovery::{slot_bytes, Found};
+use shm_flight::runtime::{
+    restart_check, resume_episode, run_episode, EpisodeSummary, Event, Mission, MissionError,
+    RestartError, RestartReport, ResumeError, Vehicle, RESTART_AT, RESTART_EPISODE,
+};
+use shm_flight::storage::RamSlots;
 
 /// One firmware configuration.
 pub trait Configuration {
@@ -42,7 +45,7 @@ pub trait Configuration {
     /// Bytes of one checkpoint slot: the largest checkpoint of this agent.
     const CHECKPOINT_BYTES: usize;
     /// Bytes of the recovery buffer: two checkpoint slots, each a mission record and a
-    /// checkpoint (see [`Recovery`]).
+    /// checkpoint (see [`shm_flight::recovery`]).
     const RECOVERY_BYTES: usize = 2 * slot_bytes(Self::CHECKPOINT_BYTES);
     /// Storage for the scenario before [`Configuration::init_problem`] (all zero bytes where
     /// possible, so that a `static` of it costs no flash).
@@ -62,56 +65,73 @@ pub trait Configuration {
     fn initial_state(p: &Self::Scenario, rng: &mut Rng) -> <Self::Scenario as Problem>::State;
 }
 
-/// Episode `index` of configuration `C` (seeds [`episode_seeds`]`(C::SEED, index)`).
+/// Episode `index` of configuration `C` (seeds [`episode_seeds`]`(C::SEED, index)`) in the
+/// simulated world, kicking `watchdog` once per step.
 ///
 /// # Errors
 /// [`MissionError`] if the agent refused its configuration or start.
 ///
 /// With `recovery_buf` (at least `C::RECOVERY_BYTES`: two checkpoint slots) the agent is
-/// checkpointed into it after every step and restored from it, with the scenario rebuilt by [`Configuration::init_problem`]
-/// when its tables were hit, if an integrity check fails.
-pub fn episode<C: Configuration, T: Ticks, F: FnMut(&Event)>(
+/// checkpointed into it after every step and restored from it, with the scenario rebuilt by
+/// [`Configuration::init_problem`] when its tables were hit, if an integrity check fails.
+pub fn episode<C: Configuration, T: Ticks, D: Watchdog, F: FnMut(&Event)>(
     p: &mut C::Scenario,
     agent: &mut C::Agent,
     index: u64,
     recovery_buf: Option<&mut [u8]>,
+    watchdog: &mut D,
     ticks: &mut T,
     on_event: F,
 ) -> Result<EpisodeSummary, MissionError> {
     let ep = u32::try_from(index).unwrap_or(u32::MAX);
-    let recovery = recovery_buf.map(|buf| Recovery::new(buf, ep, C::init_problem));
+    let (world_seed, agent_seed) = episode_seeds(C::SEED, index);
+    let mut world = SimWorld::new(&*p, world_seed, C::initial_state);
+    let mut store = recovery_buf.map(RamSlots::new);
+    let vehicle = Vehicle {
+        platform: &mut world,
+        storage: store.as_mut(),
+        scratch: &mut [],
+        watchdog,
+    };
     run_episode(
         p,
         agent,
         &C::MISSION,
-        episode_seeds(C::SEED, index),
+        ep,
+        agent_seed,
         C::initial_state,
-        C::initial_state,
-        recovery,
+        vehicle,
+        C::init_problem,
         ticks,
         on_event,
     )
 }
 
 /// Resumes the episode of configuration `C` that the recovery buffer's later valid record
-/// (`found`, from [`crate::recovery::find`]) names, after a reset ([`resume_episode`]): the
-/// scenario `p` must have been built again first. Returns the episode and its summary.
+/// (`found`, from [`shm_flight::recovery::find`]) names, after a reset ([`resume_episode`]):
+/// the scenario `p` must have been built again first. The simulated world comes back from the
+/// checkpoint. Returns the episode and its summary.
 ///
 /// # Errors
 /// [`ResumeError`].
-pub fn resume<C: Configuration, T: Ticks, F: FnMut(&Event)>(
+pub fn resume<C: Configuration, T: Ticks, D: Watchdog, F: FnMut(&Event)>(
     p: &mut C::Scenario,
     agent: &mut C::Agent,
     buf: &mut [u8],
     found: &Found,
+    watchdog: &mut D,
     ticks: &mut T,
     on_event: F,
 ) -> Result<(u32, EpisodeSummary), ResumeError> {
+    let mut world = SimWorld::<C::Scenario>::new(&*p, 0, |_, _| ConstInit::INIT);
     resume_episode(
         p,
         agent,
         &C::MISSION,
-        buf,
+        &mut world,
+        &mut RamSlots::new(buf),
+        &mut [],
+        watchdog,
         found,
         C::init_problem,
         ticks,
@@ -130,47 +150,52 @@ pub fn restart<C: Configuration, T: Ticks>(
     buf: &mut [u8],
     ticks: &mut T,
 ) -> Result<RestartReport, RestartError> {
+    let (world_seed, agent_seed) = episode_seeds(C::SEED, RESTART_EPISODE);
+    let mut world = SimWorld::new(&*p, world_seed, C::initial_state);
     restart_check(
         p,
         agent,
         &C::MISSION,
-        episode_seeds(C::SEED, RESTART_EPISODE),
+        agent_seed,
         C::initial_state,
-        C::initial_state,
+        &mut world,
         RESTART_AT,
         buf,
         ticks,
     )
 }
 
-/// A configuration's resources, borrowed for a run.
-pub struct Job<'a, C: Configuration> {
+/// A configuration's resources, borrowed for a run, and the board's watchdog.
+pub struct Job<'a, C: Configuration, D: Watchdog = NoWatchdog> {
     /// The scenario.
     pub problem: &'a mut C::Scenario,
     /// The agent.
     pub agent: &'a mut C::Agent,
     /// The recovery buffer: two checkpoint slots (at least `C::RECOVERY_BYTES`).
     pub buf: &'a mut [u8],
+    /// Kicked once per step.
+    pub watchdog: D,
 }
 
-impl<C: Configuration> core::fmt::Debug for Job<'_, C> {
+impl<C: Configuration, D: Watchdog> core::fmt::Debug for Job<'_, C, D> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Job").field("config", &C::NAME).finish()
     }
 }
 
-impl<C: Configuration, T: Ticks> crate::trace::Runs<T> for Job<'_, C> {
+impl<C: Configuration, D: Watchdog, T: Ticks> crate::trace::Runs<T> for Job<'_, C, D> {
     fn episode(
         &mut self,
         ep: u64,
         ticks: &mut T,
         on_event: &mut dyn FnMut(&Event),
     ) -> Result<EpisodeSummary, MissionError> {
-        episode::<C, T, _>(
+        episode::<C, T, D, _>(
             self.problem,
             self.agent,
             ep,
             Some(&mut *self.buf),
+            &mut self.watchdog,
             ticks,
             on_event,
         )
@@ -186,11 +211,20 @@ impl<C: Configuration, T: Ticks> crate::trace::Runs<T> for Job<'_, C> {
         ticks: &mut T,
         on_event: &mut dyn FnMut(&Event),
     ) -> Result<(u32, EpisodeSummary), ResumeError> {
-        resume::<C, T, _>(self.problem, self.agent, self.buf, found, ticks, on_event)
+        resume::<C, T, D, _>(
+            self.problem,
+            self.agent,
+            self.buf,
+            found,
+            &mut self.watchdog,
+            ticks,
+            on_event,
+        )
     }
 
     fn end_mission(&mut self) {
-        crate::recovery::clear(self.buf);
+        // RAM slots refuse no erase of their own halves.
+        let _ = shm_flight::recovery::clear(&mut RamSlots::new(self.buf));
     }
 }
 
@@ -220,6 +254,7 @@ pub fn run_on_host<C: Configuration>(episodes: u64, emit: &mut dyn FnMut(&Line))
         problem: &mut p,
         agent: &mut agent,
         buf: buf.get_mut(..C::RECOVERY_BYTES)?,
+        watchdog: NoWatchdog,
     };
     let (ok, _) = crate::trace::run_all(C::NAME, episodes, &mut NoTicks, false, &mut job, emit);
     Some(ok)

@@ -11,7 +11,7 @@
 
 use crate::config::{self, Configuration, Sizes, Visit};
 use crate::line::Line;
-use crate::mission::Mission;
+use shm_flight::runtime::Mission;
 use shm_core::agent::Agent as CoreAgent;
 use shm_core::planner::{Budget, SearchConfig, ShmBranching};
 use shm_core::rng::Rng;

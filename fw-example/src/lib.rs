@@ -4,11 +4,11 @@
 //! an RV32IMAC without FPU (QEMU `virt`), and print the same trace: per step the action, a
 //! CRC-32 digest of the particle belief and, on firmware, the instructions the planning step took.
 //!
-//! * [`mission`]: the episode loop (the agent decides, the simulated world acts, the agent
-//!   observes), shared by the firmware and the host test so that both run one code path.
-//! * [`digest`]: a deterministic serialisation of a particle belief and its CRC-32.
-//! * [`recovery`]: the two checkpoint slots and their mission records, from which a mission is
-//!   restored after a failed integrity check and resumed after a reset.
+//! The mission runtime (the episode loop, the two checkpoint slots, restore, resume, the
+//! deadline) is the board-agnostic `shm_flight` crate; this crate is the example that runs it:
+//!
+//! * [`world`]: the simulated world, the `shm_flight::Platform` the demos, tests and studies
+//!   drive the agent against (the firmware and the host test run one code path).
 //! * [`mod@line`]: panic-free text formatting of the trace lines (no `core::fmt`).
 //! * [`config`]: the [`config::Configuration`] trait a firmware configuration implements, and
 //!   the generic code that runs any configuration (episodes, restart check, sizes).
@@ -23,12 +23,10 @@
 
 pub mod config;
 pub mod configs;
-pub mod digest;
 pub mod line;
-pub mod mission;
-pub mod recovery;
 pub mod systick;
 pub mod trace;
+pub mod world;
 
 #[cfg(target_os = "none")]
 pub mod fw;
@@ -74,7 +72,7 @@ macro_rules! firmware_main {
                 // alone). Rust's abstract machine has no memory that outlives a reset; to the
                 // compiler the static is an opaque object reached only through this reference,
                 // which is the pattern cortex-m-rt documents `.uninit` for. Nothing trusts the
-                // bytes before `recovery::find` has checked a record's CRC-32, and the
+                // bytes before `shm_flight::recovery::find` has checked a record's CRC-32, and the
                 // checkpoint's own frame check.
                 #[allow(unsafe_code)]
                 let buf = unsafe { &mut *(&raw mut RECOVERY).cast::<[u8; RECOVERY_BYTES]>() };

@@ -26,10 +26,13 @@
 #![forbid(unsafe_code)]
 
 use crate::line::Line;
-use crate::mission::{
+use shm_flight::platform::PlatformError;
+use shm_flight::record::Record;
+use shm_flight::recovery::{Found, LoadError, SaveError};
+use shm_flight::runtime::{
     EpisodeSummary, Event, MissionError, RestartError, RestartReport, ResumeError,
 };
-use crate::recovery::{Found, Record};
+use shm_flight::storage::StorageError;
 use shm_core::agent::{AgentError, Fallback};
 use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::CodecError;
@@ -82,6 +85,12 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
             if r.deprived {
                 line.str(" deprived");
             }
+            if let Some(e) = r.refused {
+                line.key("refused").str(agent_error_name(&e));
+            }
+            if let Some(e) = r.unsaved {
+                line.key("unsaved").str(save_error_name(&e));
+            }
             if let Some(c) = r.recovered {
                 line.key("recovered").str(corruption_name(&c));
             }
@@ -127,9 +136,39 @@ pub fn restart_line(line: &mut Line, cfg: &str, ep: u64, r: &Result<RestartRepor
                 RestartError::Mission(MissionError::Agent(a)) | RestartError::Checkpoint(a) => {
                     agent_error_name(a)
                 }
+                RestartError::Mission(MissionError::Platform(p)) | RestartError::Platform(p) => {
+                    platform_error_name(p)
+                }
             };
             line.key("error").str(name).key("identical").u64(0);
         }
+    }
+}
+
+/// The trace name of a platform's failure.
+pub fn platform_error_name(e: &PlatformError) -> &'static str {
+    match e {
+        PlatformError::Unavailable => "platform_unavailable",
+        PlatformError::BadWorld => "bad_world",
+    }
+}
+
+/// The trace name of a storage failure.
+pub fn storage_error_name(e: &StorageError) -> &'static str {
+    match e {
+        StorageError::OutOfRange => "storage_out_of_range",
+        StorageError::Unaligned => "storage_unaligned",
+        StorageError::Device => "storage_device",
+        StorageError::TooSmall => "storage_too_small",
+    }
+}
+
+/// The trace name of a checkpoint that could not be saved (`unsaved=` on a STEP line).
+pub fn save_error_name(e: &SaveError) -> &'static str {
+    match e {
+        SaveError::Corrupted(c) => corruption_name(c),
+        SaveError::Agent(a) => agent_error_name(a),
+        SaveError::Storage(s) => storage_error_name(s),
     }
 }
 
@@ -269,6 +308,19 @@ where
                 emit(&l);
                 ok = false;
             }
+            Err(MissionError::Platform(e)) => {
+                l.clear();
+                l.str("ERROR")
+                    .key("cfg")
+                    .str(cfg)
+                    .key("ep")
+                    .u64(ep)
+                    .key("error")
+                    .str(platform_error_name(&e))
+                    .str(" episode stopped");
+                emit(&l);
+                ok = false;
+            }
         }
     }
     (ok, worst)
@@ -308,8 +360,10 @@ pub fn resume_line(line: &mut Line, cfg: &str, r: &Record, error: Option<ResumeE
     if let Some(e) = error {
         let name = match e {
             ResumeError::ResetLoop => "reset_loop",
-            ResumeError::NoWorld => "no_world",
             ResumeError::Agent(a) => agent_error_name(&a),
+            ResumeError::Platform(p) => platform_error_name(&p),
+            ResumeError::Load(LoadError::Empty) => "no_checkpoint",
+            ResumeError::Load(LoadError::Storage(e)) => storage_error_name(&e),
         };
         line.key("error").str(name);
     }
@@ -364,7 +418,7 @@ pub fn run_all<T: Ticks, J: Runs<T>>(
     job.end_mission();
     let r = job.restart(counter);
     let mut l = Line::new();
-    restart_line(&mut l, cfg, crate::mission::RESTART_EPISODE, &r);
+    restart_line(&mut l, cfg, shm_flight::runtime::RESTART_EPISODE, &r);
     emit(&l);
     (ok && r.is_ok_and(|r| r.identical()), worst)
 }

@@ -129,8 +129,8 @@ pub fn main<C: crate::config::Configuration>(
     };
     #[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
     {
-        use crate::mission::MissionAgent;
-        use crate::mission::Region;
+        use shm_flight::agent::MissionAgent;
+        use shm_flight::agent::Region;
         let mut l = Line::new();
         l.str("LAYOUT").key("cfg").str(C::NAME);
         let (b, t, g) = agent.regions();
@@ -166,11 +166,16 @@ pub fn main<C: crate::config::Configuration>(
             emit(&l);
         }
     }
-    let resume = crate::recovery::find(buf);
-    let mut job = crate::config::Job::<C> {
+    let resume = shm_flight::recovery::find(&mut shm_flight::storage::RamSlots::new(buf));
+    #[cfg(target_arch = "arm")]
+    let watchdog = reset::CmsdkWatchdog;
+    #[cfg(not(target_arch = "arm"))]
+    let watchdog = shm_flight::platform::NoWatchdog;
+    let mut job = crate::config::Job::<C, _> {
         problem: p,
         agent,
         buf,
+        watchdog,
     };
     let ok = run(C::NAME, C::EPISODES, res, &mut counter, &mut job, resume);
     exit(ok)
@@ -188,7 +193,7 @@ pub fn run<T, J>(
     res: Resources,
     counter: &mut T,
     job: &mut J,
-    resume: Option<crate::recovery::Found>,
+    resume: Option<shm_flight::recovery::Found>,
 ) -> bool
 where
     T: shm_core::planner::Ticks,
@@ -214,9 +219,9 @@ where
         crate::trace::resume_line(&mut l, cfg, &found.record, None);
         emit(&l);
         let ep = u64::from(found.record.episode);
-        let mut on_event = |ev: &crate::mission::Event| {
+        let mut on_event = |ev: &shm_flight::runtime::Event| {
             crate::trace::full_event_line(&mut l, cfg, ep, ev, true);
-            if let crate::mission::Event::Step(r) = ev {
+            if let shm_flight::runtime::Event::Step(r) = ev {
                 worst = worst.max(r.plan_ticks);
             }
             emit(&l);
@@ -241,7 +246,7 @@ where
         first..episodes,
         counter,
         true,
-        |ep, t: &mut T, f: &mut dyn FnMut(&crate::mission::Event)| job.episode(ep, t, f),
+        |ep, t: &mut T, f: &mut dyn FnMut(&shm_flight::runtime::Event)| job.episode(ep, t, f),
         &mut |l: &Line| emit(l),
     );
     ok &= ran_ok;
@@ -253,7 +258,7 @@ where
         #[cfg(target_arch = "arm")]
         reset::stop();
         let r = job.restart(counter);
-        crate::trace::restart_line(&mut l, cfg, crate::mission::RESTART_EPISODE, &r);
+        crate::trace::restart_line(&mut l, cfg, shm_flight::runtime::RESTART_EPISODE, &r);
         emit(&l);
         ok &= r.is_ok_and(|r| r.identical());
     }

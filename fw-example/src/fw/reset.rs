@@ -7,7 +7,8 @@
 //!   is ended by the `mps2-an386` CMSDK APB watchdog at `0x4000_8000` (25 MHz, QEMU
 //!   `hw/watchdog/cmsdk-apb-watchdog.c`): its first expiry raises the NMI, whose handler resets;
 //!   if that cannot run, the second expiry resets the system by itself.
-//! * The firmware kicks the watchdog with every trace line it prints (one per step). Its period,
+//! * The flight runtime kicks the watchdog once per step ([`CmsdkWatchdog`]), and the firmware
+//!   with every other trace line it prints. Its period,
 //!   [`WATCHDOG_INSTRUCTIONS`], is the per-step instruction budget (the mission's
 //!   `STEP_DEADLINE`, 50 M), so no step can run past the budget: one whose working state an
 //!   upset has damaged so that it would (a depth limit on the stack flipped, and a single
@@ -26,7 +27,7 @@ use cortex_m_rt::{exception, ExceptionFrame};
 
 /// Instructions after the last kick at which the watchdog resets (first expiry: NMI): the
 /// per-step budget.
-pub const WATCHDOG_INSTRUCTIONS: u64 = crate::mission::STEP_DEADLINE;
+pub const WATCHDOG_INSTRUCTIONS: u64 = shm_flight::runtime::STEP_DEADLINE;
 
 const WATCHDOG: usize = 0x4000_8000;
 const LOAD: usize = WATCHDOG;
@@ -63,6 +64,17 @@ pub fn arm() {
 /// Restarts the watchdog's count (clears its interrupt and reloads it).
 pub fn kick() {
     unlocked(|| write(INTCLR, 1));
+}
+
+/// The CMSDK watchdog as the flight runtime's [`shm_flight::platform::Watchdog`]: the
+/// runtime kicks it once per step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CmsdkWatchdog;
+
+impl shm_flight::platform::Watchdog for CmsdkWatchdog {
+    fn kick(&mut self) {
+        kick();
+    }
 }
 
 /// Stops the watchdog.

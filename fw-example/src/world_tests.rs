@@ -1,15 +1,21 @@
-//! The mission's recovery path on the host: an upset of the scenario's tables between two steps
-//! is found by the next decision, the scenario is rebuilt, the checkpoint restored, and the
-//! episode goes on exactly as the undisturbed one; and a mission resumed after a reset from its
-//! recovery buffer goes on exactly as the uninterrupted one.
+//! The flight runtime's recovery path in the simulated world, on the host: an upset of the
+//! scenario's tables between two steps is found by the next decision, the scenario is rebuilt,
+//! the checkpoint restored, and the episode goes on exactly as the undisturbed one; a mission
+//! resumed after a reset from its recovery buffer goes on exactly as the uninterrupted one;
+//! and the world's interlock executes the safe action instead of an illegal one.
 
 extern crate std;
 
 use super::*;
 use core::cell::Cell;
 use shm_core::agent::ShmAgent;
-use shm_core::integrity::Seal;
+use shm_core::integrity::{Corruption, Seal};
+use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
 use shm_core::problem::{ConstInit, ObservationError, Step, MAX_INFERRED};
+use shm_flight::platform::NoWatchdog;
+use shm_flight::recovery::{find, MAX_RESUMES};
+use shm_flight::runtime::{resume_episode, run_episode, Event, Mission, ResumeError, Vehicle};
+use shm_flight::storage::RamSlots;
 use shm_scenarios::vent::{Vent, VentState};
 use std::vec::Vec;
 
@@ -92,6 +98,11 @@ impl Problem for Upsettable<'_> {
     }
 }
 
+/// The world's start state and the belief's particles.
+fn truth(p: &Upsettable<'_>, r: &mut Rng) -> VentState {
+    p.vent.sample_initial(r)
+}
+
 /// Rebuilding the scenario restores the word.
 fn rebuild(p: &mut Upsettable<'_>) -> Result<(), &'static str> {
     p.word.set(WORD);
@@ -121,16 +132,25 @@ fn trace(
     };
     let mut agent = std::boxed::Box::new(A::new(ShmBranching));
     let mut buf = std::vec![0u8; 16 * 1024];
-    let recovery = recover.then(|| Recovery::new(&mut buf[..], 0, rebuild));
+    let mut store = RamSlots::new(&mut buf[..]);
+    let (ws, seed) = episode_seeds(3, 0);
+    let mut world = SimWorld::new(&p, ws, truth);
+    let vehicle = Vehicle {
+        platform: &mut world,
+        storage: recover.then_some(&mut store),
+        scratch: &mut [],
+        watchdog: &mut NoWatchdog,
+    };
     let mut out = Vec::new();
     run_episode(
         &mut p,
         &mut *agent,
         &MISSION,
-        episode_seeds(3, 0),
-        |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r),
-        |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r),
-        recovery,
+        0,
+        seed,
+        truth,
+        vehicle,
+        rebuild,
         &mut NoTicks,
         |ev| {
             if let Event::Step(s) = ev {
@@ -198,18 +218,27 @@ fn a_mission_resumed_after_a_reset_goes_on_as_the_uninterrupted_one() {
         vent: Vent,
         word: &word,
     };
-    let truth = |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r);
+    let (ws, seed) = episode_seeds(3, 0);
     let run = |p: &mut Upsettable<'_>, mission: &Mission, buf: &mut [u8]| {
         let mut agent = std::boxed::Box::new(A::new(ShmBranching));
+        let mut world = SimWorld::new(&*p, ws, truth);
+        let mut store = RamSlots::new(buf);
         let mut steps = Vec::new();
+        let vehicle = Vehicle {
+            platform: &mut world,
+            storage: Some(&mut store),
+            scratch: &mut [],
+            watchdog: &mut NoWatchdog,
+        };
         let sum = run_episode(
             p,
             &mut *agent,
             mission,
-            episode_seeds(3, 0),
+            0,
+            seed,
             truth,
-            truth,
-            Some(Recovery::new(buf, 0, rebuild)),
+            vehicle,
+            rebuild,
             &mut NoTicks,
             |ev| {
                 if let Event::Step(s) = ev {
@@ -220,6 +249,40 @@ fn a_mission_resumed_after_a_reset_goes_on_as_the_uninterrupted_one() {
         .unwrap();
         (steps, sum)
     };
+    type Resumed = (
+        shm_flight::recovery::Found,
+        Vec<(u16, u8, u32, u32)>,
+        Result<(u32, shm_flight::runtime::EpisodeSummary), ResumeError>,
+    );
+    fn resume<'w>(
+        p: &mut Upsettable<'w>,
+        mission: &Mission,
+        buf: &mut [u8],
+        agent: &mut A<'w>,
+    ) -> Resumed {
+        let found = find(&mut RamSlots::new(&mut *buf)).unwrap();
+        // A world that knows nothing: the checkpoint brings the true state and generator back.
+        let mut world = SimWorld::new(&*p, 0, |_, _| VentState::INIT);
+        let mut after = Vec::new();
+        let r = resume_episode(
+            p,
+            agent,
+            mission,
+            &mut world,
+            &mut RamSlots::new(buf),
+            &mut [],
+            &mut NoWatchdog,
+            &found,
+            rebuild,
+            &mut NoTicks,
+            |ev| {
+                if let Event::Step(s) = ev {
+                    after.push((s.t, s.action, s.reward.to_bits(), s.digest));
+                }
+            },
+        );
+        (found, after, r)
+    }
     let mut buf = std::vec![0u8; 16 * 1024];
     let (golden, golden_sum) = run(&mut p, &MISSION, &mut buf);
     assert!(golden.len() > 4, "{golden:?}");
@@ -233,25 +296,10 @@ fn a_mission_resumed_after_a_reset_goes_on_as_the_uninterrupted_one() {
         let (before, _) = run(&mut p, &cut, &mut buf);
         assert_eq!(before.len(), usize::from(k));
         // ... and resumed by a new agent from the buffer alone.
-        let found = crate::recovery::find(&buf).unwrap();
-        assert_eq!(found.record.t, k);
         let mut agent = std::boxed::Box::new(A::new(ShmBranching));
-        let mut after = Vec::new();
-        let (ep, sum) = resume_episode(
-            &mut p,
-            &mut *agent,
-            &MISSION,
-            &mut buf,
-            &found,
-            rebuild,
-            &mut NoTicks,
-            |ev| {
-                if let Event::Step(s) = ev {
-                    after.push((s.t, s.action, s.reward.to_bits(), s.digest));
-                }
-            },
-        )
-        .unwrap();
+        let (found, after, r) = resume(&mut p, &MISSION, &mut buf, &mut agent);
+        assert_eq!(found.record.t, k);
+        let (ep, sum) = r.unwrap();
         assert_eq!(ep, 0);
         let whole: Vec<_> = before.iter().chain(&after).copied().collect();
         assert_eq!(whole, golden, "cut after step {k}");
@@ -266,41 +314,43 @@ fn a_reset_that_repeats_at_the_same_point_is_not_resumed_again() {
         vent: Vent,
         word: &word,
     };
-    let truth = |p: &Upsettable<'_>, r: &mut Rng| p.vent.sample_initial(r);
+    let (ws, seed) = episode_seeds(3, 0);
     let mut buf = std::vec![0u8; 16 * 1024];
     let mut agent = std::boxed::Box::new(A::new(ShmBranching));
     let cut = Mission {
         max_steps: 2,
         ..MISSION
     };
+    let mut world = SimWorld::new(&p, ws, truth);
+    let mut store = RamSlots::new(&mut buf[..]);
+    let vehicle = Vehicle {
+        platform: &mut world,
+        storage: Some(&mut store),
+        scratch: &mut [],
+        watchdog: &mut NoWatchdog,
+    };
     run_episode(
-        &mut p,
-        &mut *agent,
-        &cut,
-        episode_seeds(3, 0),
-        truth,
-        truth,
-        Some(Recovery::new(&mut buf[..], 0, rebuild)),
-        &mut NoTicks,
-        |_| {},
+        &mut p, &mut *agent, &cut, 0, seed, truth, vehicle, rebuild, &mut NoTicks, |_| {},
     )
     .unwrap();
     // Each resume is cut short again at the same point (the mission of two steps is over at
     // once), so the record is resumed until the limit, then refused.
-    let limit = crate::recovery::MAX_RESUMES;
-    for n in 0..=limit {
-        let found = crate::recovery::find(&buf).unwrap();
+    for n in 0..=MAX_RESUMES {
+        let found = find(&mut RamSlots::new(&mut buf[..])).unwrap();
         let r = resume_episode(
             &mut p,
             &mut *agent,
             &cut,
-            &mut buf,
+            &mut world,
+            &mut RamSlots::new(&mut buf[..]),
+            &mut [],
+            &mut NoWatchdog,
             &found,
             rebuild,
             &mut NoTicks,
             |_| {},
         );
-        if n < limit {
+        if n < MAX_RESUMES {
             assert!(r.is_ok(), "resume {n}: {r:?}");
         } else {
             assert_eq!(r, Err(ResumeError::ResetLoop));
