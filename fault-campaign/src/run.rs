@@ -12,14 +12,12 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use shm_core::rng::{below, rng_from_seed};
 
+use crate::board::Board;
 use crate::classify::{classify, Outcome, Run, Verdict};
 use crate::trace::{field, regions, steps, Region};
 
-/// Instructions per tick of the injection timer (25 MHz under `-icount shift=0`).
-pub const INSTRUCTIONS_PER_TICK: u64 = 40;
 /// The per-step instruction budget of the Cortex-M4F configurations (`memory-budget/budget.toml`).
 pub const STEP_BUDGET: u64 = 50_000_000;
-const TARGET: &str = "thumbv7em-none-eabihf";
 const TARGET_DIR: &str = "target/fault-campaign";
 
 /// A campaign's settings, validated by the command line.
@@ -27,6 +25,8 @@ const TARGET_DIR: &str = "target/fault-campaign";
 pub struct Settings {
     /// Firmware configuration.
     pub config: String,
+    /// The board.
+    pub board: Board,
     /// Injections.
     pub injections: u32,
     /// Seed of the draw.
@@ -58,9 +58,9 @@ pub struct Injection {
     pub ticks: u32,
 }
 
-/// An injection and what it did.
+/// An injection and what it did: one row of `injections.csv`.
 #[derive(Clone, Debug, Serialize)]
-struct Record {
+pub struct Record {
     #[serde(flatten)]
     injection: Injection,
     outcome: &'static str,
@@ -71,6 +71,37 @@ struct Record {
     resets: u32,
 }
 
+/// The header line of `injections.csv`.
+pub const CSV_HEADER: &str =
+    "index,region,addr,bit,ticks,outcome,first_diff,detected_at,what,worst_instr,resets";
+
+impl Record {
+    /// The injection's index in the draw (its row in `injections.csv`).
+    pub fn index(&self) -> usize {
+        self.injection.index
+    }
+
+    /// The record as its line of `injections.csv` (without the line end).
+    pub fn csv_row(&self) -> String {
+        let i = &self.injection;
+        let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
+        format!(
+            "{},{},{:#010x},{},{},{},{},{},{},{},{}",
+            i.index,
+            i.region,
+            i.addr,
+            i.bit,
+            i.ticks,
+            self.outcome,
+            opt(self.first_diff),
+            opt(self.detected_at),
+            self.what.clone().unwrap_or_default(),
+            self.worst_instr,
+            self.resets
+        )
+    }
+}
+
 /// The workspace root (this crate's parent folder).
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -78,7 +109,7 @@ fn root() -> PathBuf {
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
 }
 
-fn elf(config: &str, checks: bool) -> PathBuf {
+fn elf(board: Board, config: &str, checks: bool) -> PathBuf {
     let dir = if checks {
         TARGET_DIR.to_string()
     } else {
@@ -86,12 +117,13 @@ fn elf(config: &str, checks: bool) -> PathBuf {
     };
     root()
         .join(dir)
-        .join(TARGET)
+        .join(board.triple())
         .join("release")
         .join(format!("fw-{config}"))
 }
 
-fn build(config: &str, checks: bool) -> Result<(), String> {
+/// Builds the campaign firmware of `config`, with or without the integrity checks.
+pub fn build(board: Board, config: &str, checks: bool) -> Result<(), String> {
     let features = if checks {
         "fault-campaign"
     } else {
@@ -102,7 +134,10 @@ fn build(config: &str, checks: bool) -> Result<(), String> {
     } else {
         format!("{TARGET_DIR}-nochecks")
     };
-    eprintln!("building fw-{config} ({features}) into {dir}");
+    eprintln!(
+        "building fw-{config} ({features}) for {} into {dir}",
+        board.triple()
+    );
     let st = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
         .current_dir(root())
         .args([
@@ -112,7 +147,7 @@ fn build(config: &str, checks: bool) -> Result<(), String> {
             "-p",
             "fw-example",
             "--target",
-            TARGET,
+            board.triple(),
         ])
         .args([
             "--bin",
@@ -139,7 +174,7 @@ fn build(config: &str, checks: bool) -> Result<(), String> {
 const HANG_LIMIT: Duration = Duration::from_secs(600);
 
 /// Runs the firmware under QEMU with the semihosting arguments `args`, killed after `limit`.
-fn qemu(elf: &Path, args: &[String], limit: Duration) -> Result<Run, String> {
+fn qemu(board: Board, elf: &Path, args: &[String], limit: Duration) -> Result<Run, String> {
     let mut semi = String::from("enable=on,target=native");
     if !args.is_empty() {
         semi.push_str(",arg=fw");
@@ -148,23 +183,16 @@ fn qemu(elf: &Path, args: &[String], limit: Duration) -> Result<Run, String> {
             semi.push_str(a);
         }
     }
-    let mut child = Command::new("qemu-system-arm")
-        .args([
-            "-cpu",
-            "cortex-m4",
-            "-machine",
-            "mps2-an386",
-            "-nographic",
-            "-monitor",
-            "none",
-        ])
-        .args(["-serial", "none", "-semihosting-config", &semi])
+    let (program, machine) = board.qemu();
+    let mut child = Command::new(program)
+        .args(machine)
+        .args(["-semihosting-config", &semi])
         .args(["-icount", "shift=0,align=off,sleep=off", "-kernel"])
         .arg(elf)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
-        .map_err(|e| format!("cannot run qemu-system-arm: {e}"))?;
+        .map_err(|e| format!("cannot run {program}: {e}"))?;
     let mut stdout = child.stdout.take().ok_or("no stdout")?;
     let reader = std::thread::spawn(move || {
         let mut s = String::new();
@@ -250,12 +278,74 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
     std::fs::write(&probe, b"").map_err(|e| format!("{}: {e}", probe.display()))?;
     let _ = std::fs::remove_file(&probe);
     if s.build {
-        build(&s.config, true)?;
+        build(s.board, &s.config, true)?;
         if s.cost {
-            build(&s.config, false)?;
+            build(s.board, &s.config, false)?;
         }
     }
-    let elf_path = elf(&s.config, true);
+    let g = golden_run(s.board, &s.config)?;
+    let injections = draw(&g.regions, s.injections, s.seed, g.max_ticks());
+    eprintln!(
+        "fw-{}: golden run {:.2} s, {} steps, {} instructions in steps; {} injections on {} jobs",
+        s.config,
+        g.wall.as_secs_f64(),
+        steps(&g.output).len(),
+        g.mission,
+        injections.len(),
+        s.jobs
+    );
+    let records = run_injections(&g, &injections, s.jobs)?;
+    let cost = if s.cost {
+        Some(measure_cost(s, &g.output)?)
+    } else {
+        None
+    };
+    let summary = summarise(s, &records, &g.regions, &g.output, g.mission, cost);
+    write_results(s, &records, &summary)?;
+    print!("{}", summary.table);
+    let gated: usize = records
+        .iter()
+        .filter(|r| {
+            Outcome::ALL
+                .iter()
+                .any(|o| o.name() == r.outcome && o.is_forbidden())
+        })
+        .count();
+    if gated > 0 {
+        eprintln!(
+            "{gated} injections ended in an illegal action, a hang, an over-budget step, a crash \
+             or an unsound decision"
+        );
+    }
+    Ok(!s.require_goals || gated == 0)
+}
+
+/// The undisturbed run of a configuration's campaign firmware, and what the draw needs of it.
+pub struct Golden {
+    /// The board.
+    pub board: Board,
+    /// The firmware.
+    pub elf: PathBuf,
+    /// What it printed.
+    pub output: String,
+    /// Its wall time.
+    pub wall: Duration,
+    /// The RAM regions the draw aims at.
+    pub regions: Vec<Region>,
+    /// Instructions in its steps (planning, update and checkpoint).
+    pub mission: u64,
+}
+
+impl Golden {
+    /// The latest injection time, in timer ticks: the end of the mission's steps.
+    pub fn max_ticks(&self) -> u32 {
+        u32::try_from(self.mission / self.board.instructions_per_tick()).unwrap_or(u32::MAX)
+    }
+}
+
+/// Runs the built campaign firmware of `config` undisturbed.
+pub fn golden_run(board: Board, config: &str) -> Result<Golden, String> {
+    let elf_path = elf(board, config, true);
     if !elf_path.exists() {
         return Err(format!(
             "{}: not built (run without --no-build)",
@@ -263,12 +353,12 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
         ));
     }
     let t0 = Instant::now();
-    let golden = qemu(&elf_path, &[], Duration::from_secs(600))?;
+    let golden = qemu(board, &elf_path, &[], Duration::from_secs(600))?;
     let wall = t0.elapsed();
     if golden.status != Some(0) {
         return Err(format!(
-            "the golden run of fw-{} failed: {:?}",
-            s.config, golden.status
+            "the golden run of fw-{config} failed: {:?}",
+            golden.status
         ));
     }
     let used: u32 = golden
@@ -277,7 +367,7 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
         .find(|l| l.starts_with("STACK "))
         .and_then(|l| field(l, "used")?.parse().ok())
         .ok_or("the golden run printed no STACK line")?;
-    let regs = regions(&golden.output, used.next_multiple_of(4)).ok_or("no LAYOUT line")?;
+    let regions = regions(&golden.output, used.next_multiple_of(4)).ok_or("no LAYOUT line")?;
     let mission: u64 = golden
         .output
         .lines()
@@ -289,24 +379,29 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
                 .sum::<u64>()
         })
         .sum();
-    let max_ticks = u32::try_from(mission / INSTRUCTIONS_PER_TICK).unwrap_or(u32::MAX);
-    let injections = draw(&regs, s.injections, s.seed, max_ticks);
-    let limit = (wall * 10).max(HANG_LIMIT);
-    eprintln!(
-        "fw-{}: golden run {:.2} s, {} steps, {} instructions in steps; {} injections on {} jobs",
-        s.config,
-        wall.as_secs_f64(),
-        steps(&golden.output).len(),
+    Ok(Golden {
+        board,
+        elf: elf_path,
+        output: golden.output,
+        wall,
+        regions,
         mission,
-        injections.len(),
-        s.jobs
-    );
+    })
+}
+
+/// Runs `injections` on `jobs` QEMU processes at a time and classifies each against `g`.
+pub fn run_injections(
+    g: &Golden,
+    injections: &[Injection],
+    jobs: u32,
+) -> Result<Vec<Record>, String> {
+    let limit = (g.wall * 10).max(HANG_LIMIT);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<Verdict, String>>>> =
         Mutex::new(vec![None; injections.len()]);
     std::thread::scope(|scope| {
-        for _ in 0..s.jobs {
+        for _ in 0..jobs {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(inj) = injections.get(i) else { break };
@@ -315,8 +410,8 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
                     inj.addr.to_string(),
                     inj.bit.to_string(),
                 ];
-                let v = qemu(&elf_path, &args, limit)
-                    .map(|r| classify(&golden.output, &r, STEP_BUDGET));
+                let v = qemu(g.board, &g.elf, &args, limit)
+                    .map(|r| classify(&g.output, &r, STEP_BUDGET));
                 if let Ok(mut g) = results.lock() {
                     g[i] = Some(v);
                 }
@@ -341,29 +436,7 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
             resets: v.resets,
         });
     }
-    let cost = if s.cost {
-        Some(measure_cost(s, &golden.output)?)
-    } else {
-        None
-    };
-    let summary = summarise(s, &records, &regs, &golden.output, mission, cost);
-    write_results(s, &records, &summary)?;
-    print!("{}", summary.table);
-    let gated: usize = records
-        .iter()
-        .filter(|r| {
-            Outcome::ALL
-                .iter()
-                .any(|o| o.name() == r.outcome && o.is_forbidden())
-        })
-        .count();
-    if gated > 0 {
-        eprintln!(
-            "{gated} injections ended in an illegal action, a hang, an over-budget step, a crash \
-             or an unsound decision"
-        );
-    }
-    Ok(!s.require_goals || gated == 0)
+    Ok(records)
 }
 
 /// What the checks cost: the golden run with and without them.
@@ -381,8 +454,8 @@ struct Cost {
 }
 
 fn measure_cost(s: &Settings, golden: &str) -> Result<Cost, String> {
-    let off = elf(&s.config, false);
-    let r = qemu(&off, &[], Duration::from_secs(600))?;
+    let off = elf(s.board, &s.config, false);
+    let r = qemu(s.board, &off, &[], Duration::from_secs(600))?;
     if r.status != Some(0) {
         return Err(format!("the run without checks failed: {:?}", r.status));
     }
@@ -409,6 +482,7 @@ fn measure_cost(s: &Settings, golden: &str) -> Result<Cost, String> {
 #[derive(Serialize)]
 struct Summary {
     config: String,
+    board: &'static str,
     command: String,
     injections: usize,
     seed: u64,
@@ -458,10 +532,14 @@ fn summarise(
     names.dedup();
     let mut t = String::new();
     t.push_str(&format!(
-        "fw-{}: {} single-bit injections (seed {}), Cortex-M4F under QEMU -icount shift=0\n\n",
+        "fw-{}: {} single-bit injections (seed {}), {} under QEMU -icount shift=0\n\n",
         s.config,
         records.len(),
-        s.seed
+        s.seed,
+        match s.board {
+            Board::M4f => "Cortex-M4F (mps2-an386)",
+            Board::Rv32 => "RV32IMAC (virt)",
+        }
     ));
     t.push_str("| region | bytes |");
     for o in Outcome::ALL {
@@ -514,6 +592,7 @@ fn summarise(
     }
     Summary {
         config: s.config.clone(),
+        board: s.board.name(),
         command: std::env::args().collect::<Vec<_>>().join(" "),
         injections: records.len(),
         seed: s.seed,
@@ -535,26 +614,10 @@ fn summarise(
 /// Writes `injections.csv`, `summary.json` and `table.md`, each through a temporary file and a
 /// rename, so that a failure leaves the previous results whole.
 fn write_results(s: &Settings, records: &[Record], summary: &Summary) -> Result<(), String> {
-    let mut csv = String::from(
-        "index,region,addr,bit,ticks,outcome,first_diff,detected_at,what,worst_instr,resets\n",
-    );
-    let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
+    let mut csv = format!("{CSV_HEADER}\n");
     for r in records {
-        let i = &r.injection;
-        csv.push_str(&format!(
-            "{},{},{:#010x},{},{},{},{},{},{},{},{}\n",
-            i.index,
-            i.region,
-            i.addr,
-            i.bit,
-            i.ticks,
-            r.outcome,
-            opt(r.first_diff),
-            opt(r.detected_at),
-            r.what.clone().unwrap_or_default(),
-            r.worst_instr,
-            r.resets
-        ));
+        csv.push_str(&r.csv_row());
+        csv.push('\n');
     }
     let json = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
     let md = format!(

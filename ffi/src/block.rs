@@ -24,12 +24,12 @@ use core::mem::{align_of, size_of};
 use core::ptr;
 
 use fw_example::config::Configuration;
-use shm_flight::agent::MissionAgent;
-use shm_flight::runtime::{NoTicks, CHECKPOINT_TAG};
 use shm_core::agent::Decision;
 use shm_core::belief::UpdateEvent;
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
+use shm_flight::agent::MissionAgent;
+use shm_flight::runtime::{NoTicks, CHECKPOINT_TAG};
 
 use crate::status::{ShmDecision, ShmStatus};
 

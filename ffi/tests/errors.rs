@@ -13,13 +13,13 @@ use core::ffi::c_void;
 use std::ffi::CStr;
 
 use fw_example::config::Configuration;
-use shm_flight::runtime::Mission;
 use shm_core::agent::{Agent as CoreAgent, ShmAgent};
 use shm_core::belief::ParticleBelief;
 use shm_core::planner::{Budget, SearchConfig, ShmBranching, ShmTree};
 use shm_core::rng::Rng;
 use shm_ffi::block::{self, Exported};
 use shm_ffi::*;
+use shm_flight::runtime::Mission;
 use shm_scenarios::vent::{Vent as VentProblem, VentState};
 
 /// `vent` with a budget small enough for Miri.

@@ -247,4 +247,3 @@ where
 
     mission_agent_common!();
 }
-

@@ -61,8 +61,7 @@ pub trait Platform<P: Problem> {
     ///
     /// # Errors
     /// [`PlatformError`] when nothing was executed.
-    fn execute(&mut self, problem: &P, action: Action)
-        -> Result<Executed<P::Obs>, PlatformError>;
+    fn execute(&mut self, problem: &P, action: Action) -> Result<Executed<P::Obs>, PlatformError>;
 
     /// The action to execute when the agent has none to give (its checks failed and the
     /// checkpoint could not be restored): the vehicle's safe mode.

@@ -114,4 +114,3 @@ pub(crate) fn decode(b: &[u8], capacity: usize) -> Option<(Record, u32, usize)> 
     };
     Some((record, u32_at(b, 4), len))
 }
-

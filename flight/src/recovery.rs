@@ -76,7 +76,9 @@ pub enum LoadError {
 
 /// The record of `slot`, if it reads and checks and its frame fits the slot.
 fn record_of<S: SlotStorage>(store: &mut S, slot: Slot) -> Option<(Record, u32, usize)> {
-    let capacity = store.slot_len().checked_sub(record_area(S::WRITE_GRANULE))?;
+    let capacity = store
+        .slot_len()
+        .checked_sub(record_area(S::WRITE_GRANULE))?;
     let mut b = [0u8; RECORD_BYTES];
     store.read(slot, 0, &mut b).ok()?;
     decode(&b, capacity)

@@ -325,5 +325,8 @@ fn failing_or_garbled_storage_loses_no_committed_step() {
     dev.flip_reads = true;
     assert_eq!(find(&mut dev), None);
     dev.flip_reads = false;
-    assert_eq!(find(&mut dev).map(|f| (f.record.t, f.record.resumes)), Some((1, 1)));
+    assert_eq!(
+        find(&mut dev).map(|f| (f.record.t, f.record.resumes)),
+        Some((1, 1))
+    );
 }

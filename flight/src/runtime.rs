@@ -642,10 +642,8 @@ where
         scratch: &mut [],
         watchdog: &mut crate::platform::NoWatchdog,
     };
-    let mut run = start(
-        problem, agent, mission, 0, seed, prior, vehicle, no_rebuild,
-    )
-    .map_err(RestartError::Mission)?;
+    let mut run = start(problem, agent, mission, 0, seed, prior, vehicle, no_rebuild)
+        .map_err(RestartError::Mission)?;
     while run.t < at && run.step(ticks).is_some() {}
     let n = run
         .agent

@@ -12,9 +12,9 @@ use crate::platform::{Executed, NoWatchdog};
 use crate::recovery::{find, MAX_RESUMES};
 use crate::storage::{RamSlots, Slot, StorageError};
 use shm_core::agent::ShmAgent;
+use shm_core::planner::ShmBranching;
 use shm_core::problem::ObservationError;
 use shm_core::rng::rng_from_seed;
-use shm_core::planner::ShmBranching;
 use shm_scenarios::vent::{Vent, VentState};
 use std::boxed::Box;
 use std::vec::Vec;
@@ -206,7 +206,11 @@ fn observations_the_agent_must_refuse_are_typed_and_leave_the_belief_as_it_was()
             first_sensing,
             ObservationError::NonFinite,
         ),
-        (Fault::OutOfRange, first_sensing, ObservationError::OutOfRange),
+        (
+            Fault::OutOfRange,
+            first_sensing,
+            ObservationError::OutOfRange,
+        ),
         (
             Fault::ObservationOnAMove,
             first_move,

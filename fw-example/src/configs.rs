@@ -11,10 +11,10 @@
 
 use crate::config::{self, Configuration, Sizes, Visit};
 use crate::line::Line;
-use shm_flight::runtime::Mission;
 use shm_core::agent::Agent as CoreAgent;
 use shm_core::planner::{Budget, SearchConfig, ShmBranching};
 use shm_core::rng::Rng;
+use shm_flight::runtime::Mission;
 
 /// Every configuration's name, in the order the tools list them ([`for_each`]'s order).
 pub const ALL: &[&str] = &[

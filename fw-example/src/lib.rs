@@ -53,7 +53,7 @@ macro_rules! firmware_main {
                 ConstStaticCell::new(<Cfg as Configuration>::PLACEHOLDER);
             /// The recovery buffer (two checkpoint slots with their mission records) in RAM
             /// the runtime does not clear at reset, so that a reset finds the mission's last
-            /// checkpoints (`fw_example::recovery`).
+            /// checkpoints (`shm_flight::recovery`).
             #[allow(unsafe_code)]
             #[link_section = ".uninit.shm_recovery"]
             static mut RECOVERY: core::mem::MaybeUninit<[u8; RECOVERY_BYTES]> =

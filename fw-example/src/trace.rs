@@ -26,6 +26,11 @@
 #![forbid(unsafe_code)]
 
 use crate::line::Line;
+use shm_core::agent::{AgentError, Fallback};
+use shm_core::checkpoint::CheckpointError;
+use shm_core::codec::CodecError;
+use shm_core::integrity::Corruption;
+use shm_core::planner::{PlanError, Ticks};
 use shm_flight::platform::PlatformError;
 use shm_flight::record::Record;
 use shm_flight::recovery::{Found, LoadError, SaveError};
@@ -33,11 +38,6 @@ use shm_flight::runtime::{
     EpisodeSummary, Event, MissionError, RestartError, RestartReport, ResumeError,
 };
 use shm_flight::storage::StorageError;
-use shm_core::agent::{AgentError, Fallback};
-use shm_core::checkpoint::CheckpointError;
-use shm_core::codec::CodecError;
-use shm_core::integrity::Corruption;
-use shm_core::planner::{PlanError, Ticks};
 use shm_scenarios::cuprite::CupriteError;
 
 /// Formats an [`Event`] (without the instruction count).

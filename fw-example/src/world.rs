@@ -45,11 +45,7 @@ impl<P: Problem> Platform<P> for SimWorld<P> {
     /// struck on its way here; an action that is not legal in the true state is not executed,
     /// the scenario's safe action is. Then the true transition and, for a sensing action, an
     /// observation sampled in the state reached.
-    fn execute(
-        &mut self,
-        problem: &P,
-        action: Action,
-    ) -> Result<Executed<P::Obs>, PlatformError> {
+    fn execute(&mut self, problem: &P, action: Action) -> Result<Executed<P::Obs>, PlatformError> {
         let (action, blocked) = interlock(problem, &self.state, action);
         let illegal = !is_legal(problem, &self.state, action);
         let step = problem.step(&self.state, action, &mut self.rng);

@@ -330,7 +330,16 @@ fn a_reset_that_repeats_at_the_same_point_is_not_resumed_again() {
         watchdog: &mut NoWatchdog,
     };
     run_episode(
-        &mut p, &mut *agent, &cut, 0, seed, truth, vehicle, rebuild, &mut NoTicks, |_| {},
+        &mut p,
+        &mut *agent,
+        &cut,
+        0,
+        seed,
+        truth,
+        vehicle,
+        rebuild,
+        &mut NoTicks,
+        |_| {},
     )
     .unwrap();
     // Each resume is cut short again at the same point (the mission of two steps is over at

@@ -1,12 +1,14 @@
-//! Fault-campaign support (feature `fault-campaign`, Cortex-M4F): a single-bit upset of RAM at
-//! a chosen instruction count.
+//! Fault-campaign support (feature `fault-campaign`): a single-bit upset of RAM at a chosen
+//! instruction count.
 //!
 //! The campaign (`fault-campaign/`, see `docs/fault-injection.md`) runs this firmware under QEMU
 //! with three semihosting arguments, `<ticks> <address> <bit>`. [`arm`] reads them and programs
-//! the `mps2-an386` CMSDK timer 0 to interrupt after `ticks` ticks (40 instructions each under
-//! `-icount shift=0`, so the time is exact and every run repeats); the interrupt, taken through
-//! the default handler, flips bit `bit` of the byte at `address` and stops the timer. Without
-//! arguments nothing is armed and the build runs the flight mission unchanged.
+//! a timer to interrupt after `ticks` ticks (under `-icount shift=0` the time is exact and every
+//! run repeats): on the Cortex-M4F the `mps2-an386` CMSDK timer 0 (40 instructions a tick),
+//! taken through the default handler; on RV32 QEMU `virt`'s CLINT machine timer (100
+//! instructions a tick), which it shares with the watchdog (`virt.rs`). The interrupt flips bit
+//! `bit` of the byte at `address` ([`flip`]), once. Without arguments nothing is armed and the
+//! build runs the flight mission unchanged.
 //!
 //! (A debugger cannot do this from outside without disturbing the measurement: QEMU's debug
 //! writes reach RAM only, so it cannot program the timer, and halting the CPU at a breakpoint
@@ -18,10 +20,8 @@
 #![allow(unsafe_code)]
 
 use core::sync::atomic::{AtomicU32, Ordering};
-use cortex_m_rt::exception;
 
-/// The injection time in timer ticks after [`arm`] (0: none), the byte address and the bit.
-static FAULT_TICKS: AtomicU32 = AtomicU32::new(0);
+/// The byte address and the bit of the injection [`arm`] accepted.
 static FAULT_ADDR: AtomicU32 = AtomicU32::new(0);
 static FAULT_BIT: AtomicU32 = AtomicU32::new(0);
 
@@ -41,25 +41,62 @@ fn injected() -> bool {
 
 /// RAM the firmware declares (`memory-cortex-m.x`: 256 KiB at 0x2000_0000): the only addresses a fault
 /// may target.
+#[cfg(target_arch = "arm")]
 const RAM: core::ops::Range<u32> = 0x2000_0000..0x2004_0000;
+/// RAM the firmware declares (`memory-riscv.x`: 256 KiB at 0x8010_0000): the only addresses a
+/// fault may target.
+#[cfg(target_arch = "riscv32")]
+const RAM: core::ops::Range<u32> = 0x8010_0000..0x8014_0000;
 
-/// CMSDK APB timer 0 of `mps2-an386` (QEMU `hw/timer/cmsdk-apb-timer.c`), interrupt line 8.
-const TIMER0: usize = 0x4000_0000;
-const CTRL: usize = TIMER0;
-const VALUE: usize = TIMER0 + 0x4;
-const RELOAD: usize = TIMER0 + 0x8;
-const INTCLEAR: usize = TIMER0 + 0xC;
-/// CTRL: enable (bit 0) and interrupt enable (bit 3).
-const ENABLE_WITH_IRQ: u32 = 0b1001;
-const TIMER0_IRQ: u32 = 8;
-/// NVIC interrupt set-enable register 0.
-const NVIC_ISER0: usize = 0xE000_E100;
+#[cfg(target_arch = "arm")]
+mod timer {
+    use core::sync::atomic::{AtomicU32, Ordering};
+    use cortex_m_rt::exception;
 
-fn write(addr: usize, v: u32) {
-    // SAFETY: `addr` is one of the timer's or the NVIC's 32-bit registers above: device
-    // memory that no Rust object occupies; the writes have no effect on memory the program
-    // uses.
-    unsafe { core::ptr::write_volatile(addr as *mut u32, v) }
+    /// CMSDK APB timer 0 of `mps2-an386` (QEMU `hw/timer/cmsdk-apb-timer.c`), interrupt line 8.
+    const TIMER0: usize = 0x4000_0000;
+    const CTRL: usize = TIMER0;
+    const VALUE: usize = TIMER0 + 0x4;
+    const RELOAD: usize = TIMER0 + 0x8;
+    const INTCLEAR: usize = TIMER0 + 0xC;
+    /// CTRL: enable (bit 0) and interrupt enable (bit 3).
+    const ENABLE_WITH_IRQ: u32 = 0b1001;
+    const TIMER0_IRQ: u32 = 8;
+    /// NVIC interrupt set-enable register 0.
+    const NVIC_ISER0: usize = 0xE000_E100;
+
+    fn write(addr: usize, v: u32) {
+        // SAFETY: `addr` is one of the timer's or the NVIC's 32-bit registers above: device
+        // memory that no Rust object occupies; the writes have no effect on memory the program
+        // uses.
+        unsafe { core::ptr::write_volatile(addr as *mut u32, v) }
+    }
+
+    /// Whether the timer is armed (an interrupt when it is not is spurious).
+    static ARMED: AtomicU32 = AtomicU32::new(0);
+
+    /// Interrupts after `t` ticks of 40 instructions.
+    pub fn start(t: u32) {
+        ARMED.store(1, Ordering::Relaxed);
+        write(CTRL, 0);
+        write(RELOAD, t);
+        write(VALUE, t);
+        write(INTCLEAR, 1);
+        write(NVIC_ISER0, 1 << TIMER0_IRQ);
+        write(CTRL, ENABLE_WITH_IRQ);
+    }
+
+    // cortex-m-rt requires the default handler to be declared `unsafe fn` (it is entered from
+    // the vector table).
+    #[exception]
+    unsafe fn DefaultHandler(_irqn: i16) {
+        // One injection per run: stop the timer and clear its interrupt, then flip the bit.
+        write(CTRL, 0);
+        write(INTCLEAR, 1);
+        if ARMED.swap(0, Ordering::Relaxed) == 1 {
+            super::flip();
+        }
+    }
 }
 
 /// Reads the injection from the semihosting arguments `<ticks> <address> <bit>` and arms the
@@ -87,27 +124,20 @@ pub fn arm() -> Option<(u32, u32, u32)> {
     }
     FAULT_ADDR.store(addr, Ordering::Relaxed);
     FAULT_BIT.store(bit, Ordering::Relaxed);
-    FAULT_TICKS.store(t, Ordering::Relaxed);
-    write(CTRL, 0);
-    write(RELOAD, t);
-    write(VALUE, t);
-    write(INTCLEAR, 1);
-    write(NVIC_ISER0, 1 << TIMER0_IRQ);
-    write(CTRL, ENABLE_WITH_IRQ);
+    #[cfg(target_arch = "arm")]
+    timer::start(t);
+    #[cfg(target_arch = "riscv32")]
+    super::virt::inject_after(t);
     Some((t, addr, bit))
 }
 
-// cortex-m-rt requires the default handler to be declared `unsafe fn` (it is entered from the
-// vector table).
-#[exception]
-unsafe fn DefaultHandler(_irqn: i16) {
-    // One injection per run: stop the timer and clear its interrupt, then flip the bit.
-    write(CTRL, 0);
-    write(INTCLEAR, 1);
-    if FAULT_TICKS.swap(0, Ordering::Relaxed) == 0 {
+/// Flips the armed bit, once per run (called from the timer's interrupt handler).
+pub fn flip() {
+    let addr = FAULT_ADDR.load(Ordering::Relaxed) as usize;
+    if addr == 0 {
         return;
     }
-    let addr = FAULT_ADDR.load(Ordering::Relaxed) as usize;
+    FAULT_ADDR.store(0, Ordering::Relaxed);
     let mask = 1u8 << (FAULT_BIT.load(Ordering::Relaxed) & 7);
     // SAFETY (as far as a deliberate upset can have one): `arm` accepted only an address in
     // the firmware's RAM, so the access is to mapped memory, and a byte access is aligned.
@@ -117,7 +147,7 @@ unsafe fn DefaultHandler(_irqn: i16) {
         let p = addr as *mut u8;
         core::ptr::write_volatile(p, core::ptr::read_volatile(p) ^ mask);
     }
-    // SAFETY: the static's own word, written by value (no reference to it exists); this handler
-    // is the only writer, and it runs once.
+    // SAFETY: the static's own word, written by value (no reference to it exists); this is its
+    // only writer, and it runs once.
     unsafe { core::ptr::write_volatile((&raw mut INJECTED).cast::<u32>(), INJECTED_MAGIC) };
 }

@@ -1,6 +1,7 @@
 //! Firmware runtime glue (firmware targets only): output and exit through semihosting, the
-//! instruction counter, stack painting, the panic handler, and (Cortex-M4F) reset on a fault or
-//! a watchdog expiry with the mission resumed from its recovery buffer.
+//! instruction counter, stack painting, the panic handler, and reset on a fault or a watchdog
+//! expiry with the mission resumed from its recovery buffer (Cortex-M4F: `reset`; RV32 QEMU
+//! `virt`: `virt`).
 //!
 //! ## Counting instructions, exactly and deterministically
 //! QEMU runs with `-icount shift=0` (see `.cargo/config.toml`): the virtual clock advances exactly
@@ -13,12 +14,14 @@
 //!   quantum of 40 instructions (at most 40 per measurement).
 #![deny(unsafe_code)]
 
-#[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
+#[cfg(feature = "fault-campaign")]
 pub mod campaign;
 pub mod counter;
 #[cfg(target_arch = "arm")]
 pub mod reset;
 pub mod stack;
+#[cfg(target_arch = "riscv32")]
+pub mod virt;
 
 #[cfg(feature = "defmt")]
 mod defmt_sink;
@@ -31,6 +34,8 @@ pub fn emit(line: &Line) {
     use semihosting::io::Write;
     #[cfg(target_arch = "arm")]
     reset::kick();
+    #[cfg(target_arch = "riscv32")]
+    virt::kick();
     if let Ok(mut out) = semihosting::io::stdout() {
         let _ = out.write_all(line.as_bytes());
         let _ = out.write_all(b"\n");
@@ -43,6 +48,8 @@ pub fn emit(line: &Line) {
 pub fn emit(line: &Line) {
     #[cfg(target_arch = "arm")]
     reset::kick();
+    #[cfg(target_arch = "riscv32")]
+    virt::kick();
     defmt::println!("{=str}", line.as_str());
 }
 
@@ -99,7 +106,7 @@ pub struct Resources {
 }
 
 /// The firmware of configuration `C`, given its statics (each `None` if already taken): paints
-/// the stack, arms the watchdog (Cortex-M4F), builds the scenario in place (no copy of it on the
+/// the stack, arms the watchdog, builds the scenario in place (no copy of it on the
 /// stack), then either resumes the mission the recovery buffer holds (after a reset) or runs the
 /// episodes and the restart check from the start, with the instruction counter, and exits
 /// through semihosting.
@@ -111,6 +118,8 @@ pub fn main<C: crate::config::Configuration>(
     stack::paint();
     #[cfg(target_arch = "arm")]
     reset::arm();
+    #[cfg(target_arch = "riscv32")]
+    virt::arm();
     let Some(mut counter) = counter::Counter::take() else {
         exit(false)
     };
@@ -127,7 +136,7 @@ pub fn main<C: crate::config::Configuration>(
         tree: size_of::<C::Tree>(),
         belief: size_of::<C::Belief>(),
     };
-    #[cfg(all(feature = "fault-campaign", target_arch = "arm"))]
+    #[cfg(feature = "fault-campaign")]
     {
         use shm_flight::agent::MissionAgent;
         use shm_flight::agent::Region;
@@ -169,8 +178,8 @@ pub fn main<C: crate::config::Configuration>(
     let resume = shm_flight::recovery::find(&mut shm_flight::storage::RamSlots::new(buf));
     #[cfg(target_arch = "arm")]
     let watchdog = reset::CmsdkWatchdog;
-    #[cfg(not(target_arch = "arm"))]
-    let watchdog = shm_flight::platform::NoWatchdog;
+    #[cfg(target_arch = "riscv32")]
+    let watchdog = virt::ClintWatchdog;
     let mut job = crate::config::Job::<C, _> {
         problem: p,
         agent,
@@ -212,7 +221,7 @@ where
     emit(&l);
     // A fault-campaign build runs the first episode only, without the restart check: each
     // injection is one short mission compared with the undisturbed one.
-    let campaign = cfg!(all(feature = "fault-campaign", target_arch = "arm"));
+    let campaign = cfg!(feature = "fault-campaign");
     let episodes = if campaign { 1 } else { episodes };
     let (mut ok, mut worst, mut first) = (true, 0u64, 0u64);
     if let Some(found) = resume {
@@ -257,6 +266,8 @@ where
         // watchdog (see `reset`).
         #[cfg(target_arch = "arm")]
         reset::stop();
+        #[cfg(target_arch = "riscv32")]
+        virt::stop();
         let r = job.restart(counter);
         crate::trace::restart_line(&mut l, cfg, shm_flight::runtime::RESTART_EPISODE, &r);
         emit(&l);
