@@ -5,7 +5,7 @@
 //! an exact instruction count, and classifies each run against the golden one (see
 //! [`classify::Outcome`]). Every injection is reproducible from its (address, bit, ticks): the
 //! firmware arms a timer for `ticks` ticks of 40 instructions under `-icount shift=0`, and the
-//! timer's interrupt flips the bit (`fw-example/src/fw/campaign.rs`).
+//! timer's interrupt flips the bit (`boards/src/campaign.rs`).
 //!
 //! Targets are drawn in equal numbers from seven regions: the belief, the search tree, the
 //! generator, the rest of the agent (configuration, budget, seals, step count), the scenario's

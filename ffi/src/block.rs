@@ -23,13 +23,13 @@ use core::fmt;
 use core::mem::{align_of, size_of};
 use core::ptr;
 
-use fw_example::config::Configuration;
 use shm_core::agent::Decision;
 use shm_core::belief::UpdateEvent;
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
 use shm_flight::agent::MissionAgent;
 use shm_flight::runtime::{NoTicks, CHECKPOINT_TAG};
+use shm_missions::config::Configuration;
 
 use crate::status::{ShmDecision, ShmStatus};
 
@@ -43,15 +43,15 @@ where
     const MAGIC: u64;
 }
 
-impl Exported for fw_example::configs::ext78::Config {
+impl Exported for shm_missions::configs::ext78::Config {
     const MAGIC: u64 = u64::from_le_bytes(*b"SHMext78");
 }
 
-impl Exported for fw_example::configs::cuprite::Config {
+impl Exported for shm_missions::configs::cuprite::Config {
     const MAGIC: u64 = u64::from_le_bytes(*b"SHMcupr\0");
 }
 
-impl Exported for fw_example::configs::vent::Config {
+impl Exported for shm_missions::configs::vent::Config {
     const MAGIC: u64 = u64::from_le_bytes(*b"SHMvent\0");
 }
 

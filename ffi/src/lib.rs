@@ -1,7 +1,7 @@
 //! # shm-ffi: the agents of shm-pomdp behind a C interface
 //!
 //! Flight software is mostly C. This crate exports concrete agents, each exactly the
-//! `shm_core::agent::Agent` of a firmware configuration of `fw-example` (`ext78`: extended
+//! `shm_core::agent::Agent` of a configuration of `shm-missions` (`ext78`: extended
 //! RockSample 7×7, 8 rocks, D = 10; `vent`: the worked example of a user's own problem), with
 //! the configuration's search parameters, budget and particle count, through functions named
 //! `shm_<agent>_<operation>`. The header `include/shm_ffi.h` is generated from this source by
@@ -40,24 +40,39 @@
 #![deny(missing_docs)]
 
 // On the host (and with the `std` feature) std supplies the panic handler the staticlib needs;
-// on the firmware targets fw-example's runtime does (its `fw` module).
+// on the firmware targets the crate brings its own (below).
 #[cfg(any(feature = "std", not(target_os = "none")))]
 extern crate std;
+
+/// The panic handler of a firmware build: the C runtime's `abort`. The core is panic-free on
+/// every input (validated at the boundary), so this is a last line, not a path the interface
+/// takes; the C program's `abort` decides what the board does (newlib and picolibc stop with a
+/// failure status under semihosting).
+#[cfg(all(target_os = "none", not(feature = "std")))]
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
+    unsafe extern "C" {
+        fn abort() -> !;
+    }
+    // SAFETY: `abort` is the C runtime's, takes no arguments, touches no Rust object and does
+    // not return; every C program that links this static library has one.
+    unsafe { abort() }
+}
 
 pub mod block;
 pub mod status;
 
 use core::ffi::{c_char, c_void};
 
-use fw_example::config::Configuration;
+use shm_missions::config::Configuration;
 pub use status::{ShmDecision, ShmFallback, ShmStatus};
 
-/// The ext78 configuration (`fw_example::configs::ext78`).
-pub type Ext78 = fw_example::configs::ext78::Config;
-/// The cuprite configuration (`fw_example::configs::cuprite`), its model blob from the caller.
-pub type Cuprite = fw_example::configs::cuprite::Config;
-/// The vent configuration (`fw_example::configs::vent`).
-pub type Vent = fw_example::configs::vent::Config;
+/// The ext78 configuration (`shm_missions::configs::ext78`).
+pub type Ext78 = shm_missions::configs::ext78::Config;
+/// The cuprite configuration (`shm_missions::configs::cuprite`), its model blob from the caller.
+pub type Cuprite = shm_missions::configs::cuprite::Config;
+/// The vent configuration (`shm_missions::configs::vent`).
+pub type Vent = shm_missions::configs::vent::Config;
 
 /// The message of a status code (a static NUL-terminated string; "unknown status" for a value
 /// that is no `shm_status`). Takes the code as an integer, so that any value is safe to pass.
@@ -582,7 +597,7 @@ pub unsafe extern "C" fn shm_cuprite_init(
     // SAFETY: non-null, `blob_len` readable bytes (caller), outside the block (checked), so
     // the block's initialisation does not touch them.
     let bytes = unsafe { core::slice::from_raw_parts(blob, blob_len.min(isize::MAX as usize)) };
-    let layout = fw_example::configs::cuprite::LAYOUT_SEED;
+    let layout = shm_missions::configs::cuprite::LAYOUT_SEED;
     // SAFETY: the caller's contract is `block::init_with`'s; `build` reads only `bytes`.
     unsafe {
         block::init_with::<Cuprite>(block, len, seed, |p| {

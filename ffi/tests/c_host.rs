@@ -2,7 +2,7 @@
 //! system C compiler (`$CC`, default `cc`), links it with this package's static library
 //! (`libshm_ffi-<hash>.a`, built by cargo next to the test binary), runs every exported agent's 20
 //! firmware episodes and its checkpoint-and-restart check, and compares the output line by
-//! line with `fw_example::configs::run_by_name` (what `memory-budget host-trace <config>`
+//! line with `shm_missions::configs::run_by_name` (what `memory-budget host-trace <config>`
 //! prints). The host traces carry no instruction counts, so the lines must be equal in full.
 //!
 //! A debug build compares 3 episodes per agent only; the 20-episode comparison is
@@ -80,7 +80,7 @@ fn rust_trace(name: &'static str) -> Vec<String> {
         .stack_size(64 << 20)
         .spawn(move || {
             let mut lines = Vec::new();
-            let ok = fw_example::configs::run_by_name(name, EPISODES, &mut |l| {
+            let ok = shm_missions::configs::run_by_name(name, EPISODES, &mut |l| {
                 lines.push(l.as_str().to_string());
             });
             assert_eq!(ok, Some(true), "the Rust host run of {name}");

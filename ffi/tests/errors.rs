@@ -12,7 +12,6 @@
 use core::ffi::c_void;
 use std::ffi::CStr;
 
-use fw_example::config::Configuration;
 use shm_core::agent::{Agent as CoreAgent, ShmAgent};
 use shm_core::belief::ParticleBelief;
 use shm_core::planner::{Budget, SearchConfig, ShmBranching, ShmTree};
@@ -20,6 +19,7 @@ use shm_core::rng::Rng;
 use shm_ffi::block::{self, Exported};
 use shm_ffi::*;
 use shm_flight::runtime::Mission;
+use shm_missions::config::Configuration;
 use shm_scenarios::vent::{Vent as VentProblem, VentState};
 
 /// `vent` with a budget small enough for Miri.
@@ -601,7 +601,7 @@ fn agent_errors_map_to_their_codes() {
 
 #[test]
 fn constants_and_seeds() {
-    assert_eq!(shm_vent_run_seed(), fw_example::configs::vent::SEED);
+    assert_eq!(shm_vent_run_seed(), shm_missions::configs::vent::SEED);
     assert_eq!(shm_ext78_max_steps(), 80);
     assert!(shm_ext78_checkpoint_capacity() >= 1000);
     let (mut w, mut a) = (0u64, 0u64);

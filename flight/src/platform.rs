@@ -2,7 +2,7 @@
 //!
 //! * [`Platform`]: executes an action and returns what it observed, and whether the mission
 //!   goes on. On a rover this is the mobility and instrument stack; in the project's tests,
-//!   studies and QEMU demos it is a simulated world (`fw_example::world::SimWorld`), which is
+//!   studies and QEMU demos it is a simulated world (`shm_missions::world::SimWorld`), which is
 //!   one implementation among others and lives outside this crate.
 //! * [`crate::storage::SlotStorage`]: persistent storage for the two checkpoint slots.
 //! * [`Watchdog`]: kicked once per step.

@@ -3,7 +3,7 @@
 //! Each gets a typed error, and no committed step is lost.
 //!
 //! The platform here plays the vent scenario with its own model, with one fault injected at a
-//! chosen step; the project's full simulated world is `fw_example::world`.
+//! chosen step; the project's full simulated world is `shm_missions::world`.
 
 extern crate std;
 

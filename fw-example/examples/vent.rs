@@ -7,8 +7,8 @@
 //! output of `cargo fw-arm --bin fw-vent` and `cargo fw-riscv --bin fw-vent` (CI checks all
 //! three; the trace format is explained in docs/firmware.md).
 
-use fw_example::config::{run_on_host, Configuration};
-use fw_example::configs::vent::Config;
+use shm_missions::config::{run_on_host, Configuration};
+use shm_missions::configs::vent::Config;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

@@ -1,37 +1,31 @@
-//! # fw-example: shm-core on a flight-class processor
+//! # fw-example: shm-core on a flight-class processor, in a few lines per firmware
 //!
 //! The same fixed-seed SHM episodes run on the host, on a Cortex-M4F (QEMU `mps2-an386`) and on
 //! an RV32IMAC without FPU (QEMU `virt`), and print the same trace: per step the action, a
 //! CRC-32 digest of the particle belief and, on firmware, the instructions the planning step took.
 //!
-//! The mission runtime (the episode loop, the two checkpoint slots, restore, resume, the
-//! deadline) is the board-agnostic `shm_flight` crate; this crate is the example that runs it:
+//! A firmware binary is a board, a configuration and a platform:
 //!
-//! * [`world`]: the simulated world, the `shm_flight::Platform` the demos, tests and studies
-//!   drive the agent against (the firmware and the host test run one code path).
-//! * [`mod@line`]: panic-free text formatting of the trace lines (no `core::fmt`).
-//! * [`config`]: the [`config::Configuration`] trait a firmware configuration implements, and
-//!   the generic code that runs any configuration (episodes, restart check, sizes).
-//! * [`configs`]: the project's firmware configurations (scenario, capacities, budget).
-//! * `fw` (firmware targets only): runtime glue: semihosting output and exit, the instruction
-//!   counter, stack painting, the panic handler.
+//! * the board is `shm_boards::board` (counter, watchdog, reset handlers, output, stack
+//!   measurement), picked by the target;
+//! * the configuration is one of `shm_missions::configs` (or a user's own
+//!   `shm_missions::config::Configuration`);
+//! * the platform is the simulated world, `shm_missions::world::SimWorld`, driven by the flight
+//!   runtime `shm_flight`.
 //!
-//! The agent lives in a `static` initialised at compile time (`Agent::new` is a `const fn` of
-//! zero bytes, so it goes to `.bss`), taken once through `static_cell::ConstStaticCell`.
+//! Each `src/bin/*.rs` is [`firmware_main!`] applied to one configuration. The agent lives in a
+//! `static` initialised at compile time (`Agent::new` is a `const fn` of zero bytes, so it goes
+//! to `.bss`), taken once through `static_cell::ConstStaticCell`.
 #![no_std]
 #![warn(missing_docs)]
-
-pub mod config;
-pub mod configs;
-pub mod line;
-pub mod systick;
-pub mod trace;
-pub mod world;
 
 #[cfg(target_os = "none")]
 pub mod fw;
 
-/// The complete firmware of one configuration type (a [`config::Configuration`]): its agent,
+/// The missions crate, for [`firmware_main!`]'s expansion in the binaries.
+pub use shm_missions;
+
+/// The complete firmware of one configuration type (a `shm_missions::config::Configuration`): its agent,
 /// recovery buffer (two checkpoint slots, in `.uninit` so that it outlives a reset) and scenario as `static`s (Rust has no generic statics, hence this one
 /// macro), and an entry point that hands them to the generic `fw::main` (firmware targets only). On the host the
 /// binary is a stub that says what it is. Every `src/bin/*.rs` is this macro applied to one
@@ -43,7 +37,7 @@ macro_rules! firmware_main {
         mod firmware {
             use core::sync::atomic::{AtomicBool, Ordering};
             use static_cell::ConstStaticCell;
-            use $crate::config::Configuration;
+            use $crate::shm_missions::config::Configuration;
 
             type Cfg = $cfg;
             const RECOVERY_BYTES: usize = <Cfg as Configuration>::RECOVERY_BYTES;

@@ -159,8 +159,8 @@ fn sizes() -> ExitCode {
         "{:<10} {:>12} {:>12} {:>12} {:>8} {:>24}",
         "config", "agent B", "tree B", "belief B", "state B", "nodes/edges/belief"
     );
-    for name in fw_example::configs::ALL {
-        if let Some(s) = fw_example::configs::sizes(name) {
+    for name in shm_missions::configs::ALL {
+        if let Some(s) = shm_missions::configs::sizes(name) {
             let [n, e, b] = s.capacities;
             println!(
                 "{:<10} {:>12} {:>12} {:>12} {:>8} {:>24}",
@@ -188,14 +188,14 @@ fn host_trace(config: &str, episodes: Option<u64>) -> ExitCode {
         .stack_size(256 << 20)
         .spawn(move || {
             let eps = episodes.unwrap_or(20);
-            fw_example::configs::run_by_name(&name, eps, &mut |l| println!("{}", l.as_str()))
+            shm_missions::configs::run_by_name(&name, eps, &mut |l| println!("{}", l.as_str()))
         });
     match handle.map(|h| h.join()) {
         Ok(Ok(Some(true))) => ExitCode::SUCCESS,
         Ok(Ok(None)) => {
             eprintln!(
                 "unknown configuration {config}; known: {:?}",
-                fw_example::configs::ALL
+                shm_missions::configs::ALL
             );
             ExitCode::from(2)
         }
@@ -328,7 +328,7 @@ fn check(cli: &Cli) -> ExitCode {
         if cli.only.as_ref().is_some_and(|o| o != &cfg.name) {
             continue;
         }
-        let host = fw_example::configs::sizes(&cfg.name);
+        let host = shm_missions::configs::sizes(&cfg.name);
         println!("== {} ({})", cfg.name, cfg.binary);
         if let Some(s) = host {
             println!(
@@ -337,7 +337,7 @@ fn check(cli: &Cli) -> ExitCode {
             );
         } else {
             errors.push(format!(
-                "{}: not a configuration of fw_example::configs",
+                "{}: not a configuration of shm_missions::configs",
                 cfg.name
             ));
         }

@@ -1,4 +1,4 @@
-//! Parsing of the firmware's trace (see `fw_example::trace`).
+//! Parsing of the firmware's trace (see `shm_missions::trace`).
 
 /// What the budget needs from one firmware run.
 #[derive(Clone, Debug, Default)]

@@ -1,7 +1,7 @@
 //! The same seeds on the host, on Cortex-M4F (QEMU mps2-an386) and on RV32IMAC (QEMU virt) give
 //! the same actions and the same belief digests, step by step.
 //!
-//! The host side runs `fw_example::configs::run_by_name`, the very episode loop, digest and trace
+//! The host side runs `shm_missions::configs::run_by_name`, the very episode loop, digest and trace
 //! formatting the firmware runs; the firmware side is `cargo run --release -p fw-example
 //! --target <triple> --bin fw-<config>`, i.e. through the QEMU runners of `.cargo/config.toml`.
 //! Every INIT, STEP, EPISODE and RESTART line must match exactly once the firmware's ` instr=N`
@@ -96,7 +96,7 @@ fn host_trace(cfg: &'static str) -> Vec<String> {
         .stack_size(64 << 20)
         .spawn(move || {
             let mut lines = Vec::new();
-            let ok = fw_example::configs::run_by_name(cfg, 20, &mut |l| {
+            let ok = shm_missions::configs::run_by_name(cfg, 20, &mut |l| {
                 lines.push(l.as_str().to_string())
             });
             (ok, lines)

@@ -17,7 +17,7 @@ fn vent_host_trace_equals_the_golden_file() {
         .stack_size(64 << 20)
         .spawn(|| {
             let mut out = Vec::new();
-            let ok = fw_example::configs::run_by_name("vent", 20, &mut |l| {
+            let ok = shm_missions::configs::run_by_name("vent", 20, &mut |l| {
                 out.push(l.as_str().to_string());
             });
             (ok, out)

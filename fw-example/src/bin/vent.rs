@@ -4,4 +4,4 @@
 // `fw_example::firmware_main!`), which takes one `unsafe` block there.
 #![deny(unsafe_code)]
 
-fw_example::firmware_main!(fw_example::configs::vent::Config);
+fw_example::firmware_main!(shm_missions::configs::vent::Config);

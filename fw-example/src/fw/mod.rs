@@ -1,100 +1,22 @@
-//! Firmware runtime glue (firmware targets only): output and exit through semihosting, the
-//! instruction counter, stack painting, the panic handler, and reset on a fault or a watchdog
-//! expiry with the mission resumed from its recovery buffer (Cortex-M4F: `reset`; RV32 QEMU
-//! `virt`: `virt`).
-//!
-//! ## Counting instructions, exactly and deterministically
-//! QEMU runs with `-icount shift=0` (see `.cargo/config.toml`): the virtual clock advances exactly
-//! 1 ns per executed guest instruction, and devices and counters read that clock.
-//! * RISC-V: `minstret` (64-bit through `minstreth`), which QEMU derives from the icount clock;
-//!   exact to the instruction. Without `-icount` QEMU returns the host's TSC here.
-//! * Cortex-M4F: QEMU does not model the DWT cycle counter, so SysTick, clocked from the
-//!   25 MHz `mps2-an386` system clock, counts the virtual clock in 40 ns = 40-instruction ticks;
-//!   wraps of its 24-bit counter are counted in the SysTick exception. Deterministic, with a
-//!   quantum of 40 instructions (at most 40 per measurement).
-#![deny(unsafe_code)]
+//! The example firmware's main (firmware targets only): a configuration's mission on the board
+//! it is built for, with the trace, the recovery buffer and the checkpoint-and-restart check.
+//! Everything the board does (counter, watchdog, reset handlers, output, stack measurement) is
+//! `shm_boards`; everything the mission is, `shm_missions` and `shm_flight`.
+#![forbid(unsafe_code)]
 
-#[cfg(feature = "fault-campaign")]
-pub mod campaign;
-pub mod counter;
-#[cfg(target_arch = "arm")]
-pub mod reset;
-pub mod stack;
-#[cfg(target_arch = "riscv32")]
-pub mod virt;
+use shm_boards::board;
+use shm_boards::stack;
+use shm_missions::line::Line;
 
-#[cfg(feature = "defmt")]
-mod defmt_sink;
-
-use crate::line::Line;
-
-/// Writes a line and a newline to the semihosting console, and kicks the watchdog.
-#[cfg(not(feature = "defmt"))]
+/// Writes a trace line (and kicks the watchdog: see `shm_boards::output`).
 pub fn emit(line: &Line) {
-    use semihosting::io::Write;
-    #[cfg(target_arch = "arm")]
-    reset::kick();
-    #[cfg(target_arch = "riscv32")]
-    virt::kick();
-    if let Ok(mut out) = semihosting::io::stdout() {
-        let _ = out.write_all(line.as_bytes());
-        let _ = out.write_all(b"\n");
-    }
+    shm_boards::output::line(line.as_bytes());
 }
 
-/// Logs a line through defmt (the decoded output equals the text trace), and kicks the
-/// watchdog.
-#[cfg(feature = "defmt")]
-pub fn emit(line: &Line) {
-    #[cfg(target_arch = "arm")]
-    reset::kick();
-    #[cfg(target_arch = "riscv32")]
-    virt::kick();
-    defmt::println!("{=str}", line.as_str());
-}
-
-/// Ends the QEMU run: exit status 0 on success, 1 on failure (SYS_EXIT_EXTENDED).
+/// Ends the QEMU run: exit status 0 on success, 1 on failure.
 pub fn exit(ok: bool) -> ! {
-    semihosting::process::exit(if ok { 0 } else { 1 })
+    shm_boards::output::exit(ok)
 }
-
-#[cfg(not(feature = "no-panic-check"))]
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    let mut l = Line::new();
-    l.str("PANIC");
-    if let Some(loc) = info.location() {
-        l.key("at")
-            .str(loc.file())
-            .byte(b':')
-            .u64(u64::from(loc.line()));
-    }
-    emit(&l);
-    semihosting::process::exit(101)
-}
-
-#[cfg(feature = "no-panic-check")]
-#[allow(unsafe_code)]
-mod no_panic {
-    // Never defined anywhere: if any panic path survives optimisation, the reference to this
-    // symbol survives with it and the link fails with
-    // "undefined symbol: shm_fw_panic_path_survived_optimisation".
-    unsafe extern "C" {
-        safe fn shm_fw_panic_path_survived_optimisation() -> !;
-    }
-
-    #[panic_handler]
-    fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
-        shm_fw_panic_path_survived_optimisation()
-    }
-}
-
-/// The target triple, printed in the trace header.
-#[cfg(target_arch = "arm")]
-pub const TARGET: &str = "thumbv7em-none-eabihf";
-/// The target triple, printed in the trace header.
-#[cfg(target_arch = "riscv32")]
-pub const TARGET: &str = "riscv32imac-unknown-none-elf";
 
 /// Sizes of a configuration's planner resources, printed in the trace header.
 #[derive(Clone, Copy, Debug)]
@@ -110,17 +32,14 @@ pub struct Resources {
 /// stack), then either resumes the mission the recovery buffer holds (after a reset) or runs the
 /// episodes and the restart check from the start, with the instruction counter, and exits
 /// through semihosting.
-pub fn main<C: crate::config::Configuration>(
+pub fn main<C: shm_missions::config::Configuration>(
     agent: Option<&'static mut C::Agent>,
     buf: Option<&'static mut [u8]>,
     scenario: Option<&'static mut C::Scenario>,
 ) -> ! {
     stack::paint();
-    #[cfg(target_arch = "arm")]
-    reset::arm();
-    #[cfg(target_arch = "riscv32")]
-    virt::arm();
-    let Some(mut counter) = counter::Counter::take() else {
+    board::arm();
+    let Some(mut counter) = board::Counter::take() else {
         exit(false)
     };
     let (Some(agent), Some(buf), Some(p)) = (agent, buf, scenario) else {
@@ -128,7 +47,7 @@ pub fn main<C: crate::config::Configuration>(
     };
     if let Err(e) = C::init_problem(p) {
         let mut l = Line::new();
-        crate::trace::init_error_line(&mut l, C::NAME, e);
+        shm_missions::trace::init_error_line(&mut l, C::NAME, e);
         emit(&l);
         exit(false)
     }
@@ -163,7 +82,7 @@ pub fn main<C: crate::config::Configuration>(
             l.key(name).u64(r.addr as u64).byte(b'+').u64(r.len as u64);
         }
         emit(&l);
-        if let Some((t, addr, bit)) = campaign::arm() {
+        if let Some((t, addr, bit)) = shm_boards::campaign::arm() {
             l.clear();
             l.str("INJECT")
                 .key("ticks")
@@ -176,11 +95,8 @@ pub fn main<C: crate::config::Configuration>(
         }
     }
     let resume = shm_flight::recovery::find(&mut shm_flight::storage::RamSlots::new(buf));
-    #[cfg(target_arch = "arm")]
-    let watchdog = reset::CmsdkWatchdog;
-    #[cfg(target_arch = "riscv32")]
-    let watchdog = virt::ClintWatchdog;
-    let mut job = crate::config::Job::<C, _> {
+    let watchdog = board::BoardWatchdog;
+    let mut job = shm_missions::config::Job::<C, _> {
         problem: p,
         agent,
         buf,
@@ -206,12 +122,16 @@ pub fn run<T, J>(
 ) -> bool
 where
     T: shm_core::planner::Ticks,
-    J: crate::trace::Runs<T>,
+    J: shm_missions::trace::Runs<T>,
 {
     let mut l = Line::new();
-    l.str("FW").key("cfg").str(cfg).key("target").str(TARGET);
+    l.str("FW")
+        .key("cfg")
+        .str(cfg)
+        .key("target")
+        .str(board::TARGET);
     l.key("counter")
-        .str(counter::METHOD)
+        .str(board::COUNTER_METHOD)
         .key("episodes")
         .u64(episodes);
     l.key("tree_bytes")
@@ -225,11 +145,11 @@ where
     let episodes = if campaign { 1 } else { episodes };
     let (mut ok, mut worst, mut first) = (true, 0u64, 0u64);
     if let Some(found) = resume {
-        crate::trace::resume_line(&mut l, cfg, &found.record, None);
+        shm_missions::trace::resume_line(&mut l, cfg, &found.record, None);
         emit(&l);
         let ep = u64::from(found.record.episode);
         let mut on_event = |ev: &shm_flight::runtime::Event| {
-            crate::trace::full_event_line(&mut l, cfg, ep, ev, true);
+            shm_missions::trace::full_event_line(&mut l, cfg, ep, ev, true);
             if let shm_flight::runtime::Event::Step(r) = ev {
                 worst = worst.max(r.plan_ticks);
             }
@@ -237,20 +157,20 @@ where
         };
         match job.resume(&found, counter, &mut on_event) {
             Ok((ep, s)) => {
-                crate::trace::summary_line(&mut l, cfg, u64::from(ep), &s);
+                shm_missions::trace::summary_line(&mut l, cfg, u64::from(ep), &s);
                 emit(&l);
                 ok &= s.plan_failures == 0;
                 first = u64::from(ep) + 1;
             }
             Err(e) => {
-                crate::trace::resume_line(&mut l, cfg, &found.record, Some(e));
+                shm_missions::trace::resume_line(&mut l, cfg, &found.record, Some(e));
                 emit(&l);
                 job.end_mission();
                 return false;
             }
         }
     }
-    let (ran_ok, ran_worst) = crate::trace::run_episodes(
+    let (ran_ok, ran_worst) = shm_missions::trace::run_episodes(
         cfg,
         first..episodes,
         counter,
@@ -264,12 +184,9 @@ where
     if !campaign {
         // The restart check prints nothing for whole episodes: a ground test, without the
         // watchdog (see `reset`).
-        #[cfg(target_arch = "arm")]
-        reset::stop();
-        #[cfg(target_arch = "riscv32")]
-        virt::stop();
+        board::stop();
         let r = job.restart(counter);
-        crate::trace::restart_line(&mut l, cfg, shm_flight::runtime::RESTART_EPISODE, &r);
+        shm_missions::trace::restart_line(&mut l, cfg, shm_flight::runtime::RESTART_EPISODE, &r);
         emit(&l);
         ok &= r.is_ok_and(|r| r.identical());
     }

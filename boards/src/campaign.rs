@@ -6,7 +6,7 @@
 //! a timer to interrupt after `ticks` ticks (under `-icount shift=0` the time is exact and every
 //! run repeats): on the Cortex-M4F the `mps2-an386` CMSDK timer 0 (40 instructions a tick),
 //! taken through the default handler; on RV32 QEMU `virt`'s CLINT machine timer (100
-//! instructions a tick), which it shares with the watchdog (`virt.rs`). The interrupt flips bit
+//! instructions a tick), which it shares with the watchdog (`qemu_virt.rs`). The interrupt flips bit
 //! `bit` of the byte at `address` ([`flip`]), once. Without arguments nothing is armed and the
 //! build runs the flight mission unchanged.
 //!
@@ -127,7 +127,7 @@ pub fn arm() -> Option<(u32, u32, u32)> {
     #[cfg(target_arch = "arm")]
     timer::start(t);
     #[cfg(target_arch = "riscv32")]
-    super::virt::inject_after(t);
+    crate::qemu_virt::inject_after(t);
     Some((t, addr, bit))
 }
 

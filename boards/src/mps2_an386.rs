@@ -1,5 +1,11 @@
-//! Reset instead of hang (Cortex-M4F): a HardFault or a watchdog expiry resets the processor,
-//! and the mission resumes from its recovery buffer (`crate::recovery`).
+//! The Cortex-M4F board, QEMU `mps2-an386`: the instruction counter, and reset instead of hang
+//! (a HardFault or a watchdog expiry resets the processor, and the mission resumes from its
+//! recovery buffer, `shm_flight::recovery`).
+//!
+//! * The counter: QEMU does not model the DWT cycle counter, so SysTick, clocked from the
+//!   25 MHz system clock, counts the virtual clock in 40 ns = 40-instruction ticks under
+//!   `-icount shift=0`; wraps of its 24-bit counter are counted in the SysTick exception
+//!   ([`crate::systick`] has the arithmetic). Deterministic, with a quantum of 40 instructions.
 //!
 //! * A fault (a return to an address an upset of the stack made, an undefined instruction, an
 //!   unaligned access) enters HardFault, whose default handler spins for ever: here it resets.
@@ -22,8 +28,62 @@
 //! The watchdog's registers are written through raw pointers, the one use of `unsafe` here.
 #![allow(unsafe_code)]
 
-use cortex_m::peripheral::SCB;
+use core::sync::atomic::{AtomicU32, Ordering};
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::{SCB, SYST};
 use cortex_m_rt::{exception, ExceptionFrame};
+use shm_core::planner::Ticks;
+
+/// The target triple, printed in the trace header.
+pub const TARGET: &str = "thumbv7em-none-eabihf";
+/// The name of the counting method, printed in the trace header.
+pub const COUNTER_METHOD: &str = "systick-25MHz-icount0";
+/// Instructions per counter tick.
+pub const INSTRUCTIONS_PER_TICK: u64 = 40;
+
+const RELOAD: u32 = 0x00FF_FFFF;
+static WRAPS: AtomicU32 = AtomicU32::new(0);
+
+#[exception]
+fn SysTick() {
+    WRAPS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// A running instruction counter; [`Ticks::now`] returns instructions since it started.
+#[derive(Debug)]
+pub struct Counter {
+    _private: (),
+}
+
+impl Counter {
+    /// Takes the core peripherals and starts SysTick from the core clock with the longest
+    /// period; `None` if the peripherals were already taken.
+    pub fn take() -> Option<Self> {
+        let p = cortex_m::Peripherals::take()?;
+        let mut syst = p.SYST;
+        syst.disable_counter();
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(RELOAD);
+        syst.clear_current();
+        syst.enable_interrupt();
+        syst.enable_counter();
+        Some(Self { _private: () })
+    }
+}
+
+impl Ticks for Counter {
+    fn now(&mut self) -> u64 {
+        let ticks = cortex_m::interrupt::free(|_| {
+            let wraps = WRAPS.load(Ordering::Relaxed);
+            crate::systick::elapsed(RELOAD, wraps, || {
+                let before = SCB::is_pendst_pending();
+                let cur = SYST::get_current();
+                (before, cur, SCB::is_pendst_pending())
+            })
+        });
+        ticks * INSTRUCTIONS_PER_TICK
+    }
+}
 
 /// Instructions after the last kick at which the watchdog resets (first expiry: NMI): the
 /// per-step budget.
@@ -53,7 +113,7 @@ fn unlocked(f: impl FnOnce()) {
 
 /// Starts the watchdog with the period [`WATCHDOG_INSTRUCTIONS`].
 pub fn arm() {
-    let ticks = WATCHDOG_INSTRUCTIONS / super::counter::INSTRUCTIONS_PER_TICK;
+    let ticks = WATCHDOG_INSTRUCTIONS / INSTRUCTIONS_PER_TICK;
     unlocked(|| {
         write(LOAD, u32::try_from(ticks).unwrap_or(u32::MAX));
         write(INTCLR, 1);
@@ -69,9 +129,9 @@ pub fn kick() {
 /// The CMSDK watchdog as the flight runtime's [`shm_flight::platform::Watchdog`]: the
 /// runtime kicks it once per step.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct CmsdkWatchdog;
+pub struct BoardWatchdog;
 
-impl shm_flight::platform::Watchdog for CmsdkWatchdog {
+impl shm_flight::platform::Watchdog for BoardWatchdog {
     fn kick(&mut self) {
         kick();
     }

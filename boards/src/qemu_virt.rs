@@ -1,5 +1,10 @@
-//! Reset instead of hang (RV32, QEMU `virt`): a trap or a watchdog expiry resets the machine, and
-//! the mission resumes from its recovery buffer, as on the Cortex-M4F (`reset.rs`).
+//! The RV32IMAC board, QEMU `virt`: the instruction counter, and reset instead of hang (a trap
+//! or a watchdog expiry resets the machine, and the mission resumes from its recovery buffer,
+//! as on the Cortex-M4F, `mps2_an386.rs`).
+//!
+//! * The counter: `minstret` (64-bit through `minstreth`), which QEMU derives from the icount
+//!   clock: exact to the instruction under `-icount shift=0` (without it QEMU returns the
+//!   host's TSC here).
 //!
 //! * A trap the firmware does not expect (an illegal instruction, a misaligned or faulting
 //!   access, a jump into unmapped memory after an upset of a return address) enters
@@ -22,11 +27,36 @@
 #![allow(unsafe_code)]
 
 use core::sync::atomic::{AtomicU32, Ordering};
+use shm_core::planner::Ticks;
+
+/// The target triple, printed in the trace header.
+pub const TARGET: &str = "riscv32imac-unknown-none-elf";
+/// The name of the counting method, printed in the trace header.
+pub const COUNTER_METHOD: &str = "minstret-icount0";
+
+/// A running instruction counter; [`Ticks::now`] returns instructions since reset.
+#[derive(Debug)]
+pub struct Counter {
+    _private: (),
+}
+
+impl Counter {
+    /// `minstret` runs from reset; nothing to start.
+    pub fn take() -> Option<Self> {
+        Some(Self { _private: () })
+    }
+}
+
+impl Ticks for Counter {
+    fn now(&mut self) -> u64 {
+        riscv::register::minstret::read64()
+    }
+}
 
 /// Instructions after the last kick at which the watchdog resets.
 pub const WATCHDOG_INSTRUCTIONS: u64 = 2 * shm_flight::runtime::STEP_DEADLINE;
 /// Instructions per `mtime` tick: 10 MHz against 1 ns per instruction (`-icount shift=0`).
-pub const INSTRUCTIONS_PER_TICK: u64 = 100;
+pub const INSTRUCTIONS_PER_MTIME_TICK: u64 = 100;
 
 const MTIMECMP: usize = 0x0200_4000;
 const MTIME: usize = 0x0200_BFF8;
@@ -106,7 +136,7 @@ pub fn reset() -> ! {
 /// interrupt.
 pub fn arm() {
     riscv::interrupt::machine::free(|| {
-        WATCHDOG.set(now() + WATCHDOG_INSTRUCTIONS / INSTRUCTIONS_PER_TICK);
+        WATCHDOG.set(now() + WATCHDOG_INSTRUCTIONS / INSTRUCTIONS_PER_MTIME_TICK);
         program();
     });
     // SAFETY: the firmware holds no critical section here, and the only interrupt enabled is
@@ -120,7 +150,7 @@ pub fn arm() {
 /// Restarts the watchdog's period.
 pub fn kick() {
     riscv::interrupt::machine::free(|| {
-        WATCHDOG.set(now() + WATCHDOG_INSTRUCTIONS / INSTRUCTIONS_PER_TICK);
+        WATCHDOG.set(now() + WATCHDOG_INSTRUCTIONS / INSTRUCTIONS_PER_MTIME_TICK);
         program();
     });
 }
@@ -145,9 +175,9 @@ pub fn inject_after(ticks: u32) {
 /// The CLINT watchdog as the flight runtime's [`shm_flight::platform::Watchdog`]: the runtime
 /// kicks it once per step.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ClintWatchdog;
+pub struct BoardWatchdog;
 
-impl shm_flight::platform::Watchdog for ClintWatchdog {
+impl shm_flight::platform::Watchdog for BoardWatchdog {
     fn kick(&mut self) {
         kick();
     }
@@ -161,7 +191,7 @@ fn machine_timer() {
     if INJECTION.get() <= t {
         INJECTION.set(u64::MAX);
         #[cfg(feature = "fault-campaign")]
-        super::campaign::flip();
+        crate::campaign::flip();
     }
     if WATCHDOG.get() <= t {
         reset();
