@@ -5,12 +5,14 @@
 //!
 //! | module | board | what it has |
 //! |---|---|---|
-//! | [`mps2_an386`] (re-exported as `board` on `arm`) | Cortex-M4F, QEMU `mps2-an386` | the SysTick instruction counter, the CMSDK watchdog, the HardFault and NMI handlers that reset |
-//! | [`qemu_virt`] (re-exported as `board` on `riscv32`) | RV32IMAC, QEMU `virt` | the `minstret` instruction counter, the CLINT timer as watchdog, trap handlers that reset through the test device |
-//! | [`output`] | both | trace lines and the exit status through semihosting (or defmt), the panic handler |
-//! | [`stack`] | both | painting the stack and reading its high-water mark |
+//! | `mps2_an386` (re-exported as `board` on `arm`) | Cortex-M4F, QEMU `mps2-an386` | the SysTick instruction counter, the CMSDK watchdog, the HardFault and NMI handlers that reset |
+//! | `qemu_virt` (re-exported as `board` on `riscv32`) | RV32IMAC, QEMU `virt` | the `minstret` instruction counter, the CLINT timer as watchdog, trap handlers that reset through the test device |
+//! | `output` | both | trace lines and the exit status through semihosting (or defmt), the panic handler |
+//! | `stack` | both | painting the stack and reading its high-water mark |
 //! | `campaign` (feature `fault-campaign`) | both | the fault campaign's single-bit upset at an exact instruction count |
 //! | [`systick`], [`digits`] | host-tested arithmetic | SysTick's wraps as one clock; decimal digits without `core::fmt` |
+//!
+//! On the host only the arithmetic modules build (the rest are `cfg(target_os = "none")`); `cargo doc --target thumbv7em-none-eabihf -p shm-boards` documents the rest.
 //!
 //! Every board module exports the same names (`TARGET`, `COUNTER_METHOD`, `Counter`,
 //! `BoardWatchdog`, `arm`, `kick`, `stop`), so that a firmware names `shm_boards::board` and

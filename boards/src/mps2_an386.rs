@@ -13,7 +13,7 @@
 //!   is ended by the `mps2-an386` CMSDK APB watchdog at `0x4000_8000` (25 MHz, QEMU
 //!   `hw/watchdog/cmsdk-apb-watchdog.c`): its first expiry raises the NMI, whose handler resets;
 //!   if that cannot run, the second expiry resets the system by itself.
-//! * The flight runtime kicks the watchdog once per step ([`CmsdkWatchdog`]), and the firmware
+//! * The flight runtime kicks the watchdog once per step ([`BoardWatchdog`]), and the firmware
 //!   with every other trace line it prints. Its period,
 //!   [`WATCHDOG_INSTRUCTIONS`], is the per-step instruction budget (the mission's
 //!   `STEP_DEADLINE`, 50 M), so no step can run past the budget: one whose working state an

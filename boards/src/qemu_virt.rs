@@ -19,7 +19,7 @@
 //! * The reset is QEMU `virt`'s SiFive test device at `0x0010_0000` (`FINISHER_RESET`): the
 //!   machine resets, QEMU loads the image again and riscv-rt starts it, and the recovery buffer
 //!   in `.uninit` (NOLOAD) keeps the mission's checkpoints.
-//! * In a fault-campaign build the same timer also times the injection ([`inject_after`]): one
+//! * In a fault-campaign build the same timer also times the injection (`inject_after`): one
 //!   compare register serves two deadlines, the earlier one programmed.
 //!
 //! The CLINT's and the test device's registers are written through raw pointers, and the

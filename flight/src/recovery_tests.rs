@@ -90,7 +90,7 @@ impl SlotStorage for Device {
     }
 
     fn write(&mut self, slot: Slot, offset: usize, data: &[u8]) -> Result<(), StorageError> {
-        if offset % 16 != 0 || data.len() % 16 != 0 {
+        if !offset.is_multiple_of(16) || !data.len().is_multiple_of(16) {
             return Err(StorageError::Unaligned);
         }
         if self.fail_writes {
@@ -186,7 +186,6 @@ fn a_frame_is_not_the_last_checkpoint_until_it_is_committed() {
     // A reset between the save and the commit finds the earlier record.
     rec.save_with(2, 0.25, &sum(2), write(b"six", Ok(3)))
         .unwrap();
-    drop(rec);
     assert_eq!(find(&mut store).map(|f| f.record.t), Some(1));
 }
 
@@ -242,7 +241,6 @@ fn a_written_through_device_stages_the_frame_and_writes_whole_granules() {
     save(&mut rec, 0, 1.0, b"seventeen bytes!!", Ok(17)).unwrap();
     save(&mut rec, 1, 0.5, b"two", Ok(3)).unwrap();
     assert_eq!(rec.last_checkpoint(), Ok(&b"two"[..]));
-    drop(rec);
     let f = find(&mut dev).unwrap();
     assert_eq!((f.slot, f.len, f.record.t), (1, 3, 1));
     // The frame starts after the record padded to the granule.
@@ -310,7 +308,6 @@ fn failing_or_garbled_storage_loses_no_committed_step() {
     let mut scratch = [0u8; 64];
     let mut rec = Recovery::resume(&mut dev, &mut scratch, &committed, nothing).unwrap();
     assert_eq!(rec.last_checkpoint(), Ok(&b"two"[..]));
-    drop(rec);
     dev.fail_reads = true;
     let mut scratch = [0u8; 64];
     let mut rec = Recovery::new(&mut dev, &mut scratch, 0, nothing);
