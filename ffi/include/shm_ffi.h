@@ -121,12 +121,13 @@ typedef struct shm_decision {
 extern "C" {
 #endif // __cplusplus
 
-// The message of a status code (a static NUL-terminated string; "unknown status" for a value
-// that is no `shm_status`). Takes the code as an integer, so that any value is safe to pass.
+// The message of a status code (a static NUL-terminated string; "unknown status"
+// for a value that is no `shm_status`). Takes the code as an integer, so that any
+// value is safe to pass.
 const char *shm_status_message(int32_t status);
 
-// The (world, agent) seeds of episode `index` of a run seeded with `seed`: the streams the
-// firmware's episodes use (`shm_core::rng::trial_seeds`).
+// The (world, agent) seeds of episode `index` of a run seeded with `seed`: the
+// streams the firmware's episodes use (`shm_core::rng::trial_seeds`).
 //
 // # Safety
 // `out_world` and `out_agent` are null or valid for writing one `uint64_t` each.
@@ -147,29 +148,30 @@ size_t shm_ext78_observation_len(void);
 // Bytes that hold the largest ext78 checkpoint.
 size_t shm_ext78_checkpoint_capacity(void);
 
-// The firmware configuration's episode length limit.
+// The configuration's episode length limit.
 uint32_t shm_ext78_max_steps(void);
 
-// The firmware configuration's run seed (episode `i` uses `shm_episode_seeds(seed, i, ..)`).
+// The configuration's run seed (episode `i` uses `shm_episode_seeds(seed, i, ..)`).
 uint64_t shm_ext78_run_seed(void);
 
-// Builds the ext78 scenario and agent in `block` (`len` bytes) and starts the mission from the
-// agent seed `seed`. On failure the block is marked so that every other call returns
-// `SHM_STATUS_INIT_FAILED` (or `SHM_STATUS_SHORT_BUFFER` was returned and, if `len` ≥ 8, the
-// block marked the same way).
+// Builds the ext78 scenario and agent in `block` (`len` bytes) and
+// starts the mission from the agent seed `seed`. On failure the block is marked so
+// that every other call returns `SHM_STATUS_INIT_FAILED` (or `SHM_STATUS_SHORT_BUFFER`
+// was returned and, if `len` ≥ 8, the block marked the same way).
 //
 // # Safety
-// `block` is null or valid for reading and writing `len` bytes, used by no other call at the
-// same time.
+// `block` is null or valid for reading and writing `len` bytes, used by no other call
+// at the same time.
 enum shm_status shm_ext78_init(void *block, size_t len, uint64_t seed);
 
-// Plans from the current belief with the configuration's budget; the action goes to
-// `*out_action`. `SHM_STATUS_OUT_OF_ORDER` if the last decision was not observed yet.
+// Plans from the current belief with the configuration's budget; the action goes
+// to `*out_action`. `SHM_STATUS_OUT_OF_ORDER` if the last decision was not
+// observed yet.
 //
 // # Safety
-// `block` is null or a block of at least `shm_ext78_block_size()` bytes whose first 8 bytes are
-// initialised (a block passed to init, or cleared memory); `out_action` is null or valid for
-// one write.
+// `block` is null or a block of at least `shm_ext78_block_size()` bytes whose first 8 bytes
+// are initialised (a block passed to init, or cleared memory); `out_action` is
+// null or valid for one write.
 enum shm_status shm_ext78_decide(void *block, uint8_t *out_action);
 
 // The last decision's action, Q value, search counters and fallback reason.
@@ -178,10 +180,11 @@ enum shm_status shm_ext78_decide(void *block, uint8_t *out_action);
 // As `shm_ext78_decide` for `block`; `out` is null or valid for writing one `shm_decision`.
 enum shm_status shm_ext78_last_decision(void *block, struct shm_decision *out);
 
-// Folds the observation of the executed `action` into the belief: `obs_len` floats at `obs`
-// (`shm_ext78_observation_len()` of them for a sensing action; 0, `obs` may be null, for an
-// action that does not sense). `*out_deprived` (if not null) becomes 1 if every particle
-// found the observation impossible (the update was a prediction only).
+// Folds the observation of the executed `action` into the belief: `obs_len` floats
+// at `obs` (`shm_ext78_observation_len()` of them for a sensing action; 0, `obs` may be
+// null, for an action that does not sense). `*out_deprived` (if not null) becomes
+// 1 if every particle found the observation impossible (the update was a
+// prediction only).
 //
 // # Safety
 // As `shm_ext78_decide` for `block`; `obs` is null or valid for reading `obs_len` floats;
@@ -200,8 +203,8 @@ enum shm_status shm_ext78_observe(void *block,
 // `written` is null or valid for one write.
 enum shm_status shm_ext78_save(void *block, uint8_t *buf, size_t cap, size_t *written);
 
-// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame, CRC,
-// tag, weights, states; on refusal the block is unchanged).
+// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame,
+// CRC, tag, weights, states; on refusal the block is unchanged).
 //
 // # Safety
 // As `shm_ext78_decide` for `block`; `buf` is null or valid for reading `len` bytes.
@@ -225,15 +228,16 @@ enum shm_status shm_ext78_steps(void *block, uint32_t *out);
 // As `shm_ext78_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_ext78_discount(void *block, float *out);
 
-// Starts a simulated world in the block: the true state drawn from the world seed `seed`.
+// Starts a simulated world in the block: the true state drawn from the world seed
+// `seed`.
 //
 // # Safety
 // As `shm_ext78_decide` for `block`.
 enum shm_status shm_ext78_world_start(void *block, uint64_t seed);
 
-// Executes `action` in the simulated world: the observation (`*out_obs_len` floats written to
-// `out_obs`, 0 for an action that does not sense), the reward, and whether the new true state
-// is terminal.
+// Executes `action` in the simulated world: the observation (`*out_obs_len` floats
+// written to `out_obs`, 0 for an action that does not sense), the reward, and whether
+// the new true state is terminal.
 //
 // # Safety
 // As `shm_ext78_decide` for `block`; `out_obs` is valid for writing `obs_cap` floats (or null
@@ -252,123 +256,6 @@ enum shm_status shm_ext78_world_step(void *block,
 // As `shm_ext78_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_ext78_world_terminal(void *block, uint8_t *out);
 
-// Bytes of a vent block.
-size_t shm_vent_block_size(void);
-
-// Alignment of a vent block, in bytes.
-size_t shm_vent_block_align(void);
-
-// Components of a vent observation vector (`float`).
-size_t shm_vent_observation_len(void);
-
-// Bytes that hold the largest vent checkpoint.
-size_t shm_vent_checkpoint_capacity(void);
-
-// The firmware configuration's episode length limit.
-uint32_t shm_vent_max_steps(void);
-
-// The firmware configuration's run seed (episode `i` uses `shm_episode_seeds(seed, i, ..)`).
-uint64_t shm_vent_run_seed(void);
-
-// Builds the vent scenario and agent in `block` (`len` bytes) and starts the mission from the
-// agent seed `seed`. On failure the block is marked so that every other call returns
-// `SHM_STATUS_INIT_FAILED` (or `SHM_STATUS_SHORT_BUFFER` was returned and, if `len` ≥ 8, the
-// block marked the same way).
-//
-// # Safety
-// `block` is null or valid for reading and writing `len` bytes, used by no other call at the
-// same time.
-enum shm_status shm_vent_init(void *block, size_t len, uint64_t seed);
-
-// Plans from the current belief with the configuration's budget; the action goes to
-// `*out_action`. `SHM_STATUS_OUT_OF_ORDER` if the last decision was not observed yet.
-//
-// # Safety
-// `block` is null or a block of at least `shm_vent_block_size()` bytes whose first 8 bytes are
-// initialised (a block passed to init, or cleared memory); `out_action` is null or valid for
-// one write.
-enum shm_status shm_vent_decide(void *block, uint8_t *out_action);
-
-// The last decision's action, Q value, search counters and fallback reason.
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `out` is null or valid for writing one `shm_decision`.
-enum shm_status shm_vent_last_decision(void *block, struct shm_decision *out);
-
-// Folds the observation of the executed `action` into the belief: `obs_len` floats at `obs`
-// (`shm_vent_observation_len()` of them for a sensing action; 0, `obs` may be null, for an
-// action that does not sense). `*out_deprived` (if not null) becomes 1 if every particle
-// found the observation impossible (the update was a prediction only).
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `obs` is null or valid for reading `obs_len` floats;
-// `out_deprived` is null or valid for one write.
-enum shm_status shm_vent_observe(void *block,
-                                 uint8_t action,
-                                 const float *obs,
-                                 size_t obs_len,
-                                 uint8_t *out_deprived);
-
-// Writes a checkpoint to `buf[0..cap]` (at most `shm_vent_checkpoint_capacity()` bytes);
-// its length goes to `*written` (0 on refusal).
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `buf` is null or valid for writing `cap` bytes;
-// `written` is null or valid for one write.
-enum shm_status shm_vent_save(void *block, uint8_t *buf, size_t cap, size_t *written);
-
-// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame, CRC,
-// tag, weights, states; on refusal the block is unchanged).
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `buf` is null or valid for reading `len` bytes.
-enum shm_status shm_vent_load(void *block, const uint8_t *buf, size_t len);
-
-// The CRC-32 digest of the belief (the `digest=` of the trace lines).
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `out` is null or valid for one write.
-enum shm_status shm_vent_belief_digest(void *block, uint32_t *out);
-
-// Steps since the mission started (restored by load).
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `out` is null or valid for one write.
-enum shm_status shm_vent_steps(void *block, uint32_t *out);
-
-// The scenario's discount factor γ.
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `out` is null or valid for one write.
-enum shm_status shm_vent_discount(void *block, float *out);
-
-// Starts a simulated world in the block: the true state drawn from the world seed `seed`.
-//
-// # Safety
-// As `shm_vent_decide` for `block`.
-enum shm_status shm_vent_world_start(void *block, uint64_t seed);
-
-// Executes `action` in the simulated world: the observation (`*out_obs_len` floats written to
-// `out_obs`, 0 for an action that does not sense), the reward, and whether the new true state
-// is terminal.
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `out_obs` is valid for writing `obs_cap` floats (or null
-// with `obs_cap` 0); the other outputs are null or valid for one write each.
-enum shm_status shm_vent_world_step(void *block,
-                                    uint8_t action,
-                                    float *out_obs,
-                                    size_t obs_cap,
-                                    size_t *out_obs_len,
-                                    float *out_reward,
-                                    uint8_t *out_terminal);
-
-// Whether the simulated world's true state is terminal.
-//
-// # Safety
-// As `shm_vent_decide` for `block`; `out` is null or valid for one write.
-enum shm_status shm_vent_world_terminal(void *block, uint8_t *out);
-
 // Bytes of a cuprite block.
 size_t shm_cuprite_block_size(void);
 
@@ -381,35 +268,34 @@ size_t shm_cuprite_observation_len(void);
 // Bytes that hold the largest cuprite checkpoint.
 size_t shm_cuprite_checkpoint_capacity(void);
 
-// The firmware configuration's episode length limit.
+// The configuration's episode length limit.
 uint32_t shm_cuprite_max_steps(void);
 
-// The firmware configuration's run seed (episode `i` uses `shm_episode_seeds(seed, i, ..)`).
+// The configuration's run seed (episode `i` uses `shm_episode_seeds(seed, i, ..)`).
 uint64_t shm_cuprite_run_seed(void);
 
-// Builds the cuprite scenario from the model blob `blob[0..blob_len]` (the frame `shm-sim
-// train` writes, `data/cuprite/model.bin`: validated completely, frame, CRC-32, every class
-// model, noise scale, confusion tables; copied into the block, so the blob may be freed
-// afterwards) with the firmware's rock layout, then the agent, and starts the mission from
-// the agent seed `seed`. A refused blob is `SHM_STATUS_SCENARIO_REFUSED` and marks the block
-// as a failed init.
+// Builds the cuprite scenario from the model blob `blob[0..blob_len]`
+// (validated completely, then copied into the block, so the blob may be freed
+// afterwards), then the agent, and starts the mission from the agent seed `seed`. A
+// refused blob is `SHM_STATUS_SCENARIO_REFUSED` and marks the block as a failed init.
 //
 // # Safety
-// `block` is null or valid for reading and writing `len` bytes, used by no other call at the
-// same time; `blob` is null or valid for reading `blob_len` bytes.
+// `block` is null or valid for reading and writing `len` bytes, used by no other call
+// at the same time; `blob` is null or valid for reading `blob_len` bytes.
 enum shm_status shm_cuprite_init(void *block,
                                  size_t len,
                                  uint64_t seed,
                                  const uint8_t *blob,
                                  size_t blob_len);
 
-// Plans from the current belief with the configuration's budget; the action goes to
-// `*out_action`. `SHM_STATUS_OUT_OF_ORDER` if the last decision was not observed yet.
+// Plans from the current belief with the configuration's budget; the action goes
+// to `*out_action`. `SHM_STATUS_OUT_OF_ORDER` if the last decision was not
+// observed yet.
 //
 // # Safety
-// `block` is null or a block of at least `shm_cuprite_block_size()` bytes whose first 8 bytes are
-// initialised (a block passed to init, or cleared memory); `out_action` is null or valid for
-// one write.
+// `block` is null or a block of at least `shm_cuprite_block_size()` bytes whose first 8 bytes
+// are initialised (a block passed to init, or cleared memory); `out_action` is
+// null or valid for one write.
 enum shm_status shm_cuprite_decide(void *block, uint8_t *out_action);
 
 // The last decision's action, Q value, search counters and fallback reason.
@@ -418,10 +304,11 @@ enum shm_status shm_cuprite_decide(void *block, uint8_t *out_action);
 // As `shm_cuprite_decide` for `block`; `out` is null or valid for writing one `shm_decision`.
 enum shm_status shm_cuprite_last_decision(void *block, struct shm_decision *out);
 
-// Folds the observation of the executed `action` into the belief: `obs_len` floats at `obs`
-// (`shm_cuprite_observation_len()` of them for a sensing action; 0, `obs` may be null, for an
-// action that does not sense). `*out_deprived` (if not null) becomes 1 if every particle
-// found the observation impossible (the update was a prediction only).
+// Folds the observation of the executed `action` into the belief: `obs_len` floats
+// at `obs` (`shm_cuprite_observation_len()` of them for a sensing action; 0, `obs` may be
+// null, for an action that does not sense). `*out_deprived` (if not null) becomes
+// 1 if every particle found the observation impossible (the update was a
+// prediction only).
 //
 // # Safety
 // As `shm_cuprite_decide` for `block`; `obs` is null or valid for reading `obs_len` floats;
@@ -440,8 +327,8 @@ enum shm_status shm_cuprite_observe(void *block,
 // `written` is null or valid for one write.
 enum shm_status shm_cuprite_save(void *block, uint8_t *buf, size_t cap, size_t *written);
 
-// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame, CRC,
-// tag, weights, states; on refusal the block is unchanged).
+// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame,
+// CRC, tag, weights, states; on refusal the block is unchanged).
 //
 // # Safety
 // As `shm_cuprite_decide` for `block`; `buf` is null or valid for reading `len` bytes.
@@ -465,15 +352,16 @@ enum shm_status shm_cuprite_steps(void *block, uint32_t *out);
 // As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_cuprite_discount(void *block, float *out);
 
-// Starts a simulated world in the block: the true state drawn from the world seed `seed`.
+// Starts a simulated world in the block: the true state drawn from the world seed
+// `seed`.
 //
 // # Safety
 // As `shm_cuprite_decide` for `block`.
 enum shm_status shm_cuprite_world_start(void *block, uint64_t seed);
 
-// Executes `action` in the simulated world: the observation (`*out_obs_len` floats written to
-// `out_obs`, 0 for an action that does not sense), the reward, and whether the new true state
-// is terminal.
+// Executes `action` in the simulated world: the observation (`*out_obs_len` floats
+// written to `out_obs`, 0 for an action that does not sense), the reward, and whether
+// the new true state is terminal.
 //
 // # Safety
 // As `shm_cuprite_decide` for `block`; `out_obs` is valid for writing `obs_cap` floats (or null

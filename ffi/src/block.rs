@@ -33,26 +33,39 @@ use shm_missions::config::Configuration;
 
 use crate::status::{ShmDecision, ShmStatus};
 
-/// A firmware configuration exported through the C interface.
+/// A configuration exported through the C interface: every [`Configuration`] whose
+/// observations are float vectors is one (a blanket implementation, so that a user's crate
+/// exports its own configuration with [`export_agent!`](crate::export_agent) and implements
+/// nothing of this crate's).
 pub trait Exported: Configuration
 where
     <Self::Scenario as Problem>::Obs: AsRef<[f32]> + AsMut<[f32]>,
 {
     /// The block's magic word once [`init`] has succeeded; its complement marks a failed init.
-    /// Distinct per agent, so that a block of one agent is refused by another's functions.
+    /// From the configuration's name ([`magic_of`]), so that a block of one agent is refused by
+    /// another's functions.
     const MAGIC: u64;
 }
 
-impl Exported for shm_missions::configs::ext78::Config {
-    const MAGIC: u64 = u64::from_le_bytes(*b"SHMext78");
+impl<C: Configuration> Exported for C
+where
+    <C::Scenario as Problem>::Obs: AsRef<[f32]> + AsMut<[f32]>,
+{
+    const MAGIC: u64 = magic_of(C::NAME);
 }
 
-impl Exported for shm_missions::configs::cuprite::Config {
-    const MAGIC: u64 = u64::from_le_bytes(*b"SHMcupr\0");
-}
-
-impl Exported for shm_missions::configs::vent::Config {
-    const MAGIC: u64 = u64::from_le_bytes(*b"SHMvent\0");
+/// An agent's magic word from its configuration's name (64-bit FNV-1a).
+#[must_use]
+pub const fn magic_of(name: &str) -> u64 {
+    let bytes = name.as_bytes();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut i = 0;
+    while i < bytes.len() {
+        h ^= bytes[i] as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+        i += 1;
+    }
+    h
 }
 
 /// Where the caller is in the decide/observe cycle.
@@ -269,6 +282,36 @@ where
     }
     b.magic = C::MAGIC;
     ShmStatus::Ok
+}
+
+/// [`init_with`] from a model blob the caller supplies: `build` makes the scenario from
+/// `blob[0..blob_len]`, which must not overlap the block (refused with
+/// `SHM_STATUS_ALIASED`), and is not read after the call.
+///
+/// # Safety
+/// As [`init`]; `blob` is null or valid for reading `blob_len` bytes.
+pub unsafe fn init_from_blob<C: Exported>(
+    block: *mut c_void,
+    len: usize,
+    seed: u64,
+    blob: *const u8,
+    blob_len: usize,
+    build: impl FnOnce(&mut C::Scenario, &[u8]) -> Result<(), ShmStatus>,
+) -> ShmStatus
+where
+    Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
+{
+    if blob.is_null() {
+        return ShmStatus::NullPointer;
+    }
+    if let Err(e) = disjoint::<C>(block, blob.cast(), blob_len) {
+        return e;
+    }
+    // SAFETY: non-null, `blob_len` readable bytes (caller), outside the block (checked), so
+    // the block's initialisation does not touch them.
+    let bytes = unsafe { core::slice::from_raw_parts(blob, blob_len.min(isize::MAX as usize)) };
+    // SAFETY: the caller's contract is `init_with`'s; `build` reads only `bytes`.
+    unsafe { init_with::<C>(block, len, seed, |p| build(p, bytes)) }
 }
 
 /// Plans from the current belief; the action goes to `*out_action`.

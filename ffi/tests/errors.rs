@@ -16,11 +16,15 @@ use shm_core::agent::{Agent as CoreAgent, ShmAgent};
 use shm_core::belief::ParticleBelief;
 use shm_core::planner::{Budget, SearchConfig, ShmBranching, ShmTree};
 use shm_core::rng::Rng;
-use shm_ffi::block::{self, Exported};
+use shm_ffi::block;
 use shm_ffi::*;
 use shm_flight::runtime::Mission;
 use shm_missions::config::Configuration;
 use shm_scenarios::vent::{Vent as VentProblem, VentState};
+
+// The vent example's interface, exported here as a user's crate exports its configuration
+// (shm-ffi itself exports ext78 and cuprite; the vent crate, ffi/vent, exports vent).
+shm_ffi::export_agent!(vent, shm_missions::configs::vent::Config, world);
 
 /// `vent` with a budget small enough for Miri.
 struct Tiny;
@@ -56,9 +60,6 @@ impl Configuration for Tiny {
         p.sample_initial(rng)
     }
 }
-impl Exported for Tiny {
-    const MAGIC: u64 = 0x7469_6e79;
-}
 
 /// `Tiny` whose scenario is always refused: the failed init.
 struct Broken;
@@ -81,9 +82,6 @@ impl Configuration for Broken {
     fn initial_state(p: &VentProblem, rng: &mut Rng) -> VentState {
         p.sample_initial(rng)
     }
-}
-impl Exported for Broken {
-    const MAGIC: u64 = 0x6272_6f6b;
 }
 
 /// Zeroed memory aligned to 64 bytes (more than any block asks).
@@ -110,10 +108,10 @@ impl Mem {
 const OK: ShmStatus = ShmStatus::Ok;
 
 fn vent_block() -> Mem {
-    assert!(shm_vent_block_align() <= 64);
-    let mut m = Mem::new(shm_vent_block_size());
+    assert!(vent::block_align() <= 64);
+    let mut m = Mem::new(vent::block_size());
     let len = m.len();
-    assert_eq!(unsafe { shm_vent_init(m.ptr(), len, 7) }, OK);
+    assert_eq!(unsafe { vent::init(m.ptr(), len, 7) }, OK);
     m
 }
 
@@ -159,33 +157,30 @@ fn null_pointers_are_refused_by_every_function() {
     let mut dec = core::mem::MaybeUninit::<ShmDecision>::uninit();
     let buf = [0u8; 8];
     unsafe {
-        assert_eq!(shm_vent_init(null, 1 << 20, 1), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_decide(null, &mut a), ShmStatus::NullPointer);
+        assert_eq!(vent::init(null, 1 << 20, 1), ShmStatus::NullPointer);
+        assert_eq!(vent::decide(null, &mut a), ShmStatus::NullPointer);
         assert_eq!(
-            shm_vent_last_decision(null, dec.as_mut_ptr()),
+            vent::last_decision(null, dec.as_mut_ptr()),
             ShmStatus::NullPointer
         );
         assert_eq!(
-            shm_vent_observe(null, 0, core::ptr::null(), 0, &mut a),
+            vent::observe(null, 0, core::ptr::null(), 0, &mut a),
             ShmStatus::NullPointer
         );
         assert_eq!(
-            shm_vent_save(null, a_ptr(&mut a), 1, &mut n),
+            vent::save(null, a_ptr(&mut a), 1, &mut n),
             ShmStatus::NullPointer
         );
-        assert_eq!(shm_vent_load(null, buf.as_ptr(), 8), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_belief_digest(null, &mut d), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_steps(null, &mut d), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_discount(null, &mut f), ShmStatus::NullPointer);
-        assert_eq!(shm_vent_world_start(null, 1), ShmStatus::NullPointer);
+        assert_eq!(vent::load(null, buf.as_ptr(), 8), ShmStatus::NullPointer);
+        assert_eq!(vent::belief_digest(null, &mut d), ShmStatus::NullPointer);
+        assert_eq!(vent::steps(null, &mut d), ShmStatus::NullPointer);
+        assert_eq!(vent::discount(null, &mut f), ShmStatus::NullPointer);
+        assert_eq!(vent::world_start(null, 1), ShmStatus::NullPointer);
+        assert_eq!(vent::world_terminal(null, &mut a), ShmStatus::NullPointer);
+        assert_eq!(ext78::init(null, 1 << 20, 1), ShmStatus::NullPointer);
+        assert_eq!(ext78::decide(null, &mut a), ShmStatus::NullPointer);
         assert_eq!(
-            shm_vent_world_terminal(null, &mut a),
-            ShmStatus::NullPointer
-        );
-        assert_eq!(shm_ext78_init(null, 1 << 20, 1), ShmStatus::NullPointer);
-        assert_eq!(shm_ext78_decide(null, &mut a), ShmStatus::NullPointer);
-        assert_eq!(
-            shm_episode_seeds(1, 2, core::ptr::null_mut(), &mut 0),
+            common::episode_seeds(1, 2, core::ptr::null_mut(), &mut 0),
             ShmStatus::NullPointer
         );
     }
@@ -194,28 +189,25 @@ fn null_pointers_are_refused_by_every_function() {
     let p = m.ptr();
     unsafe {
         assert_eq!(
-            shm_vent_decide(p, core::ptr::null_mut()),
+            vent::decide(p, core::ptr::null_mut()),
             ShmStatus::NullPointer
         );
         assert_eq!(
-            shm_vent_belief_digest(p, core::ptr::null_mut()),
+            vent::belief_digest(p, core::ptr::null_mut()),
             ShmStatus::NullPointer
         );
         assert_eq!(
-            shm_vent_save(p, core::ptr::null_mut(), 64, &mut n),
+            vent::save(p, core::ptr::null_mut(), 64, &mut n),
             ShmStatus::NullPointer
         );
         assert_eq!(
-            shm_vent_save(p, a_ptr(&mut a), 1, core::ptr::null_mut()),
+            vent::save(p, a_ptr(&mut a), 1, core::ptr::null_mut()),
             ShmStatus::NullPointer
         );
+        assert_eq!(vent::load(p, core::ptr::null(), 8), ShmStatus::NullPointer);
+        assert_eq!(vent::world_start(p, 3), OK);
         assert_eq!(
-            shm_vent_load(p, core::ptr::null(), 8),
-            ShmStatus::NullPointer
-        );
-        assert_eq!(shm_vent_world_start(p, 3), OK);
-        assert_eq!(
-            shm_vent_world_step(
+            vent::world_step(
                 p,
                 0,
                 core::ptr::null_mut(),
@@ -235,14 +227,14 @@ fn a_ptr(a: &mut u8) -> *mut u8 {
 
 #[test]
 fn misaligned_blocks_are_refused() {
-    let mut m = Mem::new(shm_vent_block_size() + 64);
+    let mut m = Mem::new(vent::block_size() + 64);
     let len = m.len() - 1;
     let p = m.ptr().cast::<u8>().wrapping_add(1).cast::<c_void>();
     let mut a = 0u8;
     unsafe {
-        assert_eq!(shm_vent_init(p, len, 1), ShmStatus::Misaligned);
-        assert_eq!(shm_vent_decide(p, &mut a), ShmStatus::Misaligned);
-        assert_eq!(shm_vent_world_start(p, 1), ShmStatus::Misaligned);
+        assert_eq!(vent::init(p, len, 1), ShmStatus::Misaligned);
+        assert_eq!(vent::decide(p, &mut a), ShmStatus::Misaligned);
+        assert_eq!(vent::world_start(p, 1), ShmStatus::Misaligned);
     }
     // Nothing was written.
     assert!(m.0.iter().all(|c| c.0 == [0; 64]));
@@ -255,25 +247,25 @@ fn short_block_fails_the_init_and_marks_the_block() {
     let mut a = 0u8;
     // A block that was ready, re-initialised with too short a length: refused and marked.
     assert_eq!(
-        unsafe { shm_vent_init(p, shm_vent_block_size() - 1, 1) },
+        unsafe { vent::init(p, vent::block_size() - 1, 1) },
         ShmStatus::ShortBuffer
     );
-    assert_eq!(unsafe { shm_vent_decide(p, &mut a) }, ShmStatus::InitFailed);
+    assert_eq!(unsafe { vent::decide(p, &mut a) }, ShmStatus::InitFailed);
     // Shorter than the magic word: refused, nothing written.
     let mut small = Mem::new(64);
     assert_eq!(
-        unsafe { shm_vent_init(small.ptr(), 7, 1) },
+        unsafe { vent::init(small.ptr(), 7, 1) },
         ShmStatus::ShortBuffer
     );
     assert!(small.0.iter().all(|c| c.0 == [0; 64]));
     assert_eq!(
-        unsafe { shm_vent_decide(small.ptr(), &mut a) },
+        unsafe { vent::decide(small.ptr(), &mut a) },
         ShmStatus::NotInitialised
     );
     // A good init makes it usable again.
     let len = m.len();
-    assert_eq!(unsafe { shm_vent_init(p, len, 1) }, OK);
-    assert_eq!(unsafe { shm_vent_belief_digest(p, &mut 0) }, OK);
+    assert_eq!(unsafe { vent::init(p, len, 1) }, OK);
+    assert_eq!(unsafe { vent::belief_digest(p, &mut 0) }, OK);
 }
 
 #[test]
@@ -306,26 +298,17 @@ fn block_used_after_a_failed_init_is_refused_everywhere() {
 #[test]
 fn uninitialised_or_foreign_blocks_are_refused() {
     let mut a = 0u8;
-    let mut zero = Mem::new(shm_vent_block_size());
-    let mut junk = Mem::filled(shm_vent_block_size(), 0xA5);
+    let mut zero = Mem::new(vent::block_size());
+    let mut junk = Mem::filled(vent::block_size(), 0xA5);
     unsafe {
-        assert_eq!(
-            shm_vent_decide(zero.ptr(), &mut a),
-            ShmStatus::NotInitialised
-        );
-        assert_eq!(
-            shm_vent_decide(junk.ptr(), &mut a),
-            ShmStatus::NotInitialised
-        );
-        assert_eq!(
-            shm_vent_world_start(junk.ptr(), 1),
-            ShmStatus::NotInitialised
-        );
+        assert_eq!(vent::decide(zero.ptr(), &mut a), ShmStatus::NotInitialised);
+        assert_eq!(vent::decide(junk.ptr(), &mut a), ShmStatus::NotInitialised);
+        assert_eq!(vent::world_start(junk.ptr(), 1), ShmStatus::NotInitialised);
     }
     // A ready vent block is not an ext78 block (nor a Tiny one).
     let mut m = vent_block();
     unsafe {
-        assert_eq!(shm_ext78_world_start(m.ptr(), 1), ShmStatus::NotInitialised);
+        assert_eq!(ext78::world_start(m.ptr(), 1), ShmStatus::NotInitialised);
         assert_eq!(
             block::world_start::<Tiny>(m.ptr(), 1),
             ShmStatus::NotInitialised
@@ -335,34 +318,34 @@ fn uninitialised_or_foreign_blocks_are_refused() {
 
 #[test]
 fn ext78_block_initialises_and_refuses_out_of_order_calls() {
-    assert!(shm_ext78_block_align() <= 64);
-    let mut m = Mem::new(shm_ext78_block_size());
+    assert!(ext78::block_align() <= 64);
+    let mut m = Mem::new(ext78::block_size());
     let len = m.len();
     let p = m.ptr();
     let mut a = 0u8;
     let mut d = 0u32;
     unsafe {
-        assert_eq!(shm_ext78_init(p, len, 11), OK);
-        assert_eq!(shm_ext78_belief_digest(p, &mut d), OK);
+        assert_eq!(ext78::init(p, len, 11), OK);
+        assert_eq!(ext78::belief_digest(p, &mut d), OK);
         assert_eq!(
-            shm_ext78_observe(p, 0, core::ptr::null(), 0, &mut a),
+            ext78::observe(p, 0, core::ptr::null(), 0, &mut a),
             ShmStatus::OutOfOrder
         );
         let mut dec = core::mem::MaybeUninit::<ShmDecision>::uninit();
         assert_eq!(
-            shm_ext78_last_decision(p, dec.as_mut_ptr()),
+            ext78::last_decision(p, dec.as_mut_ptr()),
             ShmStatus::OutOfOrder
         );
-        assert_eq!(shm_ext78_world_terminal(p, &mut a), ShmStatus::NoWorld);
+        assert_eq!(ext78::world_terminal(p, &mut a), ShmStatus::NoWorld);
         let mut f = [0f32; 10];
         let (mut n, mut r) = (0usize, 0f32);
         assert_eq!(
-            shm_ext78_world_step(p, 0, f.as_mut_ptr(), 10, &mut n, &mut r, &mut a),
+            ext78::world_step(p, 0, f.as_mut_ptr(), 10, &mut n, &mut r, &mut a),
             ShmStatus::NoWorld
         );
-        assert_eq!(shm_vent_world_start(p, 1), ShmStatus::NotInitialised);
+        assert_eq!(vent::world_start(p, 1), ShmStatus::NotInitialised);
     }
-    assert_eq!(shm_ext78_observation_len(), 10);
+    assert_eq!(ext78::observation_len(), 10);
 }
 
 #[test]
@@ -537,7 +520,7 @@ fn checkpoints_refuse_short_aliased_and_damaged_buffers_and_restore_exactly() {
     assert_eq!(digest(&mut m), d1);
     // The checkpoint is the scenario's, not the block's: vent (same scenario) takes it.
     let mut v = vent_block();
-    let s = unsafe { shm_vent_load(v.ptr(), ck.as_ptr(), n) };
+    let s = unsafe { vent::load(v.ptr(), ck.as_ptr(), n) };
     assert_eq!(s, OK);
 }
 
@@ -546,12 +529,12 @@ fn every_status_has_its_own_message_and_unknown_values_are_safe() {
     let mut seen = std::collections::BTreeSet::new();
     for (i, s) in status::ALL_STATUSES.iter().enumerate() {
         assert_eq!(*s as i32, i as i32);
-        let m = unsafe { CStr::from_ptr(shm_status_message(*s as i32)) };
+        let m = unsafe { CStr::from_ptr(common::status_message(*s as i32)) };
         assert!(!m.is_empty());
         assert!(seen.insert(m.to_owned()), "{m:?} twice");
     }
     for v in [-1, 27, 1000, i32::MIN, i32::MAX] {
-        let m = unsafe { CStr::from_ptr(shm_status_message(v)) };
+        let m = unsafe { CStr::from_ptr(common::status_message(v)) };
         assert_eq!(m.to_str(), Ok("unknown status"));
     }
 }
@@ -601,11 +584,11 @@ fn agent_errors_map_to_their_codes() {
 
 #[test]
 fn constants_and_seeds() {
-    assert_eq!(shm_vent_run_seed(), shm_missions::configs::vent::SEED);
-    assert_eq!(shm_ext78_max_steps(), 80);
-    assert!(shm_ext78_checkpoint_capacity() >= 1000);
+    assert_eq!(vent::run_seed(), shm_missions::configs::vent::SEED);
+    assert_eq!(ext78::max_steps(), 80);
+    assert!(ext78::checkpoint_capacity() >= 1000);
     let (mut w, mut a) = (0u64, 0u64);
-    assert_eq!(unsafe { shm_episode_seeds(5, 3, &mut w, &mut a) }, OK);
+    assert_eq!(unsafe { common::episode_seeds(5, 3, &mut w, &mut a) }, OK);
     assert_eq!((w, a), shm_core::rng::trial_seeds(5, 3));
 }
 
@@ -614,36 +597,36 @@ static MODEL: &[u8] = include_bytes!("../../data/cuprite/model.bin");
 
 #[test]
 fn cuprite_refuses_a_null_or_damaged_model_blob_and_the_block_stays_failed() {
-    assert!(shm_cuprite_block_align() <= 64);
-    let mut m = Mem::new(shm_cuprite_block_size());
+    assert!(cuprite::block_align() <= 64);
+    let mut m = Mem::new(cuprite::block_size());
     let len = m.len();
     let p = m.ptr();
     let mut a = 0u8;
     unsafe {
         assert_eq!(
-            shm_cuprite_init(p, len, 3, core::ptr::null(), 0),
+            cuprite::init(p, len, 3, core::ptr::null(), 0),
             ShmStatus::NullPointer
         );
         let mut bad = MODEL.to_vec();
         let mid = bad.len() / 2;
         bad[mid] ^= 0x01;
         assert_eq!(
-            shm_cuprite_init(p, len, 3, bad.as_ptr(), bad.len()),
+            cuprite::init(p, len, 3, bad.as_ptr(), bad.len()),
             ShmStatus::ScenarioRefused
         );
-        assert_eq!(shm_cuprite_decide(p, &mut a), ShmStatus::InitFailed);
+        assert_eq!(cuprite::decide(p, &mut a), ShmStatus::InitFailed);
         let inside = p.cast::<u8>().cast_const().wrapping_add(64);
-        assert_eq!(shm_cuprite_init(p, len, 3, inside, 64), ShmStatus::Aliased);
+        assert_eq!(cuprite::init(p, len, 3, inside, 64), ShmStatus::Aliased);
         assert_eq!(
-            shm_cuprite_init(p, len, 3, MODEL.as_ptr(), MODEL.len() - 1),
+            cuprite::init(p, len, 3, MODEL.as_ptr(), MODEL.len() - 1),
             ShmStatus::ScenarioRefused
         );
         // The real blob: ready, and a vent function refuses the cuprite block.
-        assert_eq!(shm_cuprite_init(p, len, 3, MODEL.as_ptr(), MODEL.len()), OK);
-        assert_eq!(shm_cuprite_belief_digest(p, &mut 0), OK);
-        assert_eq!(shm_vent_belief_digest(p, &mut 0), ShmStatus::NotInitialised);
+        assert_eq!(cuprite::init(p, len, 3, MODEL.as_ptr(), MODEL.len()), OK);
+        assert_eq!(cuprite::belief_digest(p, &mut 0), OK);
+        assert_eq!(vent::belief_digest(p, &mut 0), ShmStatus::NotInitialised);
         assert_eq!(
-            shm_cuprite_observe(p, 0, core::ptr::null(), 0, &mut a),
+            cuprite::observe(p, 0, core::ptr::null(), 0, &mut a),
             ShmStatus::OutOfOrder
         );
     }

@@ -4,14 +4,23 @@
  *
  *   host <ext78|vent|cuprite> [episodes] [cuprite model blob]
  *
- * Built and compared line by line with the Rust trace by ffi/tests/c_host.rs. Compile with
+ * Built against shm-ffi's static library it runs ext78 and cuprite; with -DSHM_VENT_ONLY against
+ * the vent crate's (ffi/vent: its header, no model blob), the way a user's own crate is used.
+ * One program links one Rust static library: two would define the same Rust symbols twice.
+ *
+ * Built and compared line by line with the Rust trace by ffi/tests/c_host.rs and
+ * ffi/vent/tests/c_host.rs. Compile with
  * -ffp-contract=off: the returns are summed in float exactly as the Rust loop sums them. */
 #include <inttypes.h> /* PRIu32, PRIx32 (newlib 3.3 lacks PRIu64 under -std=c11: ep prints as %llu) */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef SHM_VENT_ONLY
+#include "shm_ffi_vent.h"
+#else
 #include "shm_ffi.h"
+#endif
 
 /* One agent's functions (the C interface names every agent's functions alike). */
 typedef struct agent_api {
@@ -46,6 +55,7 @@ typedef struct agent_api {
             shm_##x##_world_terminal                                                         \
     }
 
+#ifndef SHM_VENT_ONLY
 /* Cuprite's scenario comes from its model blob, which the host program reads from a file
  * (argument 3, default data/cuprite/model.bin) and the firmware has linked into its image
  * (objcopy -I binary), and which init copies into the block. */
@@ -54,7 +64,8 @@ static size_t cuprite_blob_len;
 static shm_status cuprite_init(void *block, size_t len, uint64_t seed) {
     return shm_cuprite_init(block, len, seed, cuprite_blob, cuprite_blob_len);
 }
-#ifndef SHM_FIRMWARE
+#endif
+#if !defined(SHM_FIRMWARE) && !defined(SHM_VENT_ONLY)
 static int read_file(const char *path, uint8_t **out, size_t *len) {
     FILE *f = fopen(path, "rb");
     if (!f) return 0;
@@ -72,9 +83,12 @@ static int read_file(const char *path, uint8_t **out, size_t *len) {
 #endif
 
 static const agent_api AGENTS[] = {
-    AGENT_API(ext78, shm_ext78_init),
+#ifdef SHM_VENT_ONLY
     AGENT_API(vent, shm_vent_init),
+#else
+    AGENT_API(ext78, shm_ext78_init),
     AGENT_API(cuprite, cuprite_init),
+#endif
 };
 
 /* The episode and step of the checkpoint-and-restart check (fw-example's mission.rs). */
@@ -290,13 +304,17 @@ static _Alignas(8) uint8_t fw_block[FW_BLOCK_BYTES];
 static uint8_t fw_checkpoint[FW_CHECKPOINT_BYTES];
 /* Opens the semihosting standard streams (newlib's librdimon; rv32/semihost.c on picolibc). */
 extern void initialise_monitor_handles(void);
+#ifndef SHM_VENT_ONLY
 /* data/cuprite/model.bin, linked in by `objcopy -I binary` (see m4f/run.sh). */
 extern const uint8_t _binary_model_bin_start[], _binary_model_bin_end[];
+#endif
 
 int main(void) {
     initialise_monitor_handles();
+#ifndef SHM_VENT_ONLY
     cuprite_blob = _binary_model_bin_start;
     cuprite_blob_len = (size_t)(_binary_model_bin_end - _binary_model_bin_start);
+#endif
     const agent_api *api = find_agent(SHM_FIRMWARE);
     if (!api || api->block_size() > sizeof fw_block || api->block_align() > 8 ||
         api->checkpoint_capacity() > sizeof fw_checkpoint) {
@@ -321,13 +339,15 @@ int main(int argc, char **argv) {
         return 2;
     }
     uint64_t episodes = argc > 2 ? strtoull(argv[2], NULL, 10) : 20;
-    const char *blob = argc > 3 ? argv[3] : "data/cuprite/model.bin";
     uint8_t *blob_bytes = NULL;
+#ifndef SHM_VENT_ONLY
+    const char *blob = argc > 3 ? argv[3] : "data/cuprite/model.bin";
     if (api->init == cuprite_init && !read_file(blob, &blob_bytes, &cuprite_blob_len)) {
         fprintf(stderr, "cannot read the model blob %s\n", blob);
         return 1;
     }
     cuprite_blob = blob_bytes;
+#endif
     /* The caller owns the memory: one block, aligned as the agent asks, and a checkpoint
      * buffer. (On a flight computer both would be statics or a partition.) */
     void *block = aligned_alloc(api->block_align(),

@@ -13,8 +13,12 @@ out="$tdir/ffi-m4f"
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 cargo build -q --release -p shm-ffi --target thumbv7em-none-eabihf
+# The vent example from its own crate (one export_agent! line), with its simulated world.
+cargo build -q --release -p shm-ffi-vent --features sim-world --target thumbv7em-none-eabihf
 cargo build -q --release -p memory-budget
-lib="$tdir/thumbv7em-none-eabihf/release/libshm_ffi.a"
+lib_of() { if [ "$1" = vent ]; then echo "$tdir/thumbv7em-none-eabihf/release/libshm_ffi_vent.a"; else echo "$tdir/thumbv7em-none-eabihf/release/libshm_ffi.a"; fi; }
+# vent: the vent crate's header and library alone (-DSHM_VENT_ONLY); the others: shm-ffi's.
+flags_of() { if [ "$1" = vent ]; then echo "-DSHM_VENT_ONLY -Iffi/vent/include"; else echo "-Iffi/include"; fi; }
 c=ffi/tests/c
 # Cuprite's model blob as an object file (symbols _binary_model_bin_start/_end), in .rodata.
 (cd data/cuprite && arm-none-eabi-objcopy -I binary -O elf32-littlearm -B arm \
@@ -22,7 +26,7 @@ c=ffi/tests/c
 for agent in vent ext78 cuprite; do
   arm-none-eabi-gcc -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror \
     -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -ffunction-sections -fdata-sections \
-    -DSHM_FIRMWARE="\"$agent\"" -Iffi/include "$c/host.c" "$c/m4f/start.c" "$out/model.o" "$lib" \
+    -DSHM_FIRMWARE="\"$agent\"" $(flags_of "$agent") "$c/host.c" "$c/m4f/start.c" "$out/model.o" "$(lib_of "$agent")" \
     --specs=rdimon.specs -nostartfiles -T "$c/m4f/link.ld" -Wl,--gc-sections,--no-warn-execstack \
     -o "$out/c-fw-$agent.elf"
   arm-none-eabi-size "$out/c-fw-$agent.elf"
@@ -32,6 +36,9 @@ for agent in vent ext78 cuprite; do
   "$tdir/release/memory-budget" host-trace "$agent" > "$out/rust-host-$agent.txt"
   if ! diff "$out/rust-host-$agent.txt" "$out/c-fw-$agent.txt"; then
     echo "C firmware ($agent) differs from the Rust host trace"; exit 1
+  fi
+  if [ "$agent" = vent ] && ! diff fw-example/golden/vent.txt "$out/c-fw-$agent.txt"; then
+    echo "C firmware (vent crate) differs from fw-example/golden/vent.txt"; exit 1
   fi
   echo "$agent: C on Cortex-M4F == Rust host, $(grep -c '^EPISODE ' "$out/c-fw-$agent.txt") episodes, $(wc -l < "$out/c-fw-$agent.txt") lines, $(tail -1 "$out/c-fw-$agent.txt" | grep -o 'identical=.')"
 done

@@ -16,8 +16,12 @@ out="$tdir/ffi-rv32"
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 cargo build -q --release -p shm-ffi --target riscv32imac-unknown-none-elf
+# The vent example from its own crate (one export_agent! line), with its simulated world.
+cargo build -q --release -p shm-ffi-vent --features sim-world --target riscv32imac-unknown-none-elf
 cargo build -q --release -p memory-budget
-lib="$tdir/riscv32imac-unknown-none-elf/release/libshm_ffi.a"
+lib_of() { if [ "$1" = vent ]; then echo "$tdir/riscv32imac-unknown-none-elf/release/libshm_ffi_vent.a"; else echo "$tdir/riscv32imac-unknown-none-elf/release/libshm_ffi.a"; fi; }
+# vent: the vent crate's header and library alone (-DSHM_VENT_ONLY); the others: shm-ffi's.
+flags_of() { if [ "$1" = vent ]; then echo "-DSHM_VENT_ONLY -Iffi/vent/include"; else echo "-Iffi/include"; fi; }
 c=ffi/tests/c
 # Cuprite's model blob as an object file (symbols _binary_model_bin_start/_end), in .rodata.
 (cd data/cuprite && riscv64-unknown-elf-objcopy -I binary -O elf32-littleriscv -B riscv \
@@ -26,8 +30,8 @@ for agent in vent ext78 cuprite; do
   riscv64-unknown-elf-gcc -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror \
     -march=rv32imac -mabi=ilp32 -ffunction-sections -fdata-sections \
     --specs=picolibc.specs --oslib=semihost --crt0=semihost \
-    -DSHM_FIRMWARE="\"$agent\"" -Iffi/include "$c/host.c" "$c/rv32/semihost.c" "$out/model.o" \
-    "$lib" -T "$c/rv32/link.ld" -Wl,--gc-sections -o "$out/c-fw-$agent.elf"
+    -DSHM_FIRMWARE="\"$agent\"" $(flags_of "$agent") "$c/host.c" "$c/rv32/semihost.c" "$out/model.o" \
+    "$(lib_of "$agent")" -T "$c/rv32/link.ld" -Wl,--gc-sections -o "$out/c-fw-$agent.elf"
   riscv64-unknown-elf-size "$out/c-fw-$agent.elf"
   timeout 600 qemu-system-riscv32 -machine virt -nographic -monitor none -serial none -bios none \
     -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
@@ -36,6 +40,9 @@ for agent in vent ext78 cuprite; do
   "$tdir/release/memory-budget" host-trace "$agent" > "$out/rust-host-$agent.txt"
   if ! diff "$out/rust-host-$agent.txt" "$out/c-fw-$agent.txt"; then
     echo "C firmware ($agent) differs from the Rust host trace"; exit 1
+  fi
+  if [ "$agent" = vent ] && ! diff fw-example/golden/vent.txt "$out/c-fw-$agent.txt"; then
+    echo "C firmware (vent crate) differs from fw-example/golden/vent.txt"; exit 1
   fi
   echo "$agent: C on RV32IMAC == Rust host, $(grep -c '^EPISODE ' "$out/c-fw-$agent.txt") episodes, $(wc -l < "$out/c-fw-$agent.txt") lines, $(tail -1 "$out/c-fw-$agent.txt" | grep -o 'identical=.')"
 done
