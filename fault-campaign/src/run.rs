@@ -166,6 +166,16 @@ pub fn build(board: Board, config: &str, checks: bool) -> Result<(), String> {
     }
 }
 
+/// QEMU's `-semihosting-config` value: the command line `fw` and then `args` (see [`qemu`]).
+fn semihosting_config(args: &[String]) -> String {
+    let mut semi = String::from("enable=on,target=native,arg=fw");
+    for a in args {
+        semi.push_str(",arg=");
+        semi.push_str(a);
+    }
+    semi
+}
+
 /// The least wall time after which a run that has not exited is a hang. The firmware's watchdog
 /// resets it within 50 M instructions of its last report, but QEMU runs code it has not seen
 /// before far slower than the mission's: a return into zeroed memory executes 50 M
@@ -174,15 +184,13 @@ pub fn build(board: Board, config: &str, checks: bool) -> Result<(), String> {
 const HANG_LIMIT: Duration = Duration::from_secs(600);
 
 /// Runs the firmware under QEMU with the semihosting arguments `args`, killed after `limit`.
+///
+/// The command line the firmware reads is `fw` and the arguments, never the kernel's path (what
+/// QEMU passes without `arg=`): reading it costs instructions per character, which on the M4F's
+/// 40-instruction counter shifts every later reading, so a campaign re-run from a clone at
+/// another path would measure another golden run.
 fn qemu(board: Board, elf: &Path, args: &[String], limit: Duration) -> Result<Run, String> {
-    let mut semi = String::from("enable=on,target=native");
-    if !args.is_empty() {
-        semi.push_str(",arg=fw");
-        for a in args {
-            semi.push_str(",arg=");
-            semi.push_str(a);
-        }
-    }
+    let semi = semihosting_config(args);
     let (program, machine) = board.qemu();
     let mut child = Command::new(program)
         .args(machine)
@@ -645,6 +653,18 @@ fn write_results(s: &Settings, records: &[Record], summary: &Summary) -> Result<
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_firmware_command_line_never_holds_the_kernel_path() {
+        // Without `arg=`, QEMU hands the kernel's path to the firmware, and the golden run's
+        // M4F readings would depend on where the clone is.
+        assert_eq!(semihosting_config(&[]), "enable=on,target=native,arg=fw");
+        let args = ["40".to_string(), "0x20000000".to_string(), "3".to_string()];
+        assert_eq!(
+            semihosting_config(&args),
+            "enable=on,target=native,arg=fw,arg=40,arg=0x20000000,arg=3"
+        );
+    }
 
     fn regs() -> Vec<Region> {
         let r = |n: &str, a, l| Region {
