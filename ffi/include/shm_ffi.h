@@ -7,6 +7,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// Resumes from one mission record after which `mission_resume` refuses
+// (`SHM_STATUS_RESET_LOOP`).
+#define SHM_MAX_RESUMES 3
+
+// Bytes every storage write of the mission runtime is a multiple of (offset and
+// length): a device whose program unit divides it is served.
+#define SHM_WRITE_UNIT 64
+
 // The outcome of every call. `SHM_STATUS_OK` is 0; every other value is a refusal that left
 // the block as it was (except where a function's documentation says otherwise).
 typedef enum shm_status {
@@ -70,6 +78,21 @@ typedef enum shm_status {
   // An integrity check found the scenario's tables changed: init the block again from the
   // scenario blob, load the last checkpoint, then repeat the step.
   SHM_STATUS_CORRUPTED_TABLES = 26,
+  // Mission: the platform's `execute` callback reported a failure; the steps before are
+  // committed in storage.
+  SHM_STATUS_PLATFORM_FAILED = 27,
+  // Mission: storage holds no committed record to resume.
+  SHM_STATUS_NO_CHECKPOINT = 28,
+  // Mission: the record has been resumed `SHM_MAX_RESUMES` times (the reset repeats at the
+  // same point); start a new mission.
+  SHM_STATUS_RESET_LOOP = 29,
+  // Mission: storage refused a read, write or erase.
+  SHM_STATUS_STORAGE_FAILED = 30,
+  // An argument is outside its declared range (a storage granule that is not a power of two
+  // of at most 64, a missing callback, a reset cause that is no `shm_reset_cause`).
+  SHM_STATUS_BAD_ARGUMENT = 31,
+  // Mission: the platform returned a non-finite reward; the steps before are committed.
+  SHM_STATUS_BAD_REWARD = 32,
 } shm_status;
 
 // Why a decision is the scenario's safe action rather than the search's.
@@ -89,6 +112,46 @@ typedef enum shm_fallback {
   // The search returned an action that is not legal here (a memory upset in the tree).
   SHM_FALLBACK_ILLEGAL_ACTION = 6,
 } shm_fallback;
+
+// What an event is.
+typedef enum shm_event_kind {
+  // The belief was filled from the prior (`digest` is its digest; the other fields are 0).
+  SHM_EVENT_KIND_START = 0,
+  // A step was executed.
+  SHM_EVENT_KIND_STEP = 1,
+} shm_event_kind;
+
+// Why an observation was refused (`SHM_OBSERVATION_ERROR_NONE` when it was not).
+typedef enum shm_observation_error {
+  // Not refused.
+  SHM_OBSERVATION_ERROR_NONE = 0,
+  // A component is NaN or infinite.
+  SHM_OBSERVATION_ERROR_NON_FINITE = 1,
+  // A component is outside the scenario's sensor range.
+  SHM_OBSERVATION_ERROR_OUT_OF_RANGE = 2,
+  // A component is subnormal.
+  SHM_OBSERVATION_ERROR_SUBNORMAL = 3,
+  // The observation has the wrong number of components (the platform's `obs_len`).
+  SHM_OBSERVATION_ERROR_WRONG_LENGTH = 4,
+  // The action does not exist.
+  SHM_OBSERVATION_ERROR_NO_SUCH_ACTION = 5,
+  // A non-sensing action came back with an observation.
+  SHM_OBSERVATION_ERROR_UNEXPECTED_OBSERVATION = 6,
+} shm_observation_error;
+
+// Why the processor last started, as the board's reset controller says.
+typedef enum shm_reset_cause {
+  // Power came on.
+  SHM_RESET_CAUSE_POWER_ON = 0,
+  // The watchdog expired.
+  SHM_RESET_CAUSE_WATCHDOG = 1,
+  // A fault handler reset the processor.
+  SHM_RESET_CAUSE_FAULT = 2,
+  // Software asked for a reset.
+  SHM_RESET_CAUSE_SOFTWARE = 3,
+  // The board cannot tell.
+  SHM_RESET_CAUSE_UNKNOWN = 4,
+} shm_reset_cause;
 
 // A decision: the action, its value, the search's counters and the fallback reason.
 typedef struct shm_decision {
@@ -114,8 +177,191 @@ typedef struct shm_decision {
   uint32_t arena_full;
 } shm_decision;
 
-// Every status, in code order (for the message table and the tests).
-#define ALL_STATUSES { shm_status_Ok, shm_status_NullPointer, shm_status_Misaligned, shm_status_ShortBuffer, shm_status_Aliased, shm_status_NotInitialised, shm_status_InitFailed, shm_status_OutOfOrder, shm_status_BadAction, shm_status_BadObservation, shm_status_ScenarioRefused, shm_status_BadConfig, shm_status_BeliefRefused, shm_status_BadProblem, shm_status_CheckpointFrame, shm_status_CheckpointTag, shm_status_CheckpointEmpty, shm_status_CheckpointCapacity, shm_status_CheckpointWeights, shm_status_CheckpointState, shm_status_CheckpointRng, shm_status_CheckpointBeliefKind, shm_status_NoWorld, shm_status_CorruptedBelief, shm_status_CorruptedNonFinite, shm_status_CorruptedControl, shm_status_CorruptedTables, }
+// What the platform's `execute` callback did with an action.
+typedef struct shm_executed {
+  // The action executed: the one asked for, or the vehicle's safe action when its interlock
+  // refused that one (then `blocked` is 1).
+  uint8_t action;
+  // 1 if the mission goes on after this step, 0 if it ends (the goal is reached).
+  uint8_t go_on;
+  // 1 if the interlock refused the action asked for and executed `action` instead.
+  uint8_t blocked;
+  // Floats written to the observation buffer: the agent's observation length after a sensing
+  // action, 0 after one that does not sense. Any other value is refused as a wrong length.
+  size_t obs_len;
+  // The step's reward (finite).
+  float reward;
+} shm_executed;
+
+// Executes `action` on the vehicle: writes what it observed to `obs[0..obs_cap]` and the rest
+// to `*out` (prefilled with the action asked for, `go_on` 1, `blocked` 0, `obs_len` 0,
+// `reward` 0). Returns 0 on success; any other value means nothing was executed and stops the
+// mission (`SHM_STATUS_PLATFORM_FAILED`) with its committed steps in storage.
+typedef int32_t (*shm_execute_fn)(void *ctx,
+                                  uint8_t action,
+                                  float *obs,
+                                  size_t obs_cap,
+                                  struct shm_executed *out);
+
+// The vehicle's safe action (its safe mode), executed when the agent has no decision to give.
+typedef uint8_t (*shm_safe_action_fn)(void *ctx);
+
+// Kicks the watchdog (called once per step, before the decision).
+typedef void (*shm_kick_fn)(void *ctx);
+
+// The tick source the per-step deadline is counted on (an instruction or cycle counter).
+typedef uint64_t (*shm_ticks_fn)(void *ctx);
+
+// The vehicle a mission runs on. `execute` and `safe_action` are required; `kick` and `ticks`
+// may be null (no watchdog; no deadline).
+typedef struct shm_platform {
+  // Passed to every callback.
+  void *ctx;
+  // Executes an action.
+  shm_execute_fn execute;
+  // The safe action.
+  shm_safe_action_fn safe_action;
+  // The watchdog kick, or null.
+  shm_kick_fn kick;
+  // The tick source, or null.
+  shm_ticks_fn ticks;
+} shm_platform;
+
+// Reads `len` bytes of slot `slot` (0 or 1) from `offset` into `out`; 0 on success.
+typedef int32_t (*shm_read_fn)(void *ctx, uint32_t slot, size_t offset, uint8_t *out, size_t len);
+
+// Writes `len` bytes from `data` to slot `slot` at `offset`; 0 on success.
+typedef int32_t (*shm_write_fn)(void *ctx,
+                                uint32_t slot,
+                                size_t offset,
+                                const uint8_t *data,
+                                size_t len);
+
+// Erases slot `slot` (afterwards its first bytes hold no valid record); 0 on success.
+typedef int32_t (*shm_erase_fn)(void *ctx, uint32_t slot);
+
+// The two checkpoint slots, in storage the caller supplies. Either kind:
+//
+// * **memory-mapped** (`mapped` not null): the slots are the two halves of
+//   `mapped[0..mapped_len]` (RAM kept across a reset, FRAM, MRAM); the agent saves into them
+//   in place. The callbacks and `scratch` are unused.
+// * **through a driver** (`mapped` null): `read`, `write` and `erase` reach slots of
+//   `slot_len` bytes each (EEPROM, FRAM or MRAM over a bus); `scratch` stages one frame.
+//
+// Every write's offset and length are multiples of `SHM_WRITE_UNIT` (64) bytes, so any device
+// program unit (`granule`, a power of two) of at most 64 bytes is served; a larger one is
+// refused. A slot's record is rewritten in place once per resume (its resume count), so the
+// device must allow a programmed page to be programmed again: NOR flash, which must be erased
+// first, is not served by this layout.
+typedef struct shm_storage {
+  // The memory-mapped slots, or null for driver storage.
+  uint8_t *mapped;
+  // Bytes at `mapped` (at least 2 × `shm_<agent>_slot_bytes()`).
+  size_t mapped_len;
+  // The device's program unit in bytes: a power of two of at most 64 (1 for RAM and FRAM).
+  size_t granule;
+  // 1 if the storage keeps its contents through a power loss (FRAM, MRAM, flash), 0 if
+  // only through a reset (RAM): decides what `mission_boot` does after a power-on.
+  uint8_t persistent;
+  // Passed to the driver callbacks.
+  void *ctx;
+  // Bytes of each driver slot (at least `shm_<agent>_slot_bytes()`).
+  size_t slot_len;
+  // Driver read.
+  shm_read_fn read;
+  // Driver write.
+  shm_write_fn write;
+  // Driver erase.
+  shm_erase_fn erase;
+  // Staging for one frame with driver storage (at least `shm_<agent>_scratch_bytes()`).
+  uint8_t *scratch;
+  // Bytes at `scratch`.
+  size_t scratch_len;
+} shm_storage;
+
+// One event of a mission: its start, or an executed step.
+typedef struct shm_event {
+  // Start or step.
+  enum shm_event_kind kind;
+  // Step index from 0.
+  uint32_t t;
+  // The action executed.
+  uint8_t action;
+  // 1 if the belief update was a deprivation or the observation was refused.
+  uint8_t deprived;
+  // 1 if the interlock refused the decided action (`action` is the safe action).
+  uint8_t blocked;
+  // 1 if a failed integrity check could not be recovered (the action is the safe action).
+  uint8_t unrecovered;
+  // Why the action is the safe action rather than the search's, if it is.
+  enum shm_fallback fallback;
+  // The reward.
+  float reward;
+  // The belief digest after the update.
+  uint32_t digest;
+  // Simulations run.
+  uint32_t simulations;
+  // Nodes in the tree.
+  uint32_t nodes;
+  // Edges in the tree.
+  uint32_t edges;
+  // Particles deposited in the tree.
+  uint32_t particles;
+  // Deepest tree depth reached.
+  uint32_t max_depth;
+  // Times a pool was full.
+  uint32_t arena_full;
+  // Ticks in the decision (0 without a tick source).
+  uint64_t plan_ticks;
+  // Ticks in the belief update.
+  uint64_t update_ticks;
+  // Ticks saving the step's checkpoint.
+  uint64_t checkpoint_ticks;
+  // `SHM_STATUS_OK`, or why the agent refused the platform's observation (the belief is
+  // then as it was; `refused_detail` says what was wrong with it).
+  enum shm_status refused;
+  // What was wrong with a refused observation.
+  enum shm_observation_error refused_detail;
+  // `SHM_STATUS_OK`, or why the step's checkpoint could not be saved (the last committed one
+  // stays in storage).
+  enum shm_status unsaved;
+  // `SHM_STATUS_OK`, or what an integrity check found damaged during the step (the agent
+  // was restored from the last checkpoint and the step repeated).
+  enum shm_status recovered;
+} shm_event;
+
+// Called with every event of a mission, as it happens (`event` is valid for the call only).
+typedef void (*shm_on_event_fn)(void *ctx, const struct shm_event *event);
+
+// The outcome of an episode.
+typedef struct shm_summary {
+  // Steps executed.
+  uint32_t steps;
+  // Steps whose update was a deprivation or was refused.
+  uint32_t deprivations;
+  // Steps whose planning failed.
+  uint32_t plan_failures;
+  // 1 if the platform ended the mission (`go_on` 0).
+  uint8_t terminated;
+  // Σ γᵗ rₜ (float, summed in step order).
+  float discounted_return;
+  // Σ rₜ.
+  float total_reward;
+  // Largest per-step tick count of the decision.
+  uint64_t worst_plan_ticks;
+} shm_summary;
+
+// The committed record a start found in storage: what `mission_resume` goes on from.
+typedef struct shm_found {
+  // The episode.
+  uint32_t episode;
+  // Steps committed in it.
+  uint32_t t;
+  // Resumes from this record so far (at most `SHM_MAX_RESUMES`).
+  uint32_t resumes;
+  // The slot (0 or 1).
+  uint32_t slot;
+} shm_found;
 
 #ifdef __cplusplus
 extern "C" {
@@ -227,6 +473,65 @@ enum shm_status shm_ext78_steps(void *block, uint32_t *out);
 // # Safety
 // As `shm_ext78_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_ext78_discount(void *block, float *out);
+
+// Bytes of one checkpoint slot of ext78 in mission storage (a memory-mapped
+// storage needs twice this; a driver's slots this each).
+size_t shm_ext78_slot_bytes(void);
+
+// Bytes of the scratch buffer a driver storage needs (one frame, padded).
+size_t shm_ext78_scratch_bytes(void);
+
+// Runs episode `episode` of the mission with the flight runtime: the agent starts
+// from the agent seed `seed`, decides every step under the per-step deadline, the
+// platform executes and observes, and with `storage` (null: none) the agent is
+// checkpointed after every step into the slot that does not hold the last
+// checkpoint, restored when an integrity check fails, and the step committed after
+// `on_event` (null: none) saw it. The summary goes to `*out` (null: not wanted).
+// Everything is checked before the first step; see `shm_ffi::mission`.
+//
+// # Safety
+// As `shm_ext78_decide` for `block`, and no callback calls any function on
+// `block` during the mission; `platform` is null or valid for reading one
+// `shm_platform` whose callbacks are valid to call with its `ctx`; `storage` is null
+// or valid for reading one `shm_storage` whose buffers are valid for the bytes it
+// states and used by nothing else during the mission; `on_event` is null or valid to
+// call with `event_ctx`; `out` is null or valid for one write.
+enum shm_status shm_ext78_mission_run(void *block,
+                                      uint32_t episode,
+                                      uint64_t seed,
+                                      const struct shm_platform *platform,
+                                      const struct shm_storage *storage,
+                                      shm_on_event_fn on_event,
+                                      void *event_ctx,
+                                      struct shm_summary *out);
+
+// At start, after a start for `cause` (an `shm_reset_cause`): whether `storage`
+// holds a mission to resume. `SHM_STATUS_OK` with its record in `*out` (null: not
+// wanted), or `SHM_STATUS_NO_CHECKPOINT`. After a power-on on storage that is not
+// persistent the slots are cleared and nothing is resumed.
+//
+// # Safety
+// `storage` as for `shm_ext78_mission_run`; `out` is null or valid for one write.
+enum shm_status shm_ext78_mission_boot(const struct shm_storage *storage,
+                                       int32_t cause,
+                                       struct shm_found *out);
+
+// Resumes the mission whose later valid record `storage` holds (after a reset): the
+// agent from its checkpoint (validated completely; a checkpoint of another
+// configuration is refused), the steps after it against the platform as in
+// `shm_ext78_mission_run`. At most `SHM_MAX_RESUMES` resumes from one record
+// (`SHM_STATUS_RESET_LOOP`). The episode goes to `*out_episode`, the summary to
+// `*out` (each null: not wanted).
+//
+// # Safety
+// As `shm_ext78_mission_run`; `out_episode` is null or valid for one write.
+enum shm_status shm_ext78_mission_resume(void *block,
+                                         const struct shm_platform *platform,
+                                         const struct shm_storage *storage,
+                                         shm_on_event_fn on_event,
+                                         void *event_ctx,
+                                         uint32_t *out_episode,
+                                         struct shm_summary *out);
 
 // Starts a simulated world in the block: the true state drawn from the world seed
 // `seed`.
@@ -351,6 +656,65 @@ enum shm_status shm_cuprite_steps(void *block, uint32_t *out);
 // # Safety
 // As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_cuprite_discount(void *block, float *out);
+
+// Bytes of one checkpoint slot of cuprite in mission storage (a memory-mapped
+// storage needs twice this; a driver's slots this each).
+size_t shm_cuprite_slot_bytes(void);
+
+// Bytes of the scratch buffer a driver storage needs (one frame, padded).
+size_t shm_cuprite_scratch_bytes(void);
+
+// Runs episode `episode` of the mission with the flight runtime: the agent starts
+// from the agent seed `seed`, decides every step under the per-step deadline, the
+// platform executes and observes, and with `storage` (null: none) the agent is
+// checkpointed after every step into the slot that does not hold the last
+// checkpoint, restored when an integrity check fails, and the step committed after
+// `on_event` (null: none) saw it. The summary goes to `*out` (null: not wanted).
+// Everything is checked before the first step; see `shm_ffi::mission`.
+//
+// # Safety
+// As `shm_cuprite_decide` for `block`, and no callback calls any function on
+// `block` during the mission; `platform` is null or valid for reading one
+// `shm_platform` whose callbacks are valid to call with its `ctx`; `storage` is null
+// or valid for reading one `shm_storage` whose buffers are valid for the bytes it
+// states and used by nothing else during the mission; `on_event` is null or valid to
+// call with `event_ctx`; `out` is null or valid for one write.
+enum shm_status shm_cuprite_mission_run(void *block,
+                                        uint32_t episode,
+                                        uint64_t seed,
+                                        const struct shm_platform *platform,
+                                        const struct shm_storage *storage,
+                                        shm_on_event_fn on_event,
+                                        void *event_ctx,
+                                        struct shm_summary *out);
+
+// At start, after a start for `cause` (an `shm_reset_cause`): whether `storage`
+// holds a mission to resume. `SHM_STATUS_OK` with its record in `*out` (null: not
+// wanted), or `SHM_STATUS_NO_CHECKPOINT`. After a power-on on storage that is not
+// persistent the slots are cleared and nothing is resumed.
+//
+// # Safety
+// `storage` as for `shm_cuprite_mission_run`; `out` is null or valid for one write.
+enum shm_status shm_cuprite_mission_boot(const struct shm_storage *storage,
+                                         int32_t cause,
+                                         struct shm_found *out);
+
+// Resumes the mission whose later valid record `storage` holds (after a reset): the
+// agent from its checkpoint (validated completely; a checkpoint of another
+// configuration is refused), the steps after it against the platform as in
+// `shm_cuprite_mission_run`. At most `SHM_MAX_RESUMES` resumes from one record
+// (`SHM_STATUS_RESET_LOOP`). The episode goes to `*out_episode`, the summary to
+// `*out` (each null: not wanted).
+//
+// # Safety
+// As `shm_cuprite_mission_run`; `out_episode` is null or valid for one write.
+enum shm_status shm_cuprite_mission_resume(void *block,
+                                           const struct shm_platform *platform,
+                                           const struct shm_storage *storage,
+                                           shm_on_event_fn on_event,
+                                           void *event_ctx,
+                                           uint32_t *out_episode,
+                                           struct shm_summary *out);
 
 // Starts a simulated world in the block: the true state drawn from the world seed
 // `seed`.

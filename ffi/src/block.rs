@@ -91,8 +91,8 @@ where
     /// `C::MAGIC` when ready, `!C::MAGIC` after a failed init; first, at offset 0.
     magic: u64,
     phase: Phase,
-    problem: C::Scenario,
-    agent: C::Agent,
+    pub(crate) problem: C::Scenario,
+    pub(crate) agent: C::Agent,
     world: Option<(State<C>, Rng)>,
     last: Option<Decision>,
 }
@@ -192,7 +192,9 @@ where
 /// accessed through any other pointer during the call, and whose first 8 bytes are initialised
 /// memory (any value): either a block this agent's [`init`] wrote, or memory the caller cleared
 /// or filled (a C `static`, `calloc`, `memset`), never freshly `malloc`ed bytes.
-unsafe fn ready<'a, C: Exported>(block: *mut c_void) -> Result<&'a mut Block<C>, ShmStatus>
+pub(crate) unsafe fn ready<'a, C: Exported>(
+    block: *mut c_void,
+) -> Result<&'a mut Block<C>, ShmStatus>
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
 {
@@ -555,6 +557,13 @@ impl<C: Exported> Block<C>
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
 {
+    /// Forgets the decide/observe cycle: the mission runtime drives the agent from here on, and
+    /// after it the next call is decide.
+    pub(crate) fn reset_phase(&mut self) {
+        self.phase = Phase::Idle;
+        self.last = None;
+    }
+
     /// The belief digest the traces print.
     pub fn digest(&self) -> u32 {
         self.agent.digest()

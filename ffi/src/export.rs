@@ -9,7 +9,8 @@
 //! macro expansion (`[parse.expand]`; see `docs/porting.md`, "Your language").
 
 /// Exports the functions a C library of agents has once, whatever its agents:
-/// `shm_status_message` and `shm_episode_seeds`, in a module `common`. One invocation per
+/// `shm_status_message` and `shm_episode_seeds`, and the constants `SHM_MAX_RESUMES` and
+/// `SHM_WRITE_UNIT`, in a module `common`. One invocation per
 /// static library (shm-ffi's own, with its benchmark agents; a user's crate, beside its
 /// `export_agent!` lines).
 #[macro_export]
@@ -17,6 +18,16 @@ macro_rules! export_common {
     () => {
         /// The functions every C library of agents has once.
         pub mod common {
+            /// Resumes from one mission record after which `mission_resume` refuses
+            /// (`SHM_STATUS_RESET_LOOP`).
+            pub const SHM_MAX_RESUMES: u32 = 3;
+            const _: () = assert!(SHM_MAX_RESUMES == $crate::mission_types::SHM_MAX_RESUMES);
+
+            /// Bytes every storage write of the mission runtime is a multiple of (offset and
+            /// length): a device whose program unit divides it is served.
+            pub const SHM_WRITE_UNIT: usize = 64;
+            const _: () = assert!(SHM_WRITE_UNIT == $crate::mission_types::SHM_WRITE_UNIT);
+
             /// The message of a status code (a static NUL-terminated string; "unknown status"
             /// for a value that is no `shm_status`). Takes the code as an integer, so that any
             /// value is safe to pass.
@@ -53,7 +64,9 @@ macro_rules! export_common {
 ///
 /// defines `shm_rover_block_size`, `_block_align`, `_observation_len`,
 /// `_checkpoint_capacity`, `_max_steps`, `_run_seed`, `_init`, `_decide`, `_last_decision`,
-/// `_observe`, `_save`, `_load`, `_belief_digest`, `_steps` and `_discount` in a module
+/// `_observe`, `_save`, `_load`, `_belief_digest`, `_steps`, `_discount`, and the flight
+/// runtime's `_slot_bytes`, `_scratch_bytes`, `_mission_run`, `_mission_boot` and
+/// `_mission_resume` (the caller's platform and storage, see [`crate::mission`]) in a module
 /// `name` (so that Rust code calls them as `name::decide`).
 ///
 /// Two optional parts follow the type, in this order:
@@ -221,6 +234,99 @@ macro_rules! export_agent {
                 unsafe { $crate::block::query::<Cfg, _>(block, out, |b| Ok(b.discount())) }
             }
 
+            #[doc = concat!(" Bytes of one checkpoint slot of ", stringify!($name), " in mission storage (a memory-mapped")]
+            /// storage needs twice this; a driver's slots this each).
+            #[export_name = concat!("shm_", stringify!($name), "_slot_bytes")]
+            pub extern "C" fn slot_bytes() -> usize {
+                $crate::mission::slot_bytes::<Cfg>()
+            }
+
+            /// Bytes of the scratch buffer a driver storage needs (one frame, padded).
+            #[export_name = concat!("shm_", stringify!($name), "_scratch_bytes")]
+            pub extern "C" fn scratch_bytes() -> usize {
+                $crate::mission::scratch_bytes::<Cfg>()
+            }
+
+            /// Runs episode `episode` of the mission with the flight runtime: the agent starts
+            /// from the agent seed `seed`, decides every step under the per-step deadline, the
+            /// platform executes and observes, and with `storage` (null: none) the agent is
+            /// checkpointed after every step into the slot that does not hold the last
+            /// checkpoint, restored when an integrity check fails, and the step committed after
+            /// `on_event` (null: none) saw it. The summary goes to `*out` (null: not wanted).
+            /// Everything is checked before the first step; see `shm_ffi::mission`.
+            ///
+            /// # Safety
+            #[doc = concat!(" As ", "`shm_", stringify!($name), "_decide`", " for `block`, and no callback calls any function on")]
+            /// `block` during the mission; `platform` is null or valid for reading one
+            /// `shm_platform` whose callbacks are valid to call with its `ctx`; `storage` is null
+            /// or valid for reading one `shm_storage` whose buffers are valid for the bytes it
+            /// states and used by nothing else during the mission; `on_event` is null or valid to
+            /// call with `event_ctx`; `out` is null or valid for one write.
+            #[export_name = concat!("shm_", stringify!($name), "_mission_run")]
+            #[allow(clippy::too_many_arguments)]
+            pub unsafe extern "C" fn mission_run(
+                block: *mut c_void,
+                episode: u32,
+                seed: u64,
+                platform: *const $crate::ShmPlatform,
+                storage: *const $crate::ShmStorage,
+                on_event: $crate::mission_types::ShmOnEventFn,
+                event_ctx: *mut c_void,
+                out: *mut $crate::ShmSummary,
+            ) -> ShmStatus {
+                // SAFETY: the caller's contract is `mission::run`'s.
+                unsafe {
+                    $crate::mission::run::<Cfg>(
+                        block, episode, seed, platform, storage, on_event, event_ctx, out, REBUILD,
+                    )
+                }
+            }
+
+            /// At start, after a start for `cause` (an `shm_reset_cause`): whether `storage`
+            /// holds a mission to resume. `SHM_STATUS_OK` with its record in `*out` (null: not
+            /// wanted), or `SHM_STATUS_NO_CHECKPOINT`. After a power-on on storage that is not
+            /// persistent the slots are cleared and nothing is resumed.
+            ///
+            /// # Safety
+            #[doc = concat!(" `storage` as for ", "`shm_", stringify!($name), "_mission_run`", "; `out` is null or valid for one write.")]
+            #[export_name = concat!("shm_", stringify!($name), "_mission_boot")]
+            pub unsafe extern "C" fn mission_boot(
+                storage: *const $crate::ShmStorage,
+                cause: i32,
+                out: *mut $crate::ShmFound,
+            ) -> ShmStatus {
+                // SAFETY: the caller's contract is `mission::boot_storage`'s.
+                unsafe { $crate::mission::boot_storage::<Cfg>(storage, cause, out) }
+            }
+
+            /// Resumes the mission whose later valid record `storage` holds (after a reset): the
+            /// agent from its checkpoint (validated completely; a checkpoint of another
+            /// configuration is refused), the steps after it against the platform as in
+            #[doc = concat!(" ", "`shm_", stringify!($name), "_mission_run`", ". At most `SHM_MAX_RESUMES` resumes from one record")]
+            /// (`SHM_STATUS_RESET_LOOP`). The episode goes to `*out_episode`, the summary to
+            /// `*out` (each null: not wanted).
+            ///
+            /// # Safety
+            #[doc = concat!(" As ", "`shm_", stringify!($name), "_mission_run`", "; `out_episode` is null or valid for one write.")]
+            #[export_name = concat!("shm_", stringify!($name), "_mission_resume")]
+            #[allow(clippy::too_many_arguments)]
+            pub unsafe extern "C" fn mission_resume(
+                block: *mut c_void,
+                platform: *const $crate::ShmPlatform,
+                storage: *const $crate::ShmStorage,
+                on_event: $crate::mission_types::ShmOnEventFn,
+                event_ctx: *mut c_void,
+                out_episode: *mut u32,
+                out: *mut $crate::ShmSummary,
+            ) -> ShmStatus {
+                // SAFETY: the caller's contract is `mission::resume`'s.
+                unsafe {
+                    $crate::mission::resume::<Cfg>(
+                        block, platform, storage, on_event, event_ctx, out_episode, out, REBUILD,
+                    )
+                }
+            }
+
             $crate::export_agent!($($world)*);
         }
     };
@@ -228,6 +334,11 @@ macro_rules! export_agent {
     (@none $name:ident) => {};
 
     (@init $name:ident) => {
+        /// How the mission runtime rebuilds the scenario's tables after a failed table check:
+        /// the configuration's own construction.
+        const REBUILD: $crate::mission::Rebuild<<Cfg as $crate::Configuration>::Scenario> =
+            <Cfg as $crate::Configuration>::init_problem;
+
         #[doc = concat!(" Builds the ", stringify!($name), " scenario and agent in `block` (`len` bytes) and")]
         /// starts the mission from the agent seed `seed`. On failure the block is marked so
         /// that every other call returns `SHM_STATUS_INIT_FAILED` (or `SHM_STATUS_SHORT_BUFFER`
@@ -244,6 +355,12 @@ macro_rules! export_agent {
     };
 
     (@init $name:ident, $build:expr) => {
+        /// How the mission runtime rebuilds the scenario's tables after a failed table check:
+        /// it cannot (they came from the caller's blob), so the step is unrecovered and the
+        /// caller inits the block again.
+        const REBUILD: $crate::mission::Rebuild<<Cfg as $crate::Configuration>::Scenario> =
+            $crate::mission::refuse_rebuild;
+
         #[doc = concat!(" Builds the ", stringify!($name), " scenario from the model blob `blob[0..blob_len]`")]
         /// (validated completely, then copied into the block, so the blob may be freed
         /// afterwards), then the agent, and starts the mission from the agent seed `seed`. A

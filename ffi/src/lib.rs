@@ -61,8 +61,14 @@ fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
 
 pub mod block;
 pub mod export;
+pub mod mission;
+pub mod mission_types;
 pub mod status;
 
+pub use mission_types::{
+    ShmEvent, ShmEventKind, ShmExecuted, ShmFound, ShmObservationError, ShmPlatform, ShmResetCause,
+    ShmStorage, ShmSummary,
+};
 pub use shm_missions::config::Configuration;
 pub use status::{ShmDecision, ShmFallback, ShmStatus};
 

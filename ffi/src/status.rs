@@ -75,6 +75,21 @@ pub enum ShmStatus {
     /// An integrity check found the scenario's tables changed: init the block again from the
     /// scenario blob, load the last checkpoint, then repeat the step.
     CorruptedTables = 26,
+    /// Mission: the platform's `execute` callback reported a failure; the steps before are
+    /// committed in storage.
+    PlatformFailed = 27,
+    /// Mission: storage holds no committed record to resume.
+    NoCheckpoint = 28,
+    /// Mission: the record has been resumed `SHM_MAX_RESUMES` times (the reset repeats at the
+    /// same point); start a new mission.
+    ResetLoop = 29,
+    /// Mission: storage refused a read, write or erase.
+    StorageFailed = 30,
+    /// An argument is outside its declared range (a storage granule that is not a power of two
+    /// of at most 64, a missing callback, a reset cause that is no `shm_reset_cause`).
+    BadArgument = 31,
+    /// Mission: the platform returned a non-finite reward; the steps before are committed.
+    BadReward = 32,
 }
 
 impl From<AgentError> for ShmStatus {
@@ -108,7 +123,7 @@ impl From<AgentError> for ShmStatus {
 }
 
 /// Every status, in code order (for the message table and the tests).
-pub const ALL_STATUSES: [ShmStatus; 27] = [
+pub const ALL_STATUSES: [ShmStatus; 33] = [
     ShmStatus::Ok,
     ShmStatus::NullPointer,
     ShmStatus::Misaligned,
@@ -136,6 +151,12 @@ pub const ALL_STATUSES: [ShmStatus; 27] = [
     ShmStatus::CorruptedNonFinite,
     ShmStatus::CorruptedControl,
     ShmStatus::CorruptedTables,
+    ShmStatus::PlatformFailed,
+    ShmStatus::NoCheckpoint,
+    ShmStatus::ResetLoop,
+    ShmStatus::StorageFailed,
+    ShmStatus::BadArgument,
+    ShmStatus::BadReward,
 ];
 
 /// The message of a status code; `None` for a value that is no status.
@@ -169,6 +190,12 @@ pub fn message(code: i32) -> Option<&'static core::ffi::CStr> {
         ShmStatus::CorruptedNonFinite => c"integrity check: the belief is non-finite",
         ShmStatus::CorruptedControl => c"integrity check: generator or configuration changed",
         ShmStatus::CorruptedTables => c"integrity check: the scenario's tables changed",
+        ShmStatus::PlatformFailed => c"the platform's execute callback reported a failure",
+        ShmStatus::NoCheckpoint => c"storage holds no committed mission record to resume",
+        ShmStatus::ResetLoop => c"the mission record was resumed too often: the reset repeats",
+        ShmStatus::StorageFailed => c"storage refused a read, write or erase",
+        ShmStatus::BadArgument => c"an argument is outside its declared range",
+        ShmStatus::BadReward => c"the platform returned a non-finite reward",
     })
 }
 
@@ -226,20 +253,25 @@ pub struct ShmDecision {
     pub arena_full: u32,
 }
 
+/// The C fallback reason of a decision's.
+pub fn fallback_of(f: Option<Fallback>) -> ShmFallback {
+    match f {
+        None => ShmFallback::None,
+        Some(Fallback::NoSimulation) => ShmFallback::NoSimulation,
+        Some(Fallback::Search(PlanError::Config(_))) => ShmFallback::Config,
+        Some(Fallback::Search(PlanError::EmptyBelief)) => ShmFallback::EmptyBelief,
+        Some(Fallback::Search(PlanError::BadProblem)) => ShmFallback::BadProblem,
+        Some(Fallback::Search(PlanError::NoRoom)) => ShmFallback::NoRoom,
+        Some(Fallback::IllegalAction) => ShmFallback::IllegalAction,
+    }
+}
+
 impl From<&Decision> for ShmDecision {
     fn from(d: &Decision) -> Self {
         let s = &d.stats;
         Self {
             action: d.action,
-            fallback: match d.fallback {
-                None => ShmFallback::None,
-                Some(Fallback::NoSimulation) => ShmFallback::NoSimulation,
-                Some(Fallback::Search(PlanError::Config(_))) => ShmFallback::Config,
-                Some(Fallback::Search(PlanError::EmptyBelief)) => ShmFallback::EmptyBelief,
-                Some(Fallback::Search(PlanError::BadProblem)) => ShmFallback::BadProblem,
-                Some(Fallback::Search(PlanError::NoRoom)) => ShmFallback::NoRoom,
-                Some(Fallback::IllegalAction) => ShmFallback::IllegalAction,
-            },
+            fallback: fallback_of(d.fallback),
             q: d.q,
             simulations: s.simulations,
             transitions: s.transitions,

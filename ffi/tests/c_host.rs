@@ -16,6 +16,7 @@ fn c_program_prints_the_rust_host_trace_for_ext78_and_cuprite() {
     let ffi = Path::new(env!("CARGO_MANIFEST_DIR"));
     let program = c_program::build_c_program(
         ffi,
+        "host.c",
         "shm_ffi",
         "shm_cuprite_world_start",
         &ffi.join("include"),

@@ -533,7 +533,8 @@ fn every_status_has_its_own_message_and_unknown_values_are_safe() {
         assert!(!m.is_empty());
         assert!(seen.insert(m.to_owned()), "{m:?} twice");
     }
-    for v in [-1, 27, 1000, i32::MIN, i32::MAX] {
+    let past = status::ALL_STATUSES.len() as i32;
+    for v in [-1, past, 1000, i32::MIN, i32::MAX] {
         let m = unsafe { CStr::from_ptr(common::status_message(v)) };
         assert_eq!(m.to_str(), Ok("unknown status"));
     }

@@ -15,6 +15,7 @@
 //!   its reset cause. The log sink is the `on_event` callback of every runtime function.
 //! * [`storage`]: the two checkpoint slots' storage, with its write granule; [`storage::RamSlots`]
 //!   for memory-mapped storage (RAM kept across a reset, FRAM, MRAM).
+//! * [`boot`]: what a board does with its storage at start, from its reset cause.
 //! * [`recovery`] and [`record`]: the slots' layout, the record that commits a frame, finding
 //!   the later valid slot after a reset.
 //! * [`agent`]: what the runtime needs of an agent, implemented for the core's SHM agents
@@ -29,6 +30,7 @@
 #![deny(missing_docs)]
 
 pub mod agent;
+pub mod boot;
 pub mod digest;
 pub mod platform;
 pub mod record;
@@ -37,6 +39,7 @@ pub mod runtime;
 pub mod storage;
 
 pub use agent::{MissionAgent, Region};
+pub use boot::{boot, Boot, Retention};
 pub use platform::{Executed, NoWatchdog, Platform, PlatformError, ResetCause, Watchdog};
 pub use recovery::{find, Found, Recovery};
 pub use runtime::{

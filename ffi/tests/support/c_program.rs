@@ -44,18 +44,19 @@ fn static_lib(dir: &Path, krate: &str, symbol: &str) -> PathBuf {
         .unwrap_or_else(|| panic!("{prefix}*.a exporting {symbol} in deps/ (crate-type staticlib)"))
 }
 
-/// Compiles `<ffi>/tests/c/host.c` with `defines` and the headers of `include`, linked with
+/// Compiles `<ffi>/tests/c/<source>` with `defines` and the headers of `include`, linked with
 /// the static library of `krate` (this test's package) that exports `symbol`, into
 /// `target/<profile>/<name>`.
 pub fn build_c_program(
     ffi: &Path,
+    source: &str,
     krate: &str,
     symbol: &str,
     include: &Path,
     defines: &[&str],
     name: &str,
 ) -> PathBuf {
-    let host_c = ffi.join("tests/c/host.c");
+    let host_c = ffi.join("tests/c").join(source);
     let dir = profile_dir();
     let lib = static_lib(&dir, krate, symbol);
     let out = dir.join(name);
@@ -87,7 +88,7 @@ pub fn build_c_program(
         .arg(&out)
         .status()
         .unwrap_or_else(|e| panic!("cannot run {cc}: {e}"));
-    assert!(status.success(), "{cc} failed on host.c");
+    assert!(status.success(), "{cc} failed on {source}");
     out
 }
 

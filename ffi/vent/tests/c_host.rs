@@ -15,6 +15,7 @@ fn vent_crate_c_program_prints_the_golden_trace() {
     let ffi = krate.parent().expect("ffi/");
     let program = c_program::build_c_program(
         ffi,
+        "host.c",
         "shm_ffi_vent",
         "shm_vent_world_start",
         &krate.join("include"),
