@@ -9,6 +9,7 @@
 //! | `qemu_virt` (re-exported as `board` on `riscv32`) | RV32IMAC, QEMU `virt` | the `minstret` instruction counter, the CLINT timer as watchdog, trap handlers that reset through the test device |
 //! | `output` | both | trace lines and the exit status through semihosting (or defmt), the panic handler |
 //! | `stack` | both | painting the stack and reading its high-water mark |
+//! | [`mod@uninit`] | both | RAM that outlives a reset, for the checkpoint slots ([`uninit_buffer!`]) |
 //! | `campaign` (feature `fault-campaign`) | both | the fault campaign's single-bit upset at an exact instruction count |
 //! | [`systick`], [`digits`] | host-tested arithmetic | SysTick's wraps as one clock; decimal digits without `core::fmt` |
 //!
@@ -33,6 +34,7 @@
 
 pub mod digits;
 pub mod systick;
+pub mod uninit;
 
 #[cfg(all(target_os = "none", feature = "fault-campaign"))]
 pub mod campaign;

@@ -20,6 +20,10 @@
 //!   and observe alternate; after a refused observation the caller may observe again or decide.
 //! * `save(block, buf, cap, &written)` writes a checkpoint (CRC-protected frame),
 //!   `load(block, buf, len)` validates one completely and resumes from it.
+//! * `mission_run(block, episode, seed, &platform, &storage, on_event, ctx, &summary)` drives
+//!   the agent with the flight runtime instead: the caller's platform callbacks execute, the
+//!   caller's storage holds the two checkpoint slots, and `mission_boot` / `mission_resume` go
+//!   on after a reset ([`mission`]).
 //! * `world_start` / `world_step` / `world_terminal` simulate the scenario's world in the block
 //!   (the true state and its generator, part of the checkpoint when it runs): what the test
 //!   programs use in place of a rover.

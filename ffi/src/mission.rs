@@ -46,12 +46,12 @@ const C_GRANULE: usize = MAX_WRITE_GRANULE;
 const _: () = assert!(crate::mission_types::SHM_WRITE_UNIT == C_GRANULE);
 
 /// Bytes of one checkpoint slot of `C` in C storage: a record and the largest checkpoint,
-/// each padded to [`C_GRANULE`].
+/// each padded to `SHM_WRITE_UNIT` (64).
 pub const fn slot_bytes<C: Configuration>() -> usize {
     slot_bytes_for(C::CHECKPOINT_BYTES, C_GRANULE)
 }
 
-/// Bytes of the staging buffer driver storage needs: one frame padded to [`C_GRANULE`].
+/// Bytes of the staging buffer driver storage needs: one frame padded to `SHM_WRITE_UNIT` (64).
 pub const fn scratch_bytes<C: Configuration>() -> usize {
     round_up(C::CHECKPOINT_BYTES, C_GRANULE)
 }
@@ -429,7 +429,7 @@ where
 /// `block` keeps the [block contract](crate::block#the-block-contract), and no callback calls
 /// any function on it during the mission; `platform` is null or valid for reading one
 /// `ShmPlatform` whose callbacks are valid to call with its `ctx`; `storage` as
-/// [`storage_of`]'s; `on_event` is null or valid to call with `event_ctx`; `out` is null or
+/// `storage_of`'s; `on_event` is null or valid to call with `event_ctx`; `out` is null or
 /// valid for writing one `ShmSummary`.
 #[allow(clippy::too_many_arguments)]
 pub unsafe fn run<C: Exported>(
@@ -515,7 +515,7 @@ fn event_of(ev: &Event, length: &Cell<Option<ObservationError>>) -> ShmEvent {
 /// `shm_flight::boot`).
 ///
 /// # Safety
-/// `storage` as [`storage_of`]'s; `out` is null or valid for writing one `ShmFound`.
+/// `storage` as `storage_of`'s; `out` is null or valid for writing one `ShmFound`.
 pub unsafe fn boot_storage<C: Exported>(
     storage: *const ShmStorage,
     cause: i32,

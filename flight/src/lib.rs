@@ -15,7 +15,7 @@
 //!   its reset cause. The log sink is the `on_event` callback of every runtime function.
 //! * [`storage`]: the two checkpoint slots' storage, with its write granule; [`storage::RamSlots`]
 //!   for memory-mapped storage (RAM kept across a reset, FRAM, MRAM).
-//! * [`boot`]: what a board does with its storage at start, from its reset cause.
+//! * [`mod@boot`]: what a board does with its storage at start, from its reset cause.
 //! * [`recovery`] and [`record`]: the slots' layout, the record that commits a frame, finding
 //!   the later valid slot after a reset.
 //! * [`agent`]: what the runtime needs of an agent, implemented for the core's SHM agents

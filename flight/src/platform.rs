@@ -7,7 +7,8 @@
 //! * [`crate::storage::SlotStorage`]: persistent storage for the two checkpoint slots.
 //! * [`Watchdog`]: kicked once per step.
 //! * [`shm_core::planner::Ticks`]: the tick source the per-step deadline is counted on.
-//! * [`ResetCause`]: why the processor last started, which decides whether a mission is resumed.
+//! * [`ResetCause`]: why the processor last started, which decides whether a mission is resumed
+//!   ([`crate::boot::boot`]).
 //! * The log sink is the `on_event` callback every runtime function takes: it sees each
 //!   [`crate::runtime::Event`] as it happens.
 #![forbid(unsafe_code)]

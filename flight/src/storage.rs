@@ -10,12 +10,14 @@
 //! * memory-mapped (RAM kept across a reset, FRAM, MRAM): [`SlotStorage::view`] and
 //!   [`SlotStorage::view_mut`] give the slot's bytes in place, and the agent saves straight into
 //!   the slot and loads straight from it: no staging copy. [`RamSlots`] is this kind.
-//! * written through a driver (NOR flash over SPI, EEPROM): the views are `None`, and the
+//! * written through a driver (EEPROM, FRAM or MRAM over a bus): the views are `None`, and the
 //!   runtime stages the frame in a caller-supplied scratch buffer of one frame, writes it with
 //!   [`SlotStorage::write`] and reads it back with [`SlotStorage::read`].
 //!
 //! Every write's offset and length are multiples of [`SlotStorage::WRITE_GRANULE`] (the device's
-//! program unit; the runtime pads with zero bytes).
+//! program unit; the runtime pads with zero bytes). A resume rewrites the record of the slot it
+//! resumes from in place (its resume count), so the device must take a second program of a
+//! page: NOR flash, which must be erased before it is programmed again, is not served.
 #![forbid(unsafe_code)]
 
 use crate::record::RECORD_BYTES;
@@ -64,7 +66,7 @@ pub trait SlotStorage {
     /// [`StorageError`].
     fn write(&mut self, slot: Slot, offset: usize, data: &[u8]) -> Result<(), StorageError>;
 
-    /// Prepares `slot` for a new frame and record and leaves it without a valid record (a NOR
+    /// Prepares `slot` for a new frame and record and leaves it without a valid record (a paged
     /// device erases its sectors; RAM clears the record's first word).
     ///
     /// # Errors

@@ -22,6 +22,9 @@
 #[cfg(target_os = "none")]
 pub mod fw;
 
+/// The board crate, for [`firmware_main!`]'s expansion (the `.uninit` recovery buffer).
+#[cfg(target_os = "none")]
+pub use shm_boards;
 /// The missions crate, for [`firmware_main!`]'s expansion in the binaries.
 pub use shm_missions;
 
@@ -35,7 +38,6 @@ macro_rules! firmware_main {
     ($cfg:ty) => {
         #[cfg(target_os = "none")]
         mod firmware {
-            use core::sync::atomic::{AtomicBool, Ordering};
             use static_cell::ConstStaticCell;
             use $crate::shm_missions::config::Configuration;
 
@@ -45,33 +47,9 @@ macro_rules! firmware_main {
                 ConstStaticCell::new(<Cfg as Configuration>::EMPTY_AGENT);
             static SCENARIO: ConstStaticCell<<Cfg as Configuration>::Scenario> =
                 ConstStaticCell::new(<Cfg as Configuration>::PLACEHOLDER);
-            /// The recovery buffer (two checkpoint slots with their mission records) in RAM
-            /// the runtime does not clear at reset, so that a reset finds the mission's last
-            /// checkpoints (`shm_flight::recovery`).
-            #[allow(unsafe_code)]
-            #[link_section = ".uninit.shm_recovery"]
-            static mut RECOVERY: core::mem::MaybeUninit<[u8; RECOVERY_BYTES]> =
-                core::mem::MaybeUninit::uninit();
-            static RECOVERY_TAKEN: AtomicBool = AtomicBool::new(false);
-
-            /// The recovery buffer, the first time only.
-            fn recovery() -> Option<&'static mut [u8]> {
-                if RECOVERY_TAKEN.swap(true, Ordering::Relaxed) {
-                    return None;
-                }
-                // SAFETY: the flag (in `.bss`, cleared at every reset) hands the buffer out
-                // once, so this is the only reference to it. Every bit pattern is a valid
-                // `[u8; N]`, and the bytes are what the RAM holds: zero at power-up under QEMU,
-                // the last run's after a reset (`.uninit` is NOLOAD and the runtime leaves it
-                // alone). Rust's abstract machine has no memory that outlives a reset; to the
-                // compiler the static is an opaque object reached only through this reference,
-                // which is the pattern cortex-m-rt documents `.uninit` for. Nothing trusts the
-                // bytes before `shm_flight::recovery::find` has checked a record's CRC-32, and the
-                // checkpoint's own frame check.
-                #[allow(unsafe_code)]
-                let buf = unsafe { &mut *(&raw mut RECOVERY).cast::<[u8; RECOVERY_BYTES]>() };
-                Some(buf.as_mut_slice())
-            }
+            // The recovery buffer (two checkpoint slots with their mission records) in RAM the
+            // runtime does not clear at reset: the board crate's.
+            $crate::shm_boards::uninit_buffer!(fn recovery() -> [u8; RECOVERY_BYTES]);
 
             #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
             #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
