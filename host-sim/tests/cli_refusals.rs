@@ -39,11 +39,57 @@ fn tree(d: &Path) -> BTreeSet<PathBuf> {
 }
 
 fn run(cwd: &Path, args: &[String]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
+    run_env(cwd, args, &[])
+}
+
+/// `run` with extra environment variables (and none of Slurm's from the caller's environment).
+fn run_env(cwd: &Path, args: &[String], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(BIN);
+    c.args(args).current_dir(cwd);
+    for v in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "SLURM_ARRAY_TASK_STEP",
+        "SHM_COMMIT",
+    ] {
+        c.env_remove(v);
+    }
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+/// The tiny sharded study the merge rows use: shard `shard` (or none: "") with `sims`
+/// simulations into `out`, with `env`.
+fn tiny_study(d: &Path, shard: &str, sims: &str, out: &str, env: &[(&str, &str)]) {
+    let mut args: Vec<String> = [
+        "rocksample",
+        "--trials",
+        "2",
+        "--maps",
+        "5x5",
+        "--dims",
+        "5",
+        "--max-steps",
+        "2",
+        "--particles",
+        "50",
+        "--sims",
+        sims,
+        "--out",
+        out,
+    ]
+    .iter()
+    .map(|s| (*s).to_string())
+    .collect();
+    if !shard.is_empty() {
+        args.extend(["--shard".to_string(), shard.to_string()]);
+    }
+    let o = run_env(d, &args, env);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 struct Case {
@@ -73,46 +119,36 @@ fn cases() -> Vec<Case> {
         .collect()
 }
 
-/// The fixtures the rows name, made in `d`: `{file}`, `{dir}`, `{shipped}`, `{shard1}`,
-/// `{shard2x}`.
+/// The fixtures the rows name, made in `d`: `{file}`, `{dir}`, `{shipped}`, and the shard
+/// files `{shard1}` (1/2), `{shard2x}` (2/2, other settings), `{shard2c}` (2/2, another commit),
+/// `{shard1dup}` (a copy of `{shard1}`), `{shardcut}` (`{shard1}` cut in half), `{empty}`.
 fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
     std::fs::write(d.join("garbage.bin"), b"not a model, not JSON").unwrap();
     std::fs::create_dir_all(d.join("adir")).unwrap();
-    let tiny = |shard: &str, sims: &str, out: &str| {
-        let args: Vec<String> = [
-            "rocksample",
-            "--trials",
-            "2",
-            "--maps",
-            "5x5",
-            "--dims",
-            "5",
-            "--max-steps",
-            "2",
-            "--particles",
-            "50",
-            "--sims",
-            sims,
-            "--shard",
-            shard,
-            "--out",
-            out,
-        ]
-        .iter()
-        .map(|s| (*s).to_string())
-        .collect();
-        let o = run(d, &args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
-    tiny("1/2", "5", "s1");
-    tiny("2/2", "6", "s2x");
+    tiny_study(d, "1/2", "5", "s1", &[]);
+    tiny_study(d, "2/2", "6", "s2x", &[]);
+    tiny_study(d, "2/2", "5", "s2c", &[("SHM_COMMIT", "0ther")]);
+    std::fs::create_dir_all(d.join("dup")).unwrap();
+    std::fs::copy(
+        d.join("s1/shard-1-of-2.shard"),
+        d.join("dup/shard-1-of-2.shard"),
+    )
+    .unwrap();
+    let whole = std::fs::read(d.join("s1/shard-1-of-2.shard")).unwrap();
+    std::fs::create_dir_all(d.join("cut")).unwrap();
+    std::fs::write(d.join("cut/shard-1-of-2.shard"), &whole[..whole.len() / 2]).unwrap();
+    std::fs::write(d.join("empty.shard"), b"").unwrap();
     let shipped = workspace().join("data/cuprite/model.bin");
     vec![
         ("{file}", "garbage.bin".into()),
         ("{dir}", "adir".into()),
         ("{shipped}", shipped.display().to_string()),
-        ("{shard1}", "s1/raw-shard-1-of-2.json".into()),
-        ("{shard2x}", "s2x/raw-shard-2-of-2.json".into()),
+        ("{shard1}", "s1/shard-1-of-2.shard".into()),
+        ("{shard2x}", "s2x/shard-2-of-2.shard".into()),
+        ("{shard2c}", "s2c/shard-2-of-2.shard".into()),
+        ("{shard1dup}", "dup/shard-1-of-2.shard".into()),
+        ("{shardcut}", "cut/shard-1-of-2.shard".into()),
+        ("{empty}", "empty.shard".into()),
     ]
 }
 
@@ -182,14 +218,47 @@ fn a_good_command_line_writes_its_outputs_relative_to_the_current_directory() {
     );
     assert!(md.contains("paired t-test over the 2 trials"), "{md}");
     assert!(md.contains("take the full table (100 trials)"), "{md}");
-    // A merge with --allow-missing warns and writes.
-    let args: Vec<String> = ["rocksample-merge", shard1, "--allow-missing", "--out", "m"]
+    // The merge of both shards writes the unsharded run's episodes, byte for byte.
+    tiny_study(&d, "2/2", "5", "s2", &[]);
+    tiny_study(&d, "", "5", "whole", &[]);
+    let args: Vec<String> = ["rocksample-merge", shard1, "s2", "--out", "m"]
         .iter()
         .map(|s| (*s).to_string())
         .collect();
     let o = run(&d, &args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: shard 2/2 missing"));
     assert!(d.join("m/raw.json").is_file() && d.join("m/table.md").is_file());
+    let merged = std::fs::read(d.join("m/episodes.jsonl")).unwrap();
+    assert!(!merged.is_empty());
+    assert_eq!(
+        merged,
+        std::fs::read(d.join("whole/episodes.jsonl")).unwrap()
+    );
+    // --status says how far each shard is.
+    let args: Vec<String> = ["rocksample-merge", "--status", "s1"]
+        .iter()
+        .map(|s| (*s).to_string())
+        .collect();
+    let o = run(&d, &args);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success()
+            && text.contains("shard 1/2: done, 2 records")
+            && text.contains("shard 2/2: not started"),
+        "{text}"
+    );
+    // A Slurm array task picks the shard when --shard is absent: the same bytes as the flag.
+    let slurm = [
+        ("SLURM_ARRAY_TASK_ID", "2"),
+        ("SLURM_ARRAY_TASK_COUNT", "2"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_MAX", "2"),
+    ];
+    tiny_study(&d, "", "5", "slurm2", &slurm);
+    assert_eq!(
+        std::fs::read(d.join("slurm2/shard-2-of-2.shard")).unwrap(),
+        std::fs::read(d.join("s2/shard-2-of-2.shard")).unwrap(),
+        "the Slurm task's shard differs from --shard 2/2's"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -16,6 +16,9 @@
  *   ram     memory-mapped: the two halves of one buffer (what .noinit RAM or FRAM would be);
  *   eeprom  through driver callbacks: two slots on a simulated page-programmed device with a
  *           16-byte program unit, which refuses unaligned writes and reads beyond its end.
+ * With -DSHM_FIRMWARE (ffi/tests/c/m4f/run.sh, ffi/tests/c/rv32/run.sh) the program takes no
+ * arguments: it runs `run ram 20` and then `resume eeprom 10`, its memory from a static arena,
+ * its output through semihosting.
  * Compile with -ffp-contract=off (the returns are summed in float as the Rust loop sums them). */
 #include <inttypes.h>
 #include <stdio.h>
@@ -24,8 +27,29 @@
 
 #include "shm_ffi_vent.h"
 
-#define MAX_OBS 64
 #define GRANULE 16u
+
+#ifdef SHM_FIRMWARE
+/* The firmware's memory: two blocks, the slots, the device and the scratch buffer fit. */
+#define ARENA_BYTES (128u * 1024u)
+static _Alignas(8) uint8_t arena[ARENA_BYTES];
+static size_t arena_used;
+/* `n` zeroed bytes aligned to `align` (a power of two) from the arena; NULL when it is full. */
+static void *mem(size_t n, size_t align) {
+    size_t at = (arena_used + align - 1) & ~(align - 1);
+    if (at > ARENA_BYTES || n > ARENA_BYTES - at) return NULL;
+    arena_used = at + n;
+    return arena + at;
+}
+static void release(void *p) { (void)p; }
+#else
+static void *mem(size_t n, size_t align) {
+    void *p = aligned_alloc(align, (n + align - 1) / align * align);
+    if (p) memset(p, 0, n);
+    return p;
+}
+static void release(void *p) { free(p); }
+#endif
 
 static void check(shm_status s, const char *what) {
     if (s != SHM_STATUS_OK) {
@@ -131,13 +155,13 @@ static int32_t eeprom_erase(void *ctx, uint32_t slot) {
     return 0;
 }
 
-/* The storage description of kind `kind` ("ram" or "eeprom"), its memory from malloc. */
+/* The storage description of kind `kind` ("ram" or "eeprom"), its memory from `mem`. */
 static shm_storage storage_of(const char *kind, eeprom *dev) {
     shm_storage s;
     memset(&s, 0, sizeof s);
     size_t slot = shm_vent_slot_bytes();
     if (strcmp(kind, "ram") == 0) {
-        s.mapped = calloc(2, slot);
+        s.mapped = mem(2 * slot, 8);
         s.mapped_len = 2 * slot;
         s.granule = 1;
         if (!s.mapped) exit(1);
@@ -148,7 +172,7 @@ static shm_storage storage_of(const char *kind, eeprom *dev) {
         exit(2);
     }
     dev->slot_len = (slot + GRANULE - 1) / GRANULE * GRANULE;
-    dev->cells = malloc(2 * dev->slot_len);
+    dev->cells = mem(2 * dev->slot_len, 8);
     if (!dev->cells) exit(1);
     memset(dev->cells, 0xFF, 2 * dev->slot_len);
     s.granule = GRANULE;
@@ -159,7 +183,7 @@ static shm_storage storage_of(const char *kind, eeprom *dev) {
     s.write = eeprom_write;
     s.erase = eeprom_erase;
     s.scratch_len = shm_vent_scratch_bytes();
-    s.scratch = malloc(s.scratch_len);
+    s.scratch = mem(s.scratch_len, 8);
     if (!s.scratch) exit(1);
     return s;
 }
@@ -201,12 +225,13 @@ static void episode_line(uint64_t ep, const shm_summary *s) {
            s->deprivations, s->plan_failures);
 }
 
-/* A block of the agent's size and alignment, its first bytes cleared (the block contract). */
+/* A block of the agent's size and alignment, cleared (the block contract). */
 static void *new_block(void) {
-    size_t a = shm_vent_block_align();
-    void *b = aligned_alloc(a, (shm_vent_block_size() + a - 1) / a * a);
-    if (!b) exit(1);
-    memset(b, 0, shm_vent_block_size());
+    void *b = mem(shm_vent_block_size(), shm_vent_block_align());
+    if (!b) {
+        fprintf(stderr, "no memory for a block of %lu bytes\n", (unsigned long)shm_vent_block_size());
+        exit(1);
+    }
     return b;
 }
 
@@ -220,72 +245,97 @@ static void start(void *agent, void *world, uint64_t ep, uint64_t *agent_seed) {
     *agent_seed = as;
 }
 
-int main(int argc, char **argv) {
-    if (argc < 3) {
-        fprintf(stderr, "usage: %s run <ram|eeprom> [episodes] | resume <ram|eeprom> <at>\n",
-                argv[0]);
-        return 2;
-    }
+/* Episodes 0..episodes-1 with checkpoints in `storage_kind`. */
+static int run_episodes(const char *storage_kind, uint64_t episodes) {
     eeprom dev = {0};
-    shm_storage storage = storage_of(argv[2], &dev);
+    shm_storage storage = storage_of(storage_kind, &dev);
     void *agent = new_block(), *world = new_block();
     vehicle v = {world, 0, UINT32_MAX, 0};
     shm_platform platform = platform_of(&v);
     tracer tr = {0};
-    if (strcmp(argv[1], "run") == 0) {
-        uint64_t episodes = argc > 3 ? strtoull(argv[3], NULL, 10) : 20;
-        for (uint64_t ep = 0; ep < episodes; ep++) {
-            uint64_t seed = 0;
-            start(agent, world, ep, &seed);
-            v.executed = 0;
-            tr.ep = ep;
-            shm_summary s;
-            check(shm_vent_mission_run(agent, (uint32_t)ep, seed, &platform, &storage, on_event,
-                                       &tr, &s),
-                  "mission_run");
-            if (v.kicks < s.steps) {
-                fprintf(stderr, "watchdog kicked %u times for %u steps\n", v.kicks, s.steps);
-                return 1;
-            }
-            v.kicks = 0;
-            episode_line(ep, &s);
-        }
-    } else if (strcmp(argv[1], "resume") == 0 && argc > 3) {
+    for (uint64_t ep = 0; ep < episodes; ep++) {
         uint64_t seed = 0;
-        start(agent, world, 0, &seed);
-        v.fail_at = (uint32_t)strtoul(argv[3], NULL, 10);
-        shm_status st = shm_vent_mission_run(agent, 0, seed, &platform, &storage, on_event, &tr,
-                                             NULL);
-        if (st != SHM_STATUS_PLATFORM_FAILED) {
-            fprintf(stderr, "the failing platform gave %s\n", shm_status_message(st));
-            return 1;
-        }
-        /* The "reset": the agent's block is lost (cleared); the world, being the world, is not.
-         * Boot finds the last committed step, resume goes on from it. */
-        memset(agent, 0, shm_vent_block_size());
-        check(shm_vent_init(agent, shm_vent_block_size(), 12345), "init after reset");
-        shm_found found;
-        check(shm_vent_mission_boot(&storage, SHM_RESET_CAUSE_WATCHDOG, &found), "mission_boot");
-        if (found.episode != 0 || found.t != v.fail_at || found.resumes != 0) {
-            fprintf(stderr, "boot found episode %u step %u resumes %u\n", found.episode,
-                    found.t, found.resumes);
-            return 1;
-        }
-        v.fail_at = UINT32_MAX;
-        uint32_t ep = 99;
+        start(agent, world, ep, &seed);
+        v.executed = 0;
+        tr.ep = ep;
         shm_summary s;
-        check(shm_vent_mission_resume(agent, &platform, &storage, on_event, &tr, &ep, &s),
-              "mission_resume");
+        check(shm_vent_mission_run(agent, (uint32_t)ep, seed, &platform, &storage, on_event, &tr,
+                                   &s),
+              "mission_run");
+        if (v.kicks < s.steps) {
+            fprintf(stderr, "watchdog kicked %u times for %u steps\n", (unsigned)v.kicks,
+                    (unsigned)s.steps);
+            return 1;
+        }
+        v.kicks = 0;
         episode_line(ep, &s);
-    } else {
-        fprintf(stderr, "unknown mode %s\n", argv[1]);
-        return 2;
     }
-    free(storage.mapped);
-    free(storage.scratch);
-    free(dev.cells);
-    free(agent);
-    free(world);
-    fflush(stdout);
+    release(storage.mapped);
+    release(storage.scratch);
+    release(dev.cells);
+    release(agent);
+    release(world);
     return 0;
 }
+
+/* Episode 0 with its platform failing at step `at`, then boot and resume. */
+static int resume_check(const char *storage_kind, uint32_t at) {
+    eeprom dev = {0};
+    shm_storage storage = storage_of(storage_kind, &dev);
+    void *agent = new_block(), *world = new_block();
+    vehicle v = {world, 0, at, 0};
+    shm_platform platform = platform_of(&v);
+    tracer tr = {0};
+    uint64_t seed = 0;
+    start(agent, world, 0, &seed);
+    shm_status st = shm_vent_mission_run(agent, 0, seed, &platform, &storage, on_event, &tr, NULL);
+    if (st != SHM_STATUS_PLATFORM_FAILED) {
+        fprintf(stderr, "the failing platform gave %s\n", shm_status_message(st));
+        return 1;
+    }
+    /* The "reset": the agent's block is lost (cleared); the world, being the world, is not.
+     * Boot finds the last committed step, resume goes on from it. */
+    memset(agent, 0, shm_vent_block_size());
+    check(shm_vent_init(agent, shm_vent_block_size(), 12345), "init after reset");
+    shm_found found;
+    check(shm_vent_mission_boot(&storage, SHM_RESET_CAUSE_WATCHDOG, &found), "mission_boot");
+    if (found.episode != 0 || found.t != at || found.resumes != 0) {
+        fprintf(stderr, "boot found episode %u step %u resumes %u\n", (unsigned)found.episode,
+                (unsigned)found.t, (unsigned)found.resumes);
+        return 1;
+    }
+    v.fail_at = UINT32_MAX;
+    uint32_t ep = 99;
+    shm_summary s;
+    check(shm_vent_mission_resume(agent, &platform, &storage, on_event, &tr, &ep, &s),
+          "mission_resume");
+    episode_line(ep, &s);
+    release(storage.mapped);
+    release(storage.scratch);
+    release(dev.cells);
+    release(agent);
+    release(world);
+    return 0;
+}
+
+#ifdef SHM_FIRMWARE
+/* Opens the semihosting standard streams (newlib's librdimon; rv32/semihost.c on picolibc). */
+extern void initialise_monitor_handles(void);
+
+int main(void) {
+    initialise_monitor_handles();
+    int rc = run_episodes("ram", 20);
+    if (rc == 0) rc = resume_check("eeprom", 10);
+    fflush(stdout);
+    return rc;
+}
+#else
+int main(int argc, char **argv) {
+    if (argc >= 3 && strcmp(argv[1], "run") == 0)
+        return run_episodes(argv[2], argc > 3 ? strtoull(argv[3], NULL, 10) : 20);
+    if (argc >= 4 && strcmp(argv[1], "resume") == 0)
+        return resume_check(argv[2], (uint32_t)strtoul(argv[3], NULL, 10));
+    fprintf(stderr, "usage: %s run <ram|eeprom> [episodes] | resume <ram|eeprom> <at>\n", argv[0]);
+    return 2;
+}
+#endif

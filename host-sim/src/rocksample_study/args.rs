@@ -84,8 +84,11 @@ pub struct StudyArgs {
     /// Worker threads (default: all cores). Only the timings depend on it.
     #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
-    /// Run shard i of n (1-based), e.g. `--shard 2/4`; writes `raw-shard-i-of-n.json` only.
-    /// n may not exceed `--trials` (every shard gets at least one trial).
+    /// Run shard i of n (1-based), e.g. `--shard 2/4`: the trials t with t mod n = i − 1; writes
+    /// `shard-i-of-n.shard` (the episodes, for `rocksample-merge`) and `raw-shard-i-of-n.json`
+    /// (with their timings) only. n may not exceed `--trials`. Without the flag, a Slurm
+    /// array task (`SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`) picks the shard; the
+    /// flag wins when both are given.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(u64, u64)>,
     /// A small smoke run: 3 trials, 200 simulations, 30 steps, dimensions 5 and 50, into
@@ -101,15 +104,20 @@ pub struct StudyArgs {
 /// Arguments of `rocksample-merge`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct MergeArgs {
-    /// Raw files written by sharded (or unsharded) runs.
+    /// Shard files (`shard-i-of-n.shard`) of one sharded run, or folders holding them. Every
+    /// shard must be there exactly once, complete, from the same settings and commit.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output directory.
-    #[arg(long, default_value = "results/rocksample")]
+    #[arg(
+        long,
+        default_value = "results/rocksample/merged",
+        conflicts_with = "status"
+    )]
     pub out: PathBuf,
-    /// Merge even when some shards of a sharded run are missing (with a warning per shard).
+    /// Instead of merging, say how far the sharded run in each input folder is, shard by shard.
     #[arg(long)]
-    pub allow_missing: bool,
+    pub status: bool,
 }
 
 /// Arguments of `rocksample-plot`.
@@ -137,9 +145,24 @@ pub(crate) fn supported_dim(s: &str) -> Result<usize, String> {
 }
 
 impl StudyArgs {
+    /// The shard this process runs: `--shard`, else a Slurm array task, else none (the flag
+    /// wins; with `note`, a note says so when both are given).
+    pub fn resolved_shard(&self, note: bool) -> Result<Option<shm_shard::Shard>, String> {
+        let flag = self
+            .shard
+            .map(|(index, count)| shm_shard::Shard { index, count });
+        let env = |k: &str| std::env::var(k).ok();
+        let r = shm_shard::resolve(flag, &env)?;
+        if note && flag.is_some() && env("SLURM_ARRAY_TASK_ID").is_some() {
+            eprintln!("shm-sim: note: --shard given; the Slurm array task is ignored");
+        }
+        Ok(r.map(|(s, _)| s))
+    }
+
     /// The rules between flags, checked before any work (the value rules are in the parsers).
     pub fn check(&self) -> Result<(), String> {
-        if let Some((i, n)) = self.shard {
+        if let Some(s) = self.resolved_shard(false)? {
+            let (i, n) = (s.index, s.count);
             let trials = if self.quick {
                 QUICK_TRIALS
             } else {
@@ -159,6 +182,9 @@ impl StudyArgs {
 impl MergeArgs {
     /// Checks the output directory before any work.
     pub fn check(&self) -> Result<(), String> {
+        if self.status {
+            return Ok(());
+        }
         crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
     }
 }

@@ -2,55 +2,120 @@
 
 use super::*;
 
-/// Runs `shm-sim rocksample-merge`.
+/// The shard files `inputs` names: files as given, folders as the `*.shard` files in them.
+pub(crate) fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut paths = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let found = shm_shard::merge::shard_files(p)?;
+            if found.is_empty() {
+                return Err(format!(
+                    "{}: no shard files (*.shard) in this folder",
+                    p.display()
+                ));
+            }
+            paths.extend(found);
+        } else {
+            paths.push(p.clone());
+        }
+    }
+    Ok(paths)
+}
+
+/// Runs `shm-sim rocksample-merge`: the strict merge of a sharded run's shard files (every
+/// shard once, complete, one command, settings and commit), with each shard's timings from the
+/// `raw-shard-i-of-n.json` beside it; or, with `--status`, how far the run is.
 pub fn merge(args: &MergeArgs) -> Result<(), String> {
-    let raws: Vec<RawFile> = args
-        .inputs
-        .iter()
-        .map(|p| read_raw(p))
-        .collect::<Result<_, _>>()?;
-    let names: Vec<String> = args
-        .inputs
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect();
-    let missing = missing_shards(&raws);
-    if !missing.is_empty() && !args.allow_missing {
+    if args.status {
+        for d in &args.inputs {
+            print!("{}", shm_shard::status::report(d)?);
+        }
+        return Ok(());
+    }
+    let paths = shard_paths(&args.inputs)?;
+    let m = shm_shard::merge(&paths)?;
+    if m.header.command != "rocksample" {
         return Err(format!(
-            "shards missing: {} (of the runs in {}); pass them too, or --allow-missing to merge a partial table",
-            missing.join(", "),
-            names.join(", ")
+            "{}: shards of `{}`, not of `rocksample`",
+            paths
+                .first()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            m.header.command
         ));
     }
-    for m in &missing {
-        eprintln!("shm-sim: warning: shard {m} missing; the table covers only the trials given");
+    let settings: Settings = m
+        .header
+        .settings
+        .get("study")
+        .cloned()
+        .ok_or("the shards' settings have no study settings")
+        .and_then(|v| {
+            serde_json::from_value(v).map_err(|_| "the shards' study settings do not parse")
+        })?;
+    let mut records: Vec<Record> = m
+        .records
+        .iter()
+        .enumerate()
+        .map(|(k, l)| serde_json::from_str(l).map_err(|e| format!("shard record {}: {e}", k + 1)))
+        .collect::<Result<_, _>>()?;
+    // The timings: each shard's raw file, whose episodes must be the shard's.
+    let mut runs = Vec::new();
+    let mut timing: BTreeMap<(usize, usize, u64, String), Record> = BTreeMap::new();
+    for p in &paths {
+        let (h, lines) = shm_shard::file::read(p)?;
+        let s = shm_shard::spec::parse(&h.shard)?;
+        let raw_path = p.with_file_name(format!("raw-shard-{}-of-{}.json", s.index, s.count));
+        if !raw_path.is_file() {
+            eprintln!(
+                "shm-sim: warning: no {} beside shard {}: its episodes' timings are 0",
+                raw_path.display(),
+                h.shard
+            );
+            continue;
+        }
+        let raw = read_raw(&raw_path)?;
+        let mine: Vec<String> = raw
+            .records
+            .iter()
+            .map(record_line)
+            .collect::<Result<_, _>>()?;
+        if mine != lines {
+            return Err(format!(
+                "{}: its episodes are not those of shard {} ({})",
+                raw_path.display(),
+                h.shard,
+                p.display()
+            ));
+        }
+        runs.extend(raw.runs);
+        for r in raw.records {
+            timing.insert(r.key(), r);
+        }
     }
-    let merged = merge_raw_named(raws, &names)?;
+    for r in &mut records {
+        if let Some(t) = timing.remove(&r.key()) {
+            *r = t;
+        }
+    }
+    records.sort_by_key(Record::key);
+    let merged = RawFile {
+        settings,
+        runs,
+        records,
+    };
+    println!(
+        "merged {} shards of {} ({} episodes, commit {})",
+        m.shards,
+        m.header.command,
+        merged.records.len(),
+        m.header.commit
+    );
     write_outputs(&merged, &args.out)
 }
 
-/// The shards `i/n` absent from `raws`, for every n that some input names.
-pub fn missing_shards(raws: &[RawFile]) -> Vec<String> {
-    let mut seen: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
-    for r in raws {
-        for m in &r.runs {
-            if let Some((i, n)) = m.shard.as_deref().and_then(|s| parse_shard(s).ok()) {
-                seen.entry(n).or_default().push(i);
-            }
-        }
-    }
-    let mut missing = Vec::new();
-    for (n, have) in seen {
-        for i in 1..=n {
-            if !have.contains(&i) {
-                missing.push(format!("{i}/{n}"));
-            }
-        }
-    }
-    missing
-}
-
 /// The settings fields in which `a` and `b` differ, as `name: a vs b`.
+#[cfg(test)]
 fn settings_diff(a: &Settings, b: &Settings) -> Vec<String> {
     let (Ok(serde_json::Value::Object(x)), Ok(serde_json::Value::Object(y))) =
         (serde_json::to_value(a), serde_json::to_value(b))
@@ -77,6 +142,7 @@ pub fn merge_raw(raws: Vec<RawFile>) -> Result<RawFile, String> {
 
 /// Merges raw files that share their settings, naming the inputs `names` in its errors;
 /// duplicate episodes must agree (timings aside).
+#[cfg(test)]
 fn merge_raw_named(raws: Vec<RawFile>, names: &[String]) -> Result<RawFile, String> {
     let mut it = raws.into_iter().zip(names);
     let Some((mut acc, first)) = it.next() else {
@@ -141,6 +207,14 @@ pub(crate) fn write_outputs(raw: &RawFile, out: &Path) -> Result<(), String> {
     files.add_json(out.join("summary.json"), &rows)?;
     files.add(out.join("table.md"), md);
     files.add(out.join("table.csv"), csv(&rows));
+    // The reproducible part: every episode without its timings, one per line, sorted. A merge of
+    // shards writes the same bytes as the unsharded run.
+    let mut episodes = String::new();
+    for r in &raw.records {
+        episodes.push_str(&record_line(r)?);
+        episodes.push('\n');
+    }
+    files.add(out.join("episodes.jsonl"), episodes);
     let dims: std::collections::BTreeSet<usize> = rows.iter().map(|r| r.dim).collect();
     if dims.len() >= 2 {
         files.add(out.join("plot.svg"), plot::svg(&rows));

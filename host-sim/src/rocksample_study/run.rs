@@ -68,6 +68,7 @@ pub(crate) fn plan_run(
 }
 
 /// Runs the episodes of the given configurations and trials; the records come back sorted.
+#[cfg(test)]
 pub fn run_records(
     settings: &Settings,
     maps: &[MapId],
@@ -76,17 +77,31 @@ pub fn run_records(
     threads: Option<usize>,
     bar: &ProgressBar,
 ) -> Result<Vec<Record>, String> {
+    run_records_with(settings, maps, dims, trials, threads, bar, &|_| {})
+}
+
+/// [`run_records`], handing every record to `sink` as its episode finishes (in completion
+/// order: a shard's progress file).
+pub fn run_records_with(
+    settings: &Settings,
+    maps: &[MapId],
+    dims: &[usize],
+    trials: &[u64],
+    threads: Option<usize>,
+    bar: &ProgressBar,
+    sink: &(dyn Fn(&Record) + Sync),
+) -> Result<Vec<Record>, String> {
     let pool = pool(threads);
     let mut records = Vec::new();
     for &map in maps {
         for &dim in dims {
             let mut cell = match dim {
-                5 => run_cell::<5>(map, settings, trials, &pool, bar)?,
-                10 => run_cell::<10>(map, settings, trials, &pool, bar)?,
-                20 => run_cell::<20>(map, settings, trials, &pool, bar)?,
-                30 => run_cell::<30>(map, settings, trials, &pool, bar)?,
-                40 => run_cell::<40>(map, settings, trials, &pool, bar)?,
-                50 => run_cell::<50>(map, settings, trials, &pool, bar)?,
+                5 => run_cell::<5>(map, settings, trials, &pool, bar, sink)?,
+                10 => run_cell::<10>(map, settings, trials, &pool, bar, sink)?,
+                20 => run_cell::<20>(map, settings, trials, &pool, bar, sink)?,
+                30 => run_cell::<30>(map, settings, trials, &pool, bar, sink)?,
+                40 => run_cell::<40>(map, settings, trials, &pool, bar, sink)?,
+                50 => run_cell::<50>(map, settings, trials, &pool, bar, sink)?,
                 d => return Err(format!("dimension {d} is not one of {SUPPORTED_DIMS:?}")),
             };
             records.append(&mut cell);
@@ -104,6 +119,7 @@ pub(crate) fn run_cell<const D: usize>(
     trials: &[u64],
     pool: &rayon::ThreadPool,
     bar: &ProgressBar,
+    sink: &(dyn Fn(&Record) + Sync),
 ) -> Result<Vec<Record>, String> {
     let problem = ExtRockSample::<D>::map(map, SensorParams::DEFAULT).map_err(|e| e.to_string())?;
     let jobs: Vec<(u64, PlannerKind)> = trials
@@ -121,6 +137,7 @@ pub(crate) fn run_cell<const D: usize>(
             };
             let ws = ws.get_or_insert_with(Workspace::new);
             let rec = run_one(&problem, map, ws, settings, trial, planner);
+            sink(&rec);
             bar.inc(1);
             if let Ok(mut v) = out.lock() {
                 v.push(rec);
@@ -186,26 +203,67 @@ pub(crate) fn progress(total: u64) -> ProgressBar {
     bar
 }
 
+/// The settings a shard file's header carries: everything that determines its records.
+pub(crate) fn shard_settings(
+    settings: &Settings,
+    maps: &[MapId],
+    dims: &[usize],
+) -> serde_json::Value {
+    serde_json::json!({
+        "study": settings,
+        "maps": maps.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "dims": dims,
+    })
+}
+
+/// A record as its line of a shard file and of `episodes.jsonl`: without its timings, which
+/// are measurements and not part of the reproducible result.
+pub(crate) fn record_line(r: &Record) -> Result<String, String> {
+    serde_json::to_string(&r.without_timing()).map_err(|e| e.to_string())
+}
+
 /// Runs `shm-sim rocksample`.
 pub fn run(args: &StudyArgs) -> Result<(), String> {
     let (settings, maps, dims, out) = plan_run(args)?;
-    let shard = args.shard;
+    let shard = args.resolved_shard(true)?;
     let trials: Vec<u64> = (0..settings.trials)
-        .filter(|t| shard.is_none_or(|(i, n)| t % n == i - 1))
+        .filter(|&t| shard.is_none_or(|s| s.owns(t)))
         .collect();
     let threads = args
         .threads
         .unwrap_or_else(|| rayon::current_num_threads().max(1));
     let total = (maps.len() * dims.len() * trials.len() * 2) as u64;
+    let writer = match shard {
+        Some(s) => Some(Mutex::new(shm_shard::ShardWriter::start(
+            &out,
+            s,
+            shm_shard::Header {
+                shm_shard: shm_shard::file::FORMAT,
+                command: "rocksample".into(),
+                settings: shard_settings(&settings, &maps, &dims),
+                commit: shm_shard::commit(),
+                shard: String::new(),
+                records: total,
+            },
+        )?)),
+        None => None,
+    };
     let bar = progress(total);
     let start = Instant::now();
-    let records = run_records(&settings, &maps, &dims, &trials, Some(threads), &bar)?;
+    let sink = |r: &Record| {
+        if let (Some(w), Ok(line)) = (&writer, record_line(r)) {
+            if let Ok(mut w) = w.lock() {
+                let _ = w.progress(&line);
+            }
+        }
+    };
+    let records = run_records_with(&settings, &maps, &dims, &trials, Some(threads), &bar, &sink)?;
     bar.finish_and_clear();
     let meta = RunMeta {
         command: command_line(),
         machine: machine(),
         threads,
-        shard: shard.map(|(i, n)| format!("{i}/{n}")),
+        shard: shard.map(|s| s.label()),
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     let raw = RawFile {
@@ -213,19 +271,31 @@ pub fn run(args: &StudyArgs) -> Result<(), String> {
         runs: vec![meta],
         records,
     };
-    match shard {
-        Some((i, n)) => {
-            let path = out.join(format!("raw-shard-{i}-of-{n}.json"));
+    match (shard, writer) {
+        (Some(s), Some(w)) => {
+            // The timings beside the shard file: a merge takes them back into raw.json.
+            let timing = out.join(format!("raw-shard-{}-of-{}.json", s.index, s.count));
             let mut files = Outputs::new();
-            files.add_json(&path, &raw)?;
+            files.add_json(&timing, &raw)?;
             files.commit()?;
+            let lines: Vec<String> = raw
+                .records
+                .iter()
+                .map(record_line)
+                .collect::<Result<_, _>>()?;
+            let w = w
+                .into_inner()
+                .map_err(|_| "a worker thread panicked".to_string())?;
+            let path = w.finish(&lines)?;
             println!(
-                "shard {i}/{n}: {} episodes written to {}",
+                "shard {}: {} episodes written to {} (timings: {})",
+                s.label(),
                 raw.records.len(),
-                path.display()
+                path.display(),
+                timing.display()
             );
             Ok(())
         }
-        None => write_outputs(&raw, &out),
+        _ => write_outputs(&raw, &out),
     }
 }

@@ -42,3 +42,22 @@ for agent in vent ext78 cuprite; do
   fi
   echo "$agent: C on Cortex-M4F == Rust host, $(grep -c '^EPISODE ' "$out/c-fw-$agent.txt") episodes, $(wc -l < "$out/c-fw-$agent.txt") lines, $(tail -1 "$out/c-fw-$agent.txt" | grep -o 'identical=.')"
 done
+# The vent crate's mission program (ffi/tests/c/mission.c): the flight runtime from C, with the
+# platform and the storage as C callbacks; 20 episodes with memory-mapped slots, then episode 0
+# cut at step 10 and resumed from driver storage. Expected: the golden episodes, then golden
+# episode 0 again.
+expected="$out/mission-expected.txt"
+{ grep -v '^RESTART ' fw-example/golden/vent.txt; grep ' ep=0 ' fw-example/golden/vent.txt | grep -v '^RESTART '; } > "$expected"
+arm-none-eabi-gcc -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror \
+  -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -ffunction-sections -fdata-sections \
+  -DSHM_FIRMWARE -Iffi/vent/include "$c/mission.c" "$c/m4f/start.c" "$(lib_of vent)" \
+  --specs=rdimon.specs -nostartfiles -T "$c/m4f/link.ld" -Wl,--gc-sections,--no-warn-execstack \
+  -o "$out/c-fw-mission.elf"
+arm-none-eabi-size "$out/c-fw-mission.elf"
+timeout 600 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic -monitor none \
+  -serial none -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
+  -kernel "$out/c-fw-mission.elf" > "$out/c-fw-mission.txt"
+if ! diff "$expected" "$out/c-fw-mission.txt"; then
+  echo "the C mission program on Cortex-M4F differs from the golden trace"; exit 1
+fi
+echo "mission: C flight runtime on Cortex-M4F == golden trace, $(grep -c '^EPISODE ' "$out/c-fw-mission.txt") episodes (the last resumed after a cut at step 10)"

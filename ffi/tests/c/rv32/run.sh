@@ -46,3 +46,20 @@ for agent in vent ext78 cuprite; do
   fi
   echo "$agent: C on RV32IMAC == Rust host, $(grep -c '^EPISODE ' "$out/c-fw-$agent.txt") episodes, $(wc -l < "$out/c-fw-$agent.txt") lines, $(tail -1 "$out/c-fw-$agent.txt" | grep -o 'identical=.')"
 done
+# The vent crate's mission program (ffi/tests/c/mission.c), as on the Cortex-M4F (m4f/run.sh).
+expected="$out/mission-expected.txt"
+{ grep -v '^RESTART ' fw-example/golden/vent.txt; grep ' ep=0 ' fw-example/golden/vent.txt | grep -v '^RESTART '; } > "$expected"
+riscv64-unknown-elf-gcc -std=c11 -O2 -ffp-contract=off -Wall -Wextra -Werror \
+  -march=rv32imac -mabi=ilp32 -ffunction-sections -fdata-sections \
+  --specs=picolibc.specs --oslib=semihost --crt0=semihost \
+  -DSHM_FIRMWARE -Iffi/vent/include "$c/mission.c" "$c/rv32/semihost.c" \
+  "$(lib_of vent)" -T "$c/rv32/link.ld" -Wl,--gc-sections -o "$out/c-fw-mission.elf"
+riscv64-unknown-elf-size "$out/c-fw-mission.elf"
+timeout 600 qemu-system-riscv32 -machine virt -nographic -monitor none -serial none -bios none \
+  -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
+  -kernel "$out/c-fw-mission.elf" > "$out/c-fw-mission.txt" || {
+  st=$?; tail -n 40 "$out/c-fw-mission.txt"; echo "C mission firmware exited with status $st"; exit 1; }
+if ! diff "$expected" "$out/c-fw-mission.txt"; then
+  echo "the C mission program on RV32 differs from the golden trace"; exit 1
+fi
+echo "mission: C flight runtime on RV32IMAC == golden trace, $(grep -c '^EPISODE ' "$out/c-fw-mission.txt") episodes (the last resumed after a cut at step 10)"
