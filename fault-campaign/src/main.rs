@@ -16,6 +16,7 @@ mod board;
 mod check;
 mod classify;
 mod run;
+mod shard;
 mod trace;
 
 use std::process::ExitCode;
@@ -65,6 +66,20 @@ struct Args {
     /// crash or a decision from an unsound belief.
     #[arg(long)]
     require_goals: bool,
+    /// Run shard i of n (1-based) of the campaign: the injections k of the same draw with
+    /// k mod n = i − 1, into `--out` (required) as `shard-i-of-n.shard`. Without the flag, a
+    /// Slurm array task (`SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`) picks the shard; the
+    /// flag wins when both are given. A sharded campaign does not measure the checks' cost.
+    #[arg(long, value_parser = shm_shard::spec::parse, conflicts_with_all = ["check", "merge"])]
+    shard: Option<shm_shard::Shard>,
+    /// Merge the shard files of one campaign (files, or folders of `*.shard`) into `--out`
+    /// (required): the unsharded campaign's outputs, as a `--skip-cost` run writes them.
+    #[arg(long, num_args = 1.., value_name = "SHARDS", conflicts_with_all = ["check", "config", "board", "injections", "seed", "skip_cost", "require_goals", "no_build"])]
+    merge: Vec<std::path::PathBuf>,
+    /// With `--merge`: instead of merging, say how far the sharded campaign in each folder is,
+    /// shard by shard.
+    #[arg(long, requires = "merge", conflicts_with = "out")]
+    status: bool,
 }
 
 /// The configurations a campaign can run (the two and every other firmware one).
@@ -80,8 +95,62 @@ fn fw_configs() -> Vec<&'static str> {
     ]
 }
 
+/// The shard of this process: `--shard`, else a Slurm array task, else none.
+fn shard_of(args: &Args) -> Result<Option<shm_shard::Shard>, String> {
+    let env = |k: &str| std::env::var(k).ok();
+    if args.shard.is_some() && env("SLURM_ARRAY_TASK_ID").is_some() {
+        eprintln!("fault-campaign: note: --shard given; the Slurm array task is ignored");
+    }
+    // The environment's shard applies to new campaigns only.
+    if args.check.is_some() || !args.merge.is_empty() {
+        return Ok(None);
+    }
+    Ok(shm_shard::resolve(args.shard, &env)?.map(|(s, _)| s))
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
+    let shard = match shard_of(&args) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("fault-campaign: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if (shard.is_some() || (!args.merge.is_empty() && !args.status)) && args.out.is_none() {
+        eprintln!(
+            "fault-campaign: {} needs --out: a shard or a merge never writes into the committed results",
+            if shard.is_some() { "a sharded campaign" } else { "--merge" }
+        );
+        return ExitCode::from(2);
+    }
+    if let Some(s) = shard {
+        if u64::from(args.injections) < s.count {
+            eprintln!(
+                "fault-campaign: --shard {}: {} shards of {} injections would leave shards empty",
+                s.label(),
+                s.count,
+                args.injections
+            );
+            return ExitCode::from(2);
+        }
+    }
+    if !args.merge.is_empty() {
+        let done = if args.status {
+            args.merge
+                .iter()
+                .try_for_each(|d| shm_shard::status::report(d).map(|t| print!("{t}")))
+        } else {
+            shard::merge(&args.merge, args.out.clone().unwrap_or_default())
+        };
+        return match done {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("fault-campaign: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     let done = match &args.check {
         Some(dir) => check::check(
             &check::CheckSettings {
@@ -92,7 +161,10 @@ fn main() -> ExitCode {
             },
             &fw_configs(),
         ),
-        None => run::campaign(&args.into()),
+        None => match shard {
+            Some(sh) => shard::run(&args.into(), sh),
+            None => run::campaign(&args.into()),
+        },
     };
     match done {
         Ok(true) => ExitCode::SUCCESS,

@@ -76,6 +76,72 @@ pub const CSV_HEADER: &str =
     "index,region,addr,bit,ticks,outcome,first_diff,detected_at,what,worst_instr,resets";
 
 impl Record {
+    /// The record of `inj` classified as `v`.
+    pub fn of(inj: &Injection, v: &Verdict) -> Self {
+        Self {
+            injection: inj.clone(),
+            outcome: v.outcome.name(),
+            first_diff: v.first_diff,
+            detected_at: v.detected_at,
+            what: v.what.clone(),
+            worst_instr: v.worst_instr,
+            resets: v.resets,
+        }
+    }
+
+    /// Parses a line of `injections.csv` (what [`Record::csv_row`] wrote).
+    ///
+    /// # Errors
+    /// A message naming the field that does not parse.
+    pub fn parse_row(row: &str) -> Result<Self, String> {
+        let f: Vec<&str> = row.split(',').collect();
+        if f.len() != 11 {
+            return Err(format!("{} fields, not 11: {row}", f.len()));
+        }
+        let num = |k: usize, name: &str| -> Result<u64, String> {
+            f[k].parse()
+                .map_err(|_| format!("{name} '{}' is not a number: {row}", f[k]))
+        };
+        let opt = |k: usize, name: &str| -> Result<Option<usize>, String> {
+            if f[k].is_empty() {
+                Ok(None)
+            } else {
+                num(k, name).map(|v| Some(v as usize))
+            }
+        };
+        let addr = f[2]
+            .strip_prefix("0x")
+            .and_then(|h| u32::from_str_radix(h, 16).ok())
+            .ok_or_else(|| format!("addr '{}' is not 0x…: {row}", f[2]))?;
+        let outcome = Outcome::ALL
+            .iter()
+            .find(|o| o.name() == f[5])
+            .map(|o| o.name())
+            .ok_or_else(|| format!("outcome '{}' is not one of the classes: {row}", f[5]))?;
+        Ok(Self {
+            injection: Injection {
+                index: num(0, "index")? as usize,
+                region: f[1].to_string(),
+                addr,
+                bit: num(3, "bit")? as u32,
+                ticks: num(4, "ticks")? as u32,
+            },
+            outcome,
+            first_diff: opt(6, "first_diff")?,
+            detected_at: opt(7, "detected_at")?,
+            what: (!f[8].is_empty()).then(|| f[8].to_string()),
+            worst_instr: num(9, "worst_instr")?,
+            resets: num(10, "resets")? as u32,
+        })
+    }
+
+    /// Whether its outcome is one the campaign's goals forbid.
+    pub fn forbidden(&self) -> bool {
+        Outcome::ALL
+            .iter()
+            .any(|o| o.name() == self.outcome && o.is_forbidden())
+    }
+
     /// The injection's index in the draw (its row in `injections.csv`).
     pub fn index(&self) -> usize {
         self.injection.index
@@ -231,6 +297,20 @@ fn qemu(board: Board, elf: &Path, args: &[String], limit: Duration) -> Result<Ru
     })
 }
 
+impl Settings {
+    /// The campaign's command: what determines its results (not `--jobs`, `--out` or the
+    /// build flags), the same for a run and for the merge of its shards.
+    pub fn command(&self) -> String {
+        format!(
+            "fault-campaign --config {} --board {} --injections {} --seed {}",
+            self.config,
+            self.board.name(),
+            self.injections,
+            self.seed
+        )
+    }
+}
+
 /// Draws `n` injections, equally many per region name, uniform within.
 pub fn draw(regions: &[Region], n: u32, seed: u64, max_ticks: u32) -> Vec<Injection> {
     let mut names: Vec<&str> = regions.iter().map(|r| r.name.as_str()).collect();
@@ -308,7 +388,14 @@ pub fn campaign(s: &Settings) -> Result<bool, String> {
     } else {
         None
     };
-    let summary = summarise(s, &records, &g.regions, &g.output, g.mission, cost);
+    let summary = summarise(
+        s,
+        &records,
+        &g.regions,
+        steps(&g.output).len(),
+        g.mission,
+        cost,
+    );
     write_results(s, &records, &summary)?;
     print!("{}", summary.table);
     let gated: usize = records
@@ -403,6 +490,17 @@ pub fn run_injections(
     injections: &[Injection],
     jobs: u32,
 ) -> Result<Vec<Record>, String> {
+    run_injections_with(g, injections, jobs, &|_| {})
+}
+
+/// [`run_injections`], handing each record to `sink` as its run is classified (in completion
+/// order: a shard's progress file).
+pub fn run_injections_with(
+    g: &Golden,
+    injections: &[Injection],
+    jobs: u32,
+    sink: &(dyn Fn(&Record) + Sync),
+) -> Result<Vec<Record>, String> {
     let limit = (g.wall * 10).max(HANG_LIMIT);
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -420,6 +518,9 @@ pub fn run_injections(
                 ];
                 let v = qemu(g.board, &g.elf, &args, limit)
                     .map(|r| classify(&g.output, &r, STEP_BUDGET));
+                if let Ok(v) = &v {
+                    sink(&Record::of(inj, v));
+                }
                 if let Ok(mut g) = results.lock() {
                     g[i] = Some(v);
                 }
@@ -434,22 +535,14 @@ pub fn run_injections(
     let mut records = vec![];
     for (inj, v) in injections.iter().zip(results) {
         let v = v.ok_or("an injection was not run")??;
-        records.push(Record {
-            injection: inj.clone(),
-            outcome: v.outcome.name(),
-            first_diff: v.first_diff,
-            detected_at: v.detected_at,
-            what: v.what,
-            worst_instr: v.worst_instr,
-            resets: v.resets,
-        });
+        records.push(Record::of(inj, &v));
     }
     Ok(records)
 }
 
 /// What the checks cost: the golden run with and without them.
 #[derive(Clone, Debug, Serialize)]
-struct Cost {
+pub(crate) struct Cost {
     /// Median instructions per step (plan + update), checks on and off.
     median_with: u64,
     median_without: u64,
@@ -488,7 +581,7 @@ fn measure_cost(s: &Settings, golden: &str) -> Result<Cost, String> {
 }
 
 #[derive(Serialize)]
-struct Summary {
+pub(crate) struct Summary {
     config: String,
     board: &'static str,
     command: String,
@@ -507,11 +600,11 @@ struct Summary {
     table: String,
 }
 
-fn summarise(
+pub(crate) fn summarise(
     s: &Settings,
     records: &[Record],
     regs: &[Region],
-    golden: &str,
+    golden_steps: usize,
     mission: u64,
     cost: Option<Cost>,
 ) -> Summary {
@@ -601,10 +694,10 @@ fn summarise(
     Summary {
         config: s.config.clone(),
         board: s.board.name(),
-        command: std::env::args().collect::<Vec<_>>().join(" "),
+        command: s.command(),
         injections: records.len(),
         seed: s.seed,
-        golden_steps: steps(golden).len(),
+        golden_steps,
         golden_step_instructions: mission,
         regions: regs
             .iter()
@@ -621,7 +714,11 @@ fn summarise(
 
 /// Writes `injections.csv`, `summary.json` and `table.md`, each through a temporary file and a
 /// rename, so that a failure leaves the previous results whole.
-fn write_results(s: &Settings, records: &[Record], summary: &Summary) -> Result<(), String> {
+pub(crate) fn write_results(
+    s: &Settings,
+    records: &[Record],
+    summary: &Summary,
+) -> Result<(), String> {
     let mut csv = format!("{CSV_HEADER}\n");
     for r in records {
         csv.push_str(&r.csv_row());
