@@ -90,6 +90,14 @@ pub struct FrontierArgs {
     /// frontier.svg.
     #[arg(long, default_value = "results/frontier/latest")]
     pub out: PathBuf,
+    /// Run shard i of n (1-based) of the sweep's points (problem × planner × prior × budget, in
+    /// that nesting order): the points k with k mod n = i − 1, into `--out` as
+    /// `shard-i-of-n.shard` (the points without their timings, for `frontier-merge`) and
+    /// `frontier-shard-i-of-n.json` (with them). n may not exceed the number of points. Without
+    /// the flag, a Slurm array task (`SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`) picks the
+    /// shard; the flag wins when both are given.
+    #[arg(long, value_parser = shm_shard::spec::parse, conflicts_with = "replot")]
+    pub shard: Option<shm_shard::Shard>,
     /// Run nothing: redraw frontier.svg and frontier.csv from the frontier.json in `--out`.
     #[arg(long)]
     pub replot: bool,
@@ -116,8 +124,198 @@ impl FrontierArgs {
             let json = self.out.join("frontier.json");
             read_points(&json).map_err(|e| format!("--out {e}"))?;
         }
+        if let Some(s) = self.resolved_shard(false)? {
+            let points = self.point_count();
+            if s.count as usize > points {
+                return Err(format!(
+                    "--shard {}: {} shards of {points} points would leave shards without points (use n ≤ {points})",
+                    s.label(),
+                    s.count
+                ));
+            }
+        }
         crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
     }
+
+    /// Points of the sweep.
+    fn point_count(&self) -> usize {
+        self.problems.len() * self.planners.len() * self.tree_prior.len() * self.sims.len()
+    }
+
+    /// The shard of this process: `--shard`, else a Slurm array task, else none.
+    pub fn resolved_shard(&self, note: bool) -> Result<Option<shm_shard::Shard>, String> {
+        let env = |k: &str| std::env::var(k).ok();
+        if note && self.shard.is_some() && env("SLURM_ARRAY_TASK_ID").is_some() {
+            eprintln!("shm-sim: note: --shard given; the Slurm array task is ignored");
+        }
+        Ok(shm_shard::resolve(self.shard, &env)?.map(|(s, _)| s))
+    }
+
+    /// What determines the points: a shard file's settings.
+    fn shard_settings(&self) -> serde_json::Value {
+        serde_json::json!({
+            "problems": self.problems,
+            "planners": self.planners.iter().map(ToString::to_string).collect::<Vec<_>>(),
+            "tree_prior": self.tree_prior.iter().map(ToString::to_string).collect::<Vec<_>>(),
+            "sims": self.sims,
+            "trials": self.trials,
+            "ext_trials": self.ext_trials,
+            "reuse": self.reuse,
+            "seed": self.seed,
+        })
+    }
+}
+
+/// Arguments of `frontier-merge`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct FrontierMergeArgs {
+    /// Shard files (`shard-i-of-n.shard`) of one sharded `frontier` run, or folders holding them.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(
+        long,
+        default_value = "results/frontier/merged",
+        conflicts_with = "status"
+    )]
+    pub out: PathBuf,
+    /// Instead of merging, say how far the sharded run in each input folder is, shard by shard.
+    #[arg(long)]
+    pub status: bool,
+}
+
+impl FrontierMergeArgs {
+    /// Checks the output directory before any work.
+    pub fn check(&self) -> Result<(), String> {
+        if self.status {
+            return Ok(());
+        }
+        crate::cli::prepare_dir(&self.out, "--out", false).map(|_| ())
+    }
+}
+
+/// A point as its line of a shard file and of `points.jsonl`: its place `k` in the sweep and
+/// the point without its timings (measurements, not part of the reproducible result).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointLine {
+    k: usize,
+    point: Point,
+}
+
+impl Point {
+    /// The point with its timings zeroed.
+    fn without_timing(&self) -> Point {
+        Point {
+            median_cpu_ms: 0.0,
+            median_wall_ms: 0.0,
+            sims_per_cpu_second: 0.0,
+            ..self.clone()
+        }
+    }
+}
+
+fn point_line(k: usize, p: &Point) -> Result<String, String> {
+    serde_json::to_string(&PointLine {
+        k,
+        point: p.without_timing(),
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// `points.jsonl`: every point without its timings, in sweep order.
+fn points_jsonl(points: &[Point]) -> Result<String, String> {
+    let mut out = String::new();
+    for (k, p) in points.iter().enumerate() {
+        out.push_str(&point_line(k, p)?);
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// Runs `shm-sim frontier-merge`: the strict merge of a sharded sweep's shard files, with
+/// each shard's timings from the `frontier-shard-i-of-n.json` beside it; or its `--status`.
+pub fn merge(args: &FrontierMergeArgs) -> Result<(), String> {
+    if args.status {
+        for d in &args.inputs {
+            print!("{}", shm_shard::status::report(d)?);
+        }
+        return Ok(());
+    }
+    let paths = crate::rocksample_study::shard_paths(&args.inputs)?;
+    let m = shm_shard::merge(&paths)?;
+    if m.header.command != "frontier" {
+        return Err(format!(
+            "shards of `{}`, not of `frontier`",
+            m.header.command
+        ));
+    }
+    let mut lines: Vec<PointLine> = m
+        .records
+        .iter()
+        .enumerate()
+        .map(|(i, l)| serde_json::from_str(l).map_err(|e| format!("shard record {}: {e}", i + 1)))
+        .collect::<Result<_, _>>()?;
+    lines.sort_by_key(|l| l.k);
+    if lines.iter().enumerate().any(|(i, l)| l.k != i) {
+        return Err("the shards' points are not the sweep's points 0 to n-1".into());
+    }
+    let mut points: Vec<Point> = lines.into_iter().map(|l| l.point).collect();
+    for p in &paths {
+        let (h, recs) = shm_shard::file::read(p)?;
+        let s = shm_shard::spec::parse(&h.shard)?;
+        let side = p.with_file_name(format!("frontier-shard-{}-of-{}.json", s.index, s.count));
+        if !side.is_file() {
+            eprintln!(
+                "shm-sim: warning: no {} beside shard {}: its points' timings are 0",
+                side.display(),
+                h.shard
+            );
+            continue;
+        }
+        let timed: Vec<PointLine> = {
+            let text =
+                std::fs::read_to_string(&side).map_err(|e| format!("{}: {e}", side.display()))?;
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", side.display()))?
+        };
+        let mine: Vec<String> = timed
+            .iter()
+            .map(|l| point_line(l.k, &l.point))
+            .collect::<Result<_, _>>()?;
+        if mine != recs {
+            return Err(format!(
+                "{}: its points are not those of shard {} ({})",
+                side.display(),
+                h.shard,
+                p.display()
+            ));
+        }
+        for l in timed {
+            if let Some(slot) = points.get_mut(l.k) {
+                *slot = l.point;
+            }
+        }
+    }
+    println!(
+        "merged {} shards of frontier ({} points, commit {})",
+        m.shards,
+        points.len(),
+        m.header.commit
+    );
+    write_points(&args.out, &points)
+}
+
+/// Writes `frontier.json`, `frontier.csv`, `frontier.svg` and `points.jsonl`.
+fn write_points(dir: &std::path::Path, points: &[Point]) -> Result<(), String> {
+    let mut files = crate::cli::Outputs::new();
+    files.add_json(dir.join("frontier.json"), &points)?;
+    files.add(dir.join("frontier.csv"), csv(points));
+    files.add(dir.join("frontier.svg"), svg(points));
+    files.add(dir.join("points.jsonl"), points_jsonl(points)?);
+    for f in files.commit()? {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
 }
 
 fn no_prior() -> String {
@@ -175,15 +373,43 @@ pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
         return Ok(points);
     }
     let pool = pool(args.threads);
+    let shard = args.resolved_shard(true)?;
+    let mut writer = match shard {
+        Some(sh) => {
+            let owned = (0..args.point_count())
+                .filter(|&k| sh.owns(k as u64))
+                .count();
+            Some(shm_shard::ShardWriter::start(
+                &args.out,
+                sh,
+                shm_shard::Header {
+                    shm_shard: shm_shard::file::FORMAT,
+                    command: "frontier".into(),
+                    settings: args.shard_settings(),
+                    commit: shm_shard::commit(),
+                    shard: String::new(),
+                    records: owned as u64,
+                },
+            )?)
+        }
+        None => None,
+    };
     let mut points = Vec::new();
+    let mut mine: Vec<PointLine> = Vec::new();
     println!(
         "{:<22} {:<8} {:>7} {:>16} {:>10} {:>10} {:>12}",
         "problem", "planner", "sims", "disc. return", "cpu ms", "wall ms", "sims/cpu-s"
     );
+    let mut k = 0usize;
     for &problem in &args.problems {
         for &planner in &args.planners {
             for &prior in &args.tree_prior {
                 for &sims in &args.sims {
+                    let index = k;
+                    k += 1;
+                    if shard.is_some_and(|sh| !sh.owns(index as u64)) {
+                        continue;
+                    }
                     let results = pool.install(|| episodes(problem, planner, prior, sims, args));
                     let p = point(problem, planner, prior, sims, args.reuse, &results);
                     println!(
@@ -196,19 +422,40 @@ pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
                         p.median_wall_ms,
                         p.sims_per_cpu_second
                     );
+                    if let Some(w) = writer.as_mut() {
+                        w.progress(&point_line(index, &p)?)?;
+                        mine.push(PointLine {
+                            k: index,
+                            point: p.clone(),
+                        });
+                    }
                     points.push(p);
                 }
             }
         }
     }
-    let dir = &args.out;
-    let mut files = crate::cli::Outputs::new();
-    files.add_json(dir.join("frontier.json"), &points)?;
-    files.add(dir.join("frontier.csv"), csv(&points));
-    files.add(dir.join("frontier.svg"), svg(&points));
-    for f in files.commit()? {
-        println!("wrote {}", f.display());
+    if let (Some(sh), Some(w)) = (shard, writer) {
+        let side = args
+            .out
+            .join(format!("frontier-shard-{}-of-{}.json", sh.index, sh.count));
+        let mut files = crate::cli::Outputs::new();
+        files.add_json(&side, &mine)?;
+        files.commit()?;
+        let lines: Vec<String> = mine
+            .iter()
+            .map(|l| point_line(l.k, &l.point))
+            .collect::<Result<_, _>>()?;
+        let path = w.finish(&lines)?;
+        println!(
+            "shard {}: {} points written to {} (timings: {})",
+            sh.label(),
+            lines.len(),
+            path.display(),
+            side.display()
+        );
+        return Ok(points);
     }
+    write_points(&args.out, &points)?;
     Ok(points)
 }
 

@@ -37,13 +37,17 @@ enum Command {
     CupriteSweep(cuprite::sweep::SweepArgs),
     /// Extended RockSample (Table I): SHM against continuous POMCPOW from 5D to 50D.
     Rocksample(rocksample_study::StudyArgs),
-    /// Merge `rocksample --shard` raw files into the unsharded outputs.
+    /// Merge `rocksample --shard` files into the unsharded outputs (or `--status`: how far a
+    /// sharded run is).
     RocksampleMerge(rocksample_study::MergeArgs),
     /// Extended RockSample, branching rule × descent rule: SHM, SHM-P, CONT-C, CONT.
     RocksampleAblation(rocksample_study::AblationArgs),
     /// Return (± 95 % CI) against CPU time per planning step over a sweep of budgets, for
     /// the standard and extended RockSamples, SHM and POMCPOW: JSON, CSV and an SVG.
     Frontier(frontier::FrontierArgs),
+    /// Merge `frontier --shard` files into the unsharded outputs (or `--status`: how far a
+    /// sharded sweep is).
+    FrontierMerge(frontier::FrontierMergeArgs),
     /// Draw the extended RockSample SVG (time/step and reward against dimension) from raw files.
     RocksamplePlot(rocksample_study::PlotArgs),
 }
@@ -73,6 +77,7 @@ fn main() {
         Command::RocksamplePlot(a) => rocksample_study::plot_cmd(&a),
         Command::RocksampleAblation(a) => rocksample_study::ablation(&a),
         Command::Frontier(a) => frontier::run(&a).map(|_| ()),
+        Command::FrontierMerge(a) => frontier::merge(&a),
     };
     if let Err(e) = result {
         eprintln!("shm-sim: {e}");
@@ -112,6 +117,7 @@ impl Command {
             Command::RocksamplePlot(_) => "rocksample-plot",
             Command::RocksampleAblation(_) => "rocksample-ablation",
             Command::Frontier(_) => "frontier",
+            Command::FrontierMerge(_) => "frontier-merge",
         }
     }
 }
@@ -128,5 +134,6 @@ fn check(c: &Command) -> Result<(), String> {
         Command::RocksamplePlot(a) => a.check(),
         Command::RocksampleAblation(a) => a.check(),
         Command::Frontier(a) => a.check(),
+        Command::FrontierMerge(a) => a.check(),
     }
 }
