@@ -70,9 +70,10 @@ pub fn run(s: &Settings, shard: Shard) -> Result<bool, String> {
     };
     let writer = Mutex::new(ShardWriter::start(&s.out, shard, header)?);
     eprintln!(
-        "fw-{} shard {}: {} of {} injections on {} jobs",
+        "fw-{} shard {}: golden run {:.2} s, {} of {} injections on {} jobs",
         s.config,
         shard.label(),
+        g.wall.as_secs_f64(),
         mine.len(),
         s.injections,
         s.jobs

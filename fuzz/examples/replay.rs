@@ -9,6 +9,7 @@ fn run(target: &str, data: &[u8]) {
         "belief_rocksample" => shm_fuzz::belief_rocksample(data),
         "belief_cuprite" => shm_fuzz::belief_cuprite(data),
         "plan_step" => shm_fuzz::plan_step(data),
+        "shard_file" => shm_fuzz::shard_file(data),
         t => panic!("unknown target {t}"),
     }
 }

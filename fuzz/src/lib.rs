@@ -722,3 +722,18 @@ pub fn plan_step(data: &[u8]) {
         }
     }
 }
+
+/// Fuzz target `shard_file`: any bytes as the text of a shard file (`shm_shard::file::parse`,
+/// what every merge reads from outside). Properties: no panic; a file that is accepted
+/// renders back (`render`) to a file that parses to the same header and records.
+pub fn shard_file(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok((header, records)) = shm_shard::file::parse("fuzz", text) {
+        let again = shm_shard::file::render(&header, &records)
+            .expect("an accepted shard file renders");
+        let back = shm_shard::file::parse("fuzz", &again).expect("a rendered shard file parses");
+        assert_eq!(back, (header, records), "render/parse round trip");
+    }
+}

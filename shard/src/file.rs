@@ -135,6 +135,14 @@ pub fn read(path: &Path) -> Result<(Header, Vec<String>), String> {
         ));
     }
     let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
+    parse(&name.to_string(), &text)
+}
+
+/// Parses and verifies the text of a shard file; `name` names it in the errors.
+///
+/// # Errors
+/// As [`read`]'s.
+pub fn parse(name: &str, text: &str) -> Result<(Header, Vec<String>), String> {
     let mut lines: Vec<&str> = text.split('\n').collect();
     if lines.last() == Some(&"") {
         lines.pop();
@@ -163,6 +171,9 @@ pub fn read(path: &Path) -> Result<(Header, Vec<String>), String> {
         )
     })?;
     let records: Vec<String> = body.iter().map(|s| (*s).to_string()).collect();
+    if let Some(k) = records.iter().position(|r| r.contains('\r')) {
+        return Err(format!("{name}: record {} holds a carriage return", k + 1));
+    }
     if end.end != records.len() as u64 || header.records != end.end {
         return Err(format!(
             "{name}: truncated or edited: the header says {} records, the end line {}, the file holds {}",

@@ -42,6 +42,8 @@ static void *mem(size_t n, size_t align) {
     return arena + at;
 }
 static void release(void *p) { (void)p; }
+/* Frees the whole arena (between the two runs of the firmware's main). */
+static void arena_reset(void) { arena_used = 0; }
 #else
 static void *mem(size_t n, size_t align) {
     void *p = aligned_alloc(align, (n + align - 1) / align * align);
@@ -325,6 +327,7 @@ extern void initialise_monitor_handles(void);
 int main(void) {
     initialise_monitor_handles();
     int rc = run_episodes("ram", 20);
+    arena_reset();
     if (rc == 0) rc = resume_check("eeprom", 10);
     fflush(stdout);
     return rc;

@@ -10,7 +10,10 @@
 //!   equal to the golden episode 0, so no committed step was lost or repeated.
 //!
 //! A debug build runs 3 episodes (planning is tens of times slower there); the golden
-//! comparison of all 20 is the release build's.
+//! comparison of all 20 is the release build's. The same program built with `-DSHM_FIRMWARE`
+//! runs on the Cortex-M4F and RV32 under QEMU (`ffi/tests/c/m4f/run.sh`,
+//! `ffi/tests/c/rv32/run.sh`, from `.ci/ffi`), its output the golden episodes and then the
+//! golden episode 0 again after a cut at step 10 and a resume from driver storage.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)] // test code: a failure is a panic
 use std::path::{Path, PathBuf};
 use std::process::Command;
