@@ -323,6 +323,20 @@ mod tests {
     }
 
     #[test]
+    fn floats_in_settings_and_records_survive_a_round_trip_exactly() {
+        // The fuzz finding (fuzz/regressions/shard_file/float-roundtrip): without serde_json's
+        // float_roundtrip, a number such as this one parsed 1 ULP off, and a file re-rendered
+        // from what was read did not read back the same.
+        let big = format!("3{}", "4".repeat(230));
+        let text = format!(
+            "{{\"shm_shard\":1,\"command\":\"t\",\"settings\":{{\"n\":{big},\"x\":12.774444444444442}},\"commit\":\"c\",\"shard\":\"1/1\",\"records\":0}}\n{{\"end\":0,\"crc32\":\"00000000\"}}\n"
+        );
+        let (h, r) = parse("t", &text).unwrap();
+        let again = render(&h, &r).unwrap();
+        assert_eq!(parse("t", &again).unwrap(), (h, r));
+    }
+
+    #[test]
     fn truncated_edited_and_empty_files_are_refused_by_name() {
         let d = scratch("bad");
         let recs: Vec<String> = (0..4).map(|k| format!("row,{k}")).collect();
