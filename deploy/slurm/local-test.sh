@@ -18,15 +18,15 @@
 # script ends, whether it passes or fails, and its folder is removed.
 #
 #   bash deploy/slurm/local-test.sh        (as root; called by .ci/run)
-#   needs: slurmctld slurmd slurm-client munge iproute2, the release binaries of shm-sim and
+#   needs: slurmctld slurmd slurm-client munge iproute2 parallel, the release binaries of shm-sim and
 #   fault-campaign, QEMU for the campaign (qemu-system-arm)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 cd "$root"
 if [ "${SHM_SLURM_NETNS:-}" != 1 ]; then
   [ "$(id -u)" = 0 ] || { echo "local-test.sh: run as root (it starts slurmctld, slurmd, munged)"; exit 1; }
-  for c in slurmctld slurmd munged sbatch squeue scontrol unshare ip; do
-    command -v "$c" >/dev/null || { echo "local-test.sh: $c not found (apt-get install -y slurmctld slurmd slurm-client munge iproute2)"; exit 1; }
+  for c in slurmctld slurmd munged sbatch squeue scontrol unshare ip parallel; do
+    command -v "$c" >/dev/null || { echo "local-test.sh: $c not found (apt-get install -y slurmctld slurmd slurm-client munge iproute2 parallel)"; exit 1; }
   done
   exec env SHM_SLURM_NETNS=1 unshare --net bash "$0" "$@"
 fi
@@ -145,6 +145,11 @@ key = lambda r: (r["trial"], r["planner"])
 assert sorted(got, key=key) == sorted(want, key=key), "the merged episodes differ from the committed Table I's"
 print(f"   {len(got)} episodes: merged == unsharded (bytes) == committed results/rocksample/raw.json (values)")
 EOP
+
+say "the same Table I slice with GNU parallel (the one-machine fallback): 4 shards, 2 at a time"
+deploy/slurm/parallel.sh study 4 2 "$d/runs/study-parallel" -- "${study[@]}" --threads 1 > /dev/null
+cmp "$d/runs/study-parallel/merged/episodes.jsonl" "$d/runs/study-whole/episodes.jsonl"
+echo "   merged == unsharded (bytes)"
 
 say "frontier slice: 3 tasks and the merge"
 sweep=(--problems rs78 --planners shm --sims 100,200,400 --trials 8 --threads 1)

@@ -4,9 +4,9 @@
 //! (`fault-campaign`) split their work the same way, so a cluster scheduler can run the shards
 //! anywhere and in any order:
 //!
-//! * [`spec`]: which shard a process runs, from `--shard i/n` or, when the flag is absent,
+//! * [`mod@spec`]: which shard a process runs, from `--shard i/n` or, when the flag is absent,
 //!   from Slurm's job array (`SLURM_ARRAY_TASK_ID` and its siblings). The flag wins.
-//! * [`file`]: a shard file: a header line (the command, its settings, the commit, the shard and
+//! * [`mod@file`]: a shard file: a header line (the command, its settings, the commit, the shard and
 //!   the number of records), the records one per line in a deterministic order, and an end line
 //!   with the count and a CRC-32 of the records. It is written to a `.partial` file as the
 //!   records come (what [`status`] counts) and renamed into place once complete, so a file that
@@ -14,7 +14,7 @@
 //! * [`merge`](mod@merge): reads every shard file, refuses a missing, duplicate, truncated or
 //!   edited shard and any that disagrees on the command, the settings or the commit, naming the
 //!   file, and hands back the records in shard order for the command to write its outputs.
-//! * [`status`]: how far a sharded run is, shard by shard, from the files in its folder.
+//! * [`mod@status`]: how far a sharded run is, shard by shard, from the files in its folder.
 //!
 //! A shard's records are the deterministic part of a run (what does not depend on the machine,
 //! the threads or the load): timings are measurements, and a command keeps them beside its

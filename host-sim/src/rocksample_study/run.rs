@@ -80,8 +80,9 @@ pub fn run_records(
     run_records_with(settings, maps, dims, trials, threads, bar, &|_| {})
 }
 
-/// [`run_records`], handing every record to `sink` as its episode finishes (in completion
-/// order: a shard's progress file).
+/// Runs the episodes of the given configurations and trials, handing every record to `sink` as
+/// its episode finishes (in completion order: a shard's progress file); the records come back
+/// sorted.
 pub fn run_records_with(
     settings: &Settings,
     maps: &[MapId],
