@@ -19,6 +19,6 @@ case "$kind" in
   *) echo "parallel.sh: unknown kind '$kind'" >&2; exit 2;;
 esac
 mkdir -p "$out/logs" "$out/shards"
-seq 1 "$n" | parallel -j "$jobs" --halt now,fail=1 \
+seq 1 "$n" | parallel --will-cite -j "$jobs" --halt now,fail=1 \
   "${run[@]}" --shard "{}/$n" '>' "$out/logs/task-{}.log" '2>&1'
 "${merge[@]}"
