@@ -48,6 +48,7 @@ stop() {
     tail -n 20 "$d"/log/*.log 2>/dev/null || true
     for f in "$d"/runs/*/logs/*.log; do [ -f "$f" ] && { echo "== $f"; tail -n 20 "$f"; }; done
   fi
+  [ -n "${SHM_SLURM_KEEP_LOG:-}" ] && cp "$d/log/slurmctld.log" "$SHM_SLURM_KEEP_LOG"
   rm -rf "$d"
   exit "$st"
 }
@@ -90,6 +91,9 @@ TaskPlugin=task/none
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 SchedulerType=sched/backfill
+# A test cluster: schedule every second (the defaults, 60 s and 30 s, leave a requeued task
+# waiting for the next pass).
+SchedulerParameters=sched_interval=1,bf_interval=1
 AccountingStorageType=accounting_storage/none
 JobCompType=jobcomp/none
 JobAcctGatherType=jobacct_gather/none
@@ -168,6 +172,9 @@ requeued=0
 for _ in $(seq 1 600); do
   if [ -f "$partial" ] && [ "$(wc -l < "$partial")" -ge 3 ]; then
     scontrol requeue "${a}_3"
+    # Slurm holds a requeued job for 120 s (its BeginTime); a test need not wait.
+    for _ in $(seq 1 100); do squeue -h -j "${a}_3" -o %T | grep -q PENDING && break; sleep 0.1; done
+    scontrol update JobId="${a}_3" StartTime=now
     requeued=1
     break
   fi
