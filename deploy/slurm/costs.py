@@ -32,6 +32,20 @@ def per_injection(lines):
     return out
 
 
+def slice_200():
+    """The 200-injection slice's mean cost, from SLICE (board config t0 t1 golden)."""
+    board, config, t0, t1, golden = os.environ["SLICE"].split()
+    wall = float(t1) - float(t0)
+    return {
+        "board": board,
+        "config": config,
+        "injections": 200,
+        "wall_s": round(wall, 3),
+        "golden_s": float(golden),
+        "mean_per_injection_s": round((wall - float(golden)) / 200, 4),
+    }
+
+
 def table1_per_episode():
     raw = json.load(open("results/rocksample/raw.json"))
     acc = {}
@@ -57,10 +71,14 @@ def main():
         "commit": commit,
         "command": "bash deploy/slurm/measure-costs.sh",
         "per_injection": per_injection(sys.stdin),
+        "slice_200": slice_200(),
         "table1_per_episode": table1_per_episode(),
     }
     json.dump(out, sys.stdout, indent=2)
     sys.stdout.write("\n")
+    sl = out["slice_200"]
+    print(f"{sl['board']}/{sl['config']}: first 200 injections {sl['wall_s']} s, "
+          f"mean {sl['mean_per_injection_s']} s per injection", file=sys.stderr)
     for i in out["per_injection"]:
         print(f"{i['board']}/{i['config']}: {i['per_injection_s']} s per injection, "
               f"golden run {i['golden_s']} s", file=sys.stderr)
