@@ -104,21 +104,7 @@ pub fn run(s: &Settings, shard: Shard) -> Result<bool, String> {
 /// # Errors
 /// A refused set of shards (named), rows that are not the campaign's, or an unwritable folder.
 pub fn merge(inputs: &[PathBuf], out: PathBuf) -> Result<(), String> {
-    let mut paths = Vec::new();
-    for p in inputs {
-        if p.is_dir() {
-            let found = shm_shard::merge::shard_files(p)?;
-            if found.is_empty() {
-                return Err(format!(
-                    "{}: no shard files (*.shard) in this folder",
-                    p.display()
-                ));
-            }
-            paths.extend(found);
-        } else {
-            paths.push(p.clone());
-        }
-    }
+    let paths = shm_shard::merge::shard_inputs(inputs)?;
     let m = shm_shard::merge(&paths)?;
     if m.header.command != "fault-campaign" {
         return Err(format!(

@@ -152,6 +152,29 @@ fn diff_into(at: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut V
     }
 }
 
+/// The shard files `inputs` names: files as given, folders as the `*.shard` files in them.
+///
+/// # Errors
+/// A folder that cannot be read or holds no shard file, named.
+pub fn shard_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut paths = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let found = shard_files(p)?;
+            if found.is_empty() {
+                return Err(format!(
+                    "{}: no shard files (*.shard) in this folder",
+                    p.display()
+                ));
+            }
+            paths.extend(found);
+        } else {
+            paths.push(p.clone());
+        }
+    }
+    Ok(paths)
+}
+
 /// The shard files (`*.shard`) in `dir`, sorted by name.
 ///
 /// # Errors

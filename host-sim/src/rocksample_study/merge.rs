@@ -2,24 +2,9 @@
 
 use super::*;
 
-/// The shard files `inputs` names: files as given, folders as the `*.shard` files in them.
+/// The shard files `inputs` names (`shm_shard::merge::shard_inputs`).
 pub(crate) fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
-    let mut paths = Vec::new();
-    for p in inputs {
-        if p.is_dir() {
-            let found = shm_shard::merge::shard_files(p)?;
-            if found.is_empty() {
-                return Err(format!(
-                    "{}: no shard files (*.shard) in this folder",
-                    p.display()
-                ));
-            }
-            paths.extend(found);
-        } else {
-            paths.push(p.clone());
-        }
-    }
-    Ok(paths)
+    shm_shard::merge::shard_inputs(inputs)
 }
 
 /// Runs `shm-sim rocksample-merge`: the strict merge of a sharded run's shard files (every
