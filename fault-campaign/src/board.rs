@@ -76,19 +76,46 @@ impl Board {
         }
     }
 
-    /// The default results folder of a configuration's campaign on this board.
-    pub fn results(self, config: &str) -> std::path::PathBuf {
-        let base = std::path::Path::new("results/fault-campaign");
+    /// The folder of a configuration's campaign on this board under `base`
+    /// (`<base>/<config>`, `<base>/rv32/<config>`).
+    fn folder(self, base: &std::path::Path, config: &str) -> std::path::PathBuf {
         match self {
             Self::M4f => base.join(config),
             Self::Rv32 => base.join("rv32").join(config),
         }
+    }
+
+    /// Where the committed campaign of `config` on this board is (what `cargo budget` reads).
+    #[cfg(test)]
+    pub fn committed(self, config: &str) -> std::path::PathBuf {
+        self.folder(std::path::Path::new("results/fault-campaign"), config)
+    }
+
+    /// The default output of a campaign: under `results/fault-campaign/latest/` (ignored by
+    /// git), so that a run never replaces the committed one unless `--out` names it.
+    pub fn default_out(self, config: &str) -> std::path::PathBuf {
+        self.folder(
+            std::path::Path::new("results/fault-campaign/latest"),
+            config,
+        )
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_output_is_never_the_committed_campaign() {
+        for b in [Board::M4f, Board::Rv32] {
+            for c in ["ext78", "cuprite"] {
+                let (d, k) = (b.default_out(c), b.committed(c));
+                assert_ne!(d, k);
+                assert!(!d.starts_with(&k) && !k.starts_with(&d), "{d:?} {k:?}");
+                assert!(d.starts_with("results/fault-campaign/latest"), "{d:?}");
+            }
+        }
+    }
 
     #[test]
     fn a_board_is_found_by_its_own_name_only() {

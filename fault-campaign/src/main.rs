@@ -44,8 +44,9 @@ struct Args {
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=64))]
     jobs: u32,
     /// Output folder, relative to the current directory (default
-    /// `results/fault-campaign/<config>` on the M4F, `results/fault-campaign/rv32/<config>` on
-    /// RV32).
+    /// `results/fault-campaign/latest/<config>` on the M4F,
+    /// `results/fault-campaign/latest/rv32/<config>` on RV32; the committed campaigns, which
+    /// `cargo budget` reads, are replaced only when `--out` names them).
     #[arg(long)]
     out: Option<std::path::PathBuf>,
     /// Use the firmware already built under `target/fault-campaign` instead of building it.
@@ -178,7 +179,7 @@ fn main() -> ExitCode {
 
 impl From<Args> for run::Settings {
     fn from(a: Args) -> Self {
-        let out = a.out.unwrap_or_else(|| a.board.results(&a.config));
+        let out = a.out.unwrap_or_else(|| a.board.default_out(&a.config));
         Self {
             config: a.config,
             board: a.board,

@@ -312,7 +312,7 @@ impl ClassicArgs {
     /// `--instances` file (read and validated here, so a bad map costs no episode).
     pub fn check(&self) -> Result<(), String> {
         if let Some(p) = &self.json {
-            crate::cli::prepare_file(p, "--json", false)?;
+            crate::cli::prepare_file(p, "--json", false, "json")?;
         }
         if let Some(p) = &self.instances {
             load_maps(p).map_err(|e| format!("--instances {e}"))?;

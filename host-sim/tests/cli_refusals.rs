@@ -121,7 +121,8 @@ fn cases() -> Vec<Case> {
 
 /// The fixtures the rows name, made in `d`: `{file}`, `{dir}`, `{shipped}`, and the shard
 /// files `{shard1}` (1/2), `{shard2x}` (2/2, other settings), `{shard2c}` (2/2, another commit),
-/// `{shard1dup}` (a copy of `{shard1}`), `{shardcut}` (`{shard1}` cut in half), `{empty}`.
+/// `{shard1dup}` (a copy of `{shard1}`), `{shardcut}` (`{shard1}` cut in half), `{empty}`,
+/// `{dangling}` (a link to nothing), `{socket}` (a Unix socket), `{long}` (a 240-byte name).
 fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
     std::fs::write(d.join("garbage.bin"), b"not a model, not JSON").unwrap();
     std::fs::create_dir_all(d.join("adir")).unwrap();
@@ -138,6 +139,9 @@ fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
     std::fs::create_dir_all(d.join("cut")).unwrap();
     std::fs::write(d.join("cut/shard-1-of-2.shard"), &whole[..whole.len() / 2]).unwrap();
     std::fs::write(d.join("empty.shard"), b"").unwrap();
+    std::os::unix::fs::symlink("nowhere/x.json", d.join("dangling.json")).unwrap();
+    let socket = d.join("socket.json");
+    drop(std::os::unix::net::UnixListener::bind(&socket).unwrap());
     let shipped = workspace().join("data/cuprite/model.bin");
     vec![
         ("{file}", "garbage.bin".into()),
@@ -149,6 +153,9 @@ fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
         ("{shard1dup}", "dup/shard-1-of-2.shard".into()),
         ("{shardcut}", "cut/shard-1-of-2.shard".into()),
         ("{empty}", "empty.shard".into()),
+        ("{dangling}", "dangling.json".into()),
+        ("{socket}", "socket.json".into()),
+        ("{long}", "l".repeat(240)),
     ]
 }
 
@@ -209,9 +216,9 @@ fn a_good_command_line_writes_its_outputs_relative_to_the_current_directory() {
     let o = run(&d, &args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in ["table.md", "table.csv", "table.json", "paths.svg"] {
-        assert!(d.join("results/cuprite").join(f).is_file(), "{f}");
+        assert!(d.join("results/cuprite/latest").join(f).is_file(), "{f}");
     }
-    let md = std::fs::read_to_string(d.join("results/cuprite/table.md")).unwrap();
+    let md = std::fs::read_to_string(d.join("results/cuprite/latest/table.md")).unwrap();
     assert!(
         md.contains("Command: `shm-sim cuprite --trials 2 --sims 20`"),
         "{md}"

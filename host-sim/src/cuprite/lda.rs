@@ -20,7 +20,7 @@ pub struct LdaArgs {
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Directory for the outputs (default results/cuprite).
-    #[arg(long, default_value = "results/cuprite")]
+    #[arg(long, default_value = "results/cuprite/latest")]
     pub results: PathBuf,
     /// Seed (the same as `train` gives the same pixels).
     #[arg(long, default_value_t = 2024)]

@@ -74,8 +74,9 @@ pub struct StudyArgs {
     /// Model blob (default data/cuprite/model.bin).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Output directory.
-    #[arg(long, default_value = "results/cuprite")]
+    /// Output directory (the committed Table II is in results/cuprite; the default never
+    /// replaces it).
+    #[arg(long, default_value = "results/cuprite/latest")]
     pub results: PathBuf,
     /// Trial drawn in the path figure, below the number of trials. Default 3 (or the last
     /// trial of a shorter run), chosen from the table's run: SHM senses next to rocks of four
@@ -595,7 +596,10 @@ pub const COMMITTED_TABLE: &str = "results/cuprite/table.json";
 /// ([`COMMITTED_TABLE`], relative to the current directory), timings aside, when the run used
 /// its settings and wrote somewhere else. Silent when there is nothing to compare.
 pub fn compare_with_committed(s: &Summary, args: &StudyArgs) {
-    if args.results == std::path::Path::new("results/cuprite") {
+    let committed_dir = std::path::Path::new(COMMITTED_TABLE).parent();
+    if committed_dir
+        .is_some_and(|d| std::path::absolute(d).ok() == std::path::absolute(&args.results).ok())
+    {
         return;
     }
     let Ok(text) = std::fs::read_to_string(COMMITTED_TABLE) else {

@@ -13,7 +13,7 @@
 //! 5. P(ỹ | y, ℓ) by Monte Carlo from the noisy model: `--mc-samples` draws per class and level,
 //!    labelled by the maximum-likelihood class, with ½-count smoothing so no entry is zero.
 //! 6. Encode, decode again (validation) and write `data/cuprite/model.bin`, plus a report in
-//!    `results/cuprite/train.md` and `.json`.
+//!    `results/cuprite/latest/train.md` and `.json` (by default).
 
 use super::data::{self, Library, PixelArgs, PixelModel, Pixels, Side, Split};
 use crate::cli::values::{positive, usize_in};
@@ -35,13 +35,13 @@ pub struct TrainArgs {
     pub data: Option<PathBuf>,
     /// Where to write the model blob. The shipped `data/cuprite/model.bin` is replaced only
     /// with `--replace-shipped`.
-    #[arg(long, default_value = "results/cuprite/model.bin")]
+    #[arg(long, default_value = "results/cuprite/latest/model.bin")]
     pub out: PathBuf,
     /// Allow `--out` inside the shipped data directory (to regenerate the shipped model).
     #[arg(long)]
     pub replace_shipped: bool,
     /// Directory for the report.
-    #[arg(long, default_value = "results/cuprite")]
+    #[arg(long, default_value = "results/cuprite/latest")]
     pub results: PathBuf,
     /// Seed of the split, the pixels and the Monte Carlo.
     #[arg(long, default_value_t = 2024)]
@@ -404,7 +404,7 @@ impl TrainArgs {
         }
         self.pixels.model()?;
         data::check_data_dir(self.data.as_ref())?;
-        crate::cli::prepare_file(&self.out, "--out", self.replace_shipped)?;
+        crate::cli::prepare_file(&self.out, "--out", self.replace_shipped, "bin")?;
         crate::cli::prepare_dir(&self.results, "--results", false)?;
         Ok(())
     }

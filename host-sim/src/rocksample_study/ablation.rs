@@ -134,7 +134,7 @@ pub struct AblationArgs {
     #[arg(long)]
     pub reuse: Option<PathBuf>,
     /// Output directory.
-    #[arg(long, default_value = "results/rocksample/ablation")]
+    #[arg(long, default_value = "results/rocksample/ablation/latest")]
     pub out: PathBuf,
 }
 

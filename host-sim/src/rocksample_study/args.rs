@@ -97,7 +97,7 @@ pub struct StudyArgs {
     #[arg(long)]
     pub quick: bool,
     /// Output directory.
-    #[arg(long, default_value = "results/rocksample")]
+    #[arg(long, default_value = "results/rocksample/latest")]
     pub out: PathBuf,
 }
 
@@ -127,7 +127,7 @@ pub struct PlotArgs {
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The SVG to write.
-    #[arg(long, default_value = "results/rocksample/plot.svg")]
+    #[arg(long, default_value = "results/rocksample/latest/plot.svg")]
     pub out: PathBuf,
 }
 
@@ -192,7 +192,7 @@ impl MergeArgs {
 impl PlotArgs {
     /// Checks the output file before any work.
     pub fn check(&self) -> Result<(), String> {
-        crate::cli::prepare_file(&self.out, "--out", false).map(|_| ())
+        crate::cli::prepare_file(&self.out, "--out", false, "svg").map(|_| ())
     }
 }
 

@@ -55,7 +55,7 @@ pub struct SweepArgs {
     #[arg(long, value_parser = threads())]
     pub threads: Option<usize>,
     /// Output directory.
-    #[arg(long, default_value = "results/cuprite/snr-sweep")]
+    #[arg(long, default_value = "results/cuprite/latest/snr-sweep")]
     pub results: PathBuf,
     /// Only redraw `sweep.svg` from the `sweep.json` already in the output directory (no
     /// training, no studies): the figure can change without re-running the sweep.
