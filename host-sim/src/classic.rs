@@ -103,6 +103,7 @@ pub struct ClassicArgs {
 
 /// A map to replay.
 #[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
 pub struct MapSpec {
     /// Grid side.
     pub size: u8,
@@ -145,8 +146,26 @@ pub struct ClassicSummary {
     pub returns: Vec<f64>,
 }
 
-fn load_maps(path: &PathBuf) -> Result<Vec<(RockSample, u32)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+/// A validated `--instances` map: its layout and the bits of its rocks' qualities. The
+/// problem (with its 64 KB rollout table) is built by the trial that replays it
+/// ([`ReplayMap::problem`]), so a file of many maps costs no table per map up front.
+#[derive(Clone, Debug)]
+struct ReplayMap {
+    size: u8,
+    start: Cell,
+    rocks: Vec<Cell>,
+    bits: u32,
+}
+
+impl ReplayMap {
+    /// The map's RockSample (validated by [`load_maps`], so it builds).
+    fn problem(&self) -> Result<RockSample, String> {
+        RockSample::new(self.size, self.start, &self.rocks).map_err(|e| format!("{e}"))
+    }
+}
+
+fn load_maps(path: &PathBuf) -> Result<Vec<ReplayMap>, String> {
+    let text = crate::cli::input::read_text(path, crate::cli::input::MAPS_CAP)?;
     let specs: Vec<MapSpec> =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     if specs.is_empty() {
@@ -164,17 +183,29 @@ fn load_maps(path: &PathBuf) -> Result<Vec<(RockSample, u32)>, String> {
                     m.good.len()
                 ));
             }
-            let rocks: Vec<Cell> = m.rocks.iter().map(|&(x, y)| Cell::new(x, y)).collect();
-            let p = RockSample::new(m.size, Cell::new(m.start.0, m.start.1), &rocks)
+            let map = ReplayMap {
+                size: m.size,
+                start: Cell::new(m.start.0, m.start.1),
+                rocks: m.rocks.iter().map(|&(x, y)| Cell::new(x, y)).collect(),
+                bits: m
+                    .good
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |b, (j, g)| b | (u32::from(*g) << j)),
+            };
+            // Built once to validate, then dropped: one table at a time.
+            map.problem()
                 .map_err(|e| format!("{}: map {i}: {e}", path.display()))?;
-            let bits = m
-                .good
-                .iter()
-                .enumerate()
-                .fold(0u32, |b, (j, g)| b | (u32::from(*g) << j));
-            Ok((p, bits))
+            Ok(map)
         })
         .collect()
+}
+
+/// A map that [`load_maps`] validated failed to build: cannot happen (the same constructor
+/// on the same values); reported rather than a panic.
+fn unreachable_invalid_map() -> ! {
+    eprintln!("shm-sim: internal: a validated --instances map did not build");
+    std::process::exit(1)
 }
 
 /// Runs the command; prints the table and returns the summaries.
@@ -229,8 +260,11 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                     let seeds = trial_seeds(args.seed, i as u64);
                     let (p, truth) = match &maps {
                         Some(m) => {
-                            let (p, bits) = &m[i % m.len()];
-                            let mut p = *p;
+                            let map = &m[i % m.len()];
+                            let Ok(mut p) = map.problem() else {
+                                unreachable_invalid_map()
+                            };
+                            let bits = &map.bits;
                             p.set_rollout_random(args.rollout_random);
                             p.set_rollout_confidence(args.rollout_confidence);
                             p.set_tree_prior(args.tree_prior.0);
@@ -311,6 +345,21 @@ impl ClassicArgs {
     /// The checks that need more than one value, before any work: the `--json` path and the
     /// `--instances` file (read and validated here, so a bad map costs no episode).
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::ceiling::check_memory(
+            "--trials",
+            self.trials as u64,
+            self.sims.len() as u64,
+            crate::cli::ceiling::RECORD_BYTES,
+            "records per trial (one per --sims value)",
+        )?;
+        let sims: u128 = self.sims.iter().map(|&s| u128::from(s)).sum();
+        crate::cli::ceiling::check_work(
+            self.trials as u128 * sims * self.max_steps as u128,
+            &format!(
+                "--trials {} × the --sims values (sum {sims}) × --max-steps {}",
+                self.trials, self.max_steps
+            ),
+        )?;
         if let Some(p) = &self.json {
             crate::cli::prepare_file(p, "--json", false, "json")?;
         }

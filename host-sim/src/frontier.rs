@@ -106,6 +106,27 @@ pub struct FrontierArgs {
 impl FrontierArgs {
     /// The checks that need more than one value: the output directory, before any work.
     pub fn check(&self) -> Result<(), String> {
+        let series = (self.planners.len() * self.tree_prior.len() * self.problems.len()) as u64;
+        let points = series * self.sims.len() as u64;
+        let episodes = self.trials.max(self.ext_trials);
+        crate::cli::ceiling::check_memory(
+            if self.trials >= self.ext_trials {
+                "--trials"
+            } else {
+                "--ext-trials"
+            },
+            episodes as u64,
+            points,
+            crate::cli::ceiling::RECORD_BYTES,
+            "episode records per count (one per point of the sweep)",
+        )?;
+        let sims: u128 = self.sims.iter().map(|&s| u128::from(s)).sum();
+        crate::cli::ceiling::check_work(
+            episodes as u128 * u128::from(series) * sims * 200,
+            &format!(
+                "--trials {episodes} × {series} series × the --sims values (sum {sims}) × up to 200 steps"
+            ),
+        )?;
         if self.planners.contains(&PlannerKind::Random) {
             return Err("--planners: random is not a planner with a budget".into());
         }
@@ -274,8 +295,7 @@ pub fn merge(args: &FrontierMergeArgs) -> Result<(), String> {
             continue;
         }
         let timed: Vec<PointLine> = {
-            let text =
-                std::fs::read_to_string(&side).map_err(|e| format!("{}: {e}", side.display()))?;
+            let text = crate::cli::input::read_text(&side, crate::cli::input::RAW_CAP)?;
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", side.display()))?
         };
         let mine: Vec<String> = timed
@@ -323,12 +343,13 @@ fn no_prior() -> String {
 }
 
 fn read_points(json: &std::path::Path) -> Result<Vec<Point>, String> {
-    let text = std::fs::read_to_string(json).map_err(|e| format!("{}: {e}", json.display()))?;
+    let text = crate::cli::input::read_text(json, crate::cli::input::RAW_CAP)?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json.display()))
 }
 
 /// One point of the frontier.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Point {
     /// Problem.
     pub problem: String,

@@ -5,6 +5,7 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// Mean and the half-width of its 95 % confidence interval (Student t, n − 1 d.o.f.).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MeanCi {
     /// Sample mean.
     pub mean: f64,

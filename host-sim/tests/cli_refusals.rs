@@ -122,7 +122,9 @@ fn cases() -> Vec<Case> {
 /// The fixtures the rows name, made in `d`: `{file}`, `{dir}`, `{shipped}`, and the shard
 /// files `{shard1}` (1/2), `{shard2x}` (2/2, other settings), `{shard2c}` (2/2, another commit),
 /// `{shard1dup}` (a copy of `{shard1}`), `{shardcut}` (`{shard1}` cut in half), `{empty}`,
-/// `{dangling}` (a link to nothing), `{socket}` (a Unix socket), `{long}` (a 240-byte name).
+/// `{dangling}` (a link to nothing), `{socket}` (a Unix socket), `{long}` (a 240-byte name),
+/// `{big}` (2 MiB of zeros), `{bom}` / `{extra}` (a map file with a byte-order mark / an
+/// unknown field).
 fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
     std::fs::write(d.join("garbage.bin"), b"not a model, not JSON").unwrap();
     std::fs::create_dir_all(d.join("adir")).unwrap();
@@ -140,6 +142,17 @@ fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
     std::fs::write(d.join("cut/shard-1-of-2.shard"), &whole[..whole.len() / 2]).unwrap();
     std::fs::write(d.join("empty.shard"), b"").unwrap();
     std::os::unix::fs::symlink("nowhere/x.json", d.join("dangling.json")).unwrap();
+    std::fs::File::create(d.join("big.bin"))
+        .unwrap()
+        .set_len(2 << 20)
+        .unwrap();
+    let map = r#"[{"size": 7, "start": [0, 3], "rocks": [[2, 0]], "good": [true]}]"#;
+    std::fs::write(d.join("bom.json"), format!("\u{feff}{map}")).unwrap();
+    std::fs::write(
+        d.join("extra.json"),
+        map.replace("\"good\"", "\"colour\": 1, \"good\""),
+    )
+    .unwrap();
     let socket = d.join("socket.json");
     drop(std::os::unix::net::UnixListener::bind(&socket).unwrap());
     let shipped = workspace().join("data/cuprite/model.bin");
@@ -156,6 +169,9 @@ fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
         ("{dangling}", "dangling.json".into()),
         ("{socket}", "socket.json".into()),
         ("{long}", "l".repeat(240)),
+        ("{big}", "big.bin".into()),
+        ("{bom}", "bom.json".into()),
+        ("{extra}", "extra.json".into()),
     ]
 }
 

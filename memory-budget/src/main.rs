@@ -95,6 +95,7 @@ enum Cmd {
 }
 
 #[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
 struct BudgetFile {
     /// target triple → QEMU command line; the ELF path is appended.
     qemu: BTreeMap<String, Vec<String>>,
@@ -105,6 +106,7 @@ struct BudgetFile {
 }
 
 #[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
 struct ConfigBudget {
     name: String,
     binary: String,

@@ -111,7 +111,7 @@ pub fn check_data_dir(dir: Option<&PathBuf>) -> Result<(), String> {
 pub fn load(dir: &Path) -> Result<Library, String> {
     let read = |f: &str| {
         let p = dir.join(f);
-        std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+        crate::cli::input::read_text(&p, crate::cli::input::DATA_CAP)
     };
     let bands = read(BANDS_FILE)?;
     let mut wavelengths = Vec::new();

@@ -52,6 +52,18 @@ pub struct LdaReport {
 impl LdaArgs {
     /// The checks before any work: the pixel model and the output directory.
     pub fn check(&self) -> Result<(), String> {
+        for (flag, n) in [
+            ("--train-per-class", self.train_per_class),
+            ("--test-per-class", self.test_per_class),
+        ] {
+            crate::cli::ceiling::check_memory(
+                flag,
+                n as u64,
+                2 * shm_scenarios::cuprite::NUM_CLASSES as u64,
+                crate::cli::ceiling::PIXEL_BYTES,
+                "pixels per count (a pixel of each class, train and test each up to the ceiling)",
+            )?;
+        }
         self.pixels.model()?;
         super::data::check_data_dir(self.data.as_ref())?;
         crate::cli::prepare_dir(&self.results, "--results", false).map(|_| ())

@@ -27,8 +27,7 @@ pub fn load_model(path: Option<&Path>) -> Result<CupriteModel, String> {
         || data::default_data_dir().join("model.bin"),
         Path::to_path_buf,
     );
-    let bytes =
-        std::fs::read(&p).map_err(|e| format!("{}: {e} (run `shm-sim train`)", p.display()))?;
+    let bytes = crate::cli::input::read_capped(&p, crate::cli::input::MODEL_CAP)?;
     CupriteModel::from_blob(&bytes).map_err(|e| format!("{}: {e}", p.display()))
 }
 

@@ -106,7 +106,19 @@ impl StudyArgs {
     /// figure trial below the trials, the model blob readable and valid, the output directory
     /// writable.
     pub fn check(&self) -> Result<(), String> {
-        let (trials, _) = self.trials_and_sims();
+        let (trials, sims) = self.trials_and_sims();
+        crate::cli::ceiling::check_memory(
+            "--trials",
+            trials as u64,
+            PLANNERS.len() as u64,
+            crate::cli::ceiling::RECORD_BYTES,
+            "records per trial (one per planner)",
+        )?;
+        let steps = u128::from(BUDGET) + 1;
+        crate::cli::ceiling::check_work(
+            trials as u128 * u128::from(sims) * steps,
+            &format!("--trials {trials} × --sims {sims} × {steps} steps per episode"),
+        )?;
         if let Some(ft) = self.figure_trial.filter(|&ft| ft >= trials) {
             return Err(format!(
                 "--figure-trial {ft}: the run has {trials} trials (0 … {})",

@@ -439,7 +439,7 @@ pub fn ablation(args: &AblationArgs) -> Result<(), String> {
     // Records taken from a Table I raw file.
     let mut reused: Vec<Record> = Vec::new();
     if let Some(p) = &args.reuse {
-        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let text = crate::cli::input::read_text(p, crate::cli::input::RAW_CAP)?;
         let raw: RawFile =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
         let mut theirs = raw.settings.clone();
@@ -525,6 +525,24 @@ pub fn ablation(args: &AblationArgs) -> Result<(), String> {
 impl AblationArgs {
     /// The checks before any work: the `--reuse` file readable, the output directory.
     pub fn check(&self) -> Result<(), String> {
+        let records = (self.columns.len() * self.maps.len() * self.dims.len()) as u64;
+        crate::cli::ceiling::check_memory(
+            "--trials",
+            self.trials,
+            records,
+            crate::cli::ceiling::RECORD_BYTES,
+            "records per trial (the columns × the maps × the dimensions)",
+        )?;
+        crate::cli::ceiling::check_work(
+            u128::from(self.trials)
+                * u128::from(records)
+                * self.max_steps as u128
+                * u128::from(self.sims),
+            &format!(
+                "--trials {} × {records} column-configurations × --max-steps {} × --sims {}",
+                self.trials, self.max_steps, self.sims
+            ),
+        )?;
         if let Some(p) = &self.reuse {
             read_raw(p).map_err(|e| format!("--reuse {e}"))?;
         }

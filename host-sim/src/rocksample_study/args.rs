@@ -174,6 +174,25 @@ impl StudyArgs {
                 ));
             }
         }
+        let (s, maps, dims, _) = super::run::plan_run(self)?;
+        let configs = (maps.len() * dims.len()) as u64;
+        crate::cli::ceiling::check_memory(
+            "--trials",
+            s.trials,
+            2 * configs,
+            crate::cli::ceiling::RECORD_BYTES,
+            "records per trial (2 planners × the maps × the dimensions)",
+        )?;
+        crate::cli::ceiling::check_work(
+            u128::from(s.trials)
+                * u128::from(2 * configs)
+                * s.max_steps as u128
+                * u128::from(s.sims),
+            &format!(
+                "--trials {} × 2 planners × {configs} configurations × --max-steps {} × --sims {}",
+                s.trials, s.max_steps, s.sims
+            ),
+        )?;
         crate::cli::prepare_dir(&self.out, "--out", false)?;
         Ok(())
     }

@@ -179,7 +179,7 @@ pub fn plot_cmd(args: &PlotArgs) -> Result<(), String> {
 }
 
 pub(crate) fn read_raw(path: &Path) -> Result<RawFile, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = crate::cli::input::read_text(path, crate::cli::input::RAW_CAP)?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 

@@ -4,6 +4,7 @@ use super::*;
 
 /// Everything that determines the episodes (shards must agree on it).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Settings {
     /// Run seed.
     pub seed: u64,
@@ -56,6 +57,7 @@ impl Settings {
 
 /// One episode.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Record {
     /// Map name ("5x5", "7x7", "15x15").
     pub map: String,
@@ -131,6 +133,7 @@ pub(crate) fn map_order(name: &str) -> usize {
 
 /// The machine and the command a raw file came from.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RunMeta {
     /// The command line.
     pub command: String,
@@ -146,6 +149,7 @@ pub struct RunMeta {
 
 /// A raw file: settings, provenance and episodes.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RawFile {
     /// The settings every episode used.
     pub settings: Settings,

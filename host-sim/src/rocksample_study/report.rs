@@ -7,6 +7,7 @@ type Pairs<'a> = BTreeMap<u64, [Option<&'a Record>; 2]>;
 
 /// Per-planner aggregates of one configuration.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PlannerSummary {
     /// Discounted return, mean ± 95 % CI.
     pub reward: MeanCi,
@@ -32,6 +33,7 @@ pub struct PlannerSummary {
 
 /// One row of Table I.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Row {
     /// Map name.
     pub map: String,

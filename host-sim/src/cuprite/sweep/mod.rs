@@ -67,6 +67,24 @@ impl SweepArgs {
     /// The checks before any work: the output directory (the divisors are checked by their
     /// parser), and for `--redraw` the `sweep.json` to draw from.
     pub fn check(&self) -> Result<(), String> {
+        // At most one level per divisor up to MAX_DIVISOR (1, 2, 4, … 1024), each a Table II.
+        let levels = MAX_DIVISOR.log2() as u64 + 1 + self.snr_divisors.len() as u64;
+        let planners = crate::cuprite::study::PLANNERS.len() as u64;
+        crate::cli::ceiling::check_memory(
+            "--trials",
+            self.trials as u64,
+            levels * planners,
+            crate::cli::ceiling::RECORD_BYTES,
+            "records per trial (a planner at each level)",
+        )?;
+        let steps = u128::from(shm_scenarios::cuprite::BUDGET) + 1;
+        crate::cli::ceiling::check_work(
+            u128::from(levels) * self.trials as u128 * u128::from(self.sims) * steps,
+            &format!(
+                "up to {levels} levels × --trials {} × --sims {} × {steps} steps",
+                self.trials, self.sims
+            ),
+        )?;
         if self.redraw && !self.results.join("sweep.json").is_file() {
             return Err(format!(
                 "--redraw: no {} to redraw from",
@@ -249,7 +267,7 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
 /// `--redraw`: reads `<root>/sweep.json` and writes `<root>/sweep.svg` from it.
 fn redraw(root: &Path) -> Result<SweepReport, String> {
     let path = root.join("sweep.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = crate::cli::input::read_text(&path, crate::cli::input::RAW_CAP)?;
     let report: SweepReport =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let out = root.join("sweep.svg");

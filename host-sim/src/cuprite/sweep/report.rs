@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 
 /// One planner's IG at one level.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PlannerIg {
     /// Planner name.
     pub planner: String,
@@ -14,6 +15,7 @@ pub struct PlannerIg {
 
 /// One sensor level of the sweep.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Level {
     /// SNR divisor f.
     pub divisor: f64,
@@ -55,6 +57,7 @@ impl Level {
 
 /// The sweep's summary.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SweepReport {
     /// Command line.
     pub command: String,
