@@ -23,7 +23,7 @@ use core::fmt;
 use core::mem::{align_of, size_of};
 use core::ptr;
 
-use shm_core::agent::Decision;
+use shm_core::agent::{AgentError, Decision};
 use shm_core::belief::UpdateEvent;
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{rng_from_seed, Rng};
@@ -31,6 +31,8 @@ use shm_flight::agent::MissionAgent;
 use shm_flight::runtime::{NoTicks, CHECKPOINT_TAG};
 use shm_missions::config::Configuration;
 
+use crate::identity::{self, HEADER_BYTES};
+use crate::mission_types::ShmObservationError;
 use crate::status::{ShmDecision, ShmStatus};
 
 /// A configuration exported through the C interface: every [`Configuration`] whose
@@ -95,6 +97,9 @@ where
     pub(crate) agent: C::Agent,
     world: Option<(State<C>, Rng)>,
     last: Option<Decision>,
+    /// Why the last observe refused its observation (`None` after init, load, a mission call
+    /// and every observe that was not refused for its observation).
+    refused: ShmObservationError,
 }
 
 impl<C: Exported> fmt::Debug for Block<C>
@@ -122,6 +127,7 @@ where
         agent: C::EMPTY_AGENT,
         world: None,
         last: None,
+        refused: ShmObservationError::None,
     };
 }
 
@@ -139,6 +145,12 @@ where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
 {
     align_of::<Block<C>>()
+}
+
+/// Bytes of `C`'s largest checkpoint through the C interface: the configuration header
+/// ([`crate::identity`]) and the core's largest frame (`Configuration::CHECKPOINT_BYTES`).
+pub const fn checkpoint_capacity<C: Configuration>() -> usize {
+    HEADER_BYTES + C::CHECKPOINT_BYTES
 }
 
 /// Components of `C`'s observation vector.
@@ -185,16 +197,15 @@ where
     )
 }
 
-/// The initialised block at `block`.
+/// The initialised block at `block`, as a raw pointer: null, misaligned, never-initialised,
+/// other agents' and failed-init blocks refused.
 ///
 /// # Safety
-/// `block` is null, or points to [`block_size`] bytes that are valid for reads and writes, not
-/// accessed through any other pointer during the call, and whose first 8 bytes are initialised
-/// memory (any value): either a block this agent's [`init`] wrote, or memory the caller cleared
-/// or filled (a C `static`, `calloc`, `memset`), never freshly `malloc`ed bytes.
-pub(crate) unsafe fn ready<'a, C: Exported>(
-    block: *mut c_void,
-) -> Result<&'a mut Block<C>, ShmStatus>
+/// `block` is null, or points to [`block_size`] bytes that are valid for reads, whose first 8
+/// bytes are initialised memory (any value): either a block this agent's [`init`] wrote, or
+/// memory the caller cleared or filled (a C `static`, `calloc`, `memset`), never freshly
+/// `malloc`ed bytes.
+unsafe fn checked<C: Exported>(block: *const c_void) -> Result<*const Block<C>, ShmStatus>
 where
     Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
 {
@@ -214,12 +225,50 @@ where
     if magic != C::MAGIC {
         return Err(ShmStatus::NotInitialised);
     }
+    Ok(p)
+}
+
+/// The initialised block at `block`.
+///
+/// # Safety
+/// `block` is null, or points to [`block_size`] bytes that are valid for reads and writes, not
+/// accessed through any other pointer during the call, and whose first 8 bytes are initialised
+/// memory (any value): either a block this agent's [`init`] wrote, or memory the caller cleared
+/// or filled (a C `static`, `calloc`, `memset`), never freshly `malloc`ed bytes.
+pub(crate) unsafe fn ready<'a, C: Exported>(
+    block: *mut c_void,
+) -> Result<&'a mut Block<C>, ShmStatus>
+where
+    Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
+{
+    // SAFETY: forwarded from the caller (valid for reads and writes implies valid for reads).
+    let p = unsafe { checked::<C>(block)? }.cast_mut();
     // SAFETY: the magic word is `C::MAGIC` only after `init` wrote a complete `Block<C>` here
     // with `ptr::write` and the scenario and agent were built (the caller guarantees the memory
     // is this agent's block, not bytes that happen to equal the magic word); the block is
     // aligned, `block_size` bytes long, and exclusively ours for the call. The reference does
     // not outlive the exported function that asked for it.
     Ok(unsafe { &mut *p })
+}
+
+/// The initialised block at `block`, read only (for the accessors that take a `const` block).
+///
+/// # Safety
+/// `block` is null, or points to [`block_size`] bytes that are valid for reads and not written
+/// through any other pointer during the call, whose first 8 bytes are initialised memory (as
+/// for [`ready`]).
+pub(crate) unsafe fn ready_ref<'a, C: Exported>(
+    block: *const c_void,
+) -> Result<&'a Block<C>, ShmStatus>
+where
+    Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
+{
+    // SAFETY: forwarded from the caller.
+    let p = unsafe { checked::<C>(block)? };
+    // SAFETY: as in `ready`: the magic word says `init` wrote a complete `Block<C>` here; it is
+    // aligned, `block_size` bytes long, and not written during the call (caller), so a shared
+    // reference for the call is sound.
+    Ok(unsafe { &*p })
 }
 
 /// Builds `C`'s scenario and agent in the block and starts the agent's mission from `seed`.
@@ -400,6 +449,8 @@ where
         Ok(b) => b,
         Err(e) => return e,
     };
+    // Every observe on a ready block says why it refused its observation, if it did.
+    b.refused = ShmObservationError::None;
     if !out_deprived.is_null() {
         if let Err(e) = out_ptr::<C, _>(block, out_deprived, 1) {
             return e;
@@ -411,6 +462,7 @@ where
     let mut o = b.problem.null_observation();
     if obs_len == 0 {
         if b.problem.is_sensing(action) {
+            b.refused = ShmObservationError::WrongLength;
             return ShmStatus::BadObservation;
         }
     } else {
@@ -419,6 +471,7 @@ where
         }
         let dst = o.as_mut();
         if obs_len != dst.len() {
+            b.refused = ShmObservationError::WrongLength;
             return ShmStatus::BadObservation;
         }
         if let Err(e) = disjoint::<C>(block, obs.cast(), obs_len.saturating_mul(4)) {
@@ -441,13 +494,49 @@ where
         }
         Err(e) => {
             b.phase = Phase::Refused;
+            if let AgentError::Observation(o) = e {
+                b.refused = o.into();
+            }
             e.into()
         }
     }
 }
 
+/// Why the last observe on this block refused its observation (`SHM_STATUS_BAD_OBSERVATION`,
+/// or `SHM_STATUS_BAD_ACTION` for an action that does not exist), written to `*out`:
+/// `SHM_OBSERVATION_ERROR_NONE` if it did not (accepted, or refused for something else: a null
+/// pointer, an aliased buffer, out of order, a failed integrity check), and after init, load
+/// and the mission functions.
+///
+/// # Safety
+/// `block` is null, or points to [`block_size`] bytes valid for reads, not written during the
+/// call, whose first 8 bytes are initialised memory (as the
+/// [block contract](crate::block#the-block-contract)); `out` is null or valid for writing one
+/// [`ShmObservationError`] (any alignment).
+pub unsafe fn last_observation_error<C: Exported>(
+    block: *const c_void,
+    out: *mut ShmObservationError,
+) -> ShmStatus
+where
+    Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
+{
+    // SAFETY: forwarded from the caller.
+    let b = match unsafe { ready_ref::<C>(block) } {
+        Ok(b) => b,
+        Err(e) => return e,
+    };
+    if let Err(e) = out_ptr::<C, _>(block, out, 1) {
+        return e;
+    }
+    // SAFETY: non-null, outside the block (checked), valid for the write (caller); unaligned
+    // write, so any alignment is fine.
+    unsafe { ptr::write_unaligned(out, b.refused) };
+    ShmStatus::Ok
+}
+
 /// Writes a checkpoint (belief, generator, step count, and the simulated world if one runs)
-/// to `buf[..cap]`; its length goes to `*written`.
+/// to `buf[..cap]`: the configuration header ([`crate::identity`]), then the core's checkpoint
+/// frame; its length goes to `*written`.
 ///
 /// # Safety
 /// `block` keeps the [block contract](crate::block#the-block-contract); `buf` is null or valid for writing `cap` bytes; `written` is null
@@ -477,19 +566,31 @@ where
     // (checked), so not aliased by `b`; `u8` has no alignment or validity requirement.
     let out = unsafe { core::slice::from_raw_parts_mut(buf, cap) };
     let world = b.world.as_ref().map(|(s, r)| (s, r));
-    // A checkpoint never preserves an upset: the seals are checked before anything is written
-    // and again after (a refusal then leaves a frame that must not be loaded: `*written` is 0).
-    let (status, n) = match b.agent.save_checked(&b.problem, CHECKPOINT_TAG, world, out) {
-        Ok(n) => (ShmStatus::Ok, n),
-        Err(e) => (e.into(), 0),
+    let (status, n) = match out.split_at_mut_checked(HEADER_BYTES) {
+        None => (ShmStatus::ShortBuffer, 0),
+        Some((header, frame)) => {
+            header.copy_from_slice(&identity::encode(C::MAGIC));
+            // A checkpoint never preserves an upset: the seals are checked before anything is
+            // written and again after (a refusal then leaves a frame that must not be loaded:
+            // `*written` is 0).
+            match b
+                .agent
+                .save_checked(&b.problem, CHECKPOINT_TAG, world, frame)
+            {
+                Ok(n) => (ShmStatus::Ok, HEADER_BYTES + n),
+                Err(e) => (e.into(), 0),
+            }
+        }
     };
     // SAFETY: non-null, outside the block (checked), valid for the write (caller).
     unsafe { ptr::write_unaligned(written, n) };
     status
 }
 
-/// Resumes from the checkpoint in `buf[..len]`, validated completely first; on refusal the
-/// block is unchanged.
+/// Resumes from the checkpoint in `buf[..len]`, validated completely first: its configuration
+/// header (a checkpoint of another configuration is
+/// [`ShmStatus::CheckpointOtherConfiguration`], before any other check), then the core's frame.
+/// On refusal the block is unchanged.
 ///
 /// # Safety
 /// `block` keeps the [block contract](crate::block#the-block-contract); `buf` is null or valid for reading `len` bytes.
@@ -512,11 +613,16 @@ where
     // SAFETY: non-null, `len` readable initialised bytes (caller), at most `isize::MAX`,
     // outside the block (checked).
     let bytes = unsafe { core::slice::from_raw_parts(buf, len) };
-    match b.agent.load(&b.problem, CHECKPOINT_TAG, bytes) {
+    if let Err(e) = identity::check(bytes, C::MAGIC) {
+        return e;
+    }
+    let frame = bytes.get(HEADER_BYTES..).unwrap_or_default();
+    match b.agent.load(&b.problem, CHECKPOINT_TAG, frame) {
         Ok(world) => {
             b.world = world;
             b.phase = Phase::Idle;
             b.last = None;
+            b.refused = ShmObservationError::None;
             ShmStatus::Ok
         }
         Err(e) => e.into(),
@@ -562,6 +668,7 @@ where
     pub(crate) fn reset_phase(&mut self) {
         self.phase = Phase::Idle;
         self.last = None;
+        self.refused = ShmObservationError::None;
     }
 
     /// The belief digest the traces print.

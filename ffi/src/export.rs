@@ -9,8 +9,8 @@
 //! macro expansion (`[parse.expand]`; see `docs/porting.md`, "Your language").
 
 /// Exports the functions a C library of agents has once, whatever its agents:
-/// `shm_status_message` and `shm_episode_seeds`, and the constants `SHM_MAX_RESUMES` and
-/// `SHM_WRITE_UNIT`, in a module `common`. One invocation per
+/// `shm_status_message` and `shm_episode_seeds`, and the constants `SHM_MAX_RESUMES`,
+/// `SHM_WRITE_UNIT` and `SHM_CHECKPOINT_HEADER_BYTES`, in a module `common`. One invocation per
 /// static library (shm-ffi's own, with its benchmark agents; a user's crate, beside its
 /// `export_agent!` lines).
 #[macro_export]
@@ -27,6 +27,12 @@ macro_rules! export_common {
             /// length): a device whose program unit divides it is served.
             pub const SHM_WRITE_UNIT: usize = 64;
             const _: () = assert!(SHM_WRITE_UNIT == $crate::mission_types::SHM_WRITE_UNIT);
+
+            /// Bytes of the configuration header every checkpoint of `shm_<agent>_save` starts
+            /// with (magic "SHMC", version, the configuration's identity, CRC-32; see
+            /// `docs/integration.md`); the core's checkpoint frame follows it.
+            pub const SHM_CHECKPOINT_HEADER_BYTES: usize = 20;
+            const _: () = assert!(SHM_CHECKPOINT_HEADER_BYTES == $crate::identity::HEADER_BYTES);
 
             /// The message of a status code (a static NUL-terminated string; "unknown status"
             /// for a value that is no `shm_status`). Takes the code as an integer, so that any
@@ -64,7 +70,8 @@ macro_rules! export_common {
 ///
 /// defines `shm_rover_block_size`, `_block_align`, `_observation_len`,
 /// `_checkpoint_capacity`, `_max_steps`, `_run_seed`, `_init`, `_decide`, `_last_decision`,
-/// `_observe`, `_save`, `_load`, `_belief_digest`, `_steps`, `_discount`, and the flight
+/// `_observe`, `_last_observation_error`, `_save`, `_load`, `_belief_digest`, `_steps`,
+/// `_discount`, and the flight
 /// runtime's `_slot_bytes`, `_scratch_bytes`, `_mission_run`, `_mission_boot` and
 /// `_mission_resume` (the caller's platform and storage, see [`crate::mission`]) in a module
 /// `name` (so that Rust code calls them as `name::decide`).
@@ -108,10 +115,10 @@ macro_rules! export_agent {
                 $crate::block::observation_len::<Cfg>()
             }
 
-            #[doc = concat!(" Bytes that hold the largest ", stringify!($name), " checkpoint.")]
+            #[doc = concat!(" Bytes that hold the largest ", stringify!($name), " checkpoint (its header included).")]
             #[export_name = concat!("shm_", stringify!($name), "_checkpoint_capacity")]
             pub extern "C" fn checkpoint_capacity() -> usize {
-                <Cfg as $crate::Configuration>::CHECKPOINT_BYTES
+                $crate::block::checkpoint_capacity::<Cfg>()
             }
 
             /// The configuration's episode length limit.
@@ -176,7 +183,26 @@ macro_rules! export_agent {
                 unsafe { $crate::block::observe::<Cfg>(block, action, obs, obs_len, out_deprived) }
             }
 
-            #[doc = concat!(" Writes a checkpoint to `buf[0..cap]` (at most ", "`shm_", stringify!($name), "_checkpoint_capacity()`", " bytes);")]
+            /// Why the last observe on `block` refused its observation
+            /// (`SHM_STATUS_BAD_OBSERVATION`, or `SHM_STATUS_BAD_ACTION` for an action that does
+            /// not exist): non-finite, out of range, subnormal, wrong length, no such action, an
+            /// observation for an action that does not sense. `SHM_OBSERVATION_ERROR_NONE` if
+            /// it was accepted or refused for another reason (null pointer, aliased buffer, out
+            /// of order, integrity check), and after init, load and the mission functions.
+            ///
+            /// # Safety
+            #[doc = concat!(" `block` as for ", "`shm_", stringify!($name), "_decide`", " (only read); `out` is null or valid for one write.")]
+            #[export_name = concat!("shm_", stringify!($name), "_last_observation_error")]
+            pub unsafe extern "C" fn last_observation_error(
+                block: *const c_void,
+                out: *mut $crate::ShmObservationError,
+            ) -> ShmStatus {
+                // SAFETY: the caller's contract is `block::last_observation_error`'s.
+                unsafe { $crate::block::last_observation_error::<Cfg>(block, out) }
+            }
+
+            #[doc = concat!(" Writes a checkpoint to `buf[0..cap]` (at most ", "`shm_", stringify!($name), "_checkpoint_capacity()`", " bytes:")]
+            /// the configuration header, `SHM_CHECKPOINT_HEADER_BYTES`, then the core's frame);
             /// its length goes to `*written` (0 on refusal).
             ///
             /// # Safety
@@ -193,7 +219,9 @@ macro_rules! export_agent {
                 unsafe { $crate::block::save::<Cfg>(block, buf, cap, written) }
             }
 
-            /// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame,
+            /// Resumes from the checkpoint in `buf[0..len]` (validated completely first: the
+            /// configuration header, a checkpoint of another configuration being
+            /// `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` before any other check, then frame,
             /// CRC, tag, weights, states; on refusal the block is unchanged).
             ///
             /// # Safety
@@ -284,8 +312,10 @@ macro_rules! export_agent {
 
             /// At start, after a start for `cause` (an `shm_reset_cause`): whether `storage`
             /// holds a mission to resume. `SHM_STATUS_OK` with its record in `*out` (null: not
-            /// wanted), or `SHM_STATUS_NO_CHECKPOINT`. After a power-on on storage that is not
-            /// persistent the slots are cleared and nothing is resumed.
+            /// wanted), or `SHM_STATUS_NO_CHECKPOINT`, or
+            /// `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` when the record to resume is another
+            /// configuration's. After a power-on on storage that is not persistent the slots are
+            /// cleared and nothing is resumed.
             ///
             /// # Safety
             #[doc = concat!(" `storage` as for ", "`shm_", stringify!($name), "_mission_run`", "; `out` is null or valid for one write.")]
@@ -300,8 +330,9 @@ macro_rules! export_agent {
             }
 
             /// Resumes the mission whose later valid record `storage` holds (after a reset): the
-            /// agent from its checkpoint (validated completely; a checkpoint of another
-            /// configuration is refused), the steps after it against the platform as in
+            /// agent from its checkpoint (validated completely; slots of another configuration
+            /// are `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION`, storage untouched), the steps
+            /// after it against the platform as in
             #[doc = concat!(" ", "`shm_", stringify!($name), "_mission_run`", ". At most `SHM_MAX_RESUMES` resumes from one record")]
             /// (`SHM_STATUS_RESET_LOOP`). The episode goes to `*out_episode`, the summary to
             /// `*out` (each null: not wanted).

@@ -17,9 +17,11 @@
 //!   mission from `seed` (the agent's generator stream). It can be called again to restart.
 //! * `decide(block, &action)` plans; `observe(block, action, obs, obs_len, &deprived)` folds in
 //!   what the executed action observed (`obs_len` 0 for an action that does not sense). Decide
-//!   and observe alternate; after a refused observation the caller may observe again or decide.
-//! * `save(block, buf, cap, &written)` writes a checkpoint (CRC-protected frame),
-//!   `load(block, buf, len)` validates one completely and resumes from it.
+//!   and observe alternate; after a refused observation the caller may observe again or decide,
+//!   and `last_observation_error(block, &why)` says what was wrong with it.
+//! * `save(block, buf, cap, &written)` writes a checkpoint (the configuration's header and a
+//!   CRC-protected frame, [`identity`]), `load(block, buf, len)` validates one completely
+//!   (another configuration's first) and resumes from it.
 //! * `mission_run(block, episode, seed, &platform, &storage, on_event, ctx, &summary)` drives
 //!   the agent with the flight runtime instead: the caller's platform callbacks execute, the
 //!   caller's storage holds the two checkpoint slots, and `mission_boot` / `mission_resume` go
@@ -65,6 +67,7 @@ fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
 
 pub mod block;
 pub mod export;
+pub mod identity;
 pub mod mission;
 pub mod mission_types;
 pub mod status;

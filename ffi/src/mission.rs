@@ -13,6 +13,12 @@
 //! reaches the agent (it is handed a vector it must refuse, and the step's event says
 //! `SHM_OBSERVATION_ERROR_WRONG_LENGTH`), and a NaN or out-of-range one is refused by the
 //! agent with its typed error. Either way the belief stays as it was and the step is committed.
+//!
+//! Every slot of C storage starts with a configuration unit (the configuration's header of
+//! [`crate::identity`], padded to `SHM_WRITE_UNIT`) in front of the runtime's record and frame,
+//! so that `mission_boot` and `mission_resume` refuse the slots of another configuration with
+//! `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` before they read its frame or rewrite its record
+//! (`CStorage` below).
 
 use core::cell::Cell;
 use core::ffi::c_void;
@@ -27,11 +33,12 @@ use shm_flight::recovery::find;
 pub use shm_flight::recovery::Rebuild;
 use shm_flight::runtime::{resume_episode, run_episode, Event, MissionError, ResumeError, Vehicle};
 use shm_flight::storage::{
-    round_up, slot_bytes_for, Slot, SlotStorage, StorageError, MAX_WRITE_GRANULE,
+    record_area, round_up, slot_bytes_for, Slot, SlotStorage, StorageError, MAX_WRITE_GRANULE,
 };
 use shm_missions::config::Configuration;
 
 use crate::block::{disjoint, ready, Block, Exported};
+use crate::identity::{self, HEADER_BYTES};
 use crate::mission_types::{
     ShmEvent, ShmExecuted, ShmFound, ShmOnEventFn, ShmPlatform, ShmResetCause, ShmStorage,
     ShmSummary,
@@ -45,10 +52,10 @@ type Obs<C> = <<C as Configuration>::Scenario as Problem>::Obs;
 const C_GRANULE: usize = MAX_WRITE_GRANULE;
 const _: () = assert!(crate::mission_types::SHM_WRITE_UNIT == C_GRANULE);
 
-/// Bytes of one checkpoint slot of `C` in C storage: a record and the largest checkpoint,
-/// each padded to `SHM_WRITE_UNIT` (64).
+/// Bytes of one checkpoint slot of `C` in C storage: the configuration unit, a record and the
+/// largest checkpoint frame, each padded to `SHM_WRITE_UNIT` (64).
 pub const fn slot_bytes<C: Configuration>() -> usize {
-    slot_bytes_for(C::CHECKPOINT_BYTES, C_GRANULE)
+    UNIT_BYTES + slot_bytes_for(C::CHECKPOINT_BYTES, C_GRANULE)
 }
 
 /// Bytes of the staging buffer driver storage needs: one frame padded to `SHM_WRITE_UNIT` (64).
@@ -169,16 +176,159 @@ impl Ticks for CTicks {
     }
 }
 
-/// The caller's storage as [`SlotStorage`].
-enum CStorage<'a> {
+/// The caller's two slots as the caller described them; offsets are the caller's.
+enum Raw<'a> {
     /// The two halves of the caller's memory.
     Mapped([&'a mut [u8]; 2]),
     /// The caller's driver.
     Driver(ShmStorage),
 }
 
-impl CStorage<'_> {
-    fn check(&self, slot: Slot, offset: usize, len: usize) -> Result<u32, StorageError> {
+impl Raw<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Self::Mapped(s) => s[0].len(),
+            Self::Driver(d) => d.slot_len,
+        }
+    }
+
+    fn range(&self, slot: Slot, offset: usize, len: usize) -> Result<(usize, u32), StorageError> {
+        let end = offset.checked_add(len).ok_or(StorageError::OutOfRange)?;
+        let s32 = u32::try_from(slot)
+            .ok()
+            .filter(|&s| s <= 1)
+            .ok_or(StorageError::OutOfRange)?;
+        if end > self.len() {
+            return Err(StorageError::OutOfRange);
+        }
+        Ok((end, s32))
+    }
+
+    fn read(&mut self, slot: Slot, offset: usize, out: &mut [u8]) -> Result<(), StorageError> {
+        let (end, s32) = self.range(slot, offset, out.len())?;
+        match self {
+            Self::Mapped(s) => {
+                let src = s
+                    .get(slot)
+                    .and_then(|s| s.get(offset..end))
+                    .ok_or(StorageError::OutOfRange)?;
+                out.copy_from_slice(src);
+                Ok(())
+            }
+            Self::Driver(d) => {
+                let f = d.read.ok_or(StorageError::Device)?;
+                // SAFETY: the caller's contract for `ShmStorage::read`: valid to call with its
+                // context and `out.len()` writable bytes at `out` (ours), not retained.
+                device(unsafe { f(d.ctx, s32, offset, out.as_mut_ptr(), out.len()) })
+            }
+        }
+    }
+
+    fn write(&mut self, slot: Slot, offset: usize, data: &[u8]) -> Result<(), StorageError> {
+        let (end, s32) = self.range(slot, offset, data.len())?;
+        match self {
+            Self::Mapped(s) => {
+                let dst = s
+                    .get_mut(slot)
+                    .and_then(|s| s.get_mut(offset..end))
+                    .ok_or(StorageError::OutOfRange)?;
+                dst.copy_from_slice(data);
+                Ok(())
+            }
+            Self::Driver(d) => {
+                let f = d.write.ok_or(StorageError::Device)?;
+                // SAFETY: the caller's contract for `ShmStorage::write`: valid to call with its
+                // context and `data.len()` readable bytes at `data` (ours), not retained.
+                device(unsafe { f(d.ctx, s32, offset, data.as_ptr(), data.len()) })
+            }
+        }
+    }
+
+    /// The driver's erase; nothing on memory-mapped storage (whose records the caller of this
+    /// overwrites).
+    fn erase(&mut self, slot: Slot) -> Result<(), StorageError> {
+        let (_, s32) = self.range(slot, 0, 0)?;
+        match self {
+            Self::Mapped(_) => Ok(()),
+            Self::Driver(d) => {
+                let f = d.erase.ok_or(StorageError::Device)?;
+                // SAFETY: the caller's contract for `ShmStorage::erase`: valid to call with its
+                // context.
+                device(unsafe { f(d.ctx, s32) })
+            }
+        }
+    }
+}
+
+/// Bytes of the configuration unit at the start of every slot of C storage: the
+/// configuration's header ([`crate::identity`]) padded with zeros to the write unit.
+///
+/// cbindgen:ignore
+pub const UNIT_BYTES: usize = C_GRANULE;
+const _: () = assert!(HEADER_BYTES <= UNIT_BYTES);
+
+/// Bytes at the start of the runtime's slot taken by its record (the frame follows).
+const RECORD_AREA: usize = record_area(C_GRANULE);
+
+/// The caller's storage as the flight runtime's [`SlotStorage`]. Every slot of C storage is
+///
+/// ```text
+/// configuration unit (UNIT_BYTES: the configuration's header, zero-padded) | the runtime's slot
+/// ```
+///
+/// and the runtime's slot is its record (`RECORD_AREA` bytes) and its frame
+/// (`shm_flight::recovery`). The unit is what tells a slot of another configuration apart
+/// ([`CStorage::configuration`]); the runtime never sees it:
+///
+/// * `erase` erases the slot (the caller's driver), writes zeros over the record, then, if the
+///   unit is not this configuration's, writes it: at every point in between the slot holds no
+///   record (or the old, complete one), so a reset finds nothing half written;
+/// * a slot whose unit does not check (erased, torn, damaged) reads as holding no record, as a
+///   record that does not check would, so the other slot is the one resumed.
+struct CStorage<'a> {
+    raw: Raw<'a>,
+    /// This configuration's unit.
+    unit: [u8; UNIT_BYTES],
+}
+
+impl<'a> CStorage<'a> {
+    fn new<C: Exported>(raw: Raw<'a>) -> Self
+    where
+        Obs<C>: AsRef<[f32]> + AsMut<[f32]>,
+    {
+        let mut unit = [0u8; UNIT_BYTES];
+        unit[..HEADER_BYTES].copy_from_slice(&identity::encode(C::MAGIC));
+        Self { raw, unit }
+    }
+
+    /// The identity of the configuration whose unit `slot` holds.
+    ///
+    /// # Errors
+    /// `SHM_STATUS_STORAGE_FAILED` if the read fails, `SHM_STATUS_CHECKPOINT_FRAME` if the unit
+    /// does not check.
+    fn configuration(&mut self, slot: Slot) -> Result<u64, ShmStatus> {
+        let mut h = [0u8; HEADER_BYTES];
+        self.raw
+            .read(slot, 0, &mut h)
+            .map_err(|_| ShmStatus::StorageFailed)?;
+        identity::read(&h)
+    }
+
+    /// `Ok` if `slot` (a slot [`find`] returned) is this configuration's, whose identity is
+    /// `id`.
+    ///
+    /// # Errors
+    /// As [`CStorage::configuration`]; `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` for a unit
+    /// of another configuration.
+    fn check_configuration(&mut self, slot: Slot, id: u64) -> Result<(), ShmStatus> {
+        if self.configuration(slot)? == id {
+            Ok(())
+        } else {
+            Err(ShmStatus::CheckpointOtherConfiguration)
+        }
+    }
+
+    fn check(&self, slot: Slot, offset: usize, len: usize) -> Result<(), StorageError> {
         let end = offset.checked_add(len).ok_or(StorageError::OutOfRange)?;
         if slot > 1 || end > self.slot_len() {
             return Err(StorageError::OutOfRange);
@@ -186,7 +336,7 @@ impl CStorage<'_> {
         if !offset.is_multiple_of(C_GRANULE) || !len.is_multiple_of(C_GRANULE) {
             return Err(StorageError::Unaligned);
         }
-        u32::try_from(slot).map_err(|_| StorageError::OutOfRange)
+        Ok(())
     }
 }
 
@@ -202,10 +352,7 @@ impl SlotStorage for CStorage<'_> {
     const WRITE_GRANULE: usize = C_GRANULE;
 
     fn slot_len(&self) -> usize {
-        match self {
-            Self::Mapped(s) => s[0].len(),
-            Self::Driver(d) => d.slot_len,
-        }
+        self.raw.len().saturating_sub(UNIT_BYTES)
     }
 
     fn read(&mut self, slot: Slot, offset: usize, out: &mut [u8]) -> Result<(), StorageError> {
@@ -216,71 +363,46 @@ impl SlotStorage for CStorage<'_> {
         if slot > 1 || end > self.slot_len() {
             return Err(StorageError::OutOfRange);
         }
-        match self {
-            Self::Mapped(s) => {
-                let src = s
-                    .get(slot)
-                    .and_then(|s| s.get(offset..end))
-                    .ok_or(StorageError::OutOfRange)?;
-                out.copy_from_slice(src);
-                Ok(())
-            }
-            Self::Driver(d) => {
-                let f = d.read.ok_or(StorageError::Device)?;
-                // SAFETY: the caller's contract for `ShmStorage::read`: valid to call with its
-                // context and `out.len()` writable bytes at `out` (ours), not retained.
-                device(unsafe { f(d.ctx, slot as u32, offset, out.as_mut_ptr(), out.len()) })
+        if offset < RECORD_AREA {
+            let mut h = [0u8; HEADER_BYTES];
+            self.raw.read(slot, 0, &mut h)?;
+            if identity::read(&h).is_err() {
+                // No valid unit: no record (zeros are none).
+                out.fill(0);
+                return Ok(());
             }
         }
+        self.raw.read(slot, UNIT_BYTES + offset, out)
     }
 
     fn write(&mut self, slot: Slot, offset: usize, data: &[u8]) -> Result<(), StorageError> {
-        let s32 = self.check(slot, offset, data.len())?;
-        match self {
-            Self::Mapped(s) => {
-                let dst = s
-                    .get_mut(slot)
-                    .and_then(|s| s.get_mut(offset..offset + data.len()))
-                    .ok_or(StorageError::OutOfRange)?;
-                dst.copy_from_slice(data);
-                Ok(())
-            }
-            Self::Driver(d) => {
-                let f = d.write.ok_or(StorageError::Device)?;
-                // SAFETY: the caller's contract for `ShmStorage::write`: valid to call with its
-                // context and `data.len()` readable bytes at `data` (ours), not retained.
-                device(unsafe { f(d.ctx, s32, offset, data.as_ptr(), data.len()) })
-            }
-        }
+        self.check(slot, offset, data.len())?;
+        self.raw.write(slot, UNIT_BYTES + offset, data)
     }
 
     fn erase(&mut self, slot: Slot) -> Result<(), StorageError> {
-        match self {
-            Self::Mapped(_) => self.write(slot, 0, &[0; C_GRANULE]),
-            Self::Driver(d) => {
-                let s32 = u32::try_from(slot)
-                    .ok()
-                    .filter(|&s| s <= 1)
-                    .ok_or(StorageError::OutOfRange)?;
-                let f = d.erase.ok_or(StorageError::Device)?;
-                // SAFETY: the caller's contract for `ShmStorage::erase`: valid to call with its
-                // context.
-                device(unsafe { f(d.ctx, s32) })
-            }
+        self.raw.erase(slot)?;
+        self.raw.write(slot, UNIT_BYTES, &[0; RECORD_AREA])?;
+        let mut unit = [0u8; UNIT_BYTES];
+        self.raw.read(slot, 0, &mut unit)?;
+        if unit != self.unit {
+            let mine = self.unit;
+            self.raw.write(slot, 0, &mine)?;
         }
+        Ok(())
     }
 
     fn view(&self, slot: Slot) -> Option<&[u8]> {
-        match self {
-            Self::Mapped(s) => s.get(slot).map(|s| &**s),
-            Self::Driver(_) => None,
+        match &self.raw {
+            Raw::Mapped(s) => s.get(slot).and_then(|s| s.get(UNIT_BYTES..)),
+            Raw::Driver(_) => None,
         }
     }
 
     fn view_mut(&mut self, slot: Slot) -> Option<&mut [u8]> {
-        match self {
-            Self::Mapped(s) => s.get_mut(slot).map(|s| &mut **s),
-            Self::Driver(_) => None,
+        match &mut self.raw {
+            Raw::Mapped(s) => s.get_mut(slot).and_then(|s| s.get_mut(UNIT_BYTES..)),
+            Raw::Driver(_) => None,
         }
     }
 }
@@ -326,7 +448,8 @@ where
         let bytes = unsafe { core::slice::from_raw_parts_mut(d.mapped, len) };
         let (a, rest) = bytes.split_at_mut(len / 2);
         let b = rest.get_mut(..len / 2).unwrap_or_default();
-        return Ok((CStorage::Mapped([a, b]), &mut [], retention));
+        let store = CStorage::new::<C>(Raw::Mapped([a, b]));
+        return Ok((store, &mut [], retention));
     }
     if d.read.is_none() || d.write.is_none() || d.erase.is_none() || d.scratch.is_null() {
         return Err(if d.scratch.is_null() {
@@ -343,7 +466,7 @@ where
     // SAFETY: non-null, `scratch_len` bytes valid for reads and writes, used through no other
     // pointer during the mission (caller), at most `isize::MAX`, outside the block (checked).
     let scratch = unsafe { core::slice::from_raw_parts_mut(d.scratch, len) };
-    Ok((CStorage::Driver(d), scratch, retention))
+    Ok((CStorage::new::<C>(Raw::Driver(d)), scratch, retention))
 }
 
 /// The caller's platform, checked.
@@ -512,7 +635,8 @@ fn event_of(ev: &Event, length: &Cell<Option<ObservationError>>) -> ShmEvent {
 /// What a start does with the caller's storage after a start for `cause` (an
 /// `shm_reset_cause` value): `SHM_STATUS_OK` with the record to resume in `*out`, or
 /// `SHM_STATUS_NO_CHECKPOINT` (on RAM after a power-on the slots are cleared first; see
-/// `shm_flight::boot`).
+/// `shm_flight::boot`), or `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` if the record to resume
+/// is another configuration's (storage untouched).
 ///
 /// # Safety
 /// `storage` as `storage_of`'s; `out` is null or valid for writing one `ShmFound`.
@@ -535,6 +659,10 @@ where
     };
     match boot(&mut store, cause, retention) {
         Ok(Boot::Resume(f)) => {
+            // The record to resume is another configuration's: say so now, not at resume.
+            if let Err(e) = store.check_configuration(f.slot, C::MAGIC) {
+                return e;
+            }
             // SAFETY: null or valid for one write (caller).
             unsafe { put(out, ShmFound::from(&f)) };
             ShmStatus::Ok
@@ -582,6 +710,10 @@ where
     let Some(found) = find(&mut store) else {
         return ShmStatus::NoCheckpoint;
     };
+    // Before anything of the slot is read or rewritten (its resume count): whose it is.
+    if let Err(e) = store.check_configuration(found.slot, C::MAGIC) {
+        return e;
+    }
     let (length, failure) = (Cell::new(None), Cell::new(None));
     let mut plat = CPlatform {
         api: checked.platform,

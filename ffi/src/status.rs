@@ -90,6 +90,10 @@ pub enum ShmStatus {
     BadArgument = 31,
     /// Mission: the platform returned a non-finite reward; the steps before are committed.
     BadReward = 32,
+    /// Checkpoint: saved by another configuration (another agent, or the same scenario with
+    /// other settings): a checkpoint's header, or a mission slot's configuration unit, names
+    /// another configuration. Checked before anything else of the checkpoint.
+    CheckpointOtherConfiguration = 33,
 }
 
 impl From<AgentError> for ShmStatus {
@@ -123,7 +127,7 @@ impl From<AgentError> for ShmStatus {
 }
 
 /// Every status, in code order (for the message table and the tests).
-pub const ALL_STATUSES: [ShmStatus; 33] = [
+pub const ALL_STATUSES: [ShmStatus; 34] = [
     ShmStatus::Ok,
     ShmStatus::NullPointer,
     ShmStatus::Misaligned,
@@ -157,6 +161,7 @@ pub const ALL_STATUSES: [ShmStatus; 33] = [
     ShmStatus::StorageFailed,
     ShmStatus::BadArgument,
     ShmStatus::BadReward,
+    ShmStatus::CheckpointOtherConfiguration,
 ];
 
 /// The message of a status code; `None` for a value that is no status.
@@ -196,6 +201,7 @@ pub fn message(code: i32) -> Option<&'static core::ffi::CStr> {
         ShmStatus::StorageFailed => c"storage refused a read, write or erase",
         ShmStatus::BadArgument => c"an argument is outside its declared range",
         ShmStatus::BadReward => c"the platform returned a non-finite reward",
+        ShmStatus::CheckpointOtherConfiguration => c"checkpoint of another configuration",
     })
 }
 

@@ -467,7 +467,7 @@ fn checkpoints_refuse_short_aliased_and_damaged_buffers_and_restore_exactly() {
     let p = m.ptr();
     tiny_step(&mut m);
     tiny_step(&mut m);
-    let mut buf = vec![0u8; Tiny::CHECKPOINT_BYTES];
+    let mut buf = vec![0u8; block::checkpoint_capacity::<Tiny>()];
     let mut n = usize::MAX;
     unsafe {
         assert_eq!(
@@ -518,10 +518,278 @@ fn checkpoints_refuse_short_aliased_and_damaged_buffers_and_restore_exactly() {
     let again: Vec<u8> = (0..3).map(|_| tiny_step(&mut m)).collect();
     assert_eq!(again, rest);
     assert_eq!(digest(&mut m), d1);
-    // The checkpoint is the scenario's, not the block's: vent (same scenario) takes it.
-    let mut v = vent_block();
-    let s = unsafe { vent::load(v.ptr(), ck.as_ptr(), n) };
+}
+
+/// `Tiny`'s checkpoint after two steps, and the block it came from.
+fn tiny_checkpoint() -> (Mem, Vec<u8>) {
+    let mut m = tiny_block();
+    tiny_step(&mut m);
+    tiny_step(&mut m);
+    let mut buf = vec![0u8; block::checkpoint_capacity::<Tiny>()];
+    let mut n = 0;
+    let s = unsafe { block::save::<Tiny>(m.ptr(), buf.as_mut_ptr(), buf.len(), &mut n) };
     assert_eq!(s, OK);
+    buf.truncate(n);
+    (m, buf)
+}
+
+fn vent_digest(m: &mut Mem) -> u32 {
+    let mut d = 0;
+    assert_eq!(unsafe { vent::belief_digest(m.ptr(), &mut d) }, OK);
+    d
+}
+
+#[test]
+fn a_checkpoint_of_another_configuration_is_refused_as_such_before_any_other_check() {
+    let (_, ck) = tiny_checkpoint();
+    let mut v = vent_block();
+    let before = vent_digest(&mut v);
+    // The same scenario (vent) with other settings: its frame would decode, and was taken
+    // before the configuration header.
+    let s = unsafe { vent::load(v.ptr(), ck.as_ptr(), ck.len()) };
+    assert_eq!(s, ShmStatus::CheckpointOtherConfiguration);
+    // Before any other check: its frame damaged, cut short or of another tag, the header is
+    // what is refused.
+    let h = common::SHM_CHECKPOINT_HEADER_BYTES;
+    let mut damaged = ck.clone();
+    damaged[h + (ck.len() - h) / 2] ^= 0x04;
+    for (what, bytes) in [
+        ("damaged frame", &damaged[..]),
+        ("cut frame", &ck[..h + 10]),
+    ] {
+        let s = unsafe { vent::load(v.ptr(), bytes.as_ptr(), bytes.len()) };
+        assert_eq!(s, ShmStatus::CheckpointOtherConfiguration, "{what}");
+    }
+    // Another scenario (ext78, 256 particles where vent holds 128): refused as another
+    // configuration, not as "more particles than the capacity".
+    let mut e = Mem::new(ext78::block_size());
+    let len = e.len();
+    assert_eq!(unsafe { ext78::init(e.ptr(), len, 3) }, OK);
+    let mut eck = vec![0u8; ext78::checkpoint_capacity()];
+    let mut n = 0;
+    let s = unsafe { ext78::save(e.ptr(), eck.as_mut_ptr(), eck.len(), &mut n) };
+    assert_eq!(s, OK);
+    let s = unsafe { vent::load(v.ptr(), eck.as_ptr(), n) };
+    assert_eq!(s, ShmStatus::CheckpointOtherConfiguration);
+    let mut t = tiny_block();
+    let s = unsafe { block::load::<Tiny>(t.ptr(), eck.as_ptr(), n) };
+    assert_eq!(s, ShmStatus::CheckpointOtherConfiguration);
+    // Nothing changed, and the checkpoints load where they belong.
+    assert_eq!(vent_digest(&mut v), before);
+    assert_eq!(unsafe { ext78::load(e.ptr(), eck.as_ptr(), n) }, OK);
+    assert_eq!(
+        unsafe { block::load::<Tiny>(t.ptr(), ck.as_ptr(), ck.len()) },
+        OK
+    );
+}
+
+#[test]
+fn a_damaged_or_missing_configuration_header_is_a_frame_error() {
+    let (mut m, ck) = tiny_checkpoint();
+    let p = m.ptr();
+    let h = common::SHM_CHECKPOINT_HEADER_BYTES;
+    assert_eq!(&ck[..4], b"SHMC");
+    // The core's frame alone (a checkpoint without the C interface's header), the header cut
+    // short, and every bit of the header flipped (the identity's bits included: damage is not
+    // another configuration, the header's CRC says which it is).
+    let cases: Vec<(String, Vec<u8>)> = [
+        ("frame alone".to_string(), ck[h..].to_vec()),
+        ("header cut".to_string(), ck[..h - 1].to_vec()),
+        ("empty".to_string(), Vec::new()),
+    ]
+    .into_iter()
+    .chain((0..h * 8).map(|bit| {
+        let mut bad = ck.clone();
+        bad[bit / 8] ^= 1 << (bit % 8);
+        (format!("bit {bit}"), bad)
+    }))
+    .collect();
+    let d0 = digest(&mut m);
+    for (what, bytes) in &cases {
+        let s = unsafe { block::load::<Tiny>(p, bytes.as_ptr(), bytes.len()) };
+        assert_eq!(s, ShmStatus::CheckpointFrame, "{what}");
+    }
+    assert_eq!(digest(&mut m), d0);
+    // A buffer too short for the header is refused at save, with nothing written.
+    let mut small = [0u8; 19];
+    let mut n = usize::MAX;
+    let s = unsafe { block::save::<Tiny>(p, small.as_mut_ptr(), small.len(), &mut n) };
+    assert_eq!((s, n), (ShmStatus::ShortBuffer, 0));
+    assert_eq!(small, [0; 19]);
+    // The capacity holds the largest checkpoint, header included.
+    assert_eq!(
+        block::checkpoint_capacity::<Tiny>(),
+        h + Tiny::CHECKPOINT_BYTES
+    );
+    assert_eq!(
+        vent::checkpoint_capacity(),
+        h + shm_missions::configs::vent::CHECKPOINT_BYTES
+    );
+}
+
+/// Observes `obs[..n]` for `a` on the Tiny block; the status and the detail the accessor gives.
+fn observed(m: &mut Mem, a: u8, obs: *const f32, n: usize) -> (ShmStatus, ShmObservationError) {
+    let s = unsafe { block::observe::<Tiny>(m.ptr(), a, obs, n, core::ptr::null_mut()) };
+    let mut why = ShmObservationError::UnexpectedObservation;
+    let q = unsafe { block::last_observation_error::<Tiny>(m.ptr(), &mut why) };
+    assert_eq!(q, OK);
+    (s, why)
+}
+
+#[test]
+fn the_last_observation_error_says_why_each_observation_was_refused() {
+    use shm_core::problem::Problem;
+    use ShmObservationError as E;
+    let mut m = tiny_block();
+    let p = m.ptr();
+    let vent = VentProblem;
+    let a = (0..vent.num_actions() as u8)
+        .find(|a| vent.is_sensing(*a))
+        .expect("vent has a sensing action");
+    let a_move = (0..vent.num_actions() as u8)
+        .find(|a| !vent.is_sensing(*a))
+        .expect("vent has a move");
+    // Nothing refused yet.
+    let mut why = E::NonFinite;
+    assert_eq!(
+        unsafe { block::last_observation_error::<Tiny>(p, &mut why) },
+        OK
+    );
+    assert_eq!(why, E::None);
+    assert_eq!(unsafe { block::decide::<Tiny>(p, &mut 0) }, OK);
+    let mut obs = [0f32; 16];
+    let (mut n, mut r, mut t) = (0usize, 0f32, 0u8);
+    let s =
+        unsafe { block::world_step::<Tiny>(p, a, obs.as_mut_ptr(), 16, &mut n, &mut r, &mut t) };
+    assert_eq!(s, OK);
+    let with = |i: usize, v: f32| {
+        let mut b = obs;
+        b[i] = v;
+        b
+    };
+    let nan = with(0, f32::NAN);
+    let inf = with(n - 1, f32::NEG_INFINITY);
+    let huge = with(1, 1e30);
+    let tiny = with(0, 1e-40);
+    let null = core::ptr::null();
+    let bad = ShmStatus::BadObservation;
+    let cases: [(&str, u8, *const f32, usize, ShmStatus, E); 9] = [
+        ("NaN", a, nan.as_ptr(), n, bad, E::NonFinite),
+        ("-inf", a, inf.as_ptr(), n, bad, E::NonFinite),
+        ("out of range", a, huge.as_ptr(), n, bad, E::OutOfRange),
+        ("subnormal", a, tiny.as_ptr(), n, bad, E::Subnormal),
+        ("short", a, obs.as_ptr(), n - 1, bad, E::WrongLength),
+        ("long", a, obs.as_ptr(), n + 1, bad, E::WrongLength),
+        ("none for a sensing action", a, null, 0, bad, E::WrongLength),
+        (
+            "no such action",
+            200,
+            obs.as_ptr(),
+            n,
+            ShmStatus::BadAction,
+            E::NoSuchAction,
+        ),
+        (
+            "an observation for a move",
+            a_move,
+            obs.as_ptr(),
+            n,
+            bad,
+            E::UnexpectedObservation,
+        ),
+    ];
+    let before = digest(&mut m);
+    for (what, act, o, len, status, detail) in cases {
+        assert_eq!(observed(&mut m, act, o, len), (status, detail), "{what}");
+    }
+    // A refusal for another reason than the observation says NONE: a null observation.
+    assert_eq!(
+        observed(&mut m, a, null, n),
+        (ShmStatus::NullPointer, E::None)
+    );
+    assert_eq!(
+        digest(&mut m),
+        before,
+        "a refused observation changed the belief"
+    );
+    // Accepted: NONE; observed again: out of order, NONE.
+    assert_eq!(observed(&mut m, a, obs.as_ptr(), n), (OK, E::None));
+    assert_eq!(
+        observed(&mut m, a, obs.as_ptr(), n),
+        (ShmStatus::OutOfOrder, E::None)
+    );
+    // A refusal is forgotten by load and init.
+    assert_eq!(unsafe { block::decide::<Tiny>(p, &mut 0) }, OK);
+    assert_eq!(observed(&mut m, a, nan.as_ptr(), n), (bad, E::NonFinite));
+    let mut ck = vec![0u8; block::checkpoint_capacity::<Tiny>()];
+    let mut len = 0;
+    assert_eq!(
+        unsafe { block::save::<Tiny>(p, ck.as_mut_ptr(), ck.len(), &mut len) },
+        OK
+    );
+    assert_eq!(unsafe { block::load::<Tiny>(p, ck.as_ptr(), len) }, OK);
+    let mut why = E::NonFinite;
+    assert_eq!(
+        unsafe { block::last_observation_error::<Tiny>(p, &mut why) },
+        OK
+    );
+    assert_eq!(why, E::None, "after load");
+    assert_eq!(unsafe { block::decide::<Tiny>(p, &mut 0) }, OK);
+    assert_eq!(observed(&mut m, a, huge.as_ptr(), n), (bad, E::OutOfRange));
+    let size = m.len();
+    assert_eq!(unsafe { block::init::<Tiny>(p, size, 7) }, OK);
+    let mut why = E::NonFinite;
+    assert_eq!(
+        unsafe { block::last_observation_error::<Tiny>(p, &mut why) },
+        OK
+    );
+    assert_eq!(why, E::None, "after init");
+}
+
+#[test]
+fn the_last_observation_error_refuses_null_misaligned_foreign_and_aliased_arguments() {
+    let mut why = ShmObservationError::None;
+    let mut zero = Mem::new(vent::block_size());
+    let mut v = vent_block();
+    let p = v.ptr();
+    let mis = p.cast::<u8>().wrapping_add(1).cast::<c_void>();
+    let inside = p
+        .cast::<u8>()
+        .wrapping_add(16)
+        .cast::<ShmObservationError>();
+    let mut broken = Mem::new(block::block_size::<Broken>());
+    let blen = broken.len();
+    let s = unsafe { block::init::<Broken>(broken.ptr(), blen, 1) };
+    assert_eq!(s, ShmStatus::ScenarioRefused);
+    unsafe {
+        assert_eq!(
+            vent::last_observation_error(core::ptr::null(), &mut why),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            vent::last_observation_error(p, core::ptr::null_mut()),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(
+            vent::last_observation_error(mis, &mut why),
+            ShmStatus::Misaligned
+        );
+        assert_eq!(
+            vent::last_observation_error(zero.ptr(), &mut why),
+            ShmStatus::NotInitialised
+        );
+        assert_eq!(
+            ext78::last_observation_error(p, &mut why),
+            ShmStatus::NotInitialised
+        );
+        assert_eq!(
+            block::last_observation_error::<Broken>(broken.ptr(), &mut why),
+            ShmStatus::InitFailed
+        );
+        assert_eq!(vent::last_observation_error(p, inside), ShmStatus::Aliased);
+        assert_eq!(vent::last_observation_error(p, &mut why), OK);
+    }
+    assert_eq!(why, ShmObservationError::None);
 }
 
 #[test]

@@ -25,6 +25,35 @@ use shm_scenarios::vent::Vent;
 // The vent example, exported here as a user's crate exports its configuration.
 shm_ffi::export_agent!(vent, shm_missions::configs::vent::Config, world);
 
+/// Another configuration of the same scenario: vent's agent and mission under another name
+/// (what a second team's, or a later release's, vent configuration would be). Its frames and
+/// vent's decode alike; only the configuration unit of a slot tells them apart.
+struct OtherVent;
+
+impl shm_missions::config::Configuration for OtherVent {
+    const NAME: &'static str = "vent-other";
+    type Scenario = Vent;
+    type Agent = shm_missions::configs::vent::Agent;
+    type Tree = shm_missions::configs::vent::Tree;
+    type Belief = shm_missions::configs::vent::Belief;
+    const CAPACITIES: [usize; 3] =
+        <shm_missions::configs::vent::Config as shm_missions::config::Configuration>::CAPACITIES;
+    const MISSION: shm_flight::runtime::Mission = shm_missions::configs::vent::MISSION;
+    const SEED: u64 = shm_missions::configs::vent::SEED;
+    const EPISODES: u64 = 1;
+    const CHECKPOINT_BYTES: usize = shm_missions::configs::vent::CHECKPOINT_BYTES;
+    const PLACEHOLDER: Vent = Vent;
+    const EMPTY_AGENT: Self::Agent = shm_core::agent::Agent::new(shm_core::planner::ShmBranching);
+    fn init_problem(_p: &mut Vent) -> Result<(), &'static str> {
+        Ok(())
+    }
+    fn initial_state(p: &Vent, rng: &mut shm_core::rng::Rng) -> shm_scenarios::vent::VentState {
+        p.sample_initial(rng)
+    }
+}
+
+shm_ffi::export_agent!(vent_other, OtherVent);
+
 /// Memory for one block, aligned to 64 bytes (more than any agent asks).
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
@@ -200,8 +229,9 @@ unsafe extern "C" fn dev_read(
         for (i, b) in out.iter_mut().enumerate() {
             *b = (i as u8).wrapping_mul(151) ^ 0x5A;
         }
-        // The record alone keeps its bytes: the frame behind it is what comes back damaged.
-        if off == 0 {
+        // The configuration unit and the record keep their bytes: the frame behind them is what
+        // comes back damaged.
+        if off < shm_ffi::mission::UNIT_BYTES + 64 {
             out.copy_from_slice(&d.cells[at..at + len]);
         }
         return 0;
@@ -648,18 +678,23 @@ fn a_frame_read_back_as_garbage_or_from_another_configuration_is_refused_typed()
             ShmStatus::Ok
         )
     };
+    let cells = dev.cells.clone();
     let r = resume(other.ptr(), shm_ffi::ext78::mission_resume, &storage);
-    assert!(
-        matches!(
-            r,
-            ShmStatus::CheckpointFrame
-                | ShmStatus::CheckpointState
-                | ShmStatus::CheckpointCapacity
-                | ShmStatus::CheckpointTag
-                | ShmStatus::CheckpointBeliefKind
-        ),
-        "ext78 resuming vent's slots: {r:?}"
+    assert_eq!(
+        r,
+        ShmStatus::CheckpointOtherConfiguration,
+        "ext78 resuming vent's slots"
     );
+    let mut found = ShmFound::default();
+    let b = unsafe {
+        shm_ffi::ext78::mission_boot(&storage, ShmResetCause::Watchdog as i32, &mut found)
+    };
+    assert_eq!(
+        b,
+        ShmStatus::CheckpointOtherConfiguration,
+        "ext78 booting on vent's slots"
+    );
+    assert!(dev.cells == cells, "the refusals wrote to vent's slots");
     let mut after = 0u32;
     unsafe {
         assert_eq!(
@@ -685,4 +720,158 @@ fn a_frame_read_back_as_garbage_or_from_another_configuration_is_refused_typed()
         &driver(&mut dev, &mut scratch),
     );
     assert_eq!(r, ShmStatus::Ok);
+}
+
+/// Runs vent's episode 0 until its platform fails at step 3 (3 steps committed) on `storage`.
+fn vent_mission_cut_at_3(storage: &ShmStorage) {
+    let (s, events, _) = run(Fault::Fails, 3, storage);
+    assert_eq!((s, steps(&events).len()), (ShmStatus::PlatformFailed, 3));
+}
+
+/// `vent_other`'s resume on `storage` with a vent platform (the same scenario).
+fn resume_other(storage: &ShmStorage) -> ShmStatus {
+    let mut b = Block::new(vent_other::block_size());
+    unsafe {
+        assert_eq!(
+            vent_other::init(b.ptr(), vent_other::block_size(), 3),
+            ShmStatus::Ok
+        );
+    }
+    let mut v = Vehicle::new(1, Fault::None, 0);
+    let p = platform(&mut v);
+    let r = unsafe {
+        vent_other::mission_resume(
+            b.ptr(),
+            &p,
+            storage,
+            None,
+            ptr::null_mut(),
+            ptr::null_mut(),
+            ptr::null_mut(),
+        )
+    };
+    assert_eq!(v.executed, 0, "the platform was asked to act");
+    r
+}
+
+#[test]
+fn slots_of_another_configuration_of_the_same_scenario_are_refused_and_left_untouched() {
+    // Memory-mapped slots and driver slots, each holding 3 committed steps of vent.
+    let mut buf = vec![0u8; 2 * vent::slot_bytes()];
+    let mut dev = device(u32::MAX);
+    let mut scratch = vec![0u8; vent::scratch_bytes()];
+    assert_eq!(vent_other::slot_bytes(), vent::slot_bytes());
+    for kind in ["mapped", "driver"] {
+        let storage = if kind == "mapped" {
+            mapped(&mut buf)
+        } else {
+            driver(&mut dev, &mut scratch)
+        };
+        vent_mission_cut_at_3(&storage);
+        let before = (buf.clone(), dev.cells.clone());
+        // Its frames would load into vent_other's agent (same scenario, same belief): the
+        // configuration unit is what refuses them, before any byte of the frame is read.
+        let mut found = ShmFound::default();
+        let s = unsafe {
+            vent_other::mission_boot(&storage, ShmResetCause::Watchdog as i32, &mut found)
+        };
+        assert_eq!(s, ShmStatus::CheckpointOtherConfiguration, "{kind}: boot");
+        assert_eq!(
+            resume_other(&storage),
+            ShmStatus::CheckpointOtherConfiguration,
+            "{kind}: resume"
+        );
+        assert!(
+            (buf.clone(), dev.cells.clone()) == before,
+            "{kind}: the refusals wrote to storage"
+        );
+        // vent's own boot still finds its 3 steps.
+        let (s, found) = boot(&storage, ShmResetCause::Watchdog as i32);
+        assert_eq!((s, found.t), (ShmStatus::Ok, 3), "{kind}");
+    }
+}
+
+#[test]
+fn a_new_mission_takes_over_the_slots_of_another_configuration() {
+    let mut buf = vec![0u8; 2 * vent::slot_bytes()];
+    let storage = mapped(&mut buf);
+    vent_mission_cut_at_3(&storage);
+    // vent_other runs a mission on vent's slots (vent's platform: the same scenario) and
+    // commits one step before its platform fails.
+    let (mut b, ws, a) = agent_of_other();
+    let mut v = Vehicle::new(ws, Fault::Fails, 1);
+    let p = platform(&mut v);
+    let s = unsafe {
+        vent_other::mission_run(
+            b.ptr(),
+            0,
+            a,
+            &p,
+            &storage,
+            None,
+            ptr::null_mut(),
+            ptr::null_mut(),
+        )
+    };
+    assert_eq!(s, ShmStatus::PlatformFailed);
+    let mut found = ShmFound::default();
+    let s =
+        unsafe { vent_other::mission_boot(&storage, ShmResetCause::Watchdog as i32, &mut found) };
+    assert_eq!((s, found.t), (ShmStatus::Ok, 1), "vent_other's step");
+    let (s, _) = boot(&storage, ShmResetCause::Watchdog as i32);
+    assert_eq!(
+        s,
+        ShmStatus::CheckpointOtherConfiguration,
+        "vent on vent_other's"
+    );
+}
+
+fn agent_of_other() -> (Block, u64, u64) {
+    let (mut ws, mut a) = (0, 0);
+    unsafe {
+        assert_eq!(
+            episode_seeds(vent_other::run_seed(), 0, &mut ws, &mut a),
+            ShmStatus::Ok
+        );
+    }
+    let mut b = Block::new(vent_other::block_size());
+    unsafe {
+        assert_eq!(
+            vent_other::init(b.ptr(), vent_other::block_size(), a),
+            ShmStatus::Ok
+        );
+    }
+    (b, ws, a)
+}
+
+#[test]
+fn a_slot_whose_configuration_unit_is_damaged_holds_no_record() {
+    let mut buf = vec![0u8; 2 * vent::slot_bytes()];
+    let half = buf.len() / 2;
+    vent_mission_cut_at_3(&mapped(&mut buf));
+    // Each slot starts with vent's configuration unit: the header, then zeros to 64 bytes.
+    for k in 0..2 {
+        let unit = &buf[k * half..k * half + shm_ffi::mission::UNIT_BYTES];
+        assert_eq!(&unit[..4], b"SHMC", "slot {k}");
+        assert_eq!(
+            shm_ffi::identity::read(unit),
+            Ok(shm_ffi::block::magic_of("vent"))
+        );
+        assert!(unit[shm_ffi::identity::HEADER_BYTES..]
+            .iter()
+            .all(|&b| b == 0));
+    }
+    let (s, last) = boot(&mapped(&mut buf), ShmResetCause::Watchdog as i32);
+    assert_eq!((s, last.t), (ShmStatus::Ok, 3));
+    // The unit of the last slot damaged (its identity's bit, even): that slot holds no record,
+    // and the one before is resumed, as after a record that does not check.
+    let at = last.slot as usize * half + 9;
+    buf[at] ^= 0x01;
+    let (s, found) = boot(&mapped(&mut buf), ShmResetCause::Watchdog as i32);
+    assert_eq!((s, found.t), (ShmStatus::Ok, 2), "the other slot");
+    assert_ne!(found.slot, last.slot);
+    // Both damaged: nothing to resume.
+    buf[found.slot as usize * half] ^= 0x20;
+    let (s, _) = boot(&mapped(&mut buf), ShmResetCause::Watchdog as i32);
+    assert_eq!(s, ShmStatus::NoCheckpoint);
 }

@@ -164,7 +164,7 @@ impl ReplayMap {
     }
 }
 
-fn load_maps(path: &PathBuf) -> Result<Vec<ReplayMap>, String> {
+fn load_maps(path: &std::path::Path) -> Result<Vec<ReplayMap>, String> {
     let text = crate::cli::input::read_text(path, crate::cli::input::MAPS_CAP)?;
     let specs: Vec<MapSpec> =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;

@@ -141,3 +141,61 @@ pub fn compare(program: &Path, name: &'static str, blob: &Path) -> Vec<String> {
     );
     c.iter().map(|l| (*l).to_string()).collect()
 }
+
+/// Runs `program` with `args`, requires it to succeed, and returns its lines.
+#[allow(dead_code)] // not every test file that includes this module runs the refusal modes
+pub fn run(program: &Path, args: &[&str]) -> Vec<String> {
+    let out = Command::new(program)
+        .args(args)
+        .output()
+        .expect("run the C program");
+    assert!(
+        out.status.success(),
+        "C program {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .expect("UTF-8")
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+/// What `host refusals <agent>` must print: each bad observation of a sensing action with
+/// its status and the detail `shm_<agent>_last_observation_error` gives, then the accessor's
+/// own refusals (null, misaligned, null output, a cleared block).
+#[allow(dead_code)] // not every test file that includes this module runs the refusal modes
+pub fn expected_refusals(agent: &str) -> Vec<String> {
+    use shm_ffi::ShmStatus as S;
+    let bad = S::BadObservation as i32;
+    let cases = [
+        ("none", bad, "wrong_length"),
+        ("nan", bad, "non_finite"),
+        ("huge", bad, "out_of_range"),
+        ("subnormal", bad, "subnormal"),
+        ("short", bad, "wrong_length"),
+        ("long", bad, "wrong_length"),
+        ("no_such_action", S::BadAction as i32, "no_such_action"),
+        ("move_with_observation", bad, "unexpected_observation"),
+        ("valid", S::Ok as i32, "none"),
+        ("again", S::OutOfOrder as i32, "none"),
+    ];
+    let mut lines: Vec<String> = cases
+        .iter()
+        .map(|(case, status, detail)| {
+            format!("REFUSED cfg={agent} case={case} status={status} detail={detail}")
+        })
+        .collect();
+    for (what, status) in [
+        ("block=null", S::NullPointer),
+        ("block=misaligned", S::Misaligned),
+        ("out=null", S::NullPointer),
+        ("block=cleared", S::NotInitialised),
+    ] {
+        lines.push(format!(
+            "ACCESSOR cfg={agent} {what} status={}",
+            status as i32
+        ));
+    }
+    lines
+}

@@ -15,6 +15,11 @@
 // length): a device whose program unit divides it is served.
 #define SHM_WRITE_UNIT 64
 
+// Bytes of the configuration header every checkpoint of `shm_<agent>_save` starts
+// with (magic "SHMC", version, the configuration's identity, CRC-32; see
+// `docs/integration.md`); the core's checkpoint frame follows it.
+#define SHM_CHECKPOINT_HEADER_BYTES 20
+
 // The outcome of every call. `SHM_STATUS_OK` is 0; every other value is a refusal that left
 // the block as it was (except where a function's documentation says otherwise).
 typedef enum shm_status {
@@ -93,6 +98,10 @@ typedef enum shm_status {
   SHM_STATUS_BAD_ARGUMENT = 31,
   // Mission: the platform returned a non-finite reward; the steps before are committed.
   SHM_STATUS_BAD_REWARD = 32,
+  // Checkpoint: saved by another configuration (another agent, or the same scenario with
+  // other settings): a checkpoint's header, or a mission slot's configuration unit, names
+  // another configuration. Checked before anything else of the checkpoint.
+  SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION = 33,
 } shm_status;
 
 // Why a decision is the scenario's safe action rather than the search's.
@@ -113,14 +122,6 @@ typedef enum shm_fallback {
   SHM_FALLBACK_ILLEGAL_ACTION = 6,
 } shm_fallback;
 
-// What an event is.
-typedef enum shm_event_kind {
-  // The belief was filled from the prior (`digest` is its digest; the other fields are 0).
-  SHM_EVENT_KIND_START = 0,
-  // A step was executed.
-  SHM_EVENT_KIND_STEP = 1,
-} shm_event_kind;
-
 // Why an observation was refused (`SHM_OBSERVATION_ERROR_NONE` when it was not).
 typedef enum shm_observation_error {
   // Not refused.
@@ -138,6 +139,14 @@ typedef enum shm_observation_error {
   // A non-sensing action came back with an observation.
   SHM_OBSERVATION_ERROR_UNEXPECTED_OBSERVATION = 6,
 } shm_observation_error;
+
+// What an event is.
+typedef enum shm_event_kind {
+  // The belief was filled from the prior (`digest` is its digest; the other fields are 0).
+  SHM_EVENT_KIND_START = 0,
+  // A step was executed.
+  SHM_EVENT_KIND_STEP = 1,
+} shm_event_kind;
 
 // Why the processor last started, as the board's reset controller says.
 typedef enum shm_reset_cause {
@@ -391,7 +400,7 @@ size_t shm_vent_block_align(void);
 // Components of a vent observation vector (`float`).
 size_t shm_vent_observation_len(void);
 
-// Bytes that hold the largest vent checkpoint.
+// Bytes that hold the largest vent checkpoint (its header included).
 size_t shm_vent_checkpoint_capacity(void);
 
 // The configuration's episode length limit.
@@ -441,7 +450,19 @@ enum shm_status shm_vent_observe(void *block,
                                  size_t obs_len,
                                  uint8_t *out_deprived);
 
-// Writes a checkpoint to `buf[0..cap]` (at most `shm_vent_checkpoint_capacity()` bytes);
+// Why the last observe on `block` refused its observation
+// (`SHM_STATUS_BAD_OBSERVATION`, or `SHM_STATUS_BAD_ACTION` for an action that does
+// not exist): non-finite, out of range, subnormal, wrong length, no such action, an
+// observation for an action that does not sense. `SHM_OBSERVATION_ERROR_NONE` if
+// it was accepted or refused for another reason (null pointer, aliased buffer, out
+// of order, integrity check), and after init, load and the mission functions.
+//
+// # Safety
+// `block` as for `shm_vent_decide` (only read); `out` is null or valid for one write.
+enum shm_status shm_vent_last_observation_error(const void *block, enum shm_observation_error *out);
+
+// Writes a checkpoint to `buf[0..cap]` (at most `shm_vent_checkpoint_capacity()` bytes:
+// the configuration header, `SHM_CHECKPOINT_HEADER_BYTES`, then the core's frame);
 // its length goes to `*written` (0 on refusal).
 //
 // # Safety
@@ -449,7 +470,9 @@ enum shm_status shm_vent_observe(void *block,
 // `written` is null or valid for one write.
 enum shm_status shm_vent_save(void *block, uint8_t *buf, size_t cap, size_t *written);
 
-// Resumes from the checkpoint in `buf[0..len]` (validated completely first: frame,
+// Resumes from the checkpoint in `buf[0..len]` (validated completely first: the
+// configuration header, a checkpoint of another configuration being
+// `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` before any other check, then frame,
 // CRC, tag, weights, states; on refusal the block is unchanged).
 //
 // # Safety
@@ -507,8 +530,10 @@ enum shm_status shm_vent_mission_run(void *block,
 
 // At start, after a start for `cause` (an `shm_reset_cause`): whether `storage`
 // holds a mission to resume. `SHM_STATUS_OK` with its record in `*out` (null: not
-// wanted), or `SHM_STATUS_NO_CHECKPOINT`. After a power-on on storage that is not
-// persistent the slots are cleared and nothing is resumed.
+// wanted), or `SHM_STATUS_NO_CHECKPOINT`, or
+// `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION` when the record to resume is another
+// configuration's. After a power-on on storage that is not persistent the slots are
+// cleared and nothing is resumed.
 //
 // # Safety
 // `storage` as for `shm_vent_mission_run`; `out` is null or valid for one write.
@@ -517,8 +542,9 @@ enum shm_status shm_vent_mission_boot(const struct shm_storage *storage,
                                       struct shm_found *out);
 
 // Resumes the mission whose later valid record `storage` holds (after a reset): the
-// agent from its checkpoint (validated completely; a checkpoint of another
-// configuration is refused), the steps after it against the platform as in
+// agent from its checkpoint (validated completely; slots of another configuration
+// are `SHM_STATUS_CHECKPOINT_OTHER_CONFIGURATION`, storage untouched), the steps
+// after it against the platform as in
 // `shm_vent_mission_run`. At most `SHM_MAX_RESUMES` resumes from one record
 // (`SHM_STATUS_RESET_LOOP`). The episode goes to `*out_episode`, the summary to
 // `*out` (each null: not wanted).
