@@ -47,7 +47,7 @@ pub struct ClassicArgs {
     /// Episodes.
     #[arg(long, default_value_t = 200, value_parser = count_usize())]
     pub trials: usize,
-    /// Simulations per planning step; several values give a sweep.
+    /// Simulations per planning step; several values give a sweep. Each value at most once (a repeat is refused).
     #[arg(long, value_delimiter = ',', default_value = "1000", value_parser = count_u32())]
     pub sims: Vec<u32>,
     /// Planner.
@@ -130,12 +130,19 @@ pub struct ClassicSummary {
     pub discounted_return: MeanCi,
     /// Mean steps per episode.
     pub mean_steps: f64,
-    /// Median planning time per step, ms.
+    /// Median planning time per step, wall clock (elapsed), ms.
     pub median_step_ms: f64,
-    /// Largest planning time per step, ms.
+    /// Largest planning time per step, wall clock (elapsed), ms.
     pub max_step_ms: f64,
-    /// Simulations per second of planning time (each step's own simulations).
+    /// Simulations per second of wall-clock planning time (each step's own simulations).
     pub sims_per_second: f64,
+    /// Median planning time per step, the step's thread CPU time, ms (0 where the kernel does
+    /// not report it).
+    pub median_cpu_ms: f64,
+    /// Largest planning time per step, thread CPU time, ms.
+    pub max_cpu_ms: f64,
+    /// Simulations per second of thread CPU time.
+    pub sims_per_cpu_second: f64,
     /// Whether the tree was reused across steps.
     pub reuse: bool,
     /// Mean simulations per step inherited from the previous step's tree.
@@ -232,8 +239,20 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
     let mut out = Vec::new();
     let mut files = crate::cli::Outputs::new();
     println!(
-        "{:<12} {:<8} {:>7} {:>16} {:>7} {:>10} {:>10} {:>12}",
-        "instance", "planner", "sims", "disc. return", "steps", "med ms", "max ms", "sims/s"
+        "{:<12} {:<8} {:>7} {:>16} {:>7} {:>12} {:>12} {:>12} {:>14}",
+        "instance",
+        "planner",
+        "sims",
+        "disc. return",
+        "steps",
+        "cpu ms (med)",
+        "cpu ms (max)",
+        "wall ms (med)",
+        "sims/cpu-s"
+    );
+    println!(
+        "(cpu: the planning step's own thread CPU time, CLOCK_THREAD_CPUTIME_ID, what a loaded \
+         machine does not inflate; wall: elapsed time of the step)"
     );
     for &sims in &args.sims {
         let cfg = EpisodeConfig {
@@ -298,6 +317,11 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             .flat_map(|r| r.step_seconds.iter().copied())
             .collect();
         let total_time: f64 = times.iter().sum();
+        let cpu: Vec<f64> = results
+            .iter()
+            .flat_map(|r| r.step_cpu_seconds.iter().copied())
+            .collect();
+        let total_cpu: f64 = cpu.iter().sum();
         let total_sims: u64 = results.iter().map(|r| r.simulations).sum();
         let s = ClassicSummary {
             instance: name.clone(),
@@ -314,6 +338,13 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             } else {
                 0.0
             },
+            median_cpu_ms: median(&cpu) * 1e3,
+            max_cpu_ms: max(&cpu) * 1e3,
+            sims_per_cpu_second: if total_cpu > 0.0 {
+                total_sims as f64 / total_cpu
+            } else {
+                0.0
+            },
             reuse: args.reuse,
             reused_per_step: results.iter().map(|r| r.reused as f64).sum::<f64>()
                 / (results.iter().map(|r| r.steps).sum::<usize>().max(1)) as f64,
@@ -321,15 +352,16 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             returns,
         };
         println!(
-            "{:<12} {:<8} {:>7} {:>16} {:>7.1} {:>10.3} {:>10.3} {:>12.0}",
+            "{:<12} {:<8} {:>7} {:>16} {:>7.1} {:>12.3} {:>12.3} {:>12.3} {:>14.0}",
             s.instance,
             s.planner.to_string(),
             s.sims,
             s.discounted_return.to_string(),
             s.mean_steps,
+            s.median_cpu_ms,
+            s.max_cpu_ms,
             s.median_step_ms,
-            s.max_step_ms,
-            s.sims_per_second
+            s.sims_per_cpu_second
         );
         out.push(s);
     }
@@ -345,6 +377,7 @@ impl ClassicArgs {
     /// The checks that need more than one value, before any work: the `--json` path and the
     /// `--instances` file (read and validated here, so a bad map costs no episode).
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct("--sims", &self.sims)?;
         crate::cli::ceiling::check_memory(
             "--trials",
             self.trials as u64,

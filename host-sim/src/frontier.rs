@@ -51,7 +51,7 @@ impl FrontierProblem {
 /// Arguments of `frontier`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct FrontierArgs {
-    /// Problems.
+    /// Problems. Each value at most once (a repeat is refused).
     #[arg(
         long,
         value_enum,
@@ -59,10 +59,10 @@ pub struct FrontierArgs {
         default_value = "rs78,rs1111,ext1515-50d"
     )]
     pub problems: Vec<FrontierProblem>,
-    /// Planners.
+    /// Planners. Each value at most once (a repeat is refused).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "shm,pomcpow")]
     pub planners: Vec<PlannerKind>,
-    /// Simulation budgets per step (the sweep).
+    /// Simulation budgets per step (the sweep). Each value at most once (a repeat is refused).
     #[arg(long, value_delimiter = ',', default_value = "250,1000,4000", value_parser = count_u32())]
     pub sims: Vec<u32>,
     /// Episodes per point on the standard RockSamples.
@@ -99,13 +99,17 @@ pub struct FrontierArgs {
     #[arg(long, value_parser = shm_shard::spec::parse, conflicts_with = "replot")]
     pub shard: Option<shm_shard::Shard>,
     /// Run nothing: redraw frontier.svg and frontier.csv from the frontier.json in `--out`.
-    #[arg(long)]
+    /// (The run's flags cannot be given with it: they would be ignored.)
+    #[arg(long, conflicts_with_all = ["problems", "planners", "sims", "trials", "ext_trials", "reuse", "tree_prior", "seed", "threads"])]
     pub replot: bool,
 }
 
 impl FrontierArgs {
     /// The checks that need more than one value: the output directory, before any work.
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct("--problems", &self.problems)?;
+        crate::cli::values::distinct("--planners", &self.planners)?;
+        crate::cli::values::distinct("--sims", &self.sims)?;
         let series = (self.planners.len() * self.tree_prior.len() * self.problems.len()) as u64;
         let points = series * self.sims.len() as u64;
         let episodes = self.trials.max(self.ext_trials);
@@ -190,7 +194,7 @@ impl FrontierArgs {
 /// Arguments of `frontier-merge`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct FrontierMergeArgs {
-    /// Shard files (`shard-i-of-n.shard`) of one sharded `frontier` run, or folders holding them.
+    /// Shard files (`shard-i-of-n.shard`) of one sharded `frontier` run, or folders holding them. Each value at most once (a repeat is refused).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output directory.
@@ -201,13 +205,14 @@ pub struct FrontierMergeArgs {
     )]
     pub out: PathBuf,
     /// Instead of merging, say how far the sharded run in each input folder is, shard by shard.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "out")]
     pub status: bool,
 }
 
 impl FrontierMergeArgs {
     /// Checks the output directory before any work.
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct_paths("the inputs", &self.inputs)?;
         if self.status {
             return Ok(());
         }

@@ -9,9 +9,11 @@
 //! restored run identical to the uninterrupted one. The firmware traces are kept in `<target dir>/fw-traces/<triple>/fw-<config>.txt`
 //! for `memory-budget --traces`.
 //!
-//! Without QEMU the firmware half is skipped with a message, except under CI (`CI=true`) or with
-//! `FW_REQUIRE_QEMU=1`, where a missing QEMU fails. `FW_CONFIGS=rs78,ext78` restricts the
-//! configurations.
+//! The firmware half (14 release builds and 14 QEMU runs, about 8 minutes here) runs only with
+//! `FW_REQUIRE_QEMU=1`, as `.ci/firmware` (its own CI step) and `cargo budget`'s instructions
+//! ask; there a missing QEMU fails. Without it the README's test command checks the host half
+//! (the trace shape and the restored run) and says that the firmware half was not run.
+//! `FW_CONFIGS=rs78,ext78` restricts the configurations.
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
@@ -48,7 +50,6 @@ fn have(prog: &str) -> bool {
 
 fn require_qemu() -> bool {
     std::env::var("FW_REQUIRE_QEMU").is_ok_and(|v| v == "1")
-        || std::env::var("CI").is_ok_and(|v| v == "true")
 }
 
 fn selected(cfg: &str) -> bool {
@@ -192,6 +193,13 @@ fn check(cfg: &'static str) {
         restart.len() == 1 && restart[0].ends_with(" identical=1"),
         "{cfg}: the restored run must repeat the uninterrupted one: {restart:?}"
     );
+    if !require_qemu() {
+        eprintln!(
+            "cross_target {cfg}: host half checked; the firmware half runs with FW_REQUIRE_QEMU=1 \
+             (bash .ci/firmware)"
+        );
+        return;
+    }
     let missing: Vec<&str> = TARGETS
         .iter()
         .filter(|(_, q)| !have(q))
@@ -202,10 +210,7 @@ fn check(cfg: &'static str) {
             "cross_target {cfg}: SKIPPED the firmware half: {missing:?} not found \
              (apt-get install -y --no-install-recommends qemu-system-arm qemu-system-misc)"
         );
-        assert!(
-            !require_qemu(),
-            "{msg} (required under CI / FW_REQUIRE_QEMU=1)"
-        );
+        assert!(!require_qemu(), "{msg} (required with FW_REQUIRE_QEMU=1)");
         eprintln!("{msg}");
         return;
     }

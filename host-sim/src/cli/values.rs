@@ -151,6 +151,39 @@ pub fn tree_prior(v: &str) -> Result<PriorArg, String> {
     })))
 }
 
+/// The one rule for lists: every value of a list flag at most once. A repeat would run the
+/// same configuration twice (or be merged silently), so it is refused, naming the flag and
+/// the value; `--help` says so on every list flag.
+pub fn distinct<T: PartialEq + std::fmt::Debug>(flag: &str, values: &[T]) -> Result<(), String> {
+    for (i, v) in values.iter().enumerate() {
+        if values[..i].contains(v) {
+            return Err(format!(
+                "{flag}: {v:?} is given twice; each value at most once"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`distinct`] for paths, compared after resolving `.`, `..` and links (so `a/x` and
+/// `./a/../a/x` are the same input); a path that does not resolve is compared as given.
+pub fn distinct_paths(flag: &str, paths: &[std::path::PathBuf]) -> Result<(), String> {
+    let canon: Vec<std::path::PathBuf> = paths
+        .iter()
+        .map(|p| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone()))
+        .collect();
+    for (i, c) in canon.iter().enumerate() {
+        if let Some(j) = canon[..i].iter().position(|d| d == c) {
+            return Err(format!(
+                "{flag}: {} and {} are the same file; each input at most once",
+                paths[j].display(),
+                paths[i].display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {

@@ -77,7 +77,7 @@ pub struct AblationArgs {
     /// Paired seeds per configuration.
     #[arg(long, default_value_t = 100, value_parser = count_u64())]
     pub trials: u64,
-    /// Columns to run.
+    /// Columns to run. Each value at most once (a repeat is refused).
     #[arg(
         long,
         value_enum,
@@ -85,7 +85,7 @@ pub struct AblationArgs {
         default_value = "shm,shm-p,cont-c,cont"
     )]
     pub columns: Vec<Column>,
-    /// Maps to run.
+    /// Maps to run. Each value at most once (a repeat is refused).
     #[arg(
         long,
         value_enum,
@@ -93,7 +93,7 @@ pub struct AblationArgs {
         default_value = "5x5,7x7,15x15"
     )]
     pub maps: Vec<MapArg>,
-    /// Observation dimensions (from 5, 10, 20, 30, 40, 50).
+    /// Observation dimensions (from 5, 10, 20, 30, 40, 50). Each value at most once (a repeat is refused).
     #[arg(long, value_delimiter = ',', default_value = "5,10,30,50", value_parser = supported_dim)]
     pub dims: Vec<usize>,
     /// Run seed.
@@ -525,6 +525,9 @@ pub fn ablation(args: &AblationArgs) -> Result<(), String> {
 impl AblationArgs {
     /// The checks before any work: the `--reuse` file readable, the output directory.
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct("--columns", &self.columns)?;
+        crate::cli::values::distinct("--maps", &self.maps)?;
+        crate::cli::values::distinct("--dims", &self.dims)?;
         let records = (self.columns.len() * self.maps.len() * self.dims.len()) as u64;
         crate::cli::ceiling::check_memory(
             "--trials",

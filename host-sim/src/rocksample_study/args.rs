@@ -40,7 +40,7 @@ pub struct StudyArgs {
     /// Paired seeds (episodes per planner and configuration).
     #[arg(long, default_value_t = 100, value_parser = count_u64(), conflicts_with = "quick")]
     pub trials: u64,
-    /// Maps to run.
+    /// Maps to run. Each value at most once (a repeat is refused).
     #[arg(
         long,
         value_enum,
@@ -48,7 +48,7 @@ pub struct StudyArgs {
         default_value = "5x5,7x7,15x15"
     )]
     pub maps: Vec<MapArg>,
-    /// Observation dimensions to run (from 5, 10, 20, 30, 40, 50).
+    /// Observation dimensions to run (from 5, 10, 20, 30, 40, 50). Each value at most once (a repeat is refused).
     #[arg(long, value_delimiter = ',', default_value = "5,10,30,50", value_parser = supported_dim, conflicts_with = "quick")]
     pub dims: Vec<usize>,
     /// Run seed.
@@ -105,7 +105,7 @@ pub struct StudyArgs {
 #[derive(Clone, Debug, clap::Args)]
 pub struct MergeArgs {
     /// Shard files (`shard-i-of-n.shard`) of one sharded run, or folders holding them. Every
-    /// shard must be there exactly once, complete, from the same settings and commit.
+    /// shard must be there exactly once, complete, from the same settings and commit. Each value at most once (a repeat is refused).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output directory.
@@ -116,14 +116,14 @@ pub struct MergeArgs {
     )]
     pub out: PathBuf,
     /// Instead of merging, say how far the sharded run in each input folder is, shard by shard.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "out")]
     pub status: bool,
 }
 
 /// Arguments of `rocksample-plot`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct PlotArgs {
-    /// Raw files (any dimensions; episodes of the same configuration are pooled).
+    /// Raw files (any dimensions; episodes of the same configuration are pooled). Each value at most once (a repeat is refused).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The SVG to write.
@@ -161,6 +161,8 @@ impl StudyArgs {
 
     /// The rules between flags, checked before any work (the value rules are in the parsers).
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct("--maps", &self.maps)?;
+        crate::cli::values::distinct("--dims", &self.dims)?;
         if let Some(s) = self.resolved_shard(false)? {
             let (i, n) = (s.index, s.count);
             let trials = if self.quick {
@@ -201,6 +203,7 @@ impl StudyArgs {
 impl MergeArgs {
     /// Checks the output directory before any work.
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct_paths("the inputs", &self.inputs)?;
         if self.status {
             return Ok(());
         }
@@ -211,6 +214,7 @@ impl MergeArgs {
 impl PlotArgs {
     /// Checks the output file before any work.
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct_paths("the inputs", &self.inputs)?;
         crate::cli::prepare_file(&self.out, "--out", false, "svg").map(|_| ())
     }
 }

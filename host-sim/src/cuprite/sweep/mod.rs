@@ -33,7 +33,7 @@ pub const MAX_DIVISOR: f64 = 1024.0;
 /// Arguments of `cuprite-sweep`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct SweepArgs {
-    /// SNR divisors f (comma-separated): the sensor's SNR is 150/f (VNIR) and 50/f (SWIR).
+    /// SNR divisors f (comma-separated): the sensor's SNR is 150/f (VNIR) and 50/f (SWIR). Each value at most once (a repeat is refused).
     #[arg(long, value_delimiter = ',', default_values_t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0], value_parser = positive, allow_negative_numbers = true)]
     pub snr_divisors: Vec<f64>,
     /// Do not extend the sweep (by doubling f up to 1024) while pSPIEL's IG is above 0.305.
@@ -59,7 +59,8 @@ pub struct SweepArgs {
     pub results: PathBuf,
     /// Only redraw `sweep.svg` from the `sweep.json` already in the output directory (no
     /// training, no studies): the figure can change without re-running the sweep.
-    #[arg(long)]
+    /// (The run's flags cannot be given with it: they would be ignored.)
+    #[arg(long, conflicts_with_all = ["snr_divisors", "no_extend", "trials", "seed", "sims", "mc_samples", "threads"])]
     pub redraw: bool,
 }
 
@@ -67,6 +68,7 @@ impl SweepArgs {
     /// The checks before any work: the output directory (the divisors are checked by their
     /// parser), and for `--redraw` the `sweep.json` to draw from.
     pub fn check(&self) -> Result<(), String> {
+        crate::cli::values::distinct("--snr-divisors", &self.snr_divisors)?;
         // At most one level per divisor up to MAX_DIVISOR (1, 2, 4, … 1024), each a Table II.
         let levels = MAX_DIVISOR.log2() as u64 + 1 + self.snr_divisors.len() as u64;
         let planners = crate::cuprite::study::PLANNERS.len() as u64;
