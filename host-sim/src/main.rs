@@ -79,9 +79,12 @@ fn main() {
         Command::Frontier(a) => frontier::run(&a).map(|_| ()),
         Command::FrontierMerge(a) => frontier::merge(&a),
     };
+    // A refusal found only once the work has started (a model the flags' pixels cannot fit)
+    // names its flags first: it is bad input, exit 2 as at the check. Anything else (a file
+    // that cannot be written, a raw file that does not merge) exits with 1.
     if let Err(e) = result {
         eprintln!("shm-sim: {e}");
-        std::process::exit(1);
+        std::process::exit(if e.starts_with("--") { 2 } else { 1 });
     }
 }
 

@@ -219,6 +219,35 @@ fn every_bad_command_line_of_the_doc_is_refused_with_its_message_and_writes_noth
 }
 
 #[test]
+fn the_count_of_refused_command_lines_quoted_in_the_readme_and_results_is_the_tables() {
+    // The pages quote "N bad command lines"; N must be the number of rows the test above runs.
+    let n = cases().len();
+    for page in ["README.md", "docs/results.md"] {
+        let text = std::fs::read_to_string(workspace().join(page)).unwrap();
+        let quoted: Vec<usize> = text
+            .match_indices(" bad command lines")
+            .filter_map(|(i, _)| {
+                let head = &text[..i];
+                let digits: String = head
+                    .chars()
+                    .rev()
+                    .take_while(char::is_ascii_digit)
+                    .collect::<Vec<_>>()
+                    .into_iter()
+                    .rev()
+                    .collect();
+                digits.parse().ok()
+            })
+            .collect();
+        assert!(!quoted.is_empty(), "{page} quotes no count");
+        assert!(
+            quoted.iter().all(|&q| q == n),
+            "{page} quotes {quoted:?} bad command lines; the table has {n}"
+        );
+    }
+}
+
+#[test]
 fn a_good_command_line_writes_its_outputs_relative_to_the_current_directory() {
     // The control of the test above: the same binary, fixtures and scratch directory accept a
     // valid run and write where the rule says, so the refusals are not a broken binary.

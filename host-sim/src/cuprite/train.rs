@@ -410,8 +410,37 @@ impl TrainArgs {
     }
 }
 
-/// Runs the command.
+/// Runs the command. A model that cannot be fitted to the pixels the flags draw (a class
+/// without variance under a huge SNR, a PCA of pure noise under a tiny one) is only found
+/// once training has started; it is refused naming the flags that drew the pixels, with the
+/// failing part, and (starting with a flag) exits with 2 like every other refusal.
 pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
+    run_fitting(args, command).map_err(|e| match e {
+        Fit::Refused(e) => {
+            let p = &args.pixels;
+            format!(
+                "--snr-vnir {} --snr-swir {} --abundance-min {} --abundance-max {} --rank {} --train-per-class {}: the pixels these flags draw cannot be fitted ({e}); a very large SNR leaves a class without variance, a very small one buries the spectra in noise",
+                p.snr_vnir, p.snr_swir, p.abundance_min, p.abundance_max, args.rank, args.train_per_class
+            )
+        }
+        Fit::Other(e) => e,
+    })
+}
+
+/// Why [`run_fitting`] stopped: the model could not be fitted to the drawn pixels, or
+/// anything else (data files, outputs), reported as it is.
+enum Fit {
+    Refused(String),
+    Other(String),
+}
+
+impl From<String> for Fit {
+    fn from(e: String) -> Self {
+        Fit::Other(e)
+    }
+}
+
+fn run_fitting(args: &TrainArgs, command: &str) -> Result<TrainReport, Fit> {
     let ds = dataset(
         args.data.as_ref(),
         args.seed,
@@ -445,7 +474,8 @@ pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
         args.rank
     );
     for k in 2..=OBS_DIM {
-        let (m, _) = fit_classes(&score(k, &ds.train), &ds.train.y, k, args.rank)?;
+        let (m, _) =
+            fit_classes(&score(k, &ds.train), &ds.train.y, k, args.rank).map_err(Fit::Refused)?;
         let (acc, _) = ml_confusion(&m, &score(k, &ds.test), &ds.test.y);
         println!("  k = {k}: {:.2}%", acc * 100.0);
         accuracy_by_dim.push((k, acc));
@@ -460,21 +490,28 @@ pub fn run(args: &TrainArgs, command: &str) -> Result<TrainReport, String> {
     };
     println!("chosen dimension: {dims} (smallest within 0.5 points of the best held-out accuracy)");
     let z_train = score(dims, &ds.train);
-    let (classes, fits) = fit_classes(&z_train, &ds.train.y, dims, args.rank)?;
+    let (classes, fits) =
+        fit_classes(&z_train, &ds.train.y, dims, args.rank).map_err(Fit::Refused)?;
     let (heldout_accuracy, heldout_confusion) =
         ml_confusion(&classes, &score(dims, &ds.test), &ds.test.y);
     let vbar = fits.iter().map(|f| f.mean_variance).sum::<f64>() / fits.len() as f64;
     let eta = (vbar / (args.noise_ref_cells * args.noise_ref_cells)) as f32;
     println!("distance noise: delta(l) = {eta:.4} * l^2 (mean within-class variance {vbar:.4})");
-    let confusion = mc_confusion(&classes, eta, args.mc_samples, args.seed)?;
-    let model = CupriteModel::new(core_pca(&pca, dims)?, classes, eta, &confusion)
-        .map_err(|e| format!("model: {e}"))?;
+    let confusion =
+        mc_confusion(&classes, eta, args.mc_samples, args.seed).map_err(Fit::Refused)?;
+    let model = CupriteModel::new(
+        core_pca(&pca, dims).map_err(Fit::Refused)?,
+        classes,
+        eta,
+        &confusion,
+    )
+    .map_err(|e| Fit::Refused(format!("model: {e}")))?;
     let mut buf = vec![0u8; 1 << 16];
     let n = model.encode(&mut buf).map_err(|e| format!("encode: {e}"))?;
     buf.truncate(n);
     let back = CupriteModel::from_blob(&buf).map_err(|e| format!("decode check: {e}"))?;
     if back != model {
-        return Err("decode check: the decoded model differs".into());
+        return Err(Fit::Other("decode check: the decoded model differs".into()));
     }
     let out = &args.out;
     let mut files = crate::cli::Outputs::new();
