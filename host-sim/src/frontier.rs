@@ -436,7 +436,28 @@ pub fn run(args: &FrontierArgs) -> Result<Vec<Point>, String> {
                     if shard.is_some_and(|sh| !sh.owns(index as u64)) {
                         continue;
                     }
-                    let results = pool.install(|| episodes(problem, planner, prior, sims, args));
+                    // A progress bar per point on a terminal (hidden when stderr is not one);
+                    // the point's line follows it.
+                    let n = if problem == FrontierProblem::Ext1515 {
+                        args.ext_trials
+                    } else {
+                        args.trials
+                    };
+                    let bar = indicatif::ProgressBar::new(n as u64);
+                    bar.set_style(
+                        indicatif::ProgressStyle::with_template(
+                            "{msg} [{bar:30}] {pos}/{len} episodes, eta {eta}",
+                        )
+                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                    );
+                    bar.set_message(format!(
+                        "point {}/{}: {problem:?} {planner} {sims} sims",
+                        index + 1,
+                        args.point_count()
+                    ));
+                    let results =
+                        pool.install(|| episodes(problem, planner, prior, sims, args, &bar));
+                    bar.finish_and_clear();
                     let p = point(problem, planner, prior, sims, args.reuse, &results);
                     println!(
                         "{:<22} {:<8} {:>7} {:>16} {:>10.3} {:>10.3} {:>12.0}",
@@ -492,6 +513,7 @@ fn episodes(
     prior: PriorArg,
     sims: u32,
     args: &FrontierArgs,
+    bar: &indicatif::ProgressBar,
 ) -> Vec<EpisodeResult> {
     match problem {
         FrontierProblem::Rs78 | FrontierProblem::Rs1111 => {
@@ -510,7 +532,9 @@ fn episodes(
                 max_steps: 200,
                 reuse: args.reuse,
             };
-            run_all(&p, &cfg, args.seed, args.trials, |p, r| p.sample_initial(r))
+            run_all(&p, &cfg, args.seed, args.trials, bar, |p, r| {
+                p.sample_initial(r)
+            })
         }
         FrontierProblem::Ext1515 => {
             match ExtRockSample::<50>::map(MapId::M15x15, SensorParams::DEFAULT) {
@@ -524,7 +548,7 @@ fn episodes(
                         max_steps: 100,
                         reuse: args.reuse,
                     };
-                    run_all(&p, &cfg, args.seed, args.ext_trials, |p, r| {
+                    run_all(&p, &cfg, args.seed, args.ext_trials, bar, |p, r| {
                         p.sample_initial(r)
                     })
                 }
@@ -541,6 +565,7 @@ fn run_all<P, F>(
     cfg: &EpisodeConfig,
     seed: u64,
     trials: usize,
+    bar: &indicatif::ProgressBar,
     draw: F,
 ) -> Vec<EpisodeResult>
 where
@@ -554,7 +579,9 @@ where
             let seeds = trial_seeds(seed, i as u64);
             let mut r = rng_from_seed(seeds.0 ^ 0x5EED);
             let truth = draw(problem, &mut r);
-            run_episode(problem, ws, cfg, truth, seeds, |g| draw(problem, g))
+            let r = run_episode(problem, ws, cfg, truth, seeds, |g| draw(problem, g));
+            bar.inc(1);
+            r
         })
         .collect()
 }

@@ -313,6 +313,8 @@ fn check(cli: &Cli) -> ExitCode {
         .map(|c| c.targets.len())
         .sum::<usize>();
     let mut run_no = 0usize;
+    // QEMU time since the first run, for the progress lines' estimate of what is left.
+    let started = std::time::Instant::now();
     // The blessed bounds every run is held to (a bless holds the run to its own).
     let blessed: Baseline = std::fs::read_to_string(&baseline_file)
         .ok()
@@ -379,7 +381,12 @@ fn check(cli: &Cli) -> ExitCode {
                         let _ = std::io::Write::flush(&mut std::io::stdout());
                         let t0 = std::time::Instant::now();
                         let r = run_qemu(argv, &elf_path);
-                        println!(" {:.0} s", t0.elapsed().as_secs_f64());
+                        let so_far = started.elapsed().as_secs_f64();
+                        let left = so_far / run_no as f64 * runs.saturating_sub(run_no) as f64;
+                        println!(
+                            " {:.0} s ({so_far:.0} s of QEMU so far; about {left:.0} s to go at this pace)",
+                            t0.elapsed().as_secs_f64()
+                        );
                         r
                     }
                     None => Err(format!("no [qemu] command for {target} in budget.toml")),
@@ -561,7 +568,10 @@ fn check(cli: &Cli) -> ExitCode {
         eprintln!("{o}");
     }
     if errors.is_empty() && over.is_empty() {
-        println!("memory-budget: every configuration within budget");
+        println!(
+            "memory-budget: every configuration within budget ({:.0} s for {run_no} QEMU runs)",
+            started.elapsed().as_secs_f64()
+        );
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
