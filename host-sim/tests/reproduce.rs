@@ -292,7 +292,10 @@ fn classic_sweep_reproduces() {
                 "{f} at {sims}: the mean is not the mean of the returns"
             );
             let k = classic_trials(sims).min(trials);
-            let json = out.join(format!("{f}-{sims}"));
+            // `rs1111.json` at 5000 simulations re-runs into `rs1111-5000.json` (an output must end
+            // in .json).
+            let stem = f.strip_suffix(".json").unwrap_or(f);
+            let json = out.join(format!("{stem}-{sims}.json"));
             let mut args: Vec<String> = Vec::new();
             let mut it = cmd.iter();
             while let Some(t) = it.next() {
