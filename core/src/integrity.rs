@@ -153,6 +153,38 @@ mod tests {
     }
 
     #[test]
+    fn a_float_slice_seals_every_bit_of_every_element() {
+        let xs = [0.25f32, -3.5, 1.0e-3, f32::NAN];
+        let seal = |v: &[f32]| {
+            let mut s = Seal::new();
+            s.f32s(v);
+            s.value()
+        };
+        // The same as folding each float's bit pattern as a word, in order.
+        let mut by_words = Seal::new();
+        for x in xs {
+            by_words.u32(x.to_bits());
+        }
+        assert_eq!(seal(&xs), by_words.value());
+        assert_ne!(
+            seal(&xs),
+            Seal::new().value(),
+            "a slice left the seal unchanged"
+        );
+        for i in 0..xs.len() {
+            for b in 0..32 {
+                let mut v = xs;
+                v[i] = f32::from_bits(v[i].to_bits() ^ (1 << b));
+                assert_ne!(
+                    seal(&v),
+                    seal(&xs),
+                    "flip of bit {b} of float {i} went unseen"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn swapping_two_words_changes_the_seal() {
         let mut a = Seal::new();
         a.u32s(&[1, 2, 3]);

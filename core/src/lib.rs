@@ -157,6 +157,7 @@
 //!   (observations, blobs, configurations) are validated at the boundary.
 //! - The work of one planning step is bounded by its [`planner::Budget`].
 //! - The same seed gives the same decisions on every target.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]

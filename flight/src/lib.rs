@@ -25,6 +25,7 @@
 //! The project's simulated world (the true state drawn from the prior and stepped by the
 //! scenario's own model), used by its tests, studies and QEMU demos, is one platform among
 //! others and lives outside this crate (`shm_missions::world`).
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]

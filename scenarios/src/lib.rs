@@ -19,6 +19,7 @@
 //! bit). A firmware turns default features off and keeps the instance at 7.6 KB, as this
 //! project's does.
 
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]

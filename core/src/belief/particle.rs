@@ -508,6 +508,29 @@ mod tests {
     use crate::rng::{rng_from_seed, uniform01};
 
     #[test]
+    fn a_filled_belief_weighs_every_particle_one_nth() {
+        for n in [1usize, 3, 7, 8] {
+            let mut b = ParticleBelief::<u8, 8>::new();
+            let mut next = 0u8;
+            b.fill_with(n, &mut rng_from_seed(1), |_| {
+                next += 1;
+                next
+            })
+            .unwrap();
+            assert_eq!(b.len(), n);
+            assert!(b.is_uniform());
+            let want = (1.0 / n as f32).to_bits();
+            assert!(
+                b.weights().iter().all(|w| w.to_bits() == want),
+                "n {n}: {:?}",
+                b.weights()
+            );
+            let total: f32 = b.weights().iter().sum();
+            assert!((total - 1.0).abs() < 1e-6, "n {n}: total {total}");
+        }
+    }
+
+    #[test]
     fn the_seal_refuses_a_non_finite_or_negative_weight_and_sees_every_weight_bit() {
         let mut b = ParticleBelief::<u8, 4>::new();
         b.fill_with(4, &mut rng_from_seed(1), |_| 0).unwrap();

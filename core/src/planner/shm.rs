@@ -326,6 +326,21 @@ mod tests {
     }
 
     #[test]
+    fn the_descent_draws_from_the_renormalised_pruned_set() {
+        // ε = 0.2 keeps 0.6 and 0.3 (total 0.9): the draw must pick them with 2/3 and 1/3. A
+        // draw scaled by the wrong total (u / 0.9 instead of u · 0.9) picks the first 54 % of
+        // the time; over 4000 draws the standard error is 0.75 %, so 3 points tell them apart.
+        let mut counts = [0u32; 3];
+        for seed in 0..4000 {
+            let (t, _, child) = branch_once(0.2, seed);
+            counts[usize::from(t.node(child).key)] += 1;
+        }
+        assert_eq!(counts[2], 0, "a pruned branch was drawn: {counts:?}");
+        let f = f64::from(counts[0]) / 4000.0;
+        assert!((f - 2.0 / 3.0).abs() < 0.03, "{counts:?}");
+    }
+
+    #[test]
     fn the_backup_is_mean_reward_plus_discounted_branch_weighted_child_values() {
         let (mut t, e, _) = branch_once(0.0, 1);
         // Edge: 4 visits, rewards summing to 2 (R̄ = 0.5). Children: ỹ0 weight 0.6, mean value
