@@ -11,6 +11,7 @@
 //!   committed figures are means over all of them); the return's mean and 95 % half-width and
 //!   the mean step count must equal the committed columns as printed. Timing columns are not
 //!   compared.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
