@@ -16,7 +16,6 @@
 //! golden episode 0 again after a cut at step 10 and a resume from driver storage.
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)] // test code: a failure is a panic
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 #[path = "../../tests/support/c_program.rs"]
 #[allow(dead_code)] // the trace comparison with the Rust host run is c_host's
@@ -68,23 +67,6 @@ fn golden_episodes(n: u64) -> Vec<String> {
     out
 }
 
-fn run(program: &Path, args: &[&str]) -> Vec<String> {
-    let out = Command::new(program)
-        .args(args)
-        .output()
-        .expect("run the C mission program");
-    assert!(
-        out.status.success(),
-        "mission {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .expect("UTF-8")
-        .lines()
-        .map(str::to_string)
-        .collect()
-}
-
 fn assert_lines(got: &[String], want: &[String], what: &str) {
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
         assert_eq!(g, w, "{what}: line {} differs", i + 1);
@@ -99,7 +81,7 @@ fn c_missions_with_the_flight_runtime_print_the_golden_trace() {
     let episodes = c_program::EPISODES;
     let want = golden_episodes(episodes);
     for storage in ["ram", "eeprom"] {
-        let got = run(&program, &["run", storage, &episodes.to_string()]);
+        let got = c_program::run(&program, &["run", storage, &episodes.to_string()]);
         assert_lines(&got, &want, &format!("{storage}, {episodes} episodes"));
         eprintln!("{storage}: {} lines equal to the golden trace", got.len());
     }
@@ -112,7 +94,7 @@ fn a_c_mission_cut_by_a_reset_resumes_without_losing_a_committed_step() {
     let want = golden_episodes(1);
     for storage in ["ram", "eeprom"] {
         for at in ["1", "7", "10"] {
-            let got = run(&program, &["resume", storage, at]);
+            let got = c_program::run(&program, &["resume", storage, at]);
             assert_lines(&got, &want, &format!("{storage}, cut at step {at}"));
         }
     }
