@@ -828,3 +828,8 @@ where
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 #[path = "agent_integrity_tests.rs"]
 mod integrity_tests;
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+#[path = "agent_lifecycle_tests.rs"]
+mod lifecycle_tests;

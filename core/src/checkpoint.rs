@@ -561,6 +561,9 @@ pub fn rng_state(rng: &Rng) -> Result<[u8; 16], CheckpointError> {
 }
 
 #[cfg(test)]
+mod format_tests;
+
+#[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;

@@ -176,6 +176,9 @@ pub mod planner;
 pub mod problem;
 pub mod rng;
 
+#[cfg(test)]
+mod test_problems;
+
 pub use agent::{Agent, AgentError, Decision, Fallback, PomcpowAgent, ShmAgent};
 pub use belief::{ParticleBelief, UpdateEvent};
 pub use planner::arena::Tree;

@@ -370,3 +370,6 @@ pub trait Problem {
         let _ = (s, seal);
     }
 }
+
+#[cfg(test)]
+mod default_tests;

@@ -13,7 +13,11 @@ use rand_core::{RngCore, SeedableRng};
 /// The project's own implementation rather than `rand_xoshiro`'s, for two reasons a flight core
 /// has: its state is read and written through a documented accessor ([`Rng::to_bytes`],
 /// [`Rng::from_bytes`]) for checkpoints, and it has a `const` all-zero placeholder
-/// ([`Rng::UNSEEDED`]) so that an agent holding it can live in a zero-initialised `static`. Its
+/// ([`Rng::UNSEEDED`]) so that an agent holding it can live in a zero-initialised `static`.
+/// `rand_xoshiro` has neither: its state is reachable only through its `serde` feature, whose
+/// `serde` dependency keeps serde's default `std` feature, so that with it the crate does not
+/// build for `thumbv7em-none-eabihf` at all (measured for 0.7.0 and 0.8.2; CI re-checks the
+/// locked version with `.ci/xoshiro-probe`), and none of its constructors is `const`. Its
 /// output stream, its `seed_from_u64` (SplitMix64 expansion) and its `from_seed` are identical,
 /// bit for bit, to `rand_xoshiro::Xoshiro128PlusPlus` 0.7 (a test pins this).
 #[derive(Clone, PartialEq, Eq, Debug)]
@@ -263,5 +267,57 @@ mod tests {
         assert_eq!(stream_seed(1, 2), stream_seed(1, 2));
         assert_ne!(stream_seed(1, 2), stream_seed(1, 3));
         assert_ne!(stream_seed(1, 2), stream_seed(2, 2));
+    }
+
+    #[test]
+    fn the_stream_seed_is_splitmix64_s_output() {
+        // stream_seed(seed, i) = SplitMix64's output from the state (seed ^ i·φ) − φ, which
+        // rand_xoshiro's SplitMix64 computes independently.
+        use rand_xoshiro::SplitMix64;
+        const PHI: u64 = 0x9E37_79B9_7F4A_7C15;
+        for (seed, index) in [
+            (0u64, 0u64),
+            (1, 2),
+            (7, 1),
+            (u64::MAX, 3),
+            (0x5348_4D43, 99),
+        ] {
+            let state = (seed ^ index.wrapping_mul(PHI)).wrapping_sub(PHI);
+            let mut reference = SplitMix64::from_seed(state.to_le_bytes());
+            assert_eq!(
+                stream_seed(seed, index),
+                reference.next_u64(),
+                "{seed}, {index}"
+            );
+        }
+    }
+
+    #[test]
+    fn trial_seeds_are_two_streams_of_the_trials_own_stream() {
+        for (seed, index) in [(1u64, 0u64), (1, 1), (9, 200)] {
+            let base = stream_seed(seed, index);
+            let (world, agent) = trial_seeds(seed, index);
+            assert_eq!(world, stream_seed(base, 1));
+            assert_eq!(agent, stream_seed(base, 2));
+            assert_ne!(world, agent);
+        }
+    }
+
+    #[test]
+    fn a_state_with_some_zero_words_is_a_state() {
+        let mut bytes = [0u8; 16];
+        bytes[12] = 1;
+        let g = Rng::from_bytes(bytes).unwrap();
+        assert_eq!(g.to_bytes(), bytes);
+        assert!(!g.is_unseeded());
+    }
+
+    #[test]
+    fn bernoulli_is_true_with_probability_p() {
+        let mut rng = rng_from_seed(5);
+        let hits = (0..10_000).filter(|_| bernoulli(&mut rng, 0.1)).count();
+        assert!((850..1150).contains(&hits), "{hits}");
+        assert!(!(0..100).any(|_| bernoulli(&mut rng, 0.0)));
+        assert!((0..100).all(|_| bernoulli(&mut rng, 1.0)));
     }
 }

@@ -11,6 +11,11 @@
 //!   committed figures are means over all of them); the return's mean and 95 % half-width and
 //!   the mean step count must equal the committed columns as printed. Timing columns are not
 //!   compared.
+//! * The re-rooting measurement (`results/frontier/reroot.txt`, written by
+//!   `results/frontier/reroot.sh` from the kernels bench): the tree sizes it reports (one
+//!   RS(7,8) step's tree at 1 000 and 10 000 simulations, and what re-rooting it at the most
+//!   visited grandchild keeps) are rebuilt exactly as the bench builds them; its criterion
+//!   medians are measurements and are only checked to be there, one per variant and budget.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod support;
@@ -193,4 +198,91 @@ fn the_search_settings_study_reproduces() {
 #[test]
 fn the_horizon_study_reproduces() {
     check_knobs_file("horizon.txt");
+}
+
+/// The deterministic half of `results/frontier/reroot.txt`: the same agent, step and child as
+/// `reroot` in `scenarios/benches/kernels.rs`, and the line it prints.
+#[test]
+fn the_reroot_tree_sizes_reproduce() {
+    // The agent and the trees are built in place on the stack before they are boxed, as in
+    // the bench (whose main thread has the room): a thread with a stack of that size.
+    std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(check_reroot)
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+fn check_reroot() {
+    use shm_core::agent::{Agent, ShmAgent};
+    use shm_core::planner::arena::NodeId;
+    use shm_core::planner::{Budget, NoTicks, SearchConfig, ShmBranching};
+    use shm_scenarios::rocksample::RockSample;
+
+    let committed = std::fs::read_to_string(root().join("results/frontier/reroot.txt")).unwrap();
+    let p = RockSample::rs_7_8();
+    let mut lines = Vec::new();
+    for sims in [1000u32, 10_000] {
+        let mut agent: Box<ShmAgent<RockSample, 1000, 16384, 65536>> =
+            Box::new(Agent::new(ShmBranching));
+        agent
+            .configure(SearchConfig::DEFAULT, Budget::new(sims, 60))
+            .unwrap();
+        agent.start(1, 1000, |r| p.sample_initial(r)).unwrap();
+        let d = agent.decide(&p, &mut NoTicks).unwrap();
+        assert_eq!(d.stats.arena_full, 0);
+        let tree = agent.tree();
+        let edge = tree
+            .edges_of(NodeId::ROOT)
+            .max_by_key(|(_, e)| e.visits)
+            .unwrap()
+            .0;
+        let child = tree
+            .children_of(edge)
+            .max_by_key(|(_, n)| n.visits)
+            .unwrap()
+            .0;
+        let mut dst = Box::new(tree.clone());
+        let kept = tree.reroot_into(child, &mut dst).unwrap();
+        // The in-place re-root keeps the same subtree while the free tail holds it: at 1 000
+        // simulations; at 10 000 the tree fills 14 855 of the 16 384 nodes, the tail holds
+        // 1 529, and the copy is cut to leaves there (docs/design.md).
+        let mut in_place = Box::new(tree.clone());
+        let r = in_place.reroot(child).unwrap();
+        let tail = 16384 - tree.nodes_used();
+        if kept.nodes <= tail {
+            assert_eq!(
+                (r.nodes, r.edges, r.truncated),
+                (kept.nodes, kept.edges, false)
+            );
+        } else {
+            assert!(r.truncated && r.nodes <= tail, "{r:?}, tail {tail}");
+        }
+        lines.push(format!(
+            "reroot after {sims} simulations: tree {} nodes, kept {} nodes, {} edges",
+            tree.nodes_used(),
+            kept.nodes,
+            kept.edges
+        ));
+    }
+    let head: Vec<&str> = committed.lines().take(2).collect();
+    assert_eq!(
+        head, lines,
+        "results/frontier/reroot.txt is stale: bash results/frontier/reroot.sh"
+    );
+    for sims in [1000, 10000] {
+        for v in ["in_place", "into"] {
+            let prefix = format!("{v:<9} {sims:>6} simulations: median ");
+            let line = committed
+                .lines()
+                .find(|l| l.starts_with(&prefix))
+                .unwrap_or_else(|| panic!("reroot.txt has no line for {v} at {sims}"));
+            let us: f64 = line[prefix.len()..]
+                .trim_end_matches(" us")
+                .parse()
+                .unwrap();
+            assert!(us > 0.0, "{line}");
+        }
+    }
 }

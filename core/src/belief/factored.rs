@@ -308,4 +308,82 @@ mod tests {
         assert_eq!(b.probability(1, 0), 0.5);
         assert_eq!(b.probability(9, 0), 0.0);
     }
+
+    #[test]
+    fn a_nan_log_likelihood_counts_as_impossible() {
+        let mut row = [0.5f32, 0.5];
+        assert_eq!(
+            bayes(&mut row, &[f32::NAN, libm::logf(0.5)]),
+            UpdateEvent::Normal
+        );
+        assert_eq!(row, [0.0, 1.0]);
+    }
+
+    #[test]
+    fn it_is_empty_and_draws_nothing_until_started_then_draws_the_marginals() {
+        use crate::test_problems::Coins;
+        let p = Coins::new();
+        let mut b = FactoredBelief::<u8, 2, 2>::new();
+        assert!(<FactoredBelief<u8, 2, 2> as Belief<Coins>>::is_empty(&b));
+        let mut rng = crate::rng::rng_from_seed(4);
+        assert_eq!(b.draw(&p, &mut rng), None);
+        b.start(&p, 0b1000).unwrap();
+        assert!(!<FactoredBelief<u8, 2, 2> as Belief<Coins>>::is_empty(&b));
+        let mut heads = [0u32; 2];
+        for _ in 0..4000 {
+            let s = b.draw(&p, &mut rng).unwrap();
+            assert_eq!(s & !3, 0b1000, "the observable part is kept");
+            heads[0] += u32::from(Coins::coin(s, 0));
+            heads[1] += u32::from(Coins::coin(s, 1));
+        }
+        assert!((1850..2150).contains(&heads[0]), "{heads:?}");
+        assert!((2650..2950).contains(&heads[1]), "{heads:?}");
+    }
+
+    #[test]
+    fn a_reading_moves_only_its_own_factor() {
+        use crate::problem::Validated;
+        use crate::test_problems::Coins;
+        let p = Coins::new();
+        let mut b = FactoredBelief::<u8, 2, 2>::new();
+        b.start(&p, 0).unwrap();
+        let mut rng = crate::rng::rng_from_seed(4);
+        let v = Validated::check(&p, 2, &0).unwrap();
+        assert_eq!(b.update_with(&p, &v, &mut rng), UpdateEvent::Normal);
+        assert_eq!(b.marginals()[0], [0.5, 0.5]);
+        // 0.3·0.8 : 0.7·0.2.
+        assert!((b.probability(1, 0) - 0.24 / 0.38).abs() < 1e-6);
+        assert_eq!(Coins::steps(*b.observable()), 1);
+        let v = Validated::check(&p, 0, &0).unwrap();
+        let before = *b.marginals();
+        assert_eq!(b.update_with(&p, &v, &mut rng), UpdateEvent::Normal);
+        assert_eq!(b.marginals(), &before);
+        assert_eq!(Coins::steps(*b.observable()), Coins::STEPS);
+    }
+
+    #[test]
+    fn the_sealed_update_checks_the_seal_before_and_returns_the_one_after() {
+        use crate::problem::Validated;
+        use crate::test_problems::Coins;
+        let p = Coins::new();
+        let mut b = FactoredBelief::<u8, 2, 2>::new();
+        b.start(&p, 0).unwrap();
+        let seal_of = |b: &FactoredBelief<u8, 2, 2>| {
+            let mut s = Seal::new();
+            <FactoredBelief<u8, 2, 2> as Belief<Coins>>::seal(b, &p, &mut s).unwrap();
+            s.value()
+        };
+        let v = Validated::check(&p, 1, &1).unwrap();
+        let mut rng = crate::rng::rng_from_seed(1);
+        let before = b.clone();
+        assert_eq!(
+            b.update_sealed(&p, &v, &mut rng, seal_of(&b) ^ 1),
+            Err(Corruption::Belief)
+        );
+        assert_eq!(b.marginals(), before.marginals());
+        let (ev, after) = b.update_sealed(&p, &v, &mut rng, seal_of(&b)).unwrap();
+        assert_eq!(ev, UpdateEvent::Normal);
+        assert_eq!(after, seal_of(&b));
+        assert_ne!(after, seal_of(&before));
+    }
 }

@@ -14,6 +14,10 @@
 
 mod sealed;
 
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::float_cmp)]
+mod behaviour_tests;
+
 use super::{Belief, BeliefError, UpdateEvent};
 use crate::integrity::{Corruption, Seal};
 use crate::problem::{Action, ConstInit, Problem, Validated};

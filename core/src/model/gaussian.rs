@@ -703,4 +703,60 @@ mod tests {
         );
         assert_eq!(c, [1.0, 2.0, 0.0, 0.0]);
     }
+
+    #[test]
+    fn the_placeholder_is_the_standard_normal_of_dimension_one() {
+        let g = LowRankGaussian::<3, 1>::PLACEHOLDER;
+        assert_eq!(g.log_norm(), -0.5 * crate::math::LN_2PI);
+        let at_mean = g.log_density(&[0.0; 3]);
+        assert!((at_mean + 0.918_938_5).abs() < 1e-6, "{at_mean}");
+        let one_away = g.log_density(&[1.0, 0.0, 0.0]);
+        assert!((one_away - (at_mean - 0.5)).abs() < 1e-6, "{one_away}");
+    }
+
+    #[test]
+    fn a_sample_is_the_mean_plus_the_scaled_draws_in_their_documented_order() {
+        // x = μ + √c (√d ∘ z₁ + U z₂), z₂ (rank) drawn first, then z₁ band by band: the order
+        // and the signs are part of every trace, so they are pinned here.
+        let g = G3::new(
+            &[1.0, -2.0, 0.5],
+            &[0.5, 2.0, 1.5],
+            &[1.0, 0.5, -0.5, 1.0, 0.25, 0.75],
+            2,
+        )
+        .unwrap();
+        for c in [1.0f32, 4.0] {
+            let mut rng = rng_from_seed(9);
+            let mut out = [0.0; 4];
+            g.sample_scaled(&mut rng, c, &mut out).unwrap();
+            let mut r = rng_from_seed(9);
+            let z2 = [standard_normal(&mut r), standard_normal(&mut r)];
+            for (i, &got) in out.iter().enumerate().take(3) {
+                let z1 = standard_normal(&mut r);
+                let u = g.factor()[i];
+                let want = g.mean()[i]
+                    + libm::sqrtf(c)
+                        * (libm::sqrtf(g.diag()[i]) * z1 + u[0] * z2[0] + u[1] * z2[1]);
+                assert!(
+                    close(got, want, 1e-5),
+                    "c {c}, band {i}: {got} against {want}"
+                );
+            }
+            assert_eq!(out[3], 0.0);
+        }
+    }
+
+    #[test]
+    fn the_seal_covers_the_parameters() {
+        let seal = |g: &G3| {
+            let mut s = crate::integrity::Seal::new();
+            g.seal(&mut s);
+            s.value()
+        };
+        let a = G3::new(&[0.0, 0.0], &[1.0, 2.0], &[1.0, 1.0], 1).unwrap();
+        let b = G3::new(&[0.0, 0.0], &[1.0, 2.5], &[1.0, 1.0], 1).unwrap();
+        assert_ne!(seal(&a), crate::integrity::Seal::new().value());
+        assert_ne!(seal(&a), seal(&b));
+        assert_eq!(seal(&a), seal(&a.clone()));
+    }
 }

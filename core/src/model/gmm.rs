@@ -504,4 +504,16 @@ mod tests {
         c.log_likelihoods(&[0.5, 0.5], &mut s2);
         assert_eq!(s1, s2);
     }
+
+    #[test]
+    fn a_class_model_reports_its_classes_dimension() {
+        type C = ClassConditional<2, 1, 2, 1>;
+        let c = C::new(&[
+            Mixture::single(g([0.0, 0.0], 1.0)),
+            Mixture::single(g([4.0, 4.0], 1.0)),
+        ])
+        .unwrap();
+        assert_eq!(c.dim(), 2);
+        assert_eq!(c.num_classes(), 2);
+    }
 }

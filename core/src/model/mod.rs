@@ -314,4 +314,35 @@ mod tests {
         assert_eq!(prefix_mut(&mut b, 5).len(), 2);
         assert_eq!(prefix_mut(&mut b, 1).len(), 1);
     }
+
+    /// A generator that always returns the same word.
+    struct Fixed(u32);
+
+    impl RngCore for Fixed {
+        fn next_u32(&mut self) -> u32 {
+            self.0
+        }
+        fn next_u64(&mut self) -> u64 {
+            u64::from(self.0)
+        }
+        fn fill_bytes(&mut self, dst: &mut [u8]) {
+            dst.fill(0);
+        }
+    }
+
+    #[test]
+    fn categorical_weights_need_not_sum_to_one_and_a_boundary_draw_goes_up() {
+        let mut rng = rng_from_seed(4);
+        let n = 20_000;
+        let zeros = (0..n)
+            .filter(|_| sample_categorical(&mut rng, &[1.0, 3.0]) == 0)
+            .count();
+        let f = zeros as f32 / n as f32;
+        assert!((f - 0.25).abs() < 0.015, "{f}");
+        // u = ½ exactly: the draw 1.0 is the end of the first weight's share, not inside it.
+        assert_eq!(sample_categorical(&mut Fixed(1 << 31), &[1.0, 1.0]), 1);
+        assert_eq!(sample_categorical(&mut Fixed(0), &[1.0, 1.0]), 0);
+        // An infinite total is no distribution.
+        assert_eq!(sample_categorical(&mut rng, &[f32::MAX, f32::MAX]), 0);
+    }
 }

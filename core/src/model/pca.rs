@@ -362,4 +362,17 @@ mod tests {
         let b = Pca::from_arrays(&[1.0, 2.0, 7.0], &[[1.0, 0.0, 7.0], [7.0; 3]], 2, 1).unwrap();
         assert_eq!(a, b);
     }
+
+    #[test]
+    fn the_orthonormality_tolerance_scales_with_both_row_norms() {
+        // Rows of norm 10 and 20 whose inner product is half the scaled tolerance: accepted;
+        // twice it: refused.
+        let tol = crate::model::ORTHONORMALITY_TOLERANCE;
+        for (dot, ok) in [(0.5f32, true), (2.0, false)] {
+            let off = dot * tol * 20.0;
+            let rows = [[10.0f32, 0.0], [off, 20.0]];
+            let got = check_orthonormal_rows::<2, _>(2, |i| rows[i].iter().copied());
+            assert_eq!(got.is_ok(), ok, "inner product {dot} × the tolerance");
+        }
+    }
 }

@@ -508,6 +508,7 @@ impl<'a> Iterator for ChildIter<'a> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -593,5 +594,97 @@ mod tests {
             }
         }
         assert!((240..=260).contains(&ones), "{ones}");
+    }
+
+    #[test]
+    fn handles_index_their_slots_and_a_fresh_node_links_to_nothing() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        assert_eq!(NodeId::ROOT.index(), 0);
+        let ids: [NodeId; 3] = core::array::from_fn(|_| t.add_node(0, 0).unwrap());
+        assert_eq!(ids.map(NodeId::index), [0, 1, 2]);
+        let n = t.node(ids[2]);
+        assert_eq!((n.first_edge, n.next_sibling, n.particles), (NIL, NIL, NIL));
+    }
+
+    #[test]
+    fn slots_past_the_used_ones_are_stale_even_when_they_hold_old_nodes() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        t.add_node(0, 0).unwrap();
+        let old = t.add_node(0, 5).unwrap();
+        t.node_mut(old).unwrap().visits = 9;
+        t.clear(8);
+        t.add_node(0, 0).unwrap();
+        // Slot 1 still holds the old node's bytes, behind the used count.
+        assert_eq!(t.node(old).visits, 0);
+        assert!(t.node_mut(old).is_none());
+        assert_eq!(t.payload(old), None);
+        assert_eq!(t.add_particle(old, 1, 0.0, 4), Err(ArenaError::StaleHandle));
+        assert_eq!(t.particles_used(), 0);
+    }
+
+    #[test]
+    fn a_node_whose_weight_sum_is_upset_draws_nothing() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        let n = t.add_node(0, 0).unwrap();
+        t.add_particle(n, 4, 0.0, 4).unwrap();
+        assert_eq!(t.sample_particle(n, 0.5), Some(4));
+        for bad in [f32::NAN, 0.0, -1.0] {
+            t.node_mut(n).unwrap().weight_sum = bad;
+            assert_eq!(t.sample_particle(n, 0.5), None, "weight sum {bad}");
+        }
+    }
+
+    #[test]
+    fn edge_handles_index_their_slots() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        let n = t.add_node(0, 0).unwrap();
+        let ids: [EdgeId; 3] = core::array::from_fn(|a| t.add_edge(n, a as u8).unwrap());
+        assert_eq!(ids.map(EdgeId::index), [0, 1, 2]);
+    }
+
+    #[test]
+    fn a_stale_edge_handle_reads_as_an_edge_that_links_to_nothing() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        let n = t.add_node(0, 0).unwrap();
+        t.add_edge(n, 1).unwrap();
+        let e = t.edge(EdgeId(5));
+        assert_eq!((e.first_child, e.next, e.visits), (NIL, NIL, 0));
+        assert!(t.edge_mut(EdgeId(5)).is_none());
+        assert_eq!(t.children_of(EdgeId(5)).count(), 0);
+    }
+
+    #[test]
+    fn set_node_limit_keeps_the_tree_and_bounds_its_growth() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        for _ in 0..3 {
+            t.add_node(0, 0).unwrap();
+        }
+        t.set_node_limit(4);
+        assert_eq!((t.node_limit(), t.nodes_used()), (4, 3));
+        t.add_node(0, 0).unwrap();
+        assert_eq!(t.add_node(0, 0), Err(ArenaError::Nodes));
+        t.set_node_limit(100);
+        assert_eq!(t.node_limit(), 8);
+        t.add_node(0, 0).unwrap();
+    }
+
+    #[test]
+    fn a_draw_on_a_particle_boundary_takes_the_next_particle() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        let n = t.add_node(0, 0).unwrap();
+        // Equal weights; the list is newest first: 2 covers [0, 1), 1 covers [1, 2).
+        t.add_particle(n, 1, 0.0, 4).unwrap();
+        t.add_particle(n, 2, 0.0, 4).unwrap();
+        assert_eq!(t.node(n).weight_sum, 2.0);
+        assert_eq!(t.sample_particle(n, 0.0), Some(2));
+        assert_eq!(t.sample_particle(n, 0.5), Some(1));
+        assert_eq!(t.sample_particle(n, 0.25), Some(2));
     }
 }

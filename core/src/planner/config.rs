@@ -110,3 +110,46 @@ pub(crate) fn widening_limit(k: f32, alpha: f32, visits: u32) -> u32 {
         v as u32
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_takes_the_edges_of_every_range() {
+        let ok = |c: SearchConfig| c.validate();
+        assert_eq!(ok(SearchConfig::DEFAULT), Ok(()));
+        let with = |f: fn(&mut SearchConfig)| {
+            let mut c = SearchConfig::DEFAULT;
+            f(&mut c);
+            c.validate()
+        };
+        assert_eq!(with(|c| c.ucb_c = 0.0), Ok(()));
+        assert_eq!(with(|c| c.ucb_c = -1.0), Err(ConfigError::OutOfRange));
+        assert_eq!(with(|c| c.k_a = 0.0), Err(ConfigError::OutOfRange));
+        assert_eq!(with(|c| c.k_o = 0.0), Err(ConfigError::OutOfRange));
+        assert_eq!(
+            with(|c| c.max_node_particles = 0),
+            Err(ConfigError::OutOfRange)
+        );
+        assert_eq!(with(|c| c.alpha_a = 1.0), Ok(()));
+        assert_eq!(with(|c| c.alpha_o = 1.5), Err(ConfigError::OutOfRange));
+        assert_eq!(with(|c| c.epsilon = 0.0), Ok(()));
+        assert_eq!(with(|c| c.epsilon = 1.0), Err(ConfigError::OutOfRange));
+        assert_eq!(with(|c| c.ucb_c = f32::NAN), Err(ConfigError::NonFinite));
+    }
+
+    #[test]
+    fn widening_limit_is_the_ceiling_of_k_n_to_the_alpha_at_least_one() {
+        assert_eq!(widening_limit(4.0, 0.25, 16), 8);
+        assert_eq!(widening_limit(2.5, 0.5, 4), 5);
+        assert_eq!(widening_limit(32.0, 0.0, 1000), 32);
+        assert_eq!(widening_limit(3.0, 0.5, 0), 3, "no visits count as one");
+        assert_eq!(widening_limit(0.3, 0.0, 1), 1);
+        assert_eq!(widening_limit(1e30, 0.0, 1), u32::MAX);
+        assert_eq!(widening_limit(4e9, 0.0, 1), 4_000_000_000);
+        // Below one (a zero or negative k, which `validate` refuses): still one.
+        assert_eq!(widening_limit(0.0, 0.5, 9), 1);
+        assert_eq!(widening_limit(-3.0, 0.0, 1), 1);
+    }
+}

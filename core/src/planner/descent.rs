@@ -309,4 +309,56 @@ mod tests {
         let drawn = Branching::<Three>::next_state(&ContinuousBranching, &t, child, 200, &mut rng);
         assert_ne!(drawn, 200, "the unwrapped rule draws a stored particle");
     }
+
+    #[test]
+    fn both_wrappers_leave_the_backup_and_the_observed_child_to_the_rule_they_wrap() {
+        let c = cfg(8);
+        // SHM inside both wrappers: three children under the sensing edge.
+        let (mut t, e) = tree(());
+        let mut rng = rng_from_seed(2);
+        for s in 0..40u8 {
+            ShmBranching
+                .branch(&mut t, &Three, &c, e, &mut s.clone(), 1, &mut rng)
+                .unwrap();
+        }
+        let ids: heapless::Vec<NodeId, 3> = t.children_of(e).map(|(id, _)| id).collect();
+        assert_eq!(ids.len(), 3);
+        for (i, &id) in ids.iter().enumerate() {
+            let n = t.node_mut(id).unwrap();
+            n.visits = 3 + i as u32;
+            n.value_sum = 2.0 * (i as f32 + 1.0);
+        }
+        t.edge_mut(e).unwrap().visits = 4;
+        t.edge_mut(e).unwrap().reward_sum = 6.0;
+        let want = {
+            let mut u = t.clone();
+            Branching::<Three>::update_q(&ShmBranching, &mut u, e, 5.0, 0.5);
+            u.edge(e).q
+        };
+        for got in [
+            {
+                let mut u = t.clone();
+                Branching::<Three>::update_q(&ContinueDescent(ShmBranching), &mut u, e, 5.0, 0.5);
+                u.edge(e).q
+            },
+            {
+                let mut u = t.clone();
+                Branching::<Three>::update_q(&ParticleDescent(ShmBranching), &mut u, e, 5.0, 0.5);
+                u.edge(e).q
+            },
+        ] {
+            assert_eq!(got, want);
+        }
+        assert_ne!(want, 0.0);
+        let inner = ShmBranching.observed_child(&t, &Three, e, 1, &0, &0);
+        assert!(inner.is_some());
+        assert_eq!(
+            ContinueDescent(ShmBranching).observed_child(&t, &Three, e, 1, &0, &0),
+            inner
+        );
+        assert_eq!(
+            ParticleDescent(ShmBranching).observed_child(&t, &Three, e, 1, &0, &0),
+            inner
+        );
+    }
 }

@@ -147,3 +147,6 @@ impl<P: Problem> Branching<P> for ContinuousBranching {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

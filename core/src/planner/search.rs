@@ -506,3 +506,6 @@ pub(crate) fn clean_probs(out: &mut [f32; MAX_INFERRED], k: usize) -> usize {
     }
     k
 }
+
+#[cfg(test)]
+mod tests;

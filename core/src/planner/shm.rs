@@ -375,4 +375,169 @@ mod tests {
         // 1 + (9 − 1) / 4 = 3.
         assert!((t.edge(e).q - 3.0).abs() < 1e-6);
     }
+
+    /// A generator whose every word is `0`: `uniform01` returns `(0 >> 8) / 2²⁴` for it.
+    struct Fixed(u32);
+
+    impl RngCore for Fixed {
+        fn next_u32(&mut self) -> u32 {
+            self.0
+        }
+        fn next_u64(&mut self) -> u64 {
+            u64::from(self.0)
+        }
+        fn fill_bytes(&mut self, dst: &mut [u8]) {
+            dst.fill(0);
+        }
+    }
+
+    /// The generator word whose uniform draw is exactly `u` (which must be a multiple of 2⁻²⁴
+    /// in [0, 1)).
+    fn word_for(u: f32) -> u32 {
+        let k = u * 16_777_216.0;
+        assert_eq!(k, libm::floorf(k), "{u} is not a multiple of 2^-24");
+        (k as u32) << 8
+    }
+
+    /// The cleaned probabilities of `Three`'s sensing edge and their running sums, as the
+    /// branch rule computes them with ε = 0 (which keeps every branch).
+    fn cumulative() -> (f32, f32, f32) {
+        let mut p = [0.0f32; MAX_INFERRED];
+        p[..3].copy_from_slice(&[0.6, 0.3, 0.1]);
+        clean_probs(&mut p, 3);
+        let total = p[0] + p[1] + p[2];
+        (p[0], p[0] + p[1], total)
+    }
+
+    fn branch_with<const N: usize>(
+        t: &mut ShmTree<u8, N, 8>,
+        e: EdgeId,
+        word: u32,
+    ) -> Result<(NodeId, bool), ArenaError> {
+        let cfg = SearchConfig {
+            epsilon: 0.0,
+            ..SearchConfig::DEFAULT
+        };
+        ShmBranching.branch(t, &Three, &cfg, e, &mut 0, 1, &mut Fixed(word))
+    }
+
+    #[test]
+    fn a_draw_on_a_branch_boundary_takes_the_branch_above_it() {
+        let (b0, _, total) = cumulative();
+        assert_eq!(total, 1.0);
+        let mut t = T::new();
+        t.clear(u32::MAX);
+        let root = t.add_node(0, ()).unwrap();
+        let e = t.add_edge(root, 1).unwrap();
+        let (child, _) = branch_with(&mut t, e, word_for(b0)).unwrap();
+        assert_eq!(t.node(child).key, 1);
+        let (child, _) = branch_with(&mut t, e, 0).unwrap();
+        assert_eq!(t.node(child).key, 0);
+    }
+
+    #[test]
+    fn a_drawn_branch_the_arena_cannot_hold_is_reported_and_the_others_are_not() {
+        let (b0, b1, total) = cumulative();
+        assert_eq!(total, 1.0);
+        // Room for the root and one child: branch 0 takes it, then branches 1 and 2 fail.
+        for (u, expect) in [
+            (0.0, Ok(0)),
+            (b0, Err(ArenaError::Nodes)),
+            (0.95, Err(ArenaError::Nodes)),
+        ] {
+            let mut t = ShmTree::<u8, 2, 8>::new();
+            t.clear(u32::MAX);
+            let root = t.add_node(0, ()).unwrap();
+            let e = t.add_edge(root, 1).unwrap();
+            let got = branch_with(&mut t, e, word_for(u)).map(|(c, _)| t.node(c).key);
+            assert_eq!(got, expect, "draw {u}");
+        }
+        // Branches 0 and 2 exist and 1 cannot be made: a draw at the end of branch 1's share
+        // belongs to branch 2.
+        let mut t = ShmTree::<u8, 3, 8>::new();
+        t.clear(u32::MAX);
+        let root = t.add_node(0, ()).unwrap();
+        let e = t.add_edge(root, 1).unwrap();
+        for key in [2u16, 0] {
+            let c = t.add_node(key, ()).unwrap();
+            t.link_child(e, c);
+        }
+        let got = branch_with(&mut t, e, word_for(b1)).map(|(c, new)| (t.node(c).key, new));
+        assert_eq!(got, Ok((2, false)));
+        let got = branch_with(&mut t, e, word_for(b0)).map(|(c, _)| t.node(c).key);
+        assert_eq!(got, Err(ArenaError::Nodes));
+    }
+
+    /// `Three` with its probabilities in rising order, [0.1, 0.3, 0.6]: the most probable
+    /// branch is the last.
+    struct Rising;
+
+    impl Problem for Rising {
+        type State = u8;
+        type Obs = u8;
+        fn num_actions(&self) -> usize {
+            2
+        }
+        fn safe_action(&self, _s: &u8) -> Action {
+            0
+        }
+        fn discount(&self) -> f32 {
+            0.5
+        }
+        fn is_terminal(&self, _s: &u8) -> bool {
+            false
+        }
+        fn step<R: RngCore>(&self, s: &u8, _a: Action, _rng: &mut R) -> Step<u8> {
+            Step {
+                state: *s,
+                reward: 0.0,
+            }
+        }
+        fn is_sensing(&self, a: Action) -> bool {
+            a == 1
+        }
+        fn sample_observation<R: RngCore>(&self, _s: &u8, _a: Action, _rng: &mut R) -> u8 {
+            0
+        }
+        fn observation_log_likelihood(&self, _o: &u8, _s: &u8, _a: Action) -> f32 {
+            0.0
+        }
+        fn validate_observation(&self, _o: &u8, _a: Action) -> Result<(), ObservationError> {
+            Ok(())
+        }
+        fn num_inferred(&self, a: Action) -> usize {
+            if a == 1 {
+                3
+            } else {
+                1
+            }
+        }
+        fn expected_observation(&self, _s: &u8, _a: Action) -> u8 {
+            0
+        }
+        fn inferred_posterior(&self, _o: &u8, _s: &u8, _a: Action, out: &mut [f32; MAX_INFERRED]) {
+            out[..3].copy_from_slice(&[0.1, 0.3, 0.6]);
+        }
+        fn inferred_prior(&self, _s: &u8, _a: Action, _y: usize) -> f32 {
+            1.0 / 3.0
+        }
+    }
+
+    #[test]
+    fn an_epsilon_above_every_branch_keeps_the_most_probable_even_when_it_is_last() {
+        let mut t = T::new();
+        t.clear(u32::MAX);
+        let root = t.add_node(0, ()).unwrap();
+        let e = t.add_edge(root, 1).unwrap();
+        let cfg = SearchConfig {
+            epsilon: 0.9,
+            ..SearchConfig::DEFAULT
+        };
+        let (child, _) = ShmBranching
+            .branch(&mut t, &Rising, &cfg, e, &mut 0, 1, &mut rng_from_seed(1))
+            .unwrap();
+        assert_eq!(t.node(child).key, 2);
+        assert_eq!(t.edge(e).num_children, 1);
+        assert!((t.node(child).branch_weight - 1.0).abs() < 1e-6);
+    }
 }

@@ -384,4 +384,125 @@ mod tests {
         assert!(t.reroot(NodeId(1000)).is_err());
         assert_eq!(t.nodes_used(), 0);
     }
+
+    #[test]
+    fn an_edge_pool_too_small_truncates_to_leaves_too() {
+        // Nine edges in a pool of 16: the tail holds the root's three and four of the six
+        // children's one edge each.
+        let mut t: Tree<u8, u8, 64, 16, 64> = Tree::new();
+        t.clear(64);
+        let root = t.add_node(0, 90).unwrap();
+        for a in 0..3u8 {
+            let e = t.add_edge(root, a).unwrap();
+            for k in 0..2u16 {
+                let c = t.add_node(k, 1).unwrap();
+                t.link_child(e, c);
+                let e2 = t.add_edge(c, 7).unwrap();
+                let g = t.add_node(0, 2).unwrap();
+                t.link_child(e2, g);
+            }
+        }
+        assert_eq!(t.edges_used(), 9);
+        let r = t.reroot(root).unwrap();
+        assert!(r.truncated);
+        assert_eq!(r.edges, 7);
+        assert_eq!(t.edges_used(), 7);
+        assert_eq!(r.nodes, 11);
+        let mut with_edges = 0;
+        for (e, _) in t.edges_of(NodeId::ROOT) {
+            for (c, n) in t.children_of(e) {
+                if n.num_edges > 0 {
+                    with_edges += 1;
+                    let (e2, edge) = t.edges_of(c).next().unwrap();
+                    assert!(e2.0 < t.edges_used());
+                    assert_eq!(edge.action, 7);
+                    assert_eq!(t.children_of(e2).count(), 1);
+                }
+            }
+        }
+        assert_eq!(with_edges, 4);
+    }
+
+    #[test]
+    fn a_particle_pool_too_small_truncates_to_leaves_without_particles() {
+        // Twelve particles in a pool of 20: the tail holds the particles of four of the six
+        // children.
+        let mut t: Tree<u8, u8, 64, 64, 20> = Tree::new();
+        t.clear(64);
+        let root = t.add_node(0, 90).unwrap();
+        for a in 0..3u8 {
+            let e = t.add_edge(root, a).unwrap();
+            for k in 0..2u16 {
+                let c = t.add_node(k, 1).unwrap();
+                t.link_child(e, c);
+                t.add_particle(c, 1, 0.0, 8).unwrap();
+                t.add_particle(c, 2, 0.0, 8).unwrap();
+            }
+        }
+        assert_eq!(t.particles_used(), 12);
+        let r = t.reroot(root).unwrap();
+        assert!(r.truncated);
+        assert_eq!((r.nodes, r.particles), (7, 8));
+        let with: std::vec::Vec<u32> = t
+            .edges_of(NodeId::ROOT)
+            .flat_map(|(e, _)| {
+                t.children_of(e)
+                    .map(|(_, n)| n.num_particles)
+                    .collect::<std::vec::Vec<_>>()
+            })
+            .collect();
+        assert_eq!(with.iter().filter(|&&n| n == 2).count(), 4, "{with:?}");
+        assert_eq!(with.iter().filter(|&&n| n == 0).count(), 2, "{with:?}");
+    }
+
+    /// A list link equal to its pool's used count (a stale handle, as an upset of a link
+    /// would leave) ends the list in both re-roots, as the end marker does: the copy is that of
+    /// the undamaged tree.
+    #[test]
+    fn a_link_to_the_first_free_slot_ends_its_list_in_both_reroots() {
+        let clean = build();
+        let mut want = std::vec::Vec::new();
+        shape(&clean, NodeId::ROOT, 0, &mut want);
+        let damages: [fn(&mut T); 3] = [
+            // The root's last edge, its last child and that child's last particle.
+            |t| {
+                let e0 = t.num_edges;
+                let last = t.edges_of(NodeId::ROOT).last().unwrap().0;
+                t.edges[last.0 as usize].next = e0;
+            },
+            |t| {
+                let n0 = t.num_nodes;
+                let e = t.edges_of(NodeId::ROOT).next().unwrap().0;
+                let last = t.children_of(e).last().unwrap().0;
+                t.nodes[last.0 as usize].next_sibling = n0;
+            },
+            |t| {
+                let p0 = t.num_particles;
+                let e = t.edges_of(NodeId::ROOT).next().unwrap().0;
+                let c = t.children_of(e).next().unwrap().0;
+                let mut p = t.node(c).particles;
+                while t.particles[p as usize].next != super::super::NIL {
+                    p = t.particles[p as usize].next;
+                }
+                t.particles[p as usize].next = p0;
+            },
+        ];
+        for (i, damage) in damages.iter().enumerate() {
+            let mut t = clean.clone();
+            damage(&mut t);
+            let mut dst = T::new();
+            let into = t.reroot_into(NodeId::ROOT, &mut dst).unwrap();
+            let mut got = std::vec::Vec::new();
+            shape(&dst, NodeId::ROOT, 0, &mut got);
+            assert_eq!(got, want, "damage {i}, into a second arena");
+            let r = t.reroot(NodeId::ROOT).unwrap();
+            assert_eq!(
+                (r.nodes, r.edges, r.particles),
+                (into.nodes, into.edges, into.particles)
+            );
+            let mut got = std::vec::Vec::new();
+            shape(&t, NodeId::ROOT, 0, &mut got);
+            assert_eq!(got, want, "damage {i}, in place");
+        }
+    }
 }
