@@ -242,3 +242,48 @@ fn the_factored_agent_runs_saves_and_resumes_exactly() {
         assert_eq!(a.observe(&p, d.action, &o), twin.observe(&p, d.action, &o));
     }
 }
+
+#[test]
+fn a_deadline_already_passed_stops_the_search_before_its_first_simulation() {
+    let p = Walk::new(3);
+    let mut a = walk_agent(&p, 50);
+    a.set_deadline(Some(0));
+    assert_eq!(a.budget().deadline, Some(0));
+    let d = a.decide(&p, &mut NoTicks).unwrap();
+    assert_eq!(d.stats.stop, crate::planner::StopReason::Deadline);
+    assert_eq!(d.stats.simulations, 0);
+    assert_eq!(d.fallback, Some(Fallback::NoSimulation));
+    a.set_deadline(None);
+    assert_eq!(a.decide(&p, &mut NoTicks).unwrap().stats.simulations, 50);
+}
+
+#[test]
+fn with_the_checks_off_an_upset_after_a_decision_goes_unseen_and_on_again_they_rearm() {
+    let p = Walk::new(3);
+    let mut a = walk_agent(&p, 20);
+    a.set_integrity_checks(false);
+    a.decide(&p, &mut NoTicks).unwrap();
+    a.budget.max_depth ^= 1;
+    assert!(
+        a.decide(&p, &mut NoTicks).is_ok(),
+        "off: nothing is checked"
+    );
+    // On again: the next operation seals what is there, and a later upset is found.
+    a.set_integrity_checks(true);
+    a.decide(&p, &mut NoTicks).unwrap();
+    a.budget.max_depth ^= 1;
+    assert_eq!(
+        a.decide(&p, &mut NoTicks),
+        Err(AgentError::Corrupted(Corruption::Control))
+    );
+}
+
+#[test]
+fn a_checked_save_right_after_the_start_compares_no_unarmed_seal() {
+    // Started, never decided: the seals are not armed yet, and there is nothing to compare.
+    let p = Walk::new(2);
+    let a = walk_agent(&p, 20);
+    let mut buf = [0u8; 512];
+    let n = a.save(3, None, &mut [0u8; 512]).unwrap();
+    assert_eq!(a.save_checked(&p, 3, None, &mut buf), Ok(n));
+}

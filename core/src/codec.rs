@@ -669,4 +669,23 @@ mod tests {
             Err(CodecError::Malformed)
         );
     }
+
+    #[test]
+    fn a_bare_header_is_checked_field_by_field_before_it_is_called_short() {
+        // Exactly a header's bytes: long enough to read the magic, so a wrong one says so.
+        let mut h = [0u8; HEADER_LEN];
+        assert_eq!(
+            check_frame(BlobKind::Checkpoint, &h),
+            Err(CodecError::BadMagic)
+        );
+        h[..4].copy_from_slice(&MAGIC);
+        assert_eq!(
+            check_frame(BlobKind::Checkpoint, &h),
+            Err(CodecError::UnsupportedVersion)
+        );
+        assert_eq!(
+            check_frame(BlobKind::Checkpoint, &h[..HEADER_LEN - 1]),
+            Err(CodecError::Truncated)
+        );
+    }
 }

@@ -213,4 +213,18 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn a_u64_is_its_low_word_then_its_high_word() {
+        let w = 0x0123_4567_89AB_CDEFu64;
+        let (mut a, mut b) = (Seal::new(), Seal::new());
+        a.u64(w);
+        b.u32(0x89AB_CDEF);
+        b.u32(0x0123_4567);
+        assert_eq!(a.value(), b.value());
+        let mut c = Seal::new();
+        c.u64(w ^ (1 << 40));
+        assert_ne!(c.value(), a.value());
+        assert_ne!(a.value(), Seal::new().value());
+    }
 }

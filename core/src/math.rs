@@ -552,4 +552,22 @@ mod tests {
             Err(MathError::DimensionTooLarge)
         );
     }
+
+    #[test]
+    fn every_math_error_says_what_happened() {
+        extern crate std;
+        use std::string::ToString;
+        let all = [
+            MathError::DimensionTooLarge,
+            MathError::NotPositiveDefinite,
+            MathError::NonFinite,
+            MathError::NoMass,
+        ];
+        let texts: std::vec::Vec<std::string::String> =
+            all.iter().map(ToString::to_string).collect();
+        for (i, t) in texts.iter().enumerate() {
+            assert!(t.len() > 10, "{:?}: {t:?}", all[i]);
+            assert!(!texts[..i].contains(t), "two errors read {t:?}");
+        }
+    }
 }

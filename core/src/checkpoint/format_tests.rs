@@ -187,3 +187,24 @@ fn only_the_factored_marker_makes_an_undecodable_particle_header_another_belief(
         Err(CheckpointError::Codec(CodecError::Malformed))
     );
 }
+
+#[test]
+fn every_checkpoint_error_says_what_happened() {
+    use std::string::ToString;
+    let all = [
+        CheckpointError::Codec(CodecError::Truncated),
+        CheckpointError::WrongTag,
+        CheckpointError::Empty,
+        CheckpointError::Capacity,
+        CheckpointError::BadWeights,
+        CheckpointError::InvalidState,
+        CheckpointError::BadRng,
+        CheckpointError::OtherBelief,
+    ];
+    let texts: std::vec::Vec<std::string::String> = all.iter().map(ToString::to_string).collect();
+    for (i, t) in texts.iter().enumerate() {
+        assert!(t.len() > 10, "{:?}: {t:?}", all[i]);
+        assert!(!texts[..i].contains(t), "two errors read {t:?}");
+    }
+    assert!(texts[0].contains(&CodecError::Truncated.to_string()));
+}

@@ -299,6 +299,10 @@ mod tests {
     fn probability_checks() {
         assert!(check_probabilities(&[0.5, 0.5]).is_ok());
         assert!(check_probabilities(&[0.5, 0.50005]).is_ok());
+        assert!(
+            check_probabilities(&[0.0, 1.0]).is_ok(),
+            "a zero entry is a probability"
+        );
         assert!(check_probabilities(&[0.5, 0.6]).is_err());
         assert!(check_probabilities(&[1.5, -0.5]).is_err());
         assert!(check_probabilities(&[f32::NAN, 1.0]).is_err());
