@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces results/mutants/: cargo-mutants 27.1.0 over every mutant of shm-core (the
 # equivalent ones excluded in .cargo/mutants.toml, with their reasons), run against the core's
-# own tests (--lib --tests), in four round-robin shards run one after the other. Writes each
+# own tests (--lib --tests), in four round-robin shards run one after the other. A mutant whose
+# tests run past 20 s counts as caught by timeout (the tests take under 1 s; the timeouts are
+# generators made to loop, such as a uniform draw that is always 1). Writes each
 # shard's outcome lists (caught, missed, timeout, unviable) and summary.txt: the counts and the
 # score, caught and timed-out over viable (caught + timeout + missed). About 45 min on this
 # 2-core machine. `bash results/mutants/run.sh 0` runs shard 0 only (and rewrites the summary
@@ -16,7 +18,7 @@ shards="${*:-0 1 2 3}"
 for k in $shards; do
   scratch="$(mktemp -d)"
   rc=0
-  cargo mutants -p shm-core --shard "$k/4" --sharding round-robin --timeout 120 --no-shuffle \
+  cargo mutants -p shm-core --shard "$k/4" --sharding round-robin --timeout 20 --no-shuffle \
     -o "$scratch" -- --lib --tests > "$scratch/run.log" 2>&1 || rc=$?
   case "$rc" in 0|2|3) ;; *) tail -n 40 "$scratch/run.log"; exit 1 ;; esac
   mkdir -p "$out/shard$k"
