@@ -287,3 +287,23 @@ fn a_checked_save_right_after_the_start_compares_no_unarmed_seal() {
     let n = a.save(3, None, &mut [0u8; 512]).unwrap();
     assert_eq!(a.save_checked(&p, 3, None, &mut buf), Ok(n));
 }
+
+#[test]
+fn steps_count_the_observations_and_a_loaded_mission_starts_without_a_tree() {
+    let p = Walk::new(3);
+    let mut a = walk_agent(&p, 60);
+    assert_eq!(a.steps(), 0);
+    a.set_tree_reuse(true);
+    let d = a.decide(&p, &mut NoTicks).unwrap();
+    let mut buf = [0u8; 512];
+    let n = a.save(2, None, &mut buf).unwrap();
+    a.observe(&p, d.action, &0).unwrap();
+    assert_eq!(a.steps(), 1);
+    // Loaded: the tree of the last decision is not the loaded belief's, so the next
+    // observation keeps none of it and the decision after starts afresh.
+    a.load(&p, 2, &buf[..n]).unwrap();
+    assert_eq!(a.steps(), 0);
+    a.observe(&p, d.action, &0).unwrap();
+    assert_eq!(a.steps(), 1);
+    assert_eq!(a.decide(&p, &mut NoTicks).unwrap().stats.reused, 0);
+}

@@ -227,4 +227,22 @@ mod tests {
         assert_ne!(c.value(), a.value());
         assert_ne!(a.value(), Seal::new().value());
     }
+
+    #[test]
+    fn every_corruption_says_what_was_damaged() {
+        extern crate std;
+        use std::string::ToString;
+        let all = [
+            Corruption::Belief,
+            Corruption::NonFinite,
+            Corruption::Control,
+            Corruption::Tables,
+        ];
+        let texts: std::vec::Vec<std::string::String> =
+            all.iter().map(ToString::to_string).collect();
+        for (i, t) in texts.iter().enumerate() {
+            assert!(t.len() > 10, "{:?}: {t:?}", all[i]);
+            assert!(!texts[..i].contains(t), "two corruptions read {t:?}");
+        }
+    }
 }

@@ -320,4 +320,13 @@ mod tests {
         assert!(!(0..100).any(|_| bernoulli(&mut rng, 0.0)));
         assert!((0..100).all(|_| bernoulli(&mut rng, 1.0)));
     }
+
+    #[test]
+    fn the_open_uniform_is_in_zero_one_closed_at_one() {
+        use crate::test_problems::Fixed;
+        assert_eq!(uniform01_open(&mut Fixed(0)), 1.0 / 16_777_216.0);
+        assert_eq!(uniform01_open(&mut Fixed(u32::MAX)), 1.0);
+        assert_eq!(uniform01(&mut Fixed(0)), 0.0);
+        assert_eq!(uniform01(&mut Fixed(u32::MAX)), 1.0 - 1.0 / 16_777_216.0);
+    }
 }

@@ -10,6 +10,22 @@ use crate::rng::uniform01;
 use core::cell::Cell;
 use rand_core::RngCore;
 
+/// A generator that always returns the same word: `uniform01` of `Fixed(w)` is
+/// `(w >> 8) · 2⁻²⁴`, so a test can place a draw exactly on a boundary.
+pub(crate) struct Fixed(pub(crate) u32);
+
+impl RngCore for Fixed {
+    fn next_u32(&mut self) -> u32 {
+        self.0
+    }
+    fn next_u64(&mut self) -> u64 {
+        u64::from(self.0)
+    }
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        dst.fill(0);
+    }
+}
+
 /// ln 0.8 and ln 0.2: a coin reading is right with probability 0.8.
 const LN_RIGHT: f32 = -0.223_143_55;
 const LN_WRONG: f32 = -1.609_438;

@@ -386,4 +386,19 @@ mod tests {
         assert_eq!(after, seal_of(&b));
         assert_ne!(after, seal_of(&before));
     }
+
+    #[test]
+    fn the_seal_refuses_an_unstarted_belief_and_a_damaged_marginal() {
+        use crate::test_problems::Coins;
+        let p = Coins::new();
+        let mut b = FactoredBelief::<u8, 2, 2>::new();
+        let seal = |b: &FactoredBelief<u8, 2, 2>| {
+            <FactoredBelief<u8, 2, 2> as Belief<Coins>>::seal(b, &p, &mut Seal::new())
+        };
+        assert_eq!(seal(&b), Err(Corruption::NonFinite));
+        b.start(&p, 0).unwrap();
+        assert_eq!(seal(&b), Ok(()));
+        b.marginals[1][0] = f32::NAN;
+        assert_eq!(seal(&b), Err(Corruption::NonFinite));
+    }
 }

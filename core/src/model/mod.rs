@@ -273,6 +273,7 @@ pub(crate) fn prefix_mut(a: &mut [f32], n: usize) -> &mut [f32] {
 mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
+    use crate::test_problems::Fixed;
 
     #[test]
     fn categorical_sampling_frequencies() {
@@ -317,21 +318,6 @@ mod tests {
         let mut b = [1.0, 2.0];
         assert_eq!(prefix_mut(&mut b, 5).len(), 2);
         assert_eq!(prefix_mut(&mut b, 1).len(), 1);
-    }
-
-    /// A generator that always returns the same word.
-    struct Fixed(u32);
-
-    impl RngCore for Fixed {
-        fn next_u32(&mut self) -> u32 {
-            self.0
-        }
-        fn next_u64(&mut self) -> u64 {
-            u64::from(self.0)
-        }
-        fn fill_bytes(&mut self, dst: &mut [u8]) {
-            dst.fill(0);
-        }
     }
 
     #[test]

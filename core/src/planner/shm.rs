@@ -196,10 +196,14 @@ mod tests {
     use super::*;
     use crate::problem::{ObservationError, Step};
     use crate::rng::rng_from_seed;
+    use crate::test_problems::Fixed;
 
     /// One sensing action (1) with three inferred properties of fixed probabilities
-    /// P(ỹ | o_exp, s', a) = [0.6, 0.3, 0.1], and one move (0).
-    struct Three;
+    /// P(ỹ | o_exp, s', a) (the field), and one move (0).
+    struct Three([f32; 3]);
+
+    /// The probabilities [0.6, 0.3, 0.1].
+    const THREE: Three = Three([0.6, 0.3, 0.1]);
 
     impl Problem for Three {
         type State = u8;
@@ -245,7 +249,7 @@ mod tests {
             0
         }
         fn inferred_posterior(&self, _o: &u8, _s: &u8, _a: Action, out: &mut [f32; MAX_INFERRED]) {
-            out[..3].copy_from_slice(&[0.6, 0.3, 0.1]);
+            out[..3].copy_from_slice(&self.0);
         }
         fn inferred_prior(&self, _s: &u8, _a: Action, _y: usize) -> f32 {
             1.0 / 3.0
@@ -265,7 +269,7 @@ mod tests {
             ..SearchConfig::DEFAULT
         };
         let (child, is_new) = ShmBranching
-            .branch(&mut t, &Three, &cfg, e, &mut 0, 1, &mut rng_from_seed(seed))
+            .branch(&mut t, &THREE, &cfg, e, &mut 0, 1, &mut rng_from_seed(seed))
             .unwrap();
         assert!(is_new);
         (t, e, child)
@@ -376,21 +380,6 @@ mod tests {
         assert!((t.edge(e).q - 3.0).abs() < 1e-6);
     }
 
-    /// A generator whose every word is `0`: `uniform01` returns `(0 >> 8) / 2²⁴` for it.
-    struct Fixed(u32);
-
-    impl RngCore for Fixed {
-        fn next_u32(&mut self) -> u32 {
-            self.0
-        }
-        fn next_u64(&mut self) -> u64 {
-            u64::from(self.0)
-        }
-        fn fill_bytes(&mut self, dst: &mut [u8]) {
-            dst.fill(0);
-        }
-    }
-
     /// The generator word whose uniform draw is exactly `u` (which must be a multiple of 2⁻²⁴
     /// in [0, 1)).
     fn word_for(u: f32) -> u32 {
@@ -418,7 +407,7 @@ mod tests {
             epsilon: 0.0,
             ..SearchConfig::DEFAULT
         };
-        ShmBranching.branch(t, &Three, &cfg, e, &mut 0, 1, &mut Fixed(word))
+        ShmBranching.branch(t, &THREE, &cfg, e, &mut 0, 1, &mut Fixed(word))
     }
 
     #[test]
@@ -468,60 +457,8 @@ mod tests {
         assert_eq!(got, Err(ArenaError::Nodes));
     }
 
-    /// `Three` with its probabilities in rising order, [0.1, 0.3, 0.6]: the most probable
-    /// branch is the last.
-    struct Rising;
-
-    impl Problem for Rising {
-        type State = u8;
-        type Obs = u8;
-        fn num_actions(&self) -> usize {
-            2
-        }
-        fn safe_action(&self, _s: &u8) -> Action {
-            0
-        }
-        fn discount(&self) -> f32 {
-            0.5
-        }
-        fn is_terminal(&self, _s: &u8) -> bool {
-            false
-        }
-        fn step<R: RngCore>(&self, s: &u8, _a: Action, _rng: &mut R) -> Step<u8> {
-            Step {
-                state: *s,
-                reward: 0.0,
-            }
-        }
-        fn is_sensing(&self, a: Action) -> bool {
-            a == 1
-        }
-        fn sample_observation<R: RngCore>(&self, _s: &u8, _a: Action, _rng: &mut R) -> u8 {
-            0
-        }
-        fn observation_log_likelihood(&self, _o: &u8, _s: &u8, _a: Action) -> f32 {
-            0.0
-        }
-        fn validate_observation(&self, _o: &u8, _a: Action) -> Result<(), ObservationError> {
-            Ok(())
-        }
-        fn num_inferred(&self, a: Action) -> usize {
-            if a == 1 {
-                3
-            } else {
-                1
-            }
-        }
-        fn expected_observation(&self, _s: &u8, _a: Action) -> u8 {
-            0
-        }
-        fn inferred_posterior(&self, _o: &u8, _s: &u8, _a: Action, out: &mut [f32; MAX_INFERRED]) {
-            out[..3].copy_from_slice(&[0.1, 0.3, 0.6]);
-        }
-        fn inferred_prior(&self, _s: &u8, _a: Action, _y: usize) -> f32 {
-            1.0 / 3.0
-        }
-    }
+    /// `Three` with its probabilities in rising order: the most probable branch is the last.
+    const RISING: Three = Three([0.1, 0.3, 0.6]);
 
     #[test]
     fn an_epsilon_above_every_branch_keeps_the_most_probable_even_when_it_is_last() {
@@ -534,7 +471,7 @@ mod tests {
             ..SearchConfig::DEFAULT
         };
         let (child, _) = ShmBranching
-            .branch(&mut t, &Rising, &cfg, e, &mut 0, 1, &mut rng_from_seed(1))
+            .branch(&mut t, &RISING, &cfg, e, &mut 0, 1, &mut rng_from_seed(1))
             .unwrap();
         assert_eq!(t.node(child).key, 2);
         assert_eq!(t.edge(e).num_children, 1);

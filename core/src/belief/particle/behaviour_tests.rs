@@ -9,7 +9,7 @@ use crate::belief::{Belief, UpdateEvent};
 use crate::integrity::{Corruption, Seal};
 use crate::problem::{Action, ObservationError, Problem, Step, Validated, MAX_INFERRED};
 use crate::rng::rng_from_seed;
-use crate::test_problems::Coins;
+use crate::test_problems::{Coins, Fixed};
 use rand_core::RngCore;
 
 type B = ParticleBelief<u8, 8>;
@@ -18,21 +18,6 @@ fn weighted(states: &[u8], weights: &[f32]) -> B {
     let mut b = B::new();
     b.set_weighted(states, weights).unwrap();
     b
-}
-
-/// A generator that always returns the same word (0: every uniform draw is exactly 0).
-struct Fixed(u32);
-
-impl RngCore for Fixed {
-    fn next_u32(&mut self) -> u32 {
-        self.0
-    }
-    fn next_u64(&mut self) -> u64 {
-        u64::from(self.0)
-    }
-    fn fill_bytes(&mut self, dst: &mut [u8]) {
-        dst.fill(0);
-    }
 }
 
 #[test]
@@ -74,11 +59,19 @@ fn the_expectation_weighs_each_value() {
     assert_eq!(b.expectation(|s| f32::from(*s)), 1.75);
 }
 
-/// One sensing action whose log-likelihoods are far below anything `expf` can represent
-/// (−200 − 10·s): only the max trick keeps the weights finite.
-struct Faint;
+/// One sensing action whose log-likelihood of every observation is `ll(state)`; states do not
+/// move.
+struct Sensor(fn(u8) -> f32);
 
-impl Problem for Faint {
+/// Log-likelihoods far below anything `expf` can represent (−200 − 10·s): only the max trick
+/// keeps the weights finite.
+const FAINT: Sensor = Sensor(|s| -200.0 - 10.0 * f32::from(s));
+
+/// State 0 finds every observation NaN-likely (a scenario bug): the particle must count as
+/// impossible, not poison the weights.
+const NANNY: Sensor = Sensor(|s| if s == 0 { f32::NAN } else { -1.0 });
+
+impl Problem for Sensor {
     type State = u8;
     type Obs = u8;
     fn num_actions(&self) -> usize {
@@ -106,7 +99,7 @@ impl Problem for Faint {
         0
     }
     fn observation_log_likelihood(&self, _o: &u8, s: &u8, _a: Action) -> f32 {
-        -200.0 - 10.0 * f32::from(*s)
+        (self.0)(*s)
     }
     fn validate_observation(&self, _o: &u8, _a: Action) -> Result<(), ObservationError> {
         Ok(())
@@ -133,8 +126,8 @@ fn reweighting_far_out_likelihoods_keeps_the_ratio_of_likelihoods() {
         u.states[1] = 1;
         u
     }] {
-        let v = Validated::check(&Faint, 0, &0).unwrap();
-        assert_eq!(b.reweight(&Faint, &v), UpdateEvent::Normal);
+        let v = Validated::check(&FAINT, 0, &0).unwrap();
+        assert_eq!(b.reweight(&FAINT, &v), UpdateEvent::Normal);
         // 1 : e⁻¹⁰.
         let r = libm::expf(-10.0);
         assert!(
@@ -259,90 +252,72 @@ fn every_belief_error_says_what_happened() {
 fn the_checked_update_keeps_the_max_trick_for_far_out_likelihoods() {
     let mut b = weighted(&[0, 1, 0, 1], &[1.0; 4]);
     let mut s = Seal::new();
-    <B as Belief<Faint>>::seal(&b, &Faint, &mut s).unwrap();
-    let v = Validated::check(&Faint, 0, &0).unwrap();
+    <B as Belief<Sensor>>::seal(&b, &FAINT, &mut s).unwrap();
+    let v = Validated::check(&FAINT, 0, &0).unwrap();
     let mut plain = b.clone();
     let mut rng = rng_from_seed(3);
     let (ev, _) = b
-        .update_checked(&Faint, &v, &mut rng.clone(), s.value())
+        .update_checked(&FAINT, &v, &mut rng.clone(), s.value())
         .unwrap();
     assert_eq!(ev, UpdateEvent::Normal);
     assert_eq!(
-        plain.update_validated(&Faint, &v, &mut rng),
+        plain.update_validated(&FAINT, &v, &mut rng),
         UpdateEvent::Normal
     );
     assert_eq!(b.states(), plain.states());
     assert!(b.weights().iter().all(|w| w.is_finite()));
 }
 
-/// Like [`Faint`], but state 0 finds every observation NaN-likely (a scenario bug): the
-/// particle must count as impossible, not poison the weights.
-struct Nanny;
-
-impl Problem for Nanny {
-    type State = u8;
-    type Obs = u8;
-    fn num_actions(&self) -> usize {
-        1
-    }
-    fn discount(&self) -> f32 {
-        0.9
-    }
-    fn safe_action(&self, _s: &u8) -> Action {
-        0
-    }
-    fn is_terminal(&self, _s: &u8) -> bool {
-        false
-    }
-    fn step<R: RngCore>(&self, s: &u8, _a: Action, _rng: &mut R) -> Step<u8> {
-        Step {
-            state: *s,
-            reward: 0.0,
-        }
-    }
-    fn is_sensing(&self, _a: Action) -> bool {
-        true
-    }
-    fn sample_observation<R: RngCore>(&self, _s: &u8, _a: Action, _rng: &mut R) -> u8 {
-        0
-    }
-    fn observation_log_likelihood(&self, _o: &u8, s: &u8, _a: Action) -> f32 {
-        if *s == 0 {
-            f32::NAN
-        } else {
-            -1.0
-        }
-    }
-    fn validate_observation(&self, _o: &u8, _a: Action) -> Result<(), ObservationError> {
-        Ok(())
-    }
-    fn num_inferred(&self, _a: Action) -> usize {
-        1
-    }
-    fn expected_observation(&self, _s: &u8, _a: Action) -> u8 {
-        0
-    }
-    fn inferred_posterior(&self, _o: &u8, _s: &u8, _a: Action, out: &mut [f32; MAX_INFERRED]) {
-        out[0] = 1.0;
-    }
-    fn inferred_prior(&self, _s: &u8, _a: Action, _y: usize) -> f32 {
-        1.0
-    }
-}
-
 #[test]
 fn a_nan_likelihood_makes_its_particle_impossible_in_both_updates() {
     for checked in [false, true] {
         let mut b = weighted(&[0, 1, 0, 1], &[1.0, 2.0, 3.0, 4.0]);
-        let v = Validated::check(&Nanny, 0, &0).unwrap();
+        let v = Validated::check(&NANNY, 0, &0).unwrap();
         let mut rng = rng_from_seed(8);
         if checked {
             let mut s = Seal::new();
-            <B as Belief<Nanny>>::seal(&b, &Nanny, &mut s).unwrap();
-            b.update_checked(&Nanny, &v, &mut rng, s.value()).unwrap();
+            <B as Belief<Sensor>>::seal(&b, &NANNY, &mut s).unwrap();
+            b.update_checked(&NANNY, &v, &mut rng, s.value()).unwrap();
         } else {
-            b.update_validated(&Nanny, &v, &mut rng);
+            b.update_validated(&NANNY, &v, &mut rng);
         }
         assert_eq!(b.states(), &[1, 1, 1, 1], "checked {checked}");
     }
+}
+
+#[test]
+fn offered_particles_are_refused_unless_every_weight_is_sound_and_the_total_finite() {
+    use crate::belief::BeliefError;
+    let mut b = B::new();
+    assert_eq!(b.capacity(), 8);
+    assert!(b.is_empty());
+    for w in [
+        [-0.5f32, 1.5],
+        [f32::NAN, 1.0],
+        [f32::MAX, f32::MAX],
+        [0.0, 0.0],
+    ] {
+        assert_eq!(
+            b.set_weighted(&[1, 2], &w),
+            Err(BeliefError::BadWeights),
+            "{w:?}"
+        );
+    }
+    assert!(b.is_empty());
+    b.set_weighted(&[1, 2], &[0.0, 2.0]).unwrap();
+    assert!(!b.is_empty());
+    assert_eq!(b.len(), 2);
+}
+
+#[test]
+fn restoring_particle_by_particle_refuses_bad_counts_and_weights() {
+    let mut b = B::new();
+    let from = |ws: &'static [f32]| move |i: usize| ws.get(i).map(|&w| (i as u8, w));
+    assert!(!b.restore_with(0, false, from(&[1.0])));
+    assert!(!b.restore_with(9, false, from(&[0.125; 9])));
+    assert!(!b.restore_with(2, false, from(&[0.0, 0.0])));
+    assert!(!b.restore_with(2, false, from(&[0.5, f32::NAN])));
+    assert!(b.is_empty());
+    assert!(b.restore_with(2, false, from(&[0.25, 0.75])));
+    assert_eq!(b.weights(), &[0.25, 0.75]);
 }

@@ -216,4 +216,18 @@ mod tests {
         assert!(t.reroot_into(NodeId(10_000), &mut dst).is_err());
         assert_eq!(dst.nodes_used(), 0);
     }
+
+    #[test]
+    fn a_handle_one_past_the_used_nodes_is_stale() {
+        let mut t = Tree::<u8, u8, 8, 8, 8>::new();
+        t.clear(8);
+        t.add_node(0, 0).unwrap();
+        t.add_node(0, 0).unwrap();
+        let mut dst = Tree::<u8, u8, 8, 8, 8>::new();
+        assert_eq!(
+            t.reroot_into(NodeId(t.nodes_used()), &mut dst).map(|_| ()),
+            Err(super::super::ArenaError::StaleHandle)
+        );
+        assert!(t.reroot_into(NodeId(1), &mut dst).is_ok());
+    }
 }
