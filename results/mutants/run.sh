@@ -28,7 +28,9 @@ for k in $shards; do
   rm -rf "$scratch"
 done
 {
-  echo "cargo-mutants $(cargo mutants --version | cut -d' ' -f2) on shm-core at $(git rev-parse --short HEAD) ($(date -u +%F)); .cargo/mutants.toml excludes $(grep -c "^  ['\"]" .cargo/mutants.toml) equivalent mutants"
+  all=$(cargo mutants --list -p shm-core --no-config 2>/dev/null | wc -l)
+  kept=$(cargo mutants --list -p shm-core 2>/dev/null | wc -l)
+  echo "cargo-mutants $(cargo mutants --version | cut -d' ' -f2) on shm-core at $(git rev-parse --short HEAD) ($(date -u +%F)); .cargo/mutants.toml's $(grep -c "^  ['\"]" .cargo/mutants.toml) entries exclude $((all - kept)) equivalent mutants of $all"
   printf '%-7s %7s %7s %7s %7s %7s %7s\n' shard mutants caught timeout missed unviable score
   tc=0; tt=0; tm=0; tu=0
   for d in "$out"/shard*; do

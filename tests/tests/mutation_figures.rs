@@ -1,8 +1,9 @@
 //! The mutation-testing figures quoted in the README and `docs/testing.md` are those of the
 //! committed run (`results/mutants/`, written by `bash results/mutants/run.sh`): the summary's
-//! rows are the counts of each shard's outcome lists, its total row is their sum, the score is
-//! caught and timed-out over viable, the exclusions it names are those of
-//! `.cargo/mutants.toml`, and the pages quote the total row as it stands.
+//! rows are the counts of each shard's outcome lists (every shard directory, at least one of
+//! the four), its total row is their sum, the score is caught and timed-out over viable, the
+//! exclusions it names are those of `.cargo/mutants.toml`, and the pages quote the total row as
+//! it stands.
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
@@ -46,11 +47,13 @@ fn row(line: &str) -> (usize, usize, usize, usize, usize, f64) {
 fn the_quoted_mutation_figures_are_the_committed_runs() {
     let dir = workspace().join("results/mutants");
     let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
-    let mut rows = summary.lines().skip(2);
+    let mut rows = summary.lines().skip(2).peekable();
     let mut sum = [0usize; 5];
-    for k in 0..4 {
-        let line = rows.next().unwrap();
+    let mut shards = 0;
+    while let Some(line) = rows.next_if(|l| !l.starts_with("all ")) {
+        let k: usize = line.split('/').next().unwrap().parse().unwrap();
         assert!(line.starts_with(&format!("{k}/4 ")), "{line:?}");
+        shards += 1;
         let (m, c, t, x, u, score) = row(line);
         let shard = dir.join(format!("shard{k}"));
         let counted = [
@@ -70,6 +73,22 @@ fn the_quoted_mutation_figures_are_the_committed_runs() {
             *s += v;
         }
     }
+    // At least a quarter of the mutants: one shard of four, and every shard directory counted.
+    assert!(shards >= 1);
+    let dirs = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("shard")
+        })
+        .count();
+    assert_eq!(
+        dirs, shards,
+        "a shard directory the summary does not list, or the reverse"
+    );
     let total = rows.next().unwrap();
     assert!(total.starts_with("all "), "{total:?}");
     let (m, c, t, x, u, score) = row(total);
@@ -88,17 +107,52 @@ fn the_quoted_mutation_figures_are_the_committed_runs() {
             .lines()
             .next()
             .unwrap()
-            .contains(&format!("excludes {excluded} equivalent")),
-        "the summary's exclusion count is not .cargo/mutants.toml's {excluded}"
+            .contains(&format!("mutants.toml's {excluded} entries exclude ")),
+        "the summary's count of exclusions is not .cargo/mutants.toml's {excluded}"
     );
 
     // The pages quote the total as it stands.
     let quoted = format!("{} of {}", grouped(c + t), grouped(viable));
     let pct = format!("{score:.1} %");
-    for page in ["README.md", "docs/testing.md"] {
+    for (page, score_as) in [
+        ("README.md", format!("({pct}")),
+        ("docs/testing.md", format!("**{pct}**")),
+    ] {
         let text = std::fs::read_to_string(workspace().join(page)).unwrap();
         let flat = text.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(flat.contains(&quoted), "{page} does not quote {quoted:?}");
-        assert!(flat.contains(&pct), "{page} does not quote {pct:?}");
+        assert!(
+            flat.contains(&score_as),
+            "{page} does not quote {score_as:?}"
+        );
+        // Every "A of B viable" of the page is the total, not a stale figure.
+        for (i, _) in flat.match_indices(" viable") {
+            // Words with their opening brackets and emphasis dropped ("(1 234" reads as 1 234).
+            let words: Vec<&str> = flat[..i]
+                .split(' ')
+                .map(|w| w.trim_start_matches(['(', '*', '[']))
+                .collect();
+            let number = |ws: &[&str]| -> String {
+                ws.iter()
+                    .rev()
+                    .take_while(|w| !w.is_empty() && w.chars().all(|c| c.is_ascii_digit()))
+                    .collect::<Vec<_>>()
+                    .into_iter()
+                    .rev()
+                    .copied()
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            let b = number(&words);
+            let rest = &words[..words.len() - b.split(' ').count()];
+            if b.is_empty() || rest.last() != Some(&"of") {
+                continue;
+            }
+            let a = number(&rest[..rest.len() - 1]);
+            if a.is_empty() {
+                continue;
+            }
+            assert_eq!(format!("{a} of {b}"), quoted, "{page} quotes another count");
+        }
     }
 }
