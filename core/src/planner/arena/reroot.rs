@@ -291,6 +291,34 @@ mod tests {
         }
     }
 
+    /// The root with actions 0..3, each with two children keyed 0 and 1 (visits 5); each child
+    /// has one action (7) with one child when `grandchildren`, and `particles` particles.
+    fn fan<const N: usize, const E: usize, const P: usize>(
+        grandchildren: bool,
+        particles: u8,
+    ) -> Tree<u8, u8, N, E, P> {
+        let mut t = Tree::new();
+        t.clear(N as u32);
+        let root = t.add_node(0, 90).unwrap();
+        for a in 0..3u8 {
+            let e = t.add_edge(root, a).unwrap();
+            for k in 0..2u16 {
+                let c = t.add_node(k, 1).unwrap();
+                t.link_child(e, c);
+                t.node_mut(c).unwrap().visits = 5;
+                for p in 1..=particles {
+                    t.add_particle(c, p, 0.0, 8).unwrap();
+                }
+                if grandchildren {
+                    let e2 = t.add_edge(c, 7).unwrap();
+                    let g = t.add_node(0, 2).unwrap();
+                    t.link_child(e2, g);
+                }
+            }
+        }
+        t
+    }
+
     extern crate std;
 
     #[test]
@@ -339,20 +367,8 @@ mod tests {
     fn a_tail_too_small_truncates_to_leaves_and_keeps_a_valid_tree() {
         // 13 live nodes in a pool of 24: the tail holds the root's copy, its six children and
         // four of the six grandchildren.
-        let mut t: Tree<u8, u8, 24, 64, 64> = Tree::new();
-        t.clear(24);
-        let root = t.add_node(0, 90).unwrap();
-        for a in 0..3u8 {
-            let e = t.add_edge(root, a).unwrap();
-            for k in 0..2u16 {
-                let c = t.add_node(k, 1).unwrap();
-                t.link_child(e, c);
-                t.node_mut(c).unwrap().visits = 5;
-                let e2 = t.add_edge(c, 7).unwrap();
-                let g = t.add_node(0, 2).unwrap();
-                t.link_child(e2, g);
-            }
-        }
+        let mut t = fan::<24, 64, 64>(true, 0);
+        let root = NodeId::ROOT;
         t.node_mut(root).unwrap().visits = 42;
         let r = t.reroot(root).unwrap();
         assert!(r.truncated);
@@ -389,21 +405,9 @@ mod tests {
     fn an_edge_pool_too_small_truncates_to_leaves_too() {
         // Nine edges in a pool of 16: the tail holds the root's three and four of the six
         // children's one edge each.
-        let mut t: Tree<u8, u8, 64, 16, 64> = Tree::new();
-        t.clear(64);
-        let root = t.add_node(0, 90).unwrap();
-        for a in 0..3u8 {
-            let e = t.add_edge(root, a).unwrap();
-            for k in 0..2u16 {
-                let c = t.add_node(k, 1).unwrap();
-                t.link_child(e, c);
-                let e2 = t.add_edge(c, 7).unwrap();
-                let g = t.add_node(0, 2).unwrap();
-                t.link_child(e2, g);
-            }
-        }
+        let mut t = fan::<64, 16, 64>(true, 0);
         assert_eq!(t.edges_used(), 9);
-        let r = t.reroot(root).unwrap();
+        let r = t.reroot(NodeId::ROOT).unwrap();
         assert!(r.truncated);
         assert_eq!(r.edges, 7);
         assert_eq!(t.edges_used(), 7);
@@ -427,20 +431,9 @@ mod tests {
     fn a_particle_pool_too_small_truncates_to_leaves_without_particles() {
         // Twelve particles in a pool of 20: the tail holds the particles of four of the six
         // children.
-        let mut t: Tree<u8, u8, 64, 64, 20> = Tree::new();
-        t.clear(64);
-        let root = t.add_node(0, 90).unwrap();
-        for a in 0..3u8 {
-            let e = t.add_edge(root, a).unwrap();
-            for k in 0..2u16 {
-                let c = t.add_node(k, 1).unwrap();
-                t.link_child(e, c);
-                t.add_particle(c, 1, 0.0, 8).unwrap();
-                t.add_particle(c, 2, 0.0, 8).unwrap();
-            }
-        }
+        let mut t = fan::<64, 64, 20>(false, 2);
         assert_eq!(t.particles_used(), 12);
-        let r = t.reroot(root).unwrap();
+        let r = t.reroot(NodeId::ROOT).unwrap();
         assert!(r.truncated);
         assert_eq!((r.nodes, r.particles), (7, 8));
         let with: std::vec::Vec<u32> = t

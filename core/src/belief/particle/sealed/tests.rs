@@ -259,28 +259,32 @@ fn an_upset_of_the_resampled_belief_before_it_is_sealed_is_refused() {
     }
 }
 
-/// A negative weight is unsound even when the weights still sum to one: the checked update
-/// refuses it before predicting, under a seal that matches it.
-#[test]
-fn a_negative_weight_is_refused_even_under_a_matching_seal() {
-    let mut b = belief(4, true);
-    let len = b.len();
-    let w0 = b.weights[0];
-    b.weights[0] = -0.5;
-    b.weights[1] += w0 + 0.5;
-    let total: f32 = b.weights().iter().sum();
-    assert!(total > 0.0 && total.is_finite());
-    // The seal the way `Belief::seal` folds it (which itself refuses this belief).
+/// The seal the way `Belief::seal` folds it, without its soundness test (which refuses the
+/// unsound beliefs below before folding them into a value to compare).
+fn fold_unchecked(b: &B) -> u64 {
     let mut s = Seal::new();
-    s.u32(len as u32);
+    s.u32(b.len() as u32);
     s.u32(u32::from(b.weighted));
     for (st, &w) in b.states().iter().zip(b.weights()) {
         s.f32(w);
         Walk.seal_state(st, &mut s);
     }
+    s.value()
+}
+
+/// A negative weight is unsound even when the weights still sum to one: the checked update
+/// refuses it before predicting, under a seal that matches it.
+#[test]
+fn a_negative_weight_is_refused_even_under_a_matching_seal() {
+    let mut b = belief(4, true);
+    let w0 = b.weights[0];
+    b.weights[0] = -0.5;
+    b.weights[1] += w0 + 0.5;
+    let total: f32 = b.weights().iter().sum();
+    assert!(total > 0.0 && total.is_finite());
     let v = Validated::check(&Walk, MOVE, &[0.0]).unwrap();
     assert_eq!(
-        b.update_checked(&Walk, &v, &mut rng_from_seed(1), s.value()),
+        b.update_checked(&Walk, &v, &mut rng_from_seed(1), fold_unchecked(&b)),
         Err(Corruption::NonFinite)
     );
 }
@@ -292,16 +296,9 @@ fn weights_summing_to_zero_are_refused_even_under_a_matching_seal() {
     for w in b.weights.iter_mut() {
         *w = 0.0;
     }
-    let mut s = Seal::new();
-    s.u32(b.len() as u32);
-    s.u32(u32::from(b.weighted));
-    for (st, &w) in b.states().iter().zip(b.weights()) {
-        s.f32(w);
-        Walk.seal_state(st, &mut s);
-    }
     let v = Validated::check(&Walk, MOVE, &[0.0]).unwrap();
     assert_eq!(
-        b.update_checked(&Walk, &v, &mut rng_from_seed(1), s.value()),
+        b.update_checked(&Walk, &v, &mut rng_from_seed(1), fold_unchecked(&b)),
         Err(Corruption::NonFinite)
     );
 }
