@@ -5,7 +5,7 @@
 //! with three semihosting arguments, `<ticks> <address> <bit>`. [`arm`] reads them and programs
 //! a timer to interrupt after `ticks` ticks (under `-icount shift=0` the time is exact and every
 //! run repeats): on the Cortex-M4F the `mps2-an386` CMSDK timer 0 (40 instructions a tick),
-//! taken through the default handler; on RV32 QEMU `virt`'s CLINT machine timer (100
+//! taken through the default handler; on RV32 and RV64 QEMU `virt`'s CLINT machine timer (100
 //! instructions a tick), which it shares with the watchdog (`qemu_virt.rs`). The interrupt flips bit
 //! `bit` of the byte at `address` ([`flip`]), once. Without arguments nothing is armed and the
 //! build runs the flight mission unchanged.
@@ -43,9 +43,9 @@ fn injected() -> bool {
 /// may target.
 #[cfg(target_arch = "arm")]
 const RAM: core::ops::Range<u32> = 0x2000_0000..0x2004_0000;
-/// RAM the firmware declares (`memory-riscv.x`: 256 KiB at 0x8010_0000): the only addresses a
-/// fault may target.
-#[cfg(target_arch = "riscv32")]
+/// RAM the firmware declares (`memory-riscv.x`: 256 KiB at 0x8010_0000, on RV32 and RV64): the
+/// only addresses a fault may target.
+#[cfg(any(target_arch = "riscv32", target_arch = "riscv64"))]
 const RAM: core::ops::Range<u32> = 0x8010_0000..0x8014_0000;
 
 #[cfg(target_arch = "arm")]
@@ -126,7 +126,7 @@ pub fn arm() -> Option<(u32, u32, u32)> {
     FAULT_BIT.store(bit, Ordering::Relaxed);
     #[cfg(target_arch = "arm")]
     timer::start(t);
-    #[cfg(target_arch = "riscv32")]
+    #[cfg(any(target_arch = "riscv32", target_arch = "riscv64"))]
     crate::qemu_virt::inject_after(t);
     Some((t, addr, bit))
 }

@@ -6,11 +6,13 @@
 //! | module | board | what it has |
 //! |---|---|---|
 //! | `mps2_an386` (re-exported as `board` on `arm`) | Cortex-M4F, QEMU `mps2-an386` | the SysTick instruction counter, the CMSDK watchdog, the HardFault and NMI handlers that reset |
-//! | `qemu_virt` (re-exported as `board` on `riscv32`) | RV32IMAC, QEMU `virt` | the `minstret` instruction counter, the CLINT timer as watchdog, trap handlers that reset through the test device |
-//! | `output` | both | trace lines and the exit status through semihosting (or defmt), the panic handler |
-//! | `stack` | both | painting the stack and reading its high-water mark |
-//! | [`mod@uninit`] | both | RAM that outlives a reset, for the checkpoint slots ([`uninit_buffer!`]) |
-//! | `campaign` (feature `fault-campaign`) | both | the fault campaign's single-bit upset at an exact instruction count |
+//! | `qemu_virt` (re-exported as `board` on `riscv32` and `riscv64`) | RV32IMAC and RV64GC, QEMU `virt` | the `minstret` instruction counter, the CLINT timer as watchdog, trap handlers that reset through the test device |
+//! | `cmsdk_timer` | Cortex-M4F | the CMSDK APB timers: periodic releases and the time since one, for a real-time task |
+//! | `mps2_an386_device` (feature `device`) | Cortex-M4F | the interrupt lines and vector table an RTIC application needs (`#[rtic::app(device = shm_boards::mps2_an386_device)]`) |
+//! | `output` | all | trace lines and the exit status through semihosting (or defmt), the panic handler |
+//! | `stack` | all | painting the stack and reading its high-water mark |
+//! | [`mod@uninit`] | all | RAM that outlives a reset, for the checkpoint slots ([`uninit_buffer!`]) |
+//! | `campaign` (feature `fault-campaign`) | all | the fault campaign's single-bit upset at an exact instruction count |
 //! | [`systick`], [`digits`] | host-tested arithmetic | SysTick's wraps as one clock; decimal digits without `core::fmt` |
 //!
 //! On the host only the arithmetic modules build (the rest are `cfg(target_os = "none")`); `cargo doc --target thumbv7em-none-eabihf -p shm-boards` documents the rest.
@@ -38,13 +40,20 @@ pub mod uninit;
 
 #[cfg(all(target_os = "none", feature = "fault-campaign"))]
 pub mod campaign;
+#[cfg(all(target_os = "none", target_arch = "arm"))]
+pub mod cmsdk_timer;
 #[cfg(all(target_os = "none", feature = "defmt"))]
 mod defmt_sink;
 #[cfg(all(target_os = "none", target_arch = "arm"))]
 pub mod mps2_an386;
+#[cfg(all(target_os = "none", target_arch = "arm", feature = "device"))]
+pub mod mps2_an386_device;
 #[cfg(target_os = "none")]
 pub mod output;
-#[cfg(all(target_os = "none", target_arch = "riscv32"))]
+#[cfg(all(
+    target_os = "none",
+    any(target_arch = "riscv32", target_arch = "riscv64")
+))]
 pub mod qemu_virt;
 #[cfg(target_os = "none")]
 pub mod stack;
@@ -53,5 +62,8 @@ pub mod stack;
 #[cfg(all(target_os = "none", target_arch = "arm"))]
 pub use mps2_an386 as board;
 /// The board this firmware is built for.
-#[cfg(all(target_os = "none", target_arch = "riscv32"))]
+#[cfg(all(
+    target_os = "none",
+    any(target_arch = "riscv32", target_arch = "riscv64")
+))]
 pub use qemu_virt as board;

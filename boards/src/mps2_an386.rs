@@ -60,14 +60,19 @@ impl Counter {
     /// period; `None` if the peripherals were already taken.
     pub fn take() -> Option<Self> {
         let p = cortex_m::Peripherals::take()?;
-        let mut syst = p.SYST;
+        Some(Self::from_syst(p.SYST))
+    }
+
+    /// Starts SysTick, handed over by whoever owns the core peripherals (an RTIC application's
+    /// `init`), as [`Counter::take`] does.
+    pub fn from_syst(mut syst: SYST) -> Self {
         syst.disable_counter();
         syst.set_clock_source(SystClkSource::Core);
         syst.set_reload(RELOAD);
         syst.clear_current();
         syst.enable_interrupt();
         syst.enable_counter();
-        Some(Self { _private: () })
+        Self { _private: () }
     }
 }
 

@@ -9,9 +9,31 @@
 /// Writes a line and a newline to the semihosting console, and kicks the watchdog.
 #[cfg(not(feature = "defmt"))]
 pub fn line(text: &[u8]) {
-    use semihosting::io::Write;
     crate::board::kick();
-    if let Ok(mut out) = semihosting::io::stdout() {
+    raw_line(text);
+}
+
+/// Bytes of the longest line written in one console write; a longer one is written in pieces.
+#[cfg(not(feature = "defmt"))]
+const ONE_WRITE: usize = 256;
+
+/// Writes a line and a newline to the semihosting console without kicking the watchdog (for
+/// work that must not keep a hung mission alive, such as a telemetry task). A line of up to
+/// `ONE_WRITE` bytes with its newline is one console write (one semihosting call, which an
+/// interrupt cannot split), so that lines written at two priorities never interleave.
+#[cfg(not(feature = "defmt"))]
+pub fn raw_line(text: &[u8]) {
+    use semihosting::io::Write;
+    let Ok(mut out) = semihosting::io::stdout() else {
+        return;
+    };
+    let mut buf = [0u8; ONE_WRITE];
+    if let Some(line) = buf.get_mut(..=text.len()) {
+        let (head, nl) = line.split_at_mut(text.len());
+        head.copy_from_slice(text);
+        nl.fill(b'\n');
+        let _ = out.write_all(line);
+    } else {
         let _ = out.write_all(text);
         let _ = out.write_all(b"\n");
     }
@@ -22,6 +44,12 @@ pub fn line(text: &[u8]) {
 #[cfg(feature = "defmt")]
 pub fn line(text: &[u8]) {
     crate::board::kick();
+    raw_line(text);
+}
+
+/// Logs a line through defmt without kicking the watchdog.
+#[cfg(feature = "defmt")]
+pub fn raw_line(text: &[u8]) {
     match core::str::from_utf8(text) {
         Ok(s) => defmt::println!("{=str}", s),
         Err(_) => defmt::println!("{=[u8]}", text),

@@ -30,7 +30,11 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use shm_core::planner::Ticks;
 
 /// The target triple, printed in the trace header.
+#[cfg(target_arch = "riscv32")]
 pub const TARGET: &str = "riscv32imac-unknown-none-elf";
+/// The target triple, printed in the trace header.
+#[cfg(target_arch = "riscv64")]
+pub const TARGET: &str = "riscv64gc-unknown-none-elf";
 /// The name of the counting method, printed in the trace header.
 pub const COUNTER_METHOD: &str = "minstret-icount0";
 

@@ -19,7 +19,7 @@ unsafe extern "C" {
     #[cfg(target_arch = "arm")]
     #[link_name = "_stack_end"]
     static STACK_BOTTOM: u32;
-    #[cfg(target_arch = "riscv32")]
+    #[cfg(any(target_arch = "riscv32", target_arch = "riscv64"))]
     #[link_name = "__estack"]
     static STACK_BOTTOM: u32;
     #[link_name = "_stack_start"]

@@ -21,6 +21,7 @@
 
 #[cfg(target_os = "none")]
 pub mod fw;
+pub mod realtime;
 
 /// The board crate, for [`firmware_main!`]'s expansion (the `.uninit` recovery buffer).
 #[cfg(target_os = "none")]
@@ -52,7 +53,7 @@ macro_rules! firmware_main {
             $crate::shm_boards::uninit_buffer!(fn recovery() -> [u8; RECOVERY_BYTES]);
 
             #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
-            #[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
+            #[cfg_attr(any(target_arch = "riscv32", target_arch = "riscv64"), riscv_rt::entry)]
             fn main() -> ! {
                 // `try_take`: `take` would carry a panic path for the second call.
                 $crate::fw::main::<Cfg>(AGENT.try_take(), recovery(), SCENARIO.try_take())
@@ -69,4 +70,4 @@ macro_rules! firmware_main {
 /// What a firmware binary prints when it is run on the host by mistake.
 #[cfg(not(target_os = "none"))]
 pub const HOST_STUB_MESSAGE: &str = "this is a firmware binary: build it with --target \
-thumbv7em-none-eabihf or --target riscv32imac-unknown-none-elf (see docs/firmware.md)";
+thumbv7em-none-eabihf, riscv32imac-unknown-none-elf or riscv64gc-unknown-none-elf (see docs/firmware.md)";

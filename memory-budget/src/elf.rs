@@ -1,4 +1,4 @@
-//! Just enough of ELF32 (little-endian) to list a firmware's sections.
+//! Just enough of ELF (little-endian, 32-bit and 64-bit) to list a firmware's sections.
 
 /// One section header.
 #[derive(Clone, Debug)]
@@ -10,7 +10,7 @@ pub struct Section {
     /// `sh_flags` (0x1 WRITE, 0x2 ALLOC, 0x4 EXECINSTR).
     pub flags: u32,
     /// Size in bytes.
-    pub size: u32,
+    pub size: u64,
 }
 
 /// `SHT_NOBITS`.
@@ -34,20 +34,84 @@ fn u32_at(b: &[u8], o: usize) -> Result<u32, String> {
         .ok_or_else(|| format!("ELF truncated at {o}"))
 }
 
-/// The section headers of a 32-bit little-endian ELF file.
+fn u64_at(b: &[u8], o: usize) -> Result<u64, String> {
+    let lo = u64::from(u32_at(b, o)?);
+    let hi = u64::from(u32_at(b, o + 4)?);
+    Ok(lo | (hi << 32))
+}
+
+fn offset(v: u64) -> Result<usize, String> {
+    usize::try_from(v).map_err(|_| format!("ELF offset {v} does not fit this host"))
+}
+
+/// Where the fields this tool reads sit in the header and in a section header, for one ELF
+/// class (32-bit for Cortex-M and RV32, 64-bit for RV64).
+struct Layout {
+    /// `e_shoff`, `e_shentsize`, `e_shnum`, `e_shstrndx`.
+    shoff: usize,
+    shentsize: usize,
+    shnum: usize,
+    shstrndx: usize,
+    /// `sh_flags`, `sh_offset`, `sh_size` within a section header (`sh_name` at 0, `sh_type`
+    /// at 4 in both classes).
+    flags: usize,
+    sh_offset: usize,
+    size: usize,
+    /// Whether addresses, offsets and sizes are 64-bit words.
+    wide: bool,
+}
+
+const ELF32: Layout = Layout {
+    shoff: 0x20,
+    shentsize: 0x2E,
+    shnum: 0x30,
+    shstrndx: 0x32,
+    flags: 0x08,
+    sh_offset: 0x10,
+    size: 0x14,
+    wide: false,
+};
+
+const ELF64: Layout = Layout {
+    shoff: 0x28,
+    shentsize: 0x3A,
+    shnum: 0x3C,
+    shstrndx: 0x3E,
+    flags: 0x08,
+    sh_offset: 0x18,
+    size: 0x20,
+    wide: true,
+};
+
+impl Layout {
+    fn word(&self, b: &[u8], o: usize) -> Result<u64, String> {
+        if self.wide {
+            u64_at(b, o)
+        } else {
+            u32_at(b, o).map(u64::from)
+        }
+    }
+}
+
+/// The section headers of a little-endian ELF file, 32-bit (Cortex-M, RV32) or 64-bit (RV64).
 pub fn sections(b: &[u8]) -> Result<Vec<Section>, String> {
     if b.get(..4) != Some(b"\x7fELF".as_slice()) {
         return Err("not an ELF file".into());
     }
-    if b.get(4) != Some(&1) || b.get(5) != Some(&1) {
-        return Err("not a 32-bit little-endian ELF file".into());
+    if b.get(5) != Some(&1) {
+        return Err("not a little-endian ELF file".into());
     }
-    let shoff = u32_at(b, 0x20)? as usize;
-    let shentsize = usize::from(u16_at(b, 0x2E)?);
-    let shnum = usize::from(u16_at(b, 0x30)?);
-    let shstrndx = usize::from(u16_at(b, 0x32)?);
+    let l = match b.get(4) {
+        Some(1) => &ELF32,
+        Some(2) => &ELF64,
+        _ => return Err("not a 32-bit or 64-bit ELF file".into()),
+    };
+    let shoff = offset(l.word(b, l.shoff)?)?;
+    let shentsize = usize::from(u16_at(b, l.shentsize)?);
+    let shnum = usize::from(u16_at(b, l.shnum)?);
+    let shstrndx = usize::from(u16_at(b, l.shstrndx)?);
     let hdr = |i: usize| shoff + i * shentsize;
-    let strtab_off = u32_at(b, hdr(shstrndx) + 0x10)? as usize;
+    let strtab_off = offset(l.word(b, hdr(shstrndx) + l.sh_offset)?)?;
     let mut out = Vec::with_capacity(shnum);
     for i in 0..shnum {
         let h = hdr(i);
@@ -60,8 +124,9 @@ pub fn sections(b: &[u8]) -> Result<Vec<Section>, String> {
         out.push(Section {
             name: String::from_utf8_lossy(&name_bytes[..end]).into_owned(),
             kind: u32_at(b, h + 4)?,
-            flags: u32_at(b, h + 8)?,
-            size: u32_at(b, h + 20)?,
+            // The flags this tool tests are all in the low word.
+            flags: u32_at(b, h + l.flags)?,
+            size: l.word(b, h + l.size)?,
         });
     }
     Ok(out)
@@ -101,7 +166,7 @@ pub fn group(sections: &[Section]) -> Groups {
         if s.flags & SHF_ALLOC == 0 || s.size == 0 {
             continue;
         }
-        let size = u64::from(s.size);
+        let size = s.size;
         match s.name.as_str() {
             ".stack" | ".text.dummy" => {}
             ".vector_table" => g.text += size,
@@ -112,4 +177,71 @@ pub fn group(sections: &[Section]) -> Groups {
         }
     }
     g
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// A minimal ELF of `class` (1: 32-bit, 2: 64-bit): the null section, `.text` of 0x1234
+    /// bytes (ALLOC | EXECINSTR) and the name table.
+    fn tiny(class: u8) -> Vec<u8> {
+        let l = if class == 1 { &ELF32 } else { &ELF64 };
+        let names = b"\0.text\0.shstrtab\0";
+        let ehsize = if class == 1 { 0x34 } else { 0x40 };
+        let shentsize: usize = if class == 1 { 0x28 } else { 0x40 };
+        let strtab_at = ehsize;
+        let shoff = strtab_at + names.len();
+        let mut b = vec![0u8; shoff + 3 * shentsize];
+        b[..4].copy_from_slice(b"\x7fELF");
+        b[4] = class;
+        b[5] = 1;
+        let put = |b: &mut Vec<u8>, at: usize, v: u64, wide: bool| {
+            let n = if wide { 8 } else { 4 };
+            b[at..at + n].copy_from_slice(&v.to_le_bytes()[..n]);
+        };
+        put(&mut b, l.shoff, shoff as u64, l.wide);
+        b[l.shentsize..l.shentsize + 2].copy_from_slice(&(shentsize as u16).to_le_bytes());
+        b[l.shnum..l.shnum + 2].copy_from_slice(&3u16.to_le_bytes());
+        b[l.shstrndx..l.shstrndx + 2].copy_from_slice(&2u16.to_le_bytes());
+        b[strtab_at..strtab_at + names.len()].copy_from_slice(names);
+        let text = shoff + shentsize;
+        put(&mut b, text, 1, false);
+        put(&mut b, text + 4, 1, false);
+        put(
+            &mut b,
+            text + l.flags,
+            u64::from(SHF_ALLOC | SHF_EXECINSTR),
+            false,
+        );
+        put(&mut b, text + l.size, 0x1234, l.wide);
+        let str = shoff + 2 * shentsize;
+        put(&mut b, str, 7, false);
+        put(&mut b, str + 4, 3, false);
+        put(&mut b, str + l.sh_offset, strtab_at as u64, l.wide);
+        put(&mut b, str + l.size, names.len() as u64, l.wide);
+        b
+    }
+
+    #[test]
+    fn both_elf_classes_list_their_sections() {
+        for class in [1, 2] {
+            let s = sections(&tiny(class)).unwrap();
+            let names: Vec<&str> = s.iter().map(|s| s.name.as_str()).collect();
+            assert_eq!(names, ["", ".text", ".shstrtab"], "class {class}");
+            assert_eq!(group(&s).text, 0x1234, "class {class}");
+        }
+    }
+
+    #[test]
+    fn other_files_are_refused_with_what_they_are() {
+        assert_eq!(sections(b"MZ\0\0").unwrap_err(), "not an ELF file");
+        let mut b = tiny(2);
+        b[4] = 3;
+        assert_eq!(sections(&b).unwrap_err(), "not a 32-bit or 64-bit ELF file");
+        b[4] = 1;
+        b[5] = 2;
+        assert_eq!(sections(&b).unwrap_err(), "not a little-endian ELF file");
+    }
 }

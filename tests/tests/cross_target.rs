@@ -1,5 +1,5 @@
-//! The same seeds on the host, on Cortex-M4F (QEMU mps2-an386) and on RV32IMAC (QEMU virt) give
-//! the same actions and the same belief digests, step by step.
+//! The same seeds on the host, on Cortex-M4F (QEMU mps2-an386), on RV32IMAC and on RV64GC (QEMU
+//! virt) give the same actions and the same belief digests, step by step.
 //!
 //! The host side runs `shm_missions::configs::run_by_name`, the very episode loop, digest and trace
 //! formatting the firmware runs; the firmware side is `cargo run --release -p fw-example
@@ -9,11 +9,12 @@
 //! restored run identical to the uninterrupted one. The firmware traces are kept in `<target dir>/fw-traces/<triple>/fw-<config>.txt`
 //! for `memory-budget --traces`.
 //!
-//! The firmware half (14 release builds and 14 QEMU runs, about 8 minutes here) runs only with
+//! The firmware half (21 release builds and 21 QEMU runs, about 8 minutes here) runs only with
 //! `FW_REQUIRE_QEMU=1`, as `.ci/firmware` (its own CI step) and `cargo budget`'s instructions
 //! ask; there a missing QEMU fails. Without it the README's test command checks the host half
 //! (the trace shape and the restored run) and says that the firmware half was not run.
-//! `FW_CONFIGS=rs78,ext78` restricts the configurations.
+//! `FW_CONFIGS=rs78,ext78` restricts the configurations, `FW_TARGETS=riscv64gc-unknown-none-elf`
+//! the targets.
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
@@ -21,10 +22,26 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
-const TARGETS: [(&str, &str); 2] = [
+const TARGETS: [(&str, &str); 3] = [
     ("thumbv7em-none-eabihf", "qemu-system-arm"),
     ("riscv32imac-unknown-none-elf", "qemu-system-riscv32"),
+    ("riscv64gc-unknown-none-elf", "qemu-system-riscv64"),
 ];
+
+/// The targets to run: all of [`TARGETS`], or those `FW_TARGETS` (comma-separated triples)
+/// names.
+fn targets() -> Vec<(&'static str, &'static str)> {
+    let chosen = std::env::var("FW_TARGETS").ok();
+    TARGETS
+        .iter()
+        .filter(|(t, _)| {
+            chosen
+                .as_deref()
+                .is_none_or(|list| list.split(',').any(|c| c.trim() == *t))
+        })
+        .copied()
+        .collect()
+}
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -200,7 +217,12 @@ fn check(cfg: &'static str) {
         );
         return;
     }
-    let missing: Vec<&str> = TARGETS
+    let targets = targets();
+    assert!(
+        !targets.is_empty(),
+        "FW_TARGETS names none of the targets {TARGETS:?}"
+    );
+    let missing: Vec<&str> = targets
         .iter()
         .filter(|(_, q)| !have(q))
         .map(|(_, q)| *q)
@@ -214,9 +236,9 @@ fn check(cfg: &'static str) {
         eprintln!("{msg}");
         return;
     }
-    // Both targets in parallel: each QEMU is single-threaded.
+    // The targets in parallel: each QEMU is single-threaded.
     let results: Vec<(&str, Result<String, String>)> = std::thread::scope(|s| {
-        let hs: Vec<_> = TARGETS
+        let hs: Vec<_> = targets
             .iter()
             .map(|(t, _)| (*t, s.spawn(move || firmware_trace(t, cfg))))
             .collect();

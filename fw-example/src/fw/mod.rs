@@ -42,14 +42,38 @@ pub fn main<C: shm_missions::config::Configuration>(
     let Some(mut counter) = board::Counter::take() else {
         exit(false)
     };
+    exit(mission::<C, _>(
+        &mut counter,
+        agent,
+        buf,
+        scenario,
+        |_, _| {},
+    ))
+}
+
+/// The mission of [`main`] after the stack is painted and the watchdog armed, with a running
+/// `counter`: builds the scenario, resumes or runs the episodes and the restart check, and
+/// returns whether all went well. `observe` sees every event of every episode (with its
+/// index) as the trace does: a real-time application publishes the last decision with it.
+pub fn mission<C, F>(
+    counter: &mut board::Counter,
+    agent: Option<&'static mut C::Agent>,
+    buf: Option<&'static mut [u8]>,
+    scenario: Option<&'static mut C::Scenario>,
+    observe: F,
+) -> bool
+where
+    C: shm_missions::config::Configuration,
+    F: FnMut(u64, &shm_flight::runtime::Event),
+{
     let (Some(agent), Some(buf), Some(p)) = (agent, buf, scenario) else {
-        exit(false)
+        return false;
     };
     if let Err(e) = C::init_problem(p) {
         let mut l = Line::new();
         shm_missions::trace::init_error_line(&mut l, C::NAME, e);
         emit(&l);
-        exit(false)
+        return false;
     }
     let res = Resources {
         tree: size_of::<C::Tree>(),
@@ -96,14 +120,14 @@ pub fn main<C: shm_missions::config::Configuration>(
     }
     let resume = shm_flight::recovery::find(&mut shm_flight::storage::RamSlots::new(buf));
     let watchdog = board::BoardWatchdog;
-    let mut job = shm_missions::config::Job::<C, _> {
+    let job = shm_missions::config::Job::<C, _> {
         problem: p,
         agent,
         buf,
         watchdog,
     };
-    let ok = run(C::NAME, C::EPISODES, res, &mut counter, &mut job, resume);
-    exit(ok)
+    let mut job = crate::realtime::Observed { job, observe };
+    run(C::NAME, C::EPISODES, res, counter, &mut job, resume)
 }
 
 /// Runs the episodes through `job`, printing the trace (with the instruction counts of every
