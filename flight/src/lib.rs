@@ -15,6 +15,8 @@
 //!   its reset cause. The log sink is the `on_event` callback of every runtime function.
 //! * [`storage`]: the two checkpoint slots' storage, with its write granule; [`storage::RamSlots`]
 //!   for memory-mapped storage (RAM kept across a reset, FRAM, MRAM).
+//! * [`sim_storage`]: a simulated NOR flash or FRAM slot device that loses power after any byte
+//!   it programs, for testing a mission against power loss.
 //! * [`mod@boot`]: what a board does with its storage at start, from its reset cause.
 //! * [`recovery`] and [`record`]: the slots' layout, the record that commits a frame, finding
 //!   the later valid slot after a reset.
@@ -37,7 +39,18 @@ pub mod platform;
 pub mod record;
 pub mod recovery;
 pub mod runtime;
+pub mod sim_storage;
 pub mod storage;
+
+#[cfg(test)]
+#[allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+#[path = "power_loss_tests.rs"]
+mod power_loss_tests;
 
 pub use agent::{MissionAgent, Region};
 pub use boot::{boot, Boot, Retention};

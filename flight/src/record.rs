@@ -6,7 +6,11 @@
 //! ```
 //!
 //! Little-endian, fixed layout, [`RECORD_BYTES`] bytes, the same on every target. A record is
-//! written after its frame, so a write cut short leaves a record that does not check.
+//! written once, after its frame, into a slot erased before it, and never rewritten (a resume
+//! counts itself in a record of a copy of the slot, [`crate::recovery::Recovery::resume`]). A
+//! write cut short leaves a record whose CRC-32 does not check (what it tore, its new bytes
+//! followed by whatever the slot held before, passes with probability 2⁻³², and only if it is
+//! the whole new record), so the other slot's record is the one found.
 #![forbid(unsafe_code)]
 
 use crate::runtime::EpisodeSummary;

@@ -16,10 +16,44 @@
 //!   whose record does not check, and the other slot is the one resumed. The frame holds the
 //!   agent and, when the platform keeps one, its world (a simulation's true state and
 //!   generator): a resumed mission goes on from the world it left.
+//!
+//! # Resets and power loss
+//!
+//! Wherever a reset or a power loss cuts the runtime short (any byte of any write, any sector
+//! of any erase, a byte or a sector left half programmed), the later valid slot [`find`]
+//! returns afterwards is the last one whose [`Recovery::commit`] returned `Ok`, or the one
+//! whose commit was cut short if its record was written whole; its frame is the one committed
+//! with it. So no committed step is lost, and no record is found whose frame is torn. Why:
+//!
+//! * **The later valid record is never written over.** Every erase and write goes into the
+//!   other slot: a save ([`Recovery::save_with`]), and a resume, which does not rewrite the
+//!   record it resumes from to count itself, but copies that slot's frame into the other slot
+//!   under a record of one more resume and the next sequence number
+//!   ([`Recovery::resume`], [`crate::runtime::resume_episode`]). Until that record is whole the
+//!   slot resumed from is found as it was; after, the copy.
+//! * **A slot is valid only once its record is whole.** Erase, frame, record, in that order;
+//!   a record cut short fails its CRC-32 ([`crate::record`]).
+//! * **The older slot goes first.** [`clear`] erases the older slot before the later one (whose
+//!   erase invalidates its record first, [`SlotStorage::erase`]), so a clear cut short leaves
+//!   the later record or none, never the older one alone. [`Recovery::new`] saves first into the
+//!   slot that does not hold the previous episode's record, and erases that record's slot only
+//!   for its second save, once the first has committed with a later sequence number.
+//!
+//! A record is written once between two erases of its slot, so this holds on NOR flash
+//! (erase before program) as on EEPROM, FRAM, MRAM and RAM kept across a reset. The crate's
+//! power-cut test runs a mission on [`crate::sim_storage`] NOR flash and FRAM and cuts it at
+//! every byte and sector of storage work, once and then again in the resumed mission.
+//!
+//! A resume is counted (towards [`MAX_RESUMES`]) once its copy is committed, which
+//! [`crate::runtime::resume_episode`] does after the agent has loaded the copy and before the
+//! first step: a reset in the steps after counts, a refused checkpoint does not (the record
+//! stays as it was, and a damaged read of the frame never replaces the frame it was read from),
+//! and neither does a reset in the resume's own bounded work before the commit (the copy and
+//! the load).
 #![forbid(unsafe_code)]
 
 use crate::record::{decode, encode, Record, RECORD_BYTES};
-use crate::runtime::EpisodeSummary;
+use crate::runtime::{EpisodeSummary, ResumeError};
 use crate::storage::{
     record_area, round_up, GranuleCheck, Slot, SlotStorage, StorageError, MAX_WRITE_GRANULE,
 };
@@ -29,6 +63,9 @@ use shm_core::integrity::Corruption;
 /// Resumes from one record after which the mission stops resuming: a reset that repeats at the
 /// same point is not an upset but a fault of its own, and resuming again would loop.
 pub const MAX_RESUMES: u16 = 3;
+
+/// Bytes of the stack buffer a resume copies a frame through: whole granules of any storage.
+const COPY_CHUNK: usize = 2 * MAX_WRITE_GRANULE;
 
 /// Bytes of one slot in RAM (write granule 1) of an agent whose largest checkpoint is
 /// `checkpoint_bytes`.
@@ -108,14 +145,18 @@ pub fn find<S: SlotStorage>(store: &mut S) -> Option<Found> {
     best
 }
 
-/// Makes both slots' records invalid (the mission is over: nothing is to be resumed).
+/// Makes both slots' records invalid (the mission is over: nothing is to be resumed). The
+/// older slot is erased first and the later valid one ([`find`]) only after it: a reset or a
+/// power loss in between leaves the later record, whole, and never the older one alone (which
+/// would resume the mission from a step before the last committed one).
 ///
 /// # Errors
-/// The first [`StorageError`] (the other slot is still erased).
+/// The first [`StorageError`]. If the older slot could not be erased, the later one is not
+/// touched (it stays the one found).
 pub fn clear<S: SlotStorage>(store: &mut S) -> Result<(), StorageError> {
-    let a = store.erase(0);
-    let b = store.erase(1);
-    a.and(b)
+    let later = find(store).map_or(1, |f| f.slot);
+    store.erase(later ^ 1)?;
+    store.erase(later)
 }
 
 /// Rebuilds a scenario's tables in place from their source (flash, a blob).
@@ -138,6 +179,9 @@ pub struct Recovery<'a, P, S: SlotStorage> {
     episode: u32,
     /// A frame written but not yet committed: its slot, length and record.
     pending: Option<(Slot, usize, Record)>,
+    /// The pending frame is a resume's copy of the last checkpoint: [`Recovery::last_checkpoint`]
+    /// reads the copy, so that what the agent loads is what its commit makes the one resumed.
+    copied: bool,
     /// Whether `scratch` holds the last checkpoint's frame (it was read back).
     staged: bool,
     rebuild: Rebuild<P>,
@@ -151,10 +195,23 @@ impl<'a, P, S: SlotStorage> Recovery<'a, P, S> {
     /// granule; empty for memory-mapped storage) and `rebuild` for the tables. It has no
     /// checkpoint to restore until its first save. A valid record already in storage (the
     /// previous episode's last) stays until that save goes into the other slot, so a reset in
-    /// between still finds it; the sequence goes on from it.
+    /// between still finds it; the sequence goes on from it. Its slot is erased by the second
+    /// save only, after the first has committed with a later sequence number: at no point is
+    /// there no record, or only an older one.
     pub fn new(store: &'a mut S, scratch: &'a mut [u8], episode: u32, rebuild: Rebuild<P>) -> Self {
-        let () = Self::GRANULE_OK;
         let before = find(store);
+        Self::after(store, scratch, episode, rebuild, before)
+    }
+
+    /// [`Recovery::new`] with `before`, what [`find`] returned in `store`.
+    fn after(
+        store: &'a mut S,
+        scratch: &'a mut [u8],
+        episode: u32,
+        rebuild: Rebuild<P>,
+        before: Option<Found>,
+    ) -> Self {
+        let () = Self::GRANULE_OK;
         Self {
             store,
             scratch,
@@ -163,34 +220,87 @@ impl<'a, P, S: SlotStorage> Recovery<'a, P, S> {
             seq: before.map_or(0, |f| f.seq),
             episode,
             pending: None,
+            copied: false,
             staged: false,
             rebuild,
         }
     }
 
-    /// Recovery that goes on from the slot `found` names (see [`find`]), counting this resume
-    /// in its record. `None` if the record has been resumed [`MAX_RESUMES`] times, or its record
-    /// could not be rewritten.
+    /// Recovery that goes on from the slot `found` names (see [`find`]), counting this resume:
+    /// the slot's frame is copied into the other slot under a record of one more resume and the
+    /// next sequence number, which makes the copy the later valid slot. The slot `found` names
+    /// is not written (a record is never programmed twice, which NOR flash cannot do and which
+    /// a power loss could tear): until the copy is committed a reset finds that slot as it was,
+    /// and after, the copy. `None` if the record has been resumed [`MAX_RESUMES`] times,
+    /// `found` is not the later valid slot in `store`, or the copy could not be written.
+    ///
+    /// The copy is committed here, before the caller has loaded it;
+    /// [`crate::runtime::resume_episode`] commits it only after the agent has loaded it, so that
+    /// a frame read back damaged never replaces the one it was copied from.
     pub fn resume(
         store: &'a mut S,
         scratch: &'a mut [u8],
         found: &Found,
         rebuild: Rebuild<P>,
     ) -> Option<Self> {
+        let mut rec = Self::resume_uncommitted(store, scratch, found, rebuild).ok()?;
+        rec.commit().ok()?;
+        Some(rec)
+    }
+
+    /// [`Recovery::resume`] up to the commit: the frame of the slot `found` names is copied
+    /// into the other slot, its record (one more resume, the next sequence number) is pending
+    /// for [`Recovery::commit`], and [`Recovery::last_checkpoint`] reads the copy.
+    ///
+    /// # Errors
+    /// [`ResumeError::ResetLoop`] after [`MAX_RESUMES`] resumes from the record;
+    /// [`ResumeError::Load`] with [`LoadError::Empty`] if `found` is not the later valid slot
+    /// in `store` (copying it would erase the later one), or with [`LoadError::Storage`] if the
+    /// copy could not be written.
+    pub(crate) fn resume_uncommitted(
+        store: &'a mut S,
+        scratch: &'a mut [u8],
+        found: &Found,
+        rebuild: Rebuild<P>,
+    ) -> Result<Self, ResumeError> {
         if found.record.resumes >= MAX_RESUMES {
-            return None;
+            return Err(ResumeError::ResetLoop);
         }
-        let mut rec = Self::new(store, scratch, found.record.episode, rebuild);
-        rec.last = found.slot;
+        let before = find(store);
+        if before.map(|f| (f.slot, f.seq, f.len)) != Some((found.slot, found.seq, found.len)) {
+            return Err(ResumeError::Load(LoadError::Empty));
+        }
+        let mut rec = Self::after(store, scratch, found.record.episode, rebuild, before);
         rec.len = found.len;
-        rec.seq = found.seq;
+        rec.copy_last()
+            .map_err(|e| ResumeError::Load(LoadError::Storage(e)))?;
         let record = Record {
             resumes: found.record.resumes + 1,
             ..found.record
         };
-        rec.write_record(found.slot, &record, found.seq, found.len)
-            .ok()?;
-        Some(rec)
+        rec.pending = Some((found.slot ^ 1, found.len, record));
+        rec.copied = true;
+        Ok(rec)
+    }
+
+    /// Copies the last checkpoint's frame into the other slot, after erasing it, through a
+    /// buffer of whole granules on the stack (the frame area is whole granules: a save wrote it
+    /// so). The record is not written.
+    fn copy_last(&mut self) -> Result<(), StorageError> {
+        let (from, to) = (self.last, self.last ^ 1);
+        self.store.erase(to)?;
+        let area = record_area(S::WRITE_GRANULE);
+        let total = round_up(self.len, S::WRITE_GRANULE);
+        let mut chunk = [0u8; COPY_CHUNK];
+        let mut done = 0;
+        while done < total {
+            let n = (total - done).min(COPY_CHUNK);
+            let buf = chunk.get_mut(..n).ok_or(StorageError::TooSmall)?;
+            self.store.read(from, area + done, buf)?;
+            self.store.write(to, area + done, buf)?;
+            done += n;
+        }
+        Ok(())
     }
 
     /// The episode the records name.
@@ -242,6 +352,11 @@ impl<'a, P, S: SlotStorage> Recovery<'a, P, S> {
         F: FnOnce(&mut [u8]) -> Result<usize, AgentError>,
     {
         self.pending = None;
+        if self.copied {
+            // The scratch may hold the copy's frame, which is not the last checkpoint's.
+            self.copied = false;
+            self.staged = false;
+        }
         let next = self.last ^ 1;
         let r = self.write_frame(next, save);
         match r {
@@ -321,9 +436,14 @@ impl<'a, P, S: SlotStorage> Recovery<'a, P, S> {
         let Some((slot, n, record)) = self.pending.take() else {
             return Ok(());
         };
+        let copied = core::mem::replace(&mut self.copied, false);
         let seq = self.seq.wrapping_add(1);
         if let Err(e) = self.write_record(slot, &record, seq, n) {
             self.len = 0;
+            if copied {
+                // The scratch holds the copy's frame, not the last checkpoint's.
+                self.staged = false;
+            }
             return Err(e);
         }
         self.last = slot;
@@ -341,11 +461,15 @@ impl<'a, P, S: SlotStorage> Recovery<'a, P, S> {
         if self.len == 0 {
             return Err(LoadError::Empty);
         }
+        let slot = match (self.copied, self.pending) {
+            (true, Some((copy, _, _))) => copy,
+            _ => self.last,
+        };
         let (area, end) = (record_area(S::WRITE_GRANULE), self.len);
-        if self.store.view(self.last).is_some() {
+        if self.store.view(slot).is_some() {
             return self
                 .store
-                .view(self.last)
+                .view(slot)
                 .and_then(|v| v.get(area..area + end))
                 .ok_or(LoadError::Storage(StorageError::OutOfRange));
         }
@@ -355,7 +479,7 @@ impl<'a, P, S: SlotStorage> Recovery<'a, P, S> {
                 .get_mut(..end)
                 .ok_or(LoadError::Storage(StorageError::TooSmall))?;
             self.store
-                .read(self.last, area, stage)
+                .read(slot, area, stage)
                 .map_err(LoadError::Storage)?;
             self.staged = true;
         }

@@ -327,3 +327,46 @@ fn failing_or_garbled_storage_loses_no_committed_step() {
         Some((1, 1))
     );
 }
+
+#[test]
+fn a_resume_copies_its_slot_and_leaves_the_one_it_resumes_from_as_it_was() {
+    let mut dev = Device::new();
+    let mut scratch = [0u8; 64];
+    {
+        let mut rec = Recovery::new(&mut dev, &mut scratch, 3, nothing);
+        save(&mut rec, 0, 1.0, b"one", Ok(3)).unwrap();
+        save(&mut rec, 1, 0.5, b"seventeen bytes!!", Ok(17)).unwrap();
+    }
+    let f = find(&mut dev).unwrap();
+    let resumed_from = dev.bytes[f.slot];
+    // Storage refuses the copy: no resume, and the slot found is the one it was.
+    dev.fail_writes = true;
+    assert!(Recovery::resume(&mut dev, &mut scratch, &f, nothing).is_none());
+    dev.fail_writes = false;
+    assert_eq!(find(&mut dev), Some(f));
+    {
+        let mut rec = Recovery::resume(&mut dev, &mut scratch, &f, nothing).unwrap();
+        assert_eq!(rec.last_checkpoint(), Ok(&b"seventeen bytes!!"[..]));
+    }
+    // The copy, in whole granules, under a record of one more resume and the next sequence
+    // number; the slot resumed from is not written.
+    assert_eq!(dev.bytes[f.slot], resumed_from);
+    let g = find(&mut dev).unwrap();
+    let counted = Record {
+        resumes: 1,
+        ..f.record
+    };
+    assert_eq!(
+        (g.slot, g.seq, g.len, g.record),
+        (f.slot ^ 1, f.seq + 1, 17, counted)
+    );
+    assert_eq!(&dev.bytes[g.slot][64..81], b"seventeen bytes!!");
+    // The copy is the last checkpoint: the next save goes over the slot resumed from.
+    let mut rec = Recovery::resume(&mut dev, &mut scratch, &g, nothing).unwrap();
+    save(&mut rec, 2, 0.25, b"six", Ok(3)).unwrap();
+    let h = find(&mut dev).unwrap();
+    assert_eq!((h.slot, h.seq, h.record.resumes), (g.slot, g.seq + 2, 0));
+    // A slot that is no longer the later valid one is not resumed: its copy would go over it.
+    assert!(Recovery::resume(&mut dev, &mut scratch, &g, nothing).is_none());
+    assert_eq!(find(&mut dev), Some(h));
+}

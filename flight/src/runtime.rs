@@ -6,9 +6,10 @@
 //! (restoring the last checkpoint and deciding again once if an integrity check fails);
 //! execute on the platform; fold the observation into the belief (restoring and repeating the
 //! step once if the update finds damage); save the checkpoint into the slot that does not hold
-//! the last one; report the step to `on_event`; commit the checkpoint's record. A reset before
-//! the commit repeats the step and reports it again, so no reported step is lost; a reset after
-//! it resumes from the step's checkpoint.
+//! the last one; report the step to `on_event`; commit the checkpoint's record. A reset (or a
+//! power loss, on storage that keeps its contents) before the commit repeats the step and
+//! reports it again, so no reported step is lost; a reset after it resumes from the step's
+//! checkpoint ([`crate::recovery`] for what storage holds at every point).
 //!
 //! The cost of each part is measured on the caller's [`Ticks`] source (an instruction counter
 //! on firmware, [`NoTicks`] on the host).
@@ -143,7 +144,8 @@ pub enum ResumeError {
     Agent(AgentError),
     /// The platform refused the checkpoint's world, or could not execute a step after it.
     Platform(PlatformError),
-    /// The checkpoint could not be read back from storage.
+    /// The checkpoint could not be read back from storage, copied, or its copy committed (or
+    /// the slot to resume is not the later valid one in storage: [`LoadError::Empty`]).
     Load(LoadError),
 }
 
@@ -512,14 +514,28 @@ where
 }
 
 /// Resumes an episode after a reset from storage, whose later valid slot
-/// [`crate::recovery::find`] returned as `found`: configures the agent again, loads the agent
-/// and the platform's world from that slot's checkpoint, takes step, discount and summary from
-/// its record, and runs the episode to its end as [`run_episode`] would have (`on_event` sees
-/// every step after the checkpoint). With the same platform the steps are those of the
-/// uninterrupted episode. Returns the episode's index and summary.
+/// [`crate::recovery::find`] returned as `found`: copies that slot's checkpoint frame into the
+/// other slot, configures the agent again, loads the agent and the platform's world from the
+/// copy, commits the copy under a record that counts this resume (the next sequence number:
+/// the copy is now the later valid slot), takes step, discount and summary from the record,
+/// and runs the episode to its end as [`run_episode`] would have (`on_event` sees every step
+/// after the checkpoint). With the same platform the steps are those of the uninterrupted
+/// episode. Returns the episode's index and summary.
+///
+/// The slot `found` names is never written, so a reset or a power loss at any point of the
+/// resume finds either it, as it was, or the committed copy (see [`crate::recovery`]). The
+/// copy is committed after the agent has loaded it, so that the resume counted is one whose
+/// checkpoint loads, and a frame read back damaged never replaces the one it was copied from;
+/// a reset after the commit (in the first step, say) counts towards
+/// [`crate::recovery::MAX_RESUMES`].
 ///
 /// # Errors
-/// [`ResumeError`]; the storage's record then still counts the attempt.
+/// [`ResumeError`]. [`ResumeError::ResetLoop`] after [`crate::recovery::MAX_RESUMES`] resumes
+/// from the record; [`ResumeError::Load`] if `found` is not the later valid slot in `storage`
+/// ([`LoadError::Empty`]) or storage refused the copy or its record
+/// ([`LoadError::Storage`]). On a refusal before the commit (the agent's or the platform's,
+/// or storage's) the record is not counted and the slot `found` names is still the later valid
+/// one.
 #[allow(clippy::too_many_arguments)]
 pub fn resume_episode<P, A, W, S, D, T, F>(
     problem: &mut P,
@@ -543,8 +559,7 @@ where
     T: Ticks,
     F: FnMut(&Event),
 {
-    let mut recovery =
-        Recovery::resume(storage, scratch, found, rebuild).ok_or(ResumeError::ResetLoop)?;
+    let mut recovery = Recovery::resume_uncommitted(storage, scratch, found, rebuild)?;
     agent.reconfigure(mission).map_err(ResumeError::Agent)?;
     let blob = recovery.last_checkpoint().map_err(ResumeError::Load)?;
     let world = agent
@@ -553,6 +568,9 @@ where
     platform
         .restore_world(world)
         .map_err(ResumeError::Platform)?;
+    recovery
+        .commit()
+        .map_err(|e| ResumeError::Load(LoadError::Storage(e)))?;
     let r = &found.record;
     let mut run = Runner {
         problem,

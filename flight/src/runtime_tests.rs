@@ -9,7 +9,7 @@ extern crate std;
 
 use super::*;
 use crate::platform::{Executed, NoWatchdog};
-use crate::recovery::{find, MAX_RESUMES};
+use crate::recovery::{find, Found, LoadError, MAX_RESUMES};
 use crate::storage::{RamSlots, Slot, StorageError};
 use shm_core::agent::ShmAgent;
 use shm_core::planner::ShmBranching;
@@ -323,62 +323,102 @@ fn storage_that_fails_is_reported_per_step_and_loses_no_committed_step() {
     assert_eq!(found.record.t, 1);
 }
 
+/// Resumes episode 0 from `found` in `buf` with `agent` against `platform`.
+fn resume_with<Ag: MissionAgent<Vent>>(
+    agent: &mut Ag,
+    platform: &mut TestVent,
+    buf: &mut [u8],
+    found: &Found,
+) -> Result<(u32, EpisodeSummary), ResumeError> {
+    resume_episode(
+        &mut Vent,
+        agent,
+        &MISSION,
+        platform,
+        &mut RamSlots::new(buf),
+        &mut [],
+        &mut NoWatchdog,
+        found,
+        no_rebuild,
+        &mut NoTicks,
+        |_| {},
+    )
+}
+
 #[test]
 fn a_checkpoint_of_another_mission_is_refused_on_resume() {
     let mut buf = std::vec![0u8; 16 * 1024];
     let _ = run(&mut TestVent::new(Fault::None, 0), &mut buf);
-    let mut found = find(&mut RamSlots::new(&mut buf)).unwrap();
+    let found = find(&mut RamSlots::new(&mut buf)).unwrap();
     // Another agent type: the checkpoint's particle count exceeds its capacity, or its tag
-    // differs; either way a typed refusal, and the record still counts the attempt.
+    // differs; either way a typed refusal.
     type Small = ShmAgent<Vent, 8, 512, 256>;
-    let mut agent = Box::new(Small::new(ShmBranching));
-    let r = resume_episode(
-        &mut Vent,
-        &mut *agent,
-        &MISSION,
-        &mut TestVent::new(Fault::None, 0),
-        &mut RamSlots::new(&mut buf),
-        &mut [],
-        &mut NoWatchdog,
-        &found,
-        no_rebuild,
-        &mut NoTicks,
-        |_| {},
-    );
-    assert!(matches!(r, Err(ResumeError::Agent(_))), "{r:?}");
-    // The resume limit stops a record that keeps failing.
-    for _ in 1..MAX_RESUMES {
-        found = find(&mut RamSlots::new(&mut buf)).unwrap();
-        let _ = resume_episode(
-            &mut Vent,
-            &mut *agent,
-            &MISSION,
+    let mut small = Box::new(Small::new(ShmBranching));
+    for _ in 0..=MAX_RESUMES {
+        let r = resume_with(
+            &mut *small,
             &mut TestVent::new(Fault::None, 0),
-            &mut RamSlots::new(&mut buf),
-            &mut [],
-            &mut NoWatchdog,
+            &mut buf,
             &found,
-            no_rebuild,
-            &mut NoTicks,
-            |_| {},
         );
+        assert!(matches!(r, Err(ResumeError::Agent(_))), "{r:?}");
+        // Refused before its commit: not counted, and the record found is the one it was.
+        assert_eq!(find(&mut RamSlots::new(&mut buf)), Some(found));
     }
-    found = find(&mut RamSlots::new(&mut buf)).unwrap();
-    assert_eq!(found.record.resumes, MAX_RESUMES);
-    let r = resume_episode(
-        &mut Vent,
+    // The agent the checkpoint is for resumes from it.
+    let mut agent = Box::new(A::new(ShmBranching));
+    let r = resume_with(
         &mut *agent,
-        &MISSION,
         &mut TestVent::new(Fault::None, 0),
-        &mut RamSlots::new(&mut buf),
-        &mut [],
-        &mut NoWatchdog,
+        &mut buf,
         &found,
-        no_rebuild,
-        &mut NoTicks,
-        |_| {},
     );
-    assert_eq!(r, Err(ResumeError::ResetLoop));
+    assert!(r.is_ok(), "{r:?}");
+}
+
+#[test]
+fn a_resume_cut_short_again_and_again_stops_at_the_reset_loop_limit() {
+    let mut buf = std::vec![0u8; 16 * 1024];
+    let (steps, _) = run(&mut TestVent::new(Fault::Unavailable, 3), &mut buf);
+    assert_eq!(steps.len(), 3);
+    let mut agent = Box::new(A::new(ShmBranching));
+    let mut last: Option<Found> = None;
+    for n in 0..=MAX_RESUMES {
+        let found = find(&mut RamSlots::new(&mut buf)).unwrap();
+        // Each resume's copy is the later valid slot: the other slot, one more resume, the
+        // next sequence number, the same step.
+        assert_eq!((found.record.resumes, found.record.t), (n, 3));
+        if let Some(l) = last {
+            assert_eq!((found.slot, found.seq), (l.slot ^ 1, l.seq + 1));
+        }
+        // The platform fails at once: the resume stops in its first step, as at a reset there.
+        let r = resume_with(
+            &mut *agent,
+            &mut TestVent::new(Fault::Unavailable, 0),
+            &mut buf,
+            &found,
+        );
+        if n < MAX_RESUMES {
+            assert_eq!(r, Err(ResumeError::Platform(PlatformError::Unavailable)));
+        } else {
+            assert_eq!(r, Err(ResumeError::ResetLoop));
+        }
+        last = Some(found);
+    }
+    // A slot that is not the later valid one is not resumed (its copy would erase the later).
+    let mut stale = last.unwrap();
+    stale.record.resumes = 0;
+    let older = find(&mut RamSlots::new(&mut buf)).unwrap();
+    stale.slot = older.slot ^ 1;
+    stale.seq = older.seq - 1;
+    let r = resume_with(
+        &mut *agent,
+        &mut TestVent::new(Fault::None, 0),
+        &mut buf,
+        &stale,
+    );
+    assert_eq!(r, Err(ResumeError::Load(LoadError::Empty)));
+    assert_eq!(find(&mut RamSlots::new(&mut buf)), Some(older));
 }
 
 #[test]

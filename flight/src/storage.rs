@@ -4,20 +4,26 @@
 //! checkpoint frame after it. The runtime writes a slot in three steps: [`SlotStorage::erase`]
 //! (which must leave the slot without a valid record), the frame, then the record; so a write
 //! cut short at any point leaves a slot whose record does not check, and the other slot is the
-//! one found.
+//! one found. It only ever writes into the slot that does not hold the later valid record
+//! (saves, and the copy a resume makes), and erases that one last when it clears both: see
+//! [`crate::recovery`] for what this guarantees through a reset or a power loss.
 //!
 //! Two kinds of storage:
 //! * memory-mapped (RAM kept across a reset, FRAM, MRAM): [`SlotStorage::view`] and
 //!   [`SlotStorage::view_mut`] give the slot's bytes in place, and the agent saves straight into
 //!   the slot and loads straight from it: no staging copy. [`RamSlots`] is this kind.
-//! * written through a driver (EEPROM, FRAM or MRAM over a bus): the views are `None`, and the
-//!   runtime stages the frame in a caller-supplied scratch buffer of one frame, writes it with
-//!   [`SlotStorage::write`] and reads it back with [`SlotStorage::read`].
+//! * written through a driver (NOR flash, EEPROM, FRAM or MRAM over a bus): the views are `None`
+//!   (or [`SlotStorage::view`] only, for flash read in place), and the runtime stages the frame
+//!   in a caller-supplied scratch buffer of one frame, writes it with [`SlotStorage::write`] and
+//!   reads it back with [`SlotStorage::read`] (or in place).
 //!
 //! Every write's offset and length are multiples of [`SlotStorage::WRITE_GRANULE`] (the device's
-//! program unit; the runtime pads with zero bytes). A resume rewrites the record of the slot it
-//! resumes from in place (its resume count), so the device must take a second program of a
-//! page: NOR flash, which must be erased before it is programmed again, is not served.
+//! program unit; the runtime pads with zero bytes); reads are of any length. Between two erases
+//! of a slot the runtime writes each of its granules at most once: the frame, then the record
+//! in front of it, which is never rewritten (a resume counts itself in a copy of the slot, not
+//! in the record it resumes from). So NOR flash, which must be erased before a granule is
+//! programmed again, is served as well as EEPROM, FRAM, MRAM and RAM. [`crate::sim_storage`] simulates NOR flash and FRAM that lose
+//! power after any byte, to test a protocol (or a mission) against it.
 #![forbid(unsafe_code)]
 
 use crate::record::RECORD_BYTES;
@@ -67,7 +73,11 @@ pub trait SlotStorage {
     fn write(&mut self, slot: Slot, offset: usize, data: &[u8]) -> Result<(), StorageError>;
 
     /// Prepares `slot` for a new frame and record and leaves it without a valid record (a paged
-    /// device erases its sectors; RAM clears the record's first word).
+    /// device erases its sectors; RAM clears the record's first word). The record must be the
+    /// first thing it changes (a paged device erases the record's sector first): an erase cut
+    /// short by a power loss must leave either a record that does not check or the old record
+    /// with its frame untouched. ([`crate::recovery::clear`] relies on it when it erases the
+    /// later valid slot; every other erase is of the slot that does not hold it.)
     ///
     /// # Errors
     /// [`StorageError`].
