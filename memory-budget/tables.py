@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Prints the two tables of docs/firmware.md ("Measured" and "Worst-case bound per decision")
+"""Prints the three tables of docs/firmware.md ("Measured", "Worst-case bound per decision" and
+"RV64")
 from memory-budget/baseline.toml, the file `cargo budget --bless` writes, so that the figures
 in the document are the blessed ones: `python3 memory-budget/tables.py`."""
 
@@ -8,6 +9,7 @@ import tomllib
 
 M4F = "thumbv7em-none-eabihf"
 RV = "riscv32imac-unknown-none-elf"
+RV64 = "riscv64gc-unknown-none-elf"
 BASELINE = pathlib.Path(__file__).resolve().parent / "baseline.toml"
 
 # Row labels of the "Measured" table, in document order; a KiB figure after the RAM of some.
@@ -62,11 +64,25 @@ def bounds(b):
                   f"{mega(t['instr_worst'])} | {t['instr_bound'] / t['instr_worst']:.2f} |")
 
 
+def rv64(b):
+    print("| config | RAM | flash | stack | plan instr/step worst | median | worst/median "
+          "| RV64 ÷ M4F (median) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, label, _ in MEASURED:
+        m, r = b[name][M4F], b[name][RV64]
+        speed = r["instr_median"] / m["instr_median"]
+        print(f"| {label} | {r['ram']:,} B ({r['ram'] / 1024:.1f} KiB) | {r['flash']:,} B | "
+              f"{r['stack']:,} B | {mega(r['instr_worst'])} | {mega(r['instr_median'])} | "
+              f"{ratio(b[name], RV64):.3f} | {speed:.2f}× |")
+
+
 def main():
     b = tomllib.loads(BASELINE.read_text())
     measured(b)
     print()
     bounds(b)
+    print()
+    rv64(b)
 
 
 if __name__ == "__main__":
