@@ -61,11 +61,18 @@ impl Timer {
         self.write(INTSTATUS, 1);
     }
 
-    /// Ticks since the last release (the last time the counter reached zero): the reload
-    /// value minus the count. Exact to the tick while less than one period has passed; a
-    /// release since then shows in [`Timer::pending`].
+    /// Whole ticks since the last release (the counter reaching zero): `k` means between `k`
+    /// and `k + 1` ticks. The counter stays at zero for the tick of the release and reloads
+    /// at the next (QEMU's model: `PTIMER_POLICY_WRAP_AFTER_ONE_PERIOD`, as the CMSDK timer
+    /// does), so a zero count is tick 0, and a count `v` after the reload is tick
+    /// `reload - v + 1`. Exact while less than one period has passed; a release since then
+    /// shows in [`Timer::pending`].
     pub fn since_release(self) -> u32 {
-        self.read(RELOAD).wrapping_sub(self.read(VALUE))
+        let v = self.read(VALUE);
+        if v == 0 {
+            return 0;
+        }
+        self.read(RELOAD).wrapping_sub(v).wrapping_add(1)
     }
 
     /// Whether a release is pending (its interrupt not yet cleared).
