@@ -117,9 +117,12 @@ pub type ShmEraseFn = Option<unsafe extern "C" fn(ctx: *mut c_void, slot: u32) -
 ///
 /// Every write's offset and length are multiples of `SHM_WRITE_UNIT` (64) bytes, so any device
 /// program unit (`granule`, a power of two) of at most 64 bytes is served; a larger one is
-/// refused. A slot's record is rewritten in place once per resume (its resume count), so the
-/// device must allow a programmed page to be programmed again: NOR flash, which must be erased
-/// first, is not served by this layout.
+/// refused. After the driver's erase this layer writes zeros over the slot's record (so that the
+/// slot holds no record whatever the erased state of the device) and later the record itself,
+/// a second program of the same bytes: the device must allow a programmed page to be
+/// programmed again (EEPROM, FRAM, MRAM). NOR flash, which must be erased first, is served by
+/// the Rust runtime's `SlotStorage` (its protocol writes each granule once between erases) but
+/// not through this C layout.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct ShmStorage {
