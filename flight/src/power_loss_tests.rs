@@ -41,7 +41,22 @@ use shm_core::rng::{rng_from_seed, Rng};
 use shm_scenarios::vent::{Vent, VentState};
 use std::boxed::Box;
 use std::println;
+use std::string::String;
 use std::vec::Vec;
+
+/// The committed figures: every line a series prints must be one of the file's, so a change
+/// that moves a count fails here until the file is regenerated (the command is its first line)
+/// and the figures quoted from it (`docs/firmware.md`, the README) are checked again.
+const COMMITTED: &str = include_str!("../../results/power-loss/cuts.txt");
+
+/// Prints a figure line and holds it to [`COMMITTED`].
+fn report(line: String) {
+    println!("{line}");
+    assert!(
+        COMMITTED.lines().any(|l| l == line),
+        "not in results/power-loss/cuts.txt (regenerate it with the command on its first line): {line}"
+    );
+}
 
 /// A small agent: 16 particles, so that a frame is about 200 bytes and a cut run is quick.
 type A = ShmAgent<Vent, 16, 128, 64>;
@@ -505,11 +520,16 @@ fn single_series<const G: usize>(kind: Kind) -> Counts {
         counts.cuts += 1;
     }
     assert_eq!(counts.cuts, counts.bytes + counts.sectors);
-    println!(
+    report(std::format!(
         "{}: single cut: {} cut points tried = {} bytes programmed + {} sectors erased \
          ({} resumed, {} restarted)",
-        kind.name, counts.cuts, counts.bytes, counts.sectors, counts.resumed, counts.restarted
-    );
+        kind.name,
+        counts.cuts,
+        counts.bytes,
+        counts.sectors,
+        counts.resumed,
+        counts.restarted
+    ));
     counts
 }
 
@@ -561,7 +581,7 @@ fn double_series<const G: usize>(kind: Kind, first: u64, label: &str) -> Counts 
         counts.cuts += 1;
     }
     assert_eq!(counts.cuts, counts.bytes + counts.sectors);
-    println!(
+    report(std::format!(
         "{}: double cut, first at unit {first} ({label}, resumed from t {} seq {}): {} cut \
          points tried = {} bytes programmed + {} sectors erased ({} resumed, {} restarted)",
         kind.name,
@@ -572,7 +592,7 @@ fn double_series<const G: usize>(kind: Kind, first: u64, label: &str) -> Counts 
         counts.sectors,
         counts.resumed,
         counts.restarted
-    );
+    ));
     counts
 }
 
@@ -599,10 +619,11 @@ fn all_series<const G: usize>(kind: Kind) {
         total += double_series::<G>(kind, first, label).cuts;
         series += 1;
     }
-    println!(
+    report(std::format!(
         "{}: {total} cut points in all ({} single, {series} double-cut series)",
-        kind.name, single.cuts
-    );
+        kind.name,
+        single.cuts
+    ));
 }
 
 #[test]
@@ -701,10 +722,10 @@ fn the_old_in_place_resume_is_refused_by_nor_and_torn_by_a_cut_on_fram() {
             lost += 1;
         }
     }
-    println!(
+    report(std::format!(
         "old in-place resume on FRAM: {lost} of {RECORD_BYTES} cuts lose committed step {}",
         f.record.t
-    );
+    ));
     assert!(lost > 0);
 }
 
@@ -750,7 +771,7 @@ fn a_clear_cut_short_leaves_the_latest_record_or_none() {
     for last in [2, 3] {
         n += clear_series::<16>(NOR, last) + clear_series::<1>(FRAM_MAPPED, last);
     }
-    println!("clear: {n} cut points tried");
+    report(std::format!("clear: {n} cut points tried"));
 }
 
 fn new_episode_series<const G: usize>(kind: Kind) -> u64 {
@@ -802,5 +823,7 @@ fn new_episode_series<const G: usize>(kind: Kind) -> u64 {
 #[test]
 fn a_new_episode_over_the_last_ones_record_never_tears_it() {
     let n = new_episode_series::<16>(NOR) + new_episode_series::<1>(FRAM_DRIVER);
-    println!("new episode over an old record: {n} cut points tried");
+    report(std::format!(
+        "new episode over an old record: {n} cut points tried"
+    ));
 }
