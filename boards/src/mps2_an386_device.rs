@@ -74,78 +74,24 @@ unsafe extern "C" {
 
 /// Interrupt lines of QEMU's `mps2-an386` NVIC.
 const LINES: usize = 32;
-
 /// The interrupt part of the vector table: lines 0 to 13 by name, the rest of the 32 lines
 /// cortex-m-rt's `DefaultHandler`.
 #[link_section = ".vector_table.interrupts"]
 #[no_mangle]
-pub static __INTERRUPTS: [Vector; LINES] = [
-    Vector { handler: UART0RX },
-    Vector { handler: UART0TX },
-    Vector { handler: UART1RX },
-    Vector { handler: UART1TX },
-    Vector { handler: UART2RX },
-    Vector { handler: UART2TX },
-    Vector { handler: GPIO0 },
-    Vector { handler: GPIO1 },
-    Vector { handler: TIMER0 },
-    Vector { handler: TIMER1 },
-    Vector { handler: DUALTIMER },
-    Vector { handler: SPI },
-    Vector { handler: UARTOVF },
-    Vector { handler: ETHERNET },
-    Vector {
+pub static __INTERRUPTS: [Vector; LINES] = {
+    let named: [unsafe extern "C" fn(); 14] = [
+        UART0RX, UART0TX, UART1RX, UART1TX, UART2RX, UART2TX, GPIO0, GPIO1, TIMER0, TIMER1,
+        DUALTIMER, SPI, UARTOVF, ETHERNET,
+    ];
+    let mut table = [Vector {
         handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-    Vector {
-        handler: DefaultHandler,
-    },
-];
+    }; LINES];
+    let mut line = 0;
+    while line < named.len() {
+        table[line] = Vector {
+            handler: named[line],
+        };
+        line += 1;
+    }
+    table
+};
