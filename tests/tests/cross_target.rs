@@ -18,7 +18,7 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
+use shm_tests::{cargo, target_dir, workspace};
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
@@ -41,20 +41,6 @@ fn targets() -> Vec<(&'static str, &'static str)> {
         })
         .copied()
         .collect()
-}
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target"))
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
 }
 
 fn have(prog: &str) -> bool {

@@ -4,25 +4,7 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
-use std::path::Path;
-
-fn read(rel: &str) -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel))
-        .unwrap_or_else(|e| panic!("{rel}: {e}"))
-}
-
-/// `12345` as the docs write it: `12 345`.
-fn spaced(n: u64) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(' ');
-        }
-        out.push(c);
-    }
-    out
-}
+use shm_tests::{read_workspace_file as read, spaced};
 
 #[test]
 fn the_quoted_cut_counts_are_the_committed_ones() {
@@ -44,9 +26,9 @@ fn the_quoted_cut_counts_are_the_committed_ones() {
             .unwrap();
         let row = format!(
             "| {} | {} | {} |",
-            spaced(single),
-            spaced(all - single),
-            spaced(all)
+            spaced(&single.to_string()),
+            spaced(&(all - single).to_string()),
+            spaced(&all.to_string())
         );
         assert!(
             doc.contains(&row),
@@ -56,17 +38,10 @@ fn the_quoted_cut_counts_are_the_committed_ones() {
         devices += 1;
     }
     assert_eq!(devices, 4, "four devices in results/power-loss/cuts.txt");
-    let total = format!("{} cut points", spaced(sum));
+    let total = format!("{} cut points", spaced(&sum.to_string()));
     assert!(
         doc.contains(&total),
         "docs/firmware.md does not say {total}"
     );
     assert!(readme.contains(&total), "the README does not say {total}");
-}
-
-#[test]
-fn numbers_are_spaced_as_the_docs_write_them() {
-    assert_eq!(spaced(794), "794");
-    assert_eq!(spaced(1827), "1 827");
-    assert_eq!(spaced(77940), "77 940");
 }

@@ -10,28 +10,15 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
+use shm_tests::{cargo, target_dir, workspace};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// The longest stretch with interrupts off on the planner's side: the instruction counter's
 /// read on its slowest path (eight looks at SysTick, `shm_boards::systick::MAX_LOOKS`), about
 /// 90 instructions in the disassembly, rounded up to whole timer ticks.
 const CRITICAL_SECTION_TICKS: u64 = 3;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target"))
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
-}
 
 /// Runs a firmware binary under QEMU (the runner of `.cargo/config.toml`) and returns its
 /// output; `features` and its own target directory for the RTIC build, whose features differ.

@@ -5,13 +5,8 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
 
+use shm_tests::{read_workspace_file as read, spaced};
 use std::collections::BTreeMap;
-use std::path::Path;
-
-fn read(rel: &str) -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel))
-        .unwrap_or_else(|e| panic!("{rel}: {e}"))
-}
 
 /// The `key=value` fields of the summary line that starts with `prefix`.
 fn fields(summary: &str, prefix: &str) -> BTreeMap<String, String> {
@@ -23,18 +18,6 @@ fn fields(summary: &str, prefix: &str) -> BTreeMap<String, String> {
         .filter_map(|f| f.split_once('='))
         .map(|(k, v)| (k.to_string(), v.to_string()))
         .collect()
-}
-
-/// `12345` as the docs write it: `12 345`.
-fn spaced(s: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(' ');
-        }
-        out.push(c);
-    }
-    out
 }
 
 #[test]
