@@ -47,7 +47,8 @@
 use core::marker::PhantomData;
 
 use crate::belief::{
-    Belief, BeliefError, FactoredBelief, FactoredProblem, ParticleBelief, UpdateEvent,
+    Belief, BeliefError, FactoredBelief, FactoredProblem, HierarchicalBelief, HierarchicalProblem,
+    ParticleBelief, UpdateEvent,
 };
 use crate::checkpoint::{self, CheckpointError, Checkpointed};
 use crate::integrity::{Corruption, Seal};
@@ -68,6 +69,17 @@ pub type ShmAgent<P, const BN: usize, const N: usize, const E: usize> =
 /// The SHM-POMDP agent with the exact [`FactoredBelief`] of `F` factors of `K` values.
 pub type FactoredShmAgent<P, const F: usize, const K: usize, const N: usize, const E: usize> =
     Agent<P, ShmBranching, FactoredBelief<<P as Problem>::State, F, K>, N, E, 0>;
+
+/// The SHM-POMDP agent with the exact [`HierarchicalBelief`]: `H` hypotheses above `F`
+/// factors of `K` values (the full Science Hypothesis Map).
+pub type HierarchicalShmAgent<
+    P,
+    const H: usize,
+    const F: usize,
+    const K: usize,
+    const N: usize,
+    const E: usize,
+> = Agent<P, ShmBranching, HierarchicalBelief<<P as Problem>::State, H, F, K>, N, E, 0>;
 
 /// The POMCPOW baseline agent: branches on raw observations ([`ContinuousBranching`]).
 pub type PomcpowAgent<P, const BN: usize, const N: usize, const E: usize, const PT: usize> =
@@ -632,6 +644,17 @@ where
         &self.rng
     }
 
+    /// The end of every `start`: the generator `rng`, step 0, running, the seals disarmed
+    /// until the next operation arms them, and no earlier tree to re-use.
+    fn run_from(&mut self, rng: Rng) {
+        self.rng = rng;
+        self.steps = 0;
+        self.phase = Phase::Running;
+        self.seals.armed = false;
+        self.reuse.planned = false;
+        self.reuse.ready = false;
+    }
+
     /// Steps observed since the mission started (restored by [`Self::load`]).
     pub fn steps(&self) -> u32 {
         self.steps
@@ -785,12 +808,7 @@ where
         self.belief
             .fill_with(particles, &mut rng, prior)
             .map_err(AgentError::Belief)?;
-        self.rng = rng;
-        self.steps = 0;
-        self.phase = Phase::Running;
-        self.seals.armed = false;
-        self.reuse.planned = false;
-        self.reuse.ready = false;
+        self.run_from(rng);
         Ok(())
     }
 }
@@ -814,13 +832,45 @@ where
         self.belief
             .start(problem, initial)
             .map_err(AgentError::Belief)?;
-        self.rng = rng_from_seed(seed);
-        self.steps = 0;
-        self.phase = Phase::Running;
-        self.seals.armed = false;
-        self.reuse.planned = false;
-        self.reuse.ready = false;
+        self.run_from(rng_from_seed(seed));
         Ok(())
+    }
+}
+
+impl<
+        P,
+        B,
+        const H: usize,
+        const F: usize,
+        const K: usize,
+        const N: usize,
+        const E: usize,
+        const PT: usize,
+    > Agent<P, B, HierarchicalBelief<P::State, H, F, K>, N, E, PT>
+where
+    P: HierarchicalProblem<H, F, K>,
+    B: Branching<P>,
+{
+    /// Starts a mission: seeds the generator from `seed` and sets the belief to the scenario's
+    /// hypothesis map (P(h), and P(y | h) for every factor), with the observable part of
+    /// `initial`.
+    ///
+    /// # Errors
+    /// [`AgentError::NotConfigured`] before [`Self::configure`]; the agent is then unchanged.
+    pub fn start(&mut self, problem: &P, seed: u64, initial: P::State) -> Result<(), AgentError> {
+        if self.phase == Phase::Unconfigured {
+            return Err(AgentError::NotConfigured);
+        }
+        self.belief.start(problem, initial);
+        self.run_from(rng_from_seed(seed));
+        Ok(())
+    }
+
+    /// P(h | data): the posterior over the investigation hypotheses that the next decision
+    /// plans from (and the last observation produced). Part of every step's report: the
+    /// question the science team asks of the downlink is which hypothesis the data support.
+    pub fn hypothesis_posterior(&self) -> &[f32; H] {
+        self.belief.posterior()
     }
 }
 

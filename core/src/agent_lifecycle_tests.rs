@@ -244,6 +244,43 @@ fn the_factored_agent_runs_saves_and_resumes_exactly() {
 }
 
 #[test]
+fn the_hierarchical_agent_starts_from_the_map_and_resumes_exactly() {
+    type Hc = crate::agent::HierarchicalShmAgent<Coins, 2, 2, 2, 256, 256>;
+    let p = Coins::new();
+    let mut a = std::boxed::Box::new(Hc::new(ShmBranching));
+    assert_eq!(a.start(&p, 5, 0), Err(AgentError::NotConfigured));
+    assert!(!a.is_running());
+    a.configure(SearchConfig::DEFAULT, Budget::new(300, 8))
+        .unwrap();
+    a.start(&p, 5, 0b100).unwrap();
+    assert!(a.is_running());
+    assert_eq!(a.steps(), 0);
+    assert_eq!(a.hypothesis_posterior(), &[0.3, 0.7]);
+    assert_eq!(a.belief().observable(), &0b100);
+    a.decide(&p, &mut NoTicks).unwrap();
+    a.observe(&p, 1, &1).unwrap();
+    assert_ne!(a.hypothesis_posterior(), &[0.3, 0.7]);
+    // Started again with another seed: back to the map, step 0.
+    a.start(&p, 6, 0).unwrap();
+    assert_eq!(a.hypothesis_posterior(), &[0.3, 0.7]);
+    assert_eq!(a.steps(), 0);
+    a.observe(&p, 2, &0).unwrap();
+    let mut buf = [0u8; 256];
+    let n = a.save_checked(&p, 4, None, &mut buf).unwrap();
+    let mut twin = std::boxed::Box::new(Hc::new(ShmBranching));
+    twin.configure(SearchConfig::DEFAULT, Budget::new(300, 8))
+        .unwrap();
+    twin.load(&p, 4, &buf[..n]).unwrap();
+    assert_eq!(twin.hypothesis_posterior(), a.hypothesis_posterior());
+    for step in 0..3 {
+        let d = a.decide(&p, &mut NoTicks).unwrap();
+        assert_eq!(d, twin.decide(&p, &mut NoTicks).unwrap(), "step {step}");
+        let o = if p.is_sensing(d.action) { 1 } else { 0 };
+        assert_eq!(a.observe(&p, d.action, &o), twin.observe(&p, d.action, &o));
+    }
+}
+
+#[test]
 fn a_deadline_already_passed_stops_the_search_before_its_first_simulation() {
     let p = Walk::new(3);
     let mut a = walk_agent(&p, 50);

@@ -44,7 +44,10 @@ use serde::de::DeserializeOwned;
 use serde::ser::SerializeTuple;
 use serde::{Deserialize, Serialize, Serializer};
 
-use crate::belief::{check_marginals, Belief, FactoredBelief, FactoredProblem, ParticleBelief};
+use crate::belief::{
+    check_hierarchical, check_marginals, Belief, FactoredBelief, FactoredProblem,
+    HierarchicalBelief, HierarchicalProblem, ParticleBelief,
+};
 use crate::codec::{self, BlobKind, CodecError};
 use crate::problem::{ConstInit, Problem};
 use crate::rng::Rng;
@@ -360,6 +363,10 @@ where
 /// checkpoint, and a factored loader refuses a particle one ([`CheckpointError::OtherBelief`]).
 const FACTORED_MARKER: u8 = 2;
 
+/// The marker of a [`HierarchicalBelief`] checkpoint (see [`save_hierarchical`]): the belief
+/// format's version, so that a factored loader refuses it and the other way round.
+const HIERARCHICAL_MARKER: u8 = 3;
+
 /// Largest factored checkpoint: frame, the header of [`max_len`], the observable state, two
 /// counts and `F·K` probabilities.
 pub const fn max_len_factored(state_max_bytes: usize, factors: usize, values: usize) -> usize {
@@ -517,6 +524,172 @@ where
     }
 }
 
+/// Largest hierarchical checkpoint: that of [`max_len_factored`] for `H·F` factors, one more
+/// count and the `H` weights.
+pub const fn max_len_hierarchical(
+    state_max_bytes: usize,
+    hypotheses: usize,
+    factors: usize,
+    values: usize,
+) -> usize {
+    max_len_factored(state_max_bytes, hypotheses * factors, values) + 5 + 4 * hypotheses
+}
+
+/// Writes a [`HierarchicalBelief`] and `mission` as a [`BlobKind::Checkpoint`] frame:
+///
+/// ```text
+/// tag | step | agent_rng: [u8; 16] | world: Option<(S, [u8; 16])> | marker: u8 = 3
+/// observable: S | F: u32 (varint) | K: u32 (varint) | H: u32 (varint)
+/// H × f32 (P(h | data)) | H·F·K × f32 (P(yᵢ = k | h, data), hypothesis by hypothesis)
+/// ```
+///
+/// # Errors
+/// As [`save_factored`] (see [`max_len_hierarchical`] for the size).
+pub fn save_hierarchical<S, const H: usize, const F: usize, const K: usize>(
+    belief: &HierarchicalBelief<S, H, F, K>,
+    mission: &Mission<S>,
+    buf: &mut [u8],
+) -> Result<usize, CheckpointError>
+where
+    S: ConstInit + Serialize,
+{
+    if !belief.is_started() {
+        return Err(CheckpointError::Empty);
+    }
+    let world = world_bytes(mission)?;
+    let header = FactoredHeader {
+        tag: mission.tag,
+        step: mission.step,
+        agent_rng: rng_state(&mission.agent_rng)?,
+        world,
+        marker: HIERARCHICAL_MARKER,
+        observable: *belief.observable(),
+        factors: F as u32,
+        values: K as u32,
+    };
+    let out = HierarchicalOut {
+        header,
+        hypotheses: H as u32,
+        posterior: belief.posterior(),
+        marginals: belief.conditional_marginals(),
+    };
+    Ok(codec::encode(BlobKind::Checkpoint, &out, buf)?)
+}
+
+struct HierarchicalOut<'a, S, const H: usize, const F: usize, const K: usize> {
+    header: FactoredHeader<S>,
+    hypotheses: u32,
+    posterior: &'a [f32; H],
+    marginals: &'a [[[f32; K]; F]; H],
+}
+
+impl<S: Serialize, const H: usize, const F: usize, const K: usize> Serialize
+    for HierarchicalOut<'_, S, H, F, K>
+{
+    fn serialize<Z: Serializer>(&self, ser: Z) -> Result<Z::Ok, Z::Error> {
+        let mut t = ser.serialize_tuple(3 + H * F)?;
+        t.serialize_element(&self.header)?;
+        t.serialize_element(&self.hypotheses)?;
+        t.serialize_element(&Elems(self.posterior))?;
+        for rows in self.marginals {
+            for row in rows {
+                t.serialize_element(&Elems(row))?;
+            }
+        }
+        t.end()
+    }
+}
+
+/// Reads a checkpoint written by [`save_hierarchical`] for mission `tag`, validates it
+/// completely (frame, tag, marker, the counts equal to `H`, `F` and `K`, valid states, the
+/// posterior and every marginal a distribution within [`crate::belief::MARGINAL_SUM_TOLERANCE`],
+/// non-zero generators, no trailing byte), and only then replaces `belief`.
+///
+/// # Errors
+/// See [`CheckpointError`]; the belief is untouched on every error. A factored checkpoint is
+/// [`CheckpointError::OtherBelief`].
+pub fn load_hierarchical<P, const H: usize, const F: usize, const K: usize>(
+    problem: &P,
+    tag: u32,
+    buf: &[u8],
+    belief: &mut HierarchicalBelief<P::State, H, F, K>,
+) -> Result<Mission<P::State>, CheckpointError>
+where
+    P: HierarchicalProblem<H, F, K>,
+    P::State: DeserializeOwned,
+{
+    let payload = codec::check_frame(BlobKind::Checkpoint, buf)?;
+    let (header, rest) = take::<FactoredHeader<P::State>>(payload)?;
+    if header.tag != tag {
+        return Err(CheckpointError::WrongTag);
+    }
+    if header.marker != HIERARCHICAL_MARKER {
+        return Err(CheckpointError::OtherBelief);
+    }
+    let (hypotheses, mut rest) = take::<u32>(rest)?;
+    if header.factors as usize != F || header.values as usize != K || hypotheses as usize != H {
+        return Err(CheckpointError::Capacity);
+    }
+    let agent_rng = rng_from_state(header.agent_rng)?;
+    let world = world_from_bytes(problem, header.world)?;
+    if !problem.is_valid_state(&header.observable) {
+        return Err(CheckpointError::InvalidState);
+    }
+    let mut posterior = [0.0f32; H];
+    for p in posterior.iter_mut() {
+        let (v, r) = take::<f32>(rest)?;
+        *p = v;
+        rest = r;
+    }
+    let mut marginals = [[[0.0f32; K]; F]; H];
+    for rows in marginals.iter_mut() {
+        for row in rows.iter_mut() {
+            for p in row.iter_mut() {
+                let (v, r) = take::<f32>(rest)?;
+                *p = v;
+                rest = r;
+            }
+        }
+    }
+    if !rest.is_empty() {
+        return Err(CheckpointError::Codec(CodecError::Malformed));
+    }
+    check_hierarchical(&posterior, &marginals).map_err(|_| CheckpointError::BadWeights)?;
+    belief
+        .restore(header.observable, posterior, marginals)
+        .map_err(|_| CheckpointError::BadWeights)?;
+    Ok(Mission {
+        tag: header.tag,
+        step: header.step,
+        agent_rng,
+        world,
+    })
+}
+
+impl<P, const H: usize, const F: usize, const K: usize> Checkpointed<P>
+    for HierarchicalBelief<P::State, H, F, K>
+where
+    P: HierarchicalProblem<H, F, K>,
+    P::State: Serialize + DeserializeOwned,
+{
+    fn save_to(
+        &self,
+        mission: &Mission<P::State>,
+        buf: &mut [u8],
+    ) -> Result<usize, CheckpointError> {
+        save_hierarchical(self, mission, buf)
+    }
+
+    fn load_from(
+        &mut self,
+        problem: &P,
+        tag: u32,
+        buf: &[u8],
+    ) -> Result<Mission<P::State>, CheckpointError> {
+        load_hierarchical(problem, tag, buf, self)
+    }
+}
+
 /// The world of `mission` as saved: its state and its generator's state bytes.
 fn world_bytes<S: Copy>(mission: &Mission<S>) -> Result<Option<(S, [u8; 16])>, CheckpointError> {
     match &mission.world {
@@ -562,6 +735,9 @@ pub fn rng_state(rng: &Rng) -> Result<[u8; 16], CheckpointError> {
 
 #[cfg(test)]
 mod format_tests;
+
+#[cfg(test)]
+mod hierarchical_tests;
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]

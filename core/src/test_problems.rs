@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use crate::belief::FactoredProblem;
+use crate::belief::{FactoredProblem, HierarchicalProblem, HypothesisMap};
 use crate::integrity::Seal;
 use crate::problem::{all_actions, Action, ObservationError, Problem, Step, MAX_INFERRED};
 use crate::rng::uniform01;
@@ -37,6 +37,9 @@ const LN_WRONG: f32 = -1.609_438;
 pub(crate) struct Coins {
     /// The prior P(coin i = 1).
     pub(crate) heads: [f32; 2],
+    /// Two hypotheses above the coins (for the hierarchical belief): "biased to heads"
+    /// P(1 | h = 0) = 0.9 against "biased to tails" P(1 | h = 1) = 0.2, at P(h = 0) = 0.3.
+    pub(crate) map: HypothesisMap<2, 2>,
 }
 
 impl Coins {
@@ -44,7 +47,10 @@ impl Coins {
     pub(crate) const STEPS: u8 = 8;
 
     pub(crate) fn new() -> Self {
-        Self { heads: [0.5, 0.7] }
+        Self {
+            heads: [0.5, 0.7],
+            map: HypothesisMap::new([0.3, 0.7], [[0.1, 0.9], [0.8, 0.2]]).unwrap(),
+        }
     }
 
     pub(crate) fn coin(s: u8, i: usize) -> u8 {
@@ -155,6 +161,12 @@ impl Problem for Coins {
     }
     fn seal_state(&self, s: &u8, seal: &mut Seal) {
         seal.u32(u32::from(*s));
+    }
+}
+
+impl HierarchicalProblem<2, 2, 2> for Coins {
+    fn hypotheses(&self) -> &HypothesisMap<2, 2> {
+        &self.map
     }
 }
 

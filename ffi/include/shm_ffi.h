@@ -20,6 +20,10 @@
 // `docs/integration.md`); the core's checkpoint frame follows it.
 #define SHM_CHECKPOINT_HEADER_BYTES 20
 
+// Capacity of `shm_hypotheses.p`: the most investigation hypotheses an agent
+// reports (`shm_<agent>_hypotheses`).
+#define SHM_MAX_HYPOTHESES 8
+
 // The outcome of every call. `SHM_STATUS_OK` is 0; every other value is a refusal that left
 // the block as it was (except where a function's documentation says otherwise).
 typedef enum shm_status {
@@ -185,6 +189,16 @@ typedef struct shm_decision {
   // Times a pool was full.
   uint32_t arena_full;
 } shm_decision;
+
+// P(h | data) over an agent's investigation hypotheses (`count` of them, at most
+// `SHM_MAX_HYPOTHESES`; 0 for an agent whose belief has none): which hypothesis the data
+// support, and how strongly.
+typedef struct shm_hypotheses {
+  // Number of hypotheses; `p[count..]` are 0.
+  uint8_t count;
+  // P(h = i | data) for i below `count`.
+  float p[8];
+} shm_hypotheses;
 
 // What the platform's `execute` callback did with an action.
 typedef struct shm_executed {
@@ -489,6 +503,13 @@ enum shm_status shm_ext78_load(void *block, const uint8_t *buf, size_t len);
 // As `shm_ext78_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_ext78_belief_digest(void *block, uint32_t *out);
 
+// P(h | data) over the agent's investigation hypotheses (`count` 0 for an agent
+// whose belief has none): which hypothesis the data support, and how strongly.
+//
+// # Safety
+// As `shm_ext78_decide` for `block`; `out` is null or valid for writing one `shm_hypotheses`.
+enum shm_status shm_ext78_hypotheses(void *block, struct shm_hypotheses *out);
+
 // Steps since the mission started (restored by load).
 //
 // # Safety
@@ -689,6 +710,13 @@ enum shm_status shm_cuprite_load(void *block, const uint8_t *buf, size_t len);
 // # Safety
 // As `shm_cuprite_decide` for `block`; `out` is null or valid for one write.
 enum shm_status shm_cuprite_belief_digest(void *block, uint32_t *out);
+
+// P(h | data) over the agent's investigation hypotheses (`count` 0 for an agent
+// whose belief has none): which hypothesis the data support, and how strongly.
+//
+// # Safety
+// As `shm_cuprite_decide` for `block`; `out` is null or valid for writing one `shm_hypotheses`.
+enum shm_status shm_cuprite_hypotheses(void *block, struct shm_hypotheses *out);
 
 // Steps since the mission started (restored by load).
 //

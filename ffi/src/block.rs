@@ -676,6 +676,11 @@ where
         self.agent.digest()
     }
 
+    /// P(h | data) of the belief (none for a belief without hypotheses).
+    pub fn hypotheses(&self) -> crate::status::ShmHypotheses {
+        self.agent.hypotheses().into()
+    }
+
     /// Steps since the mission started (restored by load).
     pub fn steps(&self) -> u32 {
         self.agent.steps()

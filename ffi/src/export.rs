@@ -10,7 +10,8 @@
 
 /// Exports the functions a C library of agents has once, whatever its agents:
 /// `shm_status_message` and `shm_episode_seeds`, and the constants `SHM_MAX_RESUMES`,
-/// `SHM_WRITE_UNIT` and `SHM_CHECKPOINT_HEADER_BYTES`, in a module `common`. One invocation per
+/// `SHM_WRITE_UNIT`, `SHM_CHECKPOINT_HEADER_BYTES` and `SHM_MAX_HYPOTHESES`, in a module
+/// `common`. One invocation per
 /// static library (shm-ffi's own, with its benchmark agents; a user's crate, beside its
 /// `export_agent!` lines).
 #[macro_export]
@@ -33,6 +34,11 @@ macro_rules! export_common {
             /// `docs/integration.md`); the core's checkpoint frame follows it.
             pub const SHM_CHECKPOINT_HEADER_BYTES: usize = 20;
             const _: () = assert!(SHM_CHECKPOINT_HEADER_BYTES == $crate::identity::HEADER_BYTES);
+
+            /// Capacity of `shm_hypotheses.p`: the most investigation hypotheses an agent
+            /// reports (`shm_<agent>_hypotheses`).
+            pub const SHM_MAX_HYPOTHESES: usize = 8;
+            const _: () = assert!(SHM_MAX_HYPOTHESES == $crate::status::REPORTED_HYPOTHESES);
 
             /// The message of a status code (a static NUL-terminated string; "unknown status"
             /// for a value that is no `shm_status`). Takes the code as an integer, so that any
@@ -240,6 +246,20 @@ macro_rules! export_agent {
             pub unsafe extern "C" fn belief_digest(block: *mut c_void, out: *mut u32) -> ShmStatus {
                 // SAFETY: the caller's contract is `block::query`'s.
                 unsafe { $crate::block::query::<Cfg, _>(block, out, |b| Ok(b.digest())) }
+            }
+
+            /// P(h | data) over the agent's investigation hypotheses (`count` 0 for an agent
+            /// whose belief has none): which hypothesis the data support, and how strongly.
+            ///
+            /// # Safety
+            #[doc = concat!(" As ", "`shm_", stringify!($name), "_decide`", " for `block`; `out` is null or valid for writing one `shm_hypotheses`.")]
+            #[export_name = concat!("shm_", stringify!($name), "_hypotheses")]
+            pub unsafe extern "C" fn hypotheses(
+                block: *mut c_void,
+                out: *mut $crate::status::ShmHypotheses,
+            ) -> ShmStatus {
+                // SAFETY: the caller's contract is `block::query`'s.
+                unsafe { $crate::block::query::<Cfg, _>(block, out, |b| Ok(b.hypotheses())) }
             }
 
             /// Steps since the mission started (restored by load).

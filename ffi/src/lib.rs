@@ -77,7 +77,7 @@ pub use mission_types::{
     ShmStorage, ShmSummary,
 };
 pub use shm_missions::config::Configuration;
-pub use status::{ShmDecision, ShmFallback, ShmStatus};
+pub use status::{ShmDecision, ShmFallback, ShmHypotheses, ShmStatus};
 
 /// The ext78 configuration (`shm_missions::configs::ext78`).
 #[cfg(feature = "benchmark-agents")]

@@ -259,6 +259,37 @@ pub struct ShmDecision {
     pub arena_full: u32,
 }
 
+/// The core's `MAX_HYPOTHESES`, for `export_common!`'s check of `SHM_MAX_HYPOTHESES` (the
+/// 8 of [`ShmHypotheses::p`]); not part of the C header.
+#[doc(hidden)]
+pub const REPORTED_HYPOTHESES: usize = shm_core::belief::MAX_HYPOTHESES;
+const _: () = assert!(REPORTED_HYPOTHESES == 8);
+
+/// P(h | data) over an agent's investigation hypotheses (`count` of them, at most
+/// `SHM_MAX_HYPOTHESES`; 0 for an agent whose belief has none): which hypothesis the data
+/// support, and how strongly.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShmHypotheses {
+    /// Number of hypotheses; `p[count..]` are 0.
+    pub count: u8,
+    /// P(h = i | data) for i below `count`.
+    pub p: [f32; 8],
+}
+
+impl From<shm_core::belief::HypothesisPosterior> for ShmHypotheses {
+    fn from(h: shm_core::belief::HypothesisPosterior) -> Self {
+        let mut p = [0.0f32; 8];
+        for (d, &s) in p.iter_mut().zip(h.as_slice()) {
+            *d = s;
+        }
+        Self {
+            count: u8::try_from(h.as_slice().len()).unwrap_or(u8::MAX),
+            p,
+        }
+    }
+}
+
 /// The C fallback reason of a decision's.
 pub fn fallback_of(f: Option<Fallback>) -> ShmFallback {
     match f {

@@ -900,3 +900,92 @@ fn cuprite_refuses_a_null_or_damaged_model_blob_and_the_block_stays_failed() {
         );
     }
 }
+
+#[test]
+fn cuprite_reports_its_hypothesis_prior_and_the_flat_agents_report_none() {
+    let mut m = Mem::new(cuprite::block_size());
+    let len = m.len();
+    let p = m.ptr();
+    let mut h = ShmHypotheses {
+        count: 9,
+        p: [9.0; 8],
+    };
+    unsafe {
+        assert_eq!(cuprite::hypotheses(p, &mut h), ShmStatus::NotInitialised);
+        assert_eq!(cuprite::init(p, len, 3, MODEL.as_ptr(), MODEL.len()), OK);
+        assert_eq!(
+            cuprite::hypotheses(p, core::ptr::null_mut()),
+            ShmStatus::NullPointer
+        );
+        assert_eq!(cuprite::hypotheses(p, &mut h), OK);
+    }
+    // The prior: P(altered) = P(unaltered) = 1/2, nothing beyond the two.
+    assert_eq!(h.count, 2);
+    assert_eq!(&h.p[..2], &shm_scenarios::cuprite::HYPOTHESIS_PRIOR);
+    assert!(h.p[2..].iter().all(|&x| x == 0.0));
+    let mut e = vent_block();
+    unsafe {
+        assert_eq!(vent::hypotheses(e.ptr(), &mut h), OK);
+    }
+    assert_eq!((h.count, h.p), (0, [0.0; 8]));
+}
+
+/// Twelve Cuprite decisions at the configuration's budget: far too slow for Miri, which runs
+/// the interface checks of the test above.
+#[test]
+#[cfg_attr(
+    miri,
+    ignore = "twelve Cuprite decisions at full budget: hours under Miri"
+)]
+fn cuprite_hypothesis_posterior_moves_with_the_readings_and_stays_a_distribution() {
+    let mut m = Mem::new(cuprite::block_size());
+    let len = m.len();
+    let p = m.ptr();
+    let mut h = ShmHypotheses {
+        count: 0,
+        p: [0.0; 8],
+    };
+    unsafe {
+        assert_eq!(cuprite::init(p, len, 3, MODEL.as_ptr(), MODEL.len()), OK);
+    }
+    // After a reading it moves and stays a distribution; the digest moves with it.
+    let mut before = 0u32;
+    let mut after = 0u32;
+    let mut a = 0u8;
+    let mut deprived = 0u8;
+    let n = cuprite::observation_len();
+    let mut obs = vec![0.0f32; n];
+    let mut moved = false;
+    unsafe {
+        assert_eq!(cuprite::world_start(p, 11), OK);
+        for _ in 0..12 {
+            assert_eq!(cuprite::belief_digest(p, &mut before), OK);
+            assert_eq!(cuprite::decide(p, &mut a), OK);
+            let mut got = 0usize;
+            let mut terminal = 0u8;
+            let mut reward = 0.0f32;
+            assert_eq!(
+                cuprite::world_step(
+                    p,
+                    a,
+                    obs.as_mut_ptr(),
+                    n,
+                    &mut got,
+                    &mut reward,
+                    &mut terminal
+                ),
+                OK
+            );
+            assert_eq!(cuprite::observe(p, a, obs.as_ptr(), got, &mut deprived), OK);
+            assert_eq!(cuprite::hypotheses(p, &mut h), OK);
+            assert_eq!(cuprite::belief_digest(p, &mut after), OK);
+            let total: f32 = h.p[..2].iter().sum();
+            assert!((total - 1.0).abs() < 1e-5, "{:?}", h.p);
+            moved |= (h.p[0] - 0.5).abs() > 1e-3;
+            if got > 0 {
+                assert_ne!(before, after);
+            }
+        }
+    }
+    assert!(moved, "twelve steps of Cuprite moved P(h): {:?}", h.p);
+}

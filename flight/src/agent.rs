@@ -3,7 +3,10 @@
 #![forbid(unsafe_code)]
 
 use shm_core::agent::{Agent, AgentError, Decision};
-use shm_core::belief::{FactoredBelief, FactoredProblem, ParticleBelief, UpdateEvent};
+use shm_core::belief::{
+    FactoredBelief, FactoredProblem, HierarchicalBelief, HierarchicalProblem, HypothesisPosterior,
+    ParticleBelief, UpdateEvent,
+};
 use shm_core::checkpoint::Checkpointed;
 use shm_core::integrity::Seal;
 use shm_core::planner::{ShmBranching, Ticks};
@@ -93,6 +96,12 @@ pub trait MissionAgent<P: Problem> {
 
     /// The digest of the agent's belief ([`BeliefDigest`]).
     fn digest(&self) -> u32;
+
+    /// P(h | data) over the investigation hypotheses, for a belief that has them (empty
+    /// otherwise): reported with every step.
+    fn hypotheses(&self) -> HypothesisPosterior {
+        HypothesisPosterior::NONE
+    }
 
     /// Whether the agent's belief is sound (finite, non-negative weights with a positive total,
     /// or marginals that are distributions): what the fault campaign checks after every
@@ -243,6 +252,36 @@ where
         self.set_integrity_checks(!cfg!(feature = "no-integrity-checks"));
         let start = prior(&mut rng_from_seed(seed));
         self.start(problem, seed, start)
+    }
+
+    mission_agent_common!();
+}
+
+/// A hierarchical-belief agent starts from the scenario's hypothesis map, as the factored one
+/// from its prior marginals (one draw of the prior, from a generator of its own, for the
+/// observable part of the start state); it reports P(h | data) with every step.
+impl<P, const H: usize, const F: usize, const K: usize, const N: usize, const E: usize>
+    MissionAgent<P> for Agent<P, ShmBranching, HierarchicalBelief<P::State, H, F, K>, N, E, 0>
+where
+    P: HierarchicalProblem<H, F, K>,
+    P::State: serde::Serialize + serde::de::DeserializeOwned,
+    HierarchicalBelief<P::State, H, F, K>: Checkpointed<P> + BeliefDigest,
+{
+    fn begin<Pr: FnMut(&mut Rng) -> P::State>(
+        &mut self,
+        problem: &P,
+        mission: &Mission,
+        seed: u64,
+        mut prior: Pr,
+    ) -> Result<(), AgentError> {
+        self.configure(mission.search, mission.budget)?;
+        self.set_integrity_checks(!cfg!(feature = "no-integrity-checks"));
+        let start = prior(&mut rng_from_seed(seed));
+        self.start(problem, seed, start)
+    }
+
+    fn hypotheses(&self) -> HypothesisPosterior {
+        HypothesisPosterior::new(self.hypothesis_posterior())
     }
 
     mission_agent_common!();

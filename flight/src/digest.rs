@@ -4,14 +4,16 @@
 //! then for every particle its state in postcard encoding followed by its weight as the IEEE-754
 //! bit pattern, `u32` little-endian. For a factored belief: the tag `FACT` (`u32` 0x5443_4146
 //! little-endian), the observable state in postcard encoding, then every marginal probability,
-//! factor by factor, as its bit pattern, `u32` little-endian. Postcard fixes the byte order and the integer encoding (varints), so the byte
+//! factor by factor, as its bit pattern, `u32` little-endian. For a hierarchical belief: the tag `HIER` (`u32` 0x5245_4948 little-endian),
+//! the observable state, then P(h | data) hypothesis by hypothesis and every conditional
+//! marginal, hypothesis by hypothesis and factor by factor, each as its bit pattern. Postcard fixes the byte order and the integer encoding (varints), so the byte
 //! string, and hence its CRC-32 (the IEEE polynomial of [`shm_core::codec::crc32`]), is the same
 //! on every target whenever the belief is bit-identical.
 #![forbid(unsafe_code)]
 
 use postcard::ser_flavors::Flavor;
 use serde::Serialize;
-use shm_core::belief::{FactoredBelief, ParticleBelief};
+use shm_core::belief::{FactoredBelief, HierarchicalBelief, ParticleBelief};
 pub use shm_core::codec::Crc32;
 use shm_core::problem::ConstInit;
 
@@ -72,6 +74,29 @@ impl<S: Serialize + ConstInit, const F: usize, const K: usize> BeliefDigest
     }
 }
 
+impl<S: Serialize + ConstInit, const H: usize, const F: usize, const K: usize> BeliefDigest
+    for HierarchicalBelief<S, H, F, K>
+{
+    fn digest(&self) -> u32 {
+        let mut crc = Crc32::new();
+        crc.extend(&0x5245_4948u32.to_le_bytes());
+        if !feed_postcard(&mut crc, self.observable()) {
+            crc.extend(&[0xFF; 4]);
+        }
+        for p in self.posterior() {
+            crc.extend(&p.to_bits().to_le_bytes());
+        }
+        for rows in self.conditional_marginals() {
+            for row in rows {
+                for p in row {
+                    crc.extend(&p.to_bits().to_le_bytes());
+                }
+            }
+        }
+        crc.finish()
+    }
+}
+
 /// CRC-32 of a particle belief's canonical bytes (see the module documentation).
 pub fn belief_digest<S: Serialize + ConstInit, const N: usize>(
     belief: &ParticleBelief<S, N>,
@@ -126,5 +151,29 @@ mod tests {
         assert!(b.restore(2, [[0.5, 0.5], [0.75, 0.25]]).is_ok());
         let d2 = b.digest();
         assert!(d0 != d1 && d1 != d2 && d0 != d2);
+    }
+
+    #[test]
+    fn hierarchical_digest_sees_the_posterior_and_every_conditional_marginal() {
+        let mut b: HierarchicalBelief<u8, 2, 1, 2> = HierarchicalBelief::new();
+        let m = [[[0.5, 0.5]], [[0.25, 0.75]]];
+        assert!(b.restore(1, [0.5, 0.5], m).is_ok());
+        let d0 = b.digest();
+        assert!(b.restore(1, [0.25, 0.75], m).is_ok());
+        let d1 = b.digest();
+        assert!(b
+            .restore(1, [0.25, 0.75], [[[0.5, 0.5]], [[0.75, 0.25]]])
+            .is_ok());
+        let d2 = b.digest();
+        assert!(b
+            .restore(2, [0.25, 0.75], [[[0.5, 0.5]], [[0.75, 0.25]]])
+            .is_ok());
+        let d3 = b.digest();
+        let all = [d0, d1, d2, d3];
+        for i in 0..4 {
+            for j in 0..i {
+                assert_ne!(all[i], all[j], "{i} {j}");
+            }
+        }
     }
 }

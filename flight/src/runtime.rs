@@ -16,7 +16,7 @@
 #![forbid(unsafe_code)]
 
 use shm_core::agent::{AgentError, Decision, Fallback};
-use shm_core::belief::UpdateEvent;
+use shm_core::belief::{HypothesisPosterior, UpdateEvent};
 use shm_core::checkpoint::CheckpointError;
 use shm_core::codec::{self, Crc32};
 use shm_core::integrity::Corruption;
@@ -55,6 +55,9 @@ pub struct StepRecord {
     pub reward: f32,
     /// The digest of the belief after the update ([`MissionAgent::digest`]).
     pub digest: u32,
+    /// P(h | data) after the update ([`MissionAgent::hypotheses`]; empty for a belief without
+    /// hypotheses).
+    pub hypotheses: HypothesisPosterior,
     /// Ticks of the caller's counter spent in `plan` (instructions on firmware).
     pub plan_ticks: u64,
     /// Ticks spent in the belief update (predict, reweight, resample).
@@ -376,6 +379,7 @@ where
             action: done.action,
             reward: done.reward,
             digest: self.agent.digest(),
+            hypotheses: self.agent.hypotheses(),
             plan_ticks,
             update_ticks,
             stats,

@@ -133,6 +133,11 @@ fn main() {
         "cu-1",
         &sel(3, &shm_fuzz::sample_checkpoint(true, 1, 6, false)),
     );
+    write(
+        "checkpoint",
+        "cu-hierarchical",
+        &sel(5, &shm_fuzz::sample_hierarchical_checkpoint(7, 8)),
+    );
 
     // belief_rocksample: rover, n, (rocks, weight) × n, seed, (action, obs) pairs.
     let mut v = vec![2, 0, 3];

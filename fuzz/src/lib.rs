@@ -8,7 +8,7 @@
 use std::sync::OnceLock;
 
 use shm_core::agent::{Agent, AgentError, Fallback, PomcpowAgent, ShmAgent};
-use shm_core::belief::{BeliefError, ParticleBelief, UpdateEvent};
+use shm_core::belief::{BeliefError, HierarchicalBelief, ParticleBelief, UpdateEvent};
 use shm_core::checkpoint::{self, Mission};
 use shm_core::codec;
 use shm_core::planner::search::{Branching, MAX_SEARCH_DEPTH};
@@ -306,13 +306,85 @@ pub mod serde_traits {
     impl<T: serde::Serialize + serde::de::DeserializeOwned + PartialEq> State for T {}
 }
 
-/// Loads `data[1..]` as a checkpoint of RS(7,8) or Cuprite (by `data[0]`) into a belief of 16.
+/// The Cuprite hierarchical belief the checkpoint target loads into.
+type CupriteHier = HierarchicalBelief<
+    CupriteState,
+    { cuprite::NUM_HYPOTHESES },
+    { cuprite::NUM_ROCKS },
+    { cuprite::NUM_CLASSES },
+>;
+
+/// Loads `blob` as a hierarchical Cuprite checkpoint into a started, updated belief: refused,
+/// the belief is unchanged; accepted, it holds distributions, and saving and loading it again
+/// gives the same mission and the same belief bit for bit.
+fn check_hierarchical_checkpoint(blob: &[u8]) {
+    let p = cuprite_problem();
+    let mut b = CupriteHier::new();
+    b.start(p, p.initial_state(&[0; cuprite::NUM_ROCKS]));
+    b.condition(2, &[-1.0, -2.0, -0.5, -3.0, -1.5]);
+    let bits = |b: &CupriteHier| {
+        let mut v: Vec<u32> = b.posterior().iter().map(|x| x.to_bits()).collect();
+        for rows in b.conditional_marginals() {
+            for row in rows {
+                v.extend(row.iter().map(|x| x.to_bits()));
+            }
+        }
+        (v, *b.observable())
+    };
+    let before = bits(&b);
+    match checkpoint::load_hierarchical(p, TAG, blob, &mut b) {
+        Err(_) => assert_eq!(bits(&b), before, "a refused checkpoint changed the belief"),
+        Ok(m) => {
+            let total: f32 = b.posterior().iter().sum();
+            assert!((total - 1.0).abs() <= 1e-3 && b.posterior().iter().all(|x| *x >= 0.0));
+            assert!(p.is_valid_state(b.observable()));
+            let mut buf = vec![0u8; blob.len() + 64];
+            let n = checkpoint::save_hierarchical(&b, &m, &mut buf).unwrap();
+            let mut again = CupriteHier::new();
+            let m2 = checkpoint::load_hierarchical(p, TAG, &buf[..n], &mut again).unwrap();
+            assert_eq!(m2, m);
+            assert_eq!(bits(&again), bits(&b));
+        }
+    }
+}
+
+/// A hierarchical Cuprite checkpoint after `readings` updates, for the seed corpus.
+pub fn sample_hierarchical_checkpoint(readings: usize, seed: u64) -> Vec<u8> {
+    let p = cuprite_problem();
+    let mut b = CupriteHier::new();
+    b.start(p, p.initial_state(&[0; cuprite::NUM_ROCKS]));
+    for k in 0..readings {
+        let x = (k % 5) as f32;
+        b.condition(
+            k % cuprite::NUM_ROCKS,
+            &[-x, -1.0, -2.0 + x * 0.1, -0.5, -1.0],
+        );
+    }
+    let m = Mission {
+        tag: TAG,
+        step: seed as u32,
+        agent_rng: rng_from_seed(seed),
+        world: Some((
+            p.initial_state(&[1; cuprite::NUM_ROCKS]),
+            rng_from_seed(seed ^ 1),
+        )),
+    };
+    let mut buf = vec![0u8; 8192];
+    let n = checkpoint::save_hierarchical(&b, &m, &mut buf).unwrap();
+    buf.truncate(n);
+    buf
+}
+
+/// Loads `data[1..]` as a checkpoint by `data[0]`: even, RS(7,8) particles; odd with bit 2
+/// set, a hierarchical Cuprite belief; otherwise Cuprite particles (a belief of 16).
 pub fn checkpoint_blob(data: &[u8]) {
     let Some((&sel, blob)) = data.split_first() else {
         return;
     };
     let mut rng = rng_from_seed(u64::from(sel));
-    if sel & 1 == 0 {
+    if sel & 1 == 1 && sel & 4 != 0 {
+        check_hierarchical_checkpoint(blob);
+    } else if sel & 1 == 0 {
         let p = RockSample::rs_7_8();
         let mut b: ParticleBelief<RsState, 16> = ParticleBelief::new();
         b.fill_with(5, &mut rng, |r| p.sample_initial(r)).unwrap();
@@ -731,8 +803,8 @@ pub fn shard_file(data: &[u8]) {
         return;
     };
     if let Ok((header, records)) = shm_shard::file::parse("fuzz", text) {
-        let again = shm_shard::file::render(&header, &records)
-            .expect("an accepted shard file renders");
+        let again =
+            shm_shard::file::render(&header, &records).expect("an accepted shard file renders");
         let back = shm_shard::file::parse("fuzz", &again).expect("a rendered shard file parses");
         assert_eq!(back, (header, records), "render/parse round trip");
     }

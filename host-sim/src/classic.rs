@@ -149,8 +149,84 @@ pub struct ClassicSummary {
     pub reused_per_step: f64,
     /// Run seed.
     pub seed: u64,
-    /// Per-episode discounted returns, in trial order.
+    /// Times a step's tree pool was full (its simulations then stop growing the tree), summed
+    /// over the run's steps; written only when not zero (the host's pools,
+    /// `episode::HOST_NODES` and `HOST_EDGES`, hold the largest budgets the studies use).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub arena_full: u64,
+    /// The search's settings (so that a file says what produced it, and `shm-sim paired`
+    /// can name what two files differ in).
+    pub settings: ClassicSettings,
+    /// Per-episode discounted returns, in trial order (trial i's rock qualities depend only
+    /// on the seed and i, so two runs of one seed are paired episode by episode).
     pub returns: Vec<f64>,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+/// The settings of a `rocksample-classic` run besides the budget.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassicSettings {
+    /// Search horizon (`--depth`).
+    pub depth: u16,
+    /// Execution-belief particles (`--particles`).
+    pub particles: usize,
+    /// UCB1 constant (`--ucb-c`).
+    pub ucb_c: f32,
+    /// Percent of random rollout moves (`--rollout-random`).
+    pub rollout_random: u8,
+    /// The rollout's confidence threshold (`--rollout-confidence`).
+    pub rollout_confidence: i8,
+    /// The tree's preferred actions (`--tree-prior`, as given).
+    pub tree_prior: String,
+    /// Episode step limit (`--max-steps`).
+    pub max_steps: usize,
+}
+
+impl ClassicSettings {
+    /// The settings of `args`.
+    pub fn of(args: &ClassicArgs) -> Self {
+        Self {
+            depth: args.depth,
+            particles: args.particles,
+            ucb_c: args.ucb_c,
+            rollout_random: args.rollout_random,
+            rollout_confidence: args.rollout_confidence,
+            tree_prior: args.tree_prior.to_string(),
+            max_steps: args.max_steps,
+        }
+    }
+
+    /// The settings in which `self` differs from `other`, as flags (`--ucb-c 30`), in a
+    /// fixed order; empty when they are the same.
+    pub fn differences(&self, other: &Self) -> Vec<String> {
+        let mut d = Vec::new();
+        if self.depth != other.depth {
+            d.push(format!("--depth {}", self.depth));
+        }
+        if self.particles != other.particles {
+            d.push(format!("--particles {}", self.particles));
+        }
+        if self.ucb_c.to_bits() != other.ucb_c.to_bits() {
+            d.push(format!("--ucb-c {}", self.ucb_c));
+        }
+        if self.rollout_random != other.rollout_random {
+            d.push(format!("--rollout-random {}", self.rollout_random));
+        }
+        if self.rollout_confidence != other.rollout_confidence {
+            d.push(format!("--rollout-confidence {}", self.rollout_confidence));
+        }
+        if self.tree_prior != other.tree_prior {
+            d.push(format!("--tree-prior {}", self.tree_prior));
+        }
+        if self.max_steps != other.max_steps {
+            d.push(format!("--max-steps {}", self.max_steps));
+        }
+        d
+    }
 }
 
 /// A validated `--instances` map: its layout and the bits of its rocks' qualities. The
@@ -349,6 +425,8 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             reused_per_step: results.iter().map(|r| r.reused as f64).sum::<f64>()
                 / (results.iter().map(|r| r.steps).sum::<usize>().max(1)) as f64,
             seed: args.seed,
+            arena_full: results.iter().map(|r| r.arena_full).sum(),
+            settings: ClassicSettings::of(args),
             returns,
         };
         println!(
@@ -363,6 +441,15 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
             s.median_step_ms,
             s.sims_per_cpu_second
         );
+        if s.arena_full > 0 {
+            println!(
+                "   the tree pool was full {} times ({} nodes, {} edges): those simulations \
+                 did not grow the tree",
+                s.arena_full,
+                crate::episode::HOST_NODES,
+                crate::episode::HOST_EDGES
+            );
+        }
         out.push(s);
     }
     if let Some(path) = &args.json {

@@ -16,10 +16,11 @@ use std::time::Instant;
 
 pub use shm_core::rng::trial_seeds;
 
-/// Node capacity of the host trees.
-pub const HOST_NODES: usize = 1 << 17;
+/// Node capacity of the host trees: RS(7,8) grows about 1.5 nodes per simulation, so a step of
+/// 128 000 simulations needs about 2¹⁷·⁶ (at 2¹⁷ a step of 100 000 already filled the pool).
+pub const HOST_NODES: usize = 1 << 19;
 /// Edge capacity of the host trees.
-pub const HOST_EDGES: usize = 1 << 18;
+pub const HOST_EDGES: usize = 1 << 20;
 /// Particle capacity of the host trees.
 pub const HOST_TREE_PARTICLES: usize = 1 << 19;
 /// Particle capacity of the host belief.
@@ -61,7 +62,7 @@ pub struct Workspace<P: Problem> {
 }
 
 impl<P: Problem> Workspace<P> {
-    /// Fresh agents (about 70 MB; run on a thread with a large stack, see `pool`).
+    /// Fresh agents (about 115 MB; run on a thread with a large stack, see `pool`).
     pub fn new() -> Self {
         Self {
             shm: Box::new(Agent::new(ShmBranching)),

@@ -12,6 +12,7 @@ mod cuprite;
 mod episode;
 mod figure;
 mod frontier;
+mod paired;
 mod rocksample_study;
 mod stats;
 
@@ -35,6 +36,9 @@ enum Command {
     /// The Cuprite study across sensor qualities (SNR divided by f): one model and Table II
     /// per level, and a summary.
     CupriteSweep(cuprite::sweep::SweepArgs),
+    /// Cuprite with investigation hypotheses above the minerals: flat against hierarchical
+    /// belief, the Y against the H objective, on worlds from the SHM and independent worlds.
+    Hypotheses(cuprite::hypotheses::HypothesesArgs),
     /// Extended RockSample (Table I): SHM against continuous POMCPOW from 5D to 50D.
     Rocksample(rocksample_study::StudyArgs),
     /// Merge `rocksample --shard` files into the unsharded outputs (or `--status`: how far a
@@ -50,6 +54,9 @@ enum Command {
     FrontierMerge(frontier::FrontierMergeArgs),
     /// Draw the extended RockSample SVG (time/step and reward against dimension) from raw files.
     RocksamplePlot(rocksample_study::PlotArgs),
+    /// Paired differences of `rocksample-classic --json` runs of one seed against a baseline:
+    /// the same worlds episode by episode, so budgets and settings compare on the pairs.
+    Paired(paired::PairedArgs),
 }
 
 fn main() {
@@ -72,12 +79,14 @@ fn main() {
             cuprite::study::run(&a).map(|s| cuprite::study::compare_with_committed(&s, &a))
         }
         Command::CupriteSweep(a) => cuprite::sweep::run(&a).map(|_| ()),
+        Command::Hypotheses(a) => cuprite::hypotheses::run(&a).map(|_| ()),
         Command::Rocksample(a) => rocksample_study::run(&a),
         Command::RocksampleMerge(a) => rocksample_study::merge(&a),
         Command::RocksamplePlot(a) => rocksample_study::plot_cmd(&a),
         Command::RocksampleAblation(a) => rocksample_study::ablation(&a),
         Command::Frontier(a) => frontier::run(&a).map(|_| ()),
         Command::FrontierMerge(a) => frontier::merge(&a),
+        Command::Paired(a) => paired::run(&a).map(|_| ()),
     };
     // A refusal found only once the work has started (a model the flags' pixels cannot fit)
     // names its flags first: it is bad input, exit 2 as at the check. Anything else (a file
@@ -115,12 +124,14 @@ impl Command {
             Command::Lda(_) => "lda",
             Command::Cuprite(_) => "cuprite",
             Command::CupriteSweep(_) => "cuprite-sweep",
+            Command::Hypotheses(_) => "hypotheses",
             Command::Rocksample(_) => "rocksample",
             Command::RocksampleMerge(_) => "rocksample-merge",
             Command::RocksamplePlot(_) => "rocksample-plot",
             Command::RocksampleAblation(_) => "rocksample-ablation",
             Command::Frontier(_) => "frontier",
             Command::FrontierMerge(_) => "frontier-merge",
+            Command::Paired(_) => "paired",
         }
     }
 }
@@ -132,11 +143,13 @@ fn check(c: &Command) -> Result<(), String> {
         Command::Lda(a) => a.check(),
         Command::Cuprite(a) => a.check(),
         Command::CupriteSweep(a) => a.check(),
+        Command::Hypotheses(a) => a.check(),
         Command::Rocksample(a) => a.check(),
         Command::RocksampleMerge(a) => a.check(),
         Command::RocksamplePlot(a) => a.check(),
         Command::RocksampleAblation(a) => a.check(),
         Command::Frontier(a) => a.check(),
         Command::FrontierMerge(a) => a.check(),
+        Command::Paired(a) => a.check(),
     }
 }

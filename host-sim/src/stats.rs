@@ -51,9 +51,12 @@ fn t_quantile(p: f64, dof: f64) -> f64 {
 }
 
 /// A p-value as the tables print it: three decimals, or one significant digit in scientific
-/// notation below 0.001.
+/// notation below 0.001, and "< 1e-15" below what a t distribution's tail resolves in `f64`
+/// (where 1 − CDF rounds to 0).
 pub fn p_text(p: f64) -> String {
-    if p < 1e-3 {
+    if p < 1e-15 {
+        "< 1e-15".into()
+    } else if p < 1e-3 {
         format!("{p:.1e}")
     } else {
         format!("{p:.3}")
@@ -97,6 +100,21 @@ pub fn median(xs: &[f64]) -> f64 {
 /// Largest value of `xs` (0 when empty).
 pub fn max(xs: &[f64]) -> f64 {
     xs.iter().copied().fold(0.0, f64::max)
+}
+
+/// Holm's step-down adjustment of `p` (same order as given).
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut idx: Vec<usize> = (0..m).collect();
+    idx.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let mut out = vec![0.0; m];
+    let mut running = 0.0f64;
+    for (rank, &i) in idx.iter().enumerate() {
+        let adj = ((m - rank) as f64 * p[i]).min(1.0);
+        running = running.max(adj);
+        out[i] = running;
+    }
+    out
 }
 
 #[cfg(test)]

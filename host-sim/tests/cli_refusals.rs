@@ -153,6 +153,32 @@ fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
         map.replace("\"good\"", "\"colour\": 1, \"good\""),
     )
     .unwrap();
+    // Three tiny `rocksample-classic --json` files for `paired`: 2 episodes at 5 and 6
+    // simulations; another seed; another number of episodes.
+    for (name, extra) in [
+        ("classic.json", ["--sims", "5,6"]),
+        ("classic2.json", ["--seed", "2"]),
+        ("classic3.json", ["--trials", "3"]),
+    ] {
+        let mut args: Vec<String> = ["rocksample-classic", "--trials", "2", "--sims", "5"]
+            .iter()
+            .chain(["--max-steps", "2", "--threads", "1", "--json", name].iter())
+            .map(|s| s.to_string())
+            .collect();
+        for pair in extra.chunks(2) {
+            let i = args.iter().position(|a| a == pair[0]);
+            match i {
+                Some(i) => args[i + 1] = pair[1].into(),
+                None => args.extend(pair.iter().map(|s| s.to_string())),
+            }
+        }
+        let o = run(d, &args);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
     let socket = d.join("socket.json");
     drop(std::os::unix::net::UnixListener::bind(&socket).unwrap());
     let shipped = workspace().join("data/cuprite/model.bin");
@@ -172,6 +198,9 @@ fn fixtures(d: &Path) -> Vec<(&'static str, String)> {
         ("{big}", "big.bin".into()),
         ("{bom}", "bom.json".into()),
         ("{extra}", "extra.json".into()),
+        ("{classic}", "classic.json".into()),
+        ("{classic2}", "classic2.json".into()),
+        ("{classic3}", "classic3.json".into()),
     ]
 }
 

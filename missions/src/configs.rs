@@ -320,10 +320,12 @@ ext_config!(
 /// through the checked constructors, noise scale, confusion tables), built in place.
 pub mod cuprite {
     use super::*;
-    use shm_core::agent::FactoredShmAgent;
-    use shm_core::belief::FactoredBelief;
+    use shm_core::agent::HierarchicalShmAgent;
+    use shm_core::belief::HierarchicalBelief;
     use shm_core::planner::ShmTree;
-    use shm_scenarios::cuprite::{Cuprite, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_ROCKS};
+    use shm_scenarios::cuprite::{
+        Cuprite, CupriteState, BUDGET, EPSILON, NUM_CLASSES, NUM_HYPOTHESES, NUM_ROCKS,
+    };
 
     /// Configuration name.
     pub const NAME: &str = "cuprite";
@@ -337,8 +339,9 @@ pub mod cuprite {
     /// Tree edge capacity: every edge the first step's 300 simulations open. Later steps, with
     /// up to 600 simulations, fill it and spend the rest refining the edges it holds (`full=`).
     pub const EDGES: usize = 320;
-    /// Execution belief "capacity" as the tools list it: the factored belief holds no
-    /// particles, only [`NUM_ROCKS`] × [`NUM_CLASSES`] marginal probabilities.
+    /// Execution belief "capacity" as the tools list it: the hierarchical belief holds no
+    /// particles, only [`NUM_HYPOTHESES`] weights and [`NUM_HYPOTHESES`] × [`NUM_ROCKS`] ×
+    /// [`NUM_CLASSES`] conditional marginals.
     pub const BELIEF: usize = 0;
     /// The scenario.
     pub type Scenario = Cuprite;
@@ -346,11 +349,13 @@ pub mod cuprite {
     pub type State = CupriteState;
     /// The SHM tree.
     pub type Tree = ShmTree<State, NODES, EDGES>;
-    /// The execution belief: the exact per-rock posterior (see `shm_core::belief`), the belief
-    /// the host study runs too.
-    pub type Belief = FactoredBelief<State, NUM_ROCKS, NUM_CLASSES>;
+    /// The execution belief: the exact posterior of the full Science Hypothesis Map, P(h |
+    /// data) above the per-rock marginals given h (see `shm_core::belief`), the belief the host
+    /// hypothesis study runs too; every step's trace line reports P(h).
+    pub type Belief = HierarchicalBelief<State, NUM_HYPOTHESES, NUM_ROCKS, NUM_CLASSES>;
     /// The agent: the SHM tree, the belief, the generator and the configuration.
-    pub type Agent = FactoredShmAgent<Scenario, NUM_ROCKS, NUM_CLASSES, NODES, EDGES>;
+    pub type Agent =
+        HierarchicalShmAgent<Scenario, NUM_HYPOTHESES, NUM_ROCKS, NUM_CLASSES, NODES, EDGES>;
     /// Transitions per planning step: the first step's work, 300 simulations to the full
     /// 36-step horizon. With simulations alone a step's work follows the remaining horizon,
     /// so the first steps cost 1.65× the median; under this cap the shorter-horizon later
@@ -361,8 +366,9 @@ pub mod cuprite {
     /// overhead, which the transition cap does not count, stays bounded at short horizons.
     pub const MAX_SIMULATIONS: u32 = 600;
     /// Episode settings: at most [`MAX_SIMULATIONS`] simulations and [`MAX_TRANSITIONS`]
-    /// transitions to the 36-step horizon, ε = 10⁻⁶, the exact factored belief. (The host study
-    /// plans with 1000 simulations and the same belief; here five ỹ branches per sensing use ~4
+    /// transitions to the 36-step horizon, ε = 10⁻⁶, the exact hierarchical belief, the minerals
+    /// objective. (The host studies plan with 1000 simulations: Table II with the flat factored
+    /// belief, the hypothesis study with this one; here five ỹ branches per sensing use ~4
     /// nodes per simulation, and 128 KiB holds a 1536-node tree next to the 24 KB scenario; see
     /// docs/firmware.md.)
     pub const MISSION: Mission = Mission {
@@ -384,9 +390,13 @@ pub mod cuprite {
     pub const SEED: u64 = 0x5348_4D5F_4355_5052; // "SHM_CUPR"
     /// Episodes per firmware run.
     pub const EPISODES: u64 = 20;
-    /// Checkpoint buffer: the largest checkpoint of the factored belief.
-    pub const CHECKPOINT_BYTES: usize =
-        shm_core::checkpoint::max_len_factored(State::MAX_ENCODED_LEN, NUM_ROCKS, NUM_CLASSES);
+    /// Checkpoint buffer: the largest checkpoint of the hierarchical belief.
+    pub const CHECKPOINT_BYTES: usize = shm_core::checkpoint::max_len_hierarchical(
+        State::MAX_ENCODED_LEN,
+        NUM_HYPOTHESES,
+        NUM_ROCKS,
+        NUM_CLASSES,
+    );
     /// Storage for the scenario before [`init_problem`].
     pub const PLACEHOLDER: Scenario = Cuprite::PLACEHOLDER;
 

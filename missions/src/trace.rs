@@ -66,6 +66,15 @@ pub fn event_line(line: &mut Line, cfg: &str, ep: u64, ev: &Event) {
                 .key("r")
                 .milli(r.reward);
             line.key("digest").hex32(r.digest);
+            // P(h | data) of a belief with hypotheses, to the thousandth, h = 0, 1, …
+            for (h, &p) in r.hypotheses.as_slice().iter().enumerate() {
+                if h == 0 {
+                    line.key("ph");
+                } else {
+                    line.byte(b',');
+                }
+                line.milli(p);
+            }
             let s = &r.stats;
             line.key("sims")
                 .u64(u64::from(s.simulations))

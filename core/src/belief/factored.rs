@@ -150,7 +150,7 @@ pub(crate) fn check_marginals<const F: usize, const K: usize>(
 
 /// Index drawn from the categorical `row` with the uniform `u` ∈ [0, 1): the first k whose
 /// cumulative mass exceeds u, else the last value with positive mass (rounding).
-fn categorical<const K: usize>(row: &[f32; K], u: f32) -> u8 {
+pub(crate) fn categorical<const K: usize>(row: &[f32; K], u: f32) -> u8 {
     let mut acc = 0.0f32;
     let mut last = 0usize;
     for (k, &p) in row.iter().enumerate() {
@@ -230,7 +230,7 @@ where
 }
 
 /// Bayes' rule on one marginal in log space (max trick); a deprivation leaves it unchanged.
-fn bayes<const K: usize>(row: &mut [f32; K], ll: &[f32; K]) -> UpdateEvent {
+pub(crate) fn bayes<const K: usize>(row: &mut [f32; K], ll: &[f32; K]) -> UpdateEvent {
     let mut lw = [f32::NEG_INFINITY; K];
     let mut max = f32::NEG_INFINITY;
     for ((w, &p), &l) in lw.iter_mut().zip(row.iter()).zip(ll.iter()) {

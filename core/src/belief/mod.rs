@@ -10,13 +10,23 @@
 //!   independent discrete factors, each observed on its own (Cuprite: ten rocks, five mineral
 //!   classes), stored as `F` marginals of `K` probabilities. A particle filter over such a state
 //!   loses the diversity of every unsensed factor after a few confident readings; this belief
-//!   does not, in `F·K` floats.
+//!   does not, in `F·K` floats;
+//! * [`HierarchicalBelief`]: the exact posterior of the full Science Hypothesis Map, with
+//!   investigation hypotheses H above those factors (P(h) · Πᵢ P(yᵢ | h)): a mixture over h of
+//!   factored posteriors weighted by P(h | data), in `H·(1 + F·K)` floats. A reading at one
+//!   rock moves the others through h.
 
 mod factored;
+mod hypothesis;
 mod particle;
 
 pub(crate) use factored::check_marginals;
 pub use factored::{FactoredBelief, FactoredProblem, MARGINAL_SUM_TOLERANCE};
+pub(crate) use hypothesis::check_all as check_hierarchical;
+pub use hypothesis::{
+    HierarchicalBelief, HierarchicalProblem, HypothesisError, HypothesisMap, HypothesisPosterior,
+    RowFault, MAX_HYPOTHESES,
+};
 pub use particle::ParticleBelief;
 
 use crate::integrity::{Corruption, Seal};

@@ -45,6 +45,7 @@ typedef struct agent_api {
     shm_status (*save)(void *, uint8_t *, size_t, size_t *);
     shm_status (*load)(void *, const uint8_t *, size_t);
     shm_status (*belief_digest)(void *, uint32_t *);
+    shm_status (*hypotheses)(void *, shm_hypotheses *);
     shm_status (*steps)(void *, uint32_t *);
     shm_status (*discount)(void *, float *);
     shm_status (*world_start)(void *, uint64_t);
@@ -64,7 +65,8 @@ typedef struct agent_api {
             shm_##x##_checkpoint_capacity, shm_##x##_max_steps, shm_##x##_run_seed,          \
             init, shm_##x##_decide, shm_##x##_last_decision, shm_##x##_observe,              \
             shm_##x##_last_observation_error, shm_##x##_save, shm_##x##_load,                \
-            shm_##x##_belief_digest, shm_##x##_steps, shm_##x##_discount,                    \
+            shm_##x##_belief_digest, shm_##x##_hypotheses, shm_##x##_steps,                  \
+            shm_##x##_discount,                                                              \
             shm_##x##_world_start, shm_##x##_world_step, shm_##x##_world_terminal,           \
             shm_##x##_slot_bytes, shm_##x##_mission_run, shm_##x##_mission_boot,             \
             shm_##x##_mission_resume                                                         \
@@ -181,6 +183,7 @@ typedef struct step {
     uint8_t action;
     float reward;
     uint32_t digest;
+    shm_hypotheses h;
     shm_decision d;
     uint8_t deprived;
 } step;
@@ -211,6 +214,7 @@ static int run_step(const agent_api *api, void *block, episode *e, float gamma, 
     out->reward = reward;
     out->deprived = deprived;
     check(api->belief_digest(block, &out->digest), "belief_digest");
+    check(api->hypotheses(block, &out->h), "hypotheses");
     return 1;
 }
 
@@ -237,9 +241,15 @@ static void run_episode(const agent_api *api, void *block, uint64_t ep) {
         printf("STEP cfg=%s ep=%llu t=%" PRIu32 " a=%u r=", api->name, (unsigned long long)ep, e.t - 1,
                (unsigned)s.action);
         print_milli(s.reward);
-        printf(" digest=0x%08" PRIx32 " sims=%" PRIu32 " nodes=%" PRIu32 " edges=%" PRIu32
+        printf(" digest=0x%08" PRIx32, s.digest);
+        /* P(h | data) of an agent with hypotheses (Cuprite), as the firmware trace prints it. */
+        for (uint8_t h = 0; h < s.h.count && h < SHM_MAX_HYPOTHESES; h++) {
+            fputs(h == 0 ? " ph=" : ",", stdout);
+            print_milli(s.h.p[h]);
+        }
+        printf(" sims=%" PRIu32 " nodes=%" PRIu32 " edges=%" PRIu32
                " parts=%" PRIu32 " depth=%" PRIu32 " full=%" PRIu32,
-               s.digest, s.d.simulations, s.d.nodes, s.d.edges, s.d.particles, s.d.max_depth,
+               s.d.simulations, s.d.nodes, s.d.edges, s.d.particles, s.d.max_depth,
                s.d.arena_full);
         const char *fb = fallback_name(s.d.fallback);
         if (fb) printf(" fallback=%s", fb);

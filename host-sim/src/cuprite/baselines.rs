@@ -34,8 +34,8 @@ use shm_core::math::binary_entropy;
 use shm_core::problem::{Action, Problem};
 use shm_core::rng::{below, Rng};
 use shm_scenarios::cuprite::{
-    Cuprite, CupriteState, LevelTable, BUDGET, CHLORITE, GOAL, NUM_CLASSES, NUM_ROCKS, PRIOR,
-    SENSE_BASE, START,
+    Cuprite, CupriteState, LevelTable, Spectrum, BUDGET, CHLORITE, GOAL, NUM_CLASSES, NUM_ROCKS,
+    PRIOR, SENSE_BASE, START,
 };
 use shm_scenarios::grid::Cell;
 
@@ -136,6 +136,9 @@ pub struct BaselineRun {
     pub final_chlorite: Vec<f64>,
     /// The final state.
     pub final_state: Option<CupriteState>,
+    /// Every executed action with the observation it returned (the null observation when it
+    /// sensed nothing), so that another belief can be replayed on the same data.
+    pub steps: Vec<(Action, Spectrum)>,
 }
 
 struct Ctx<'a> {
@@ -381,8 +384,10 @@ pub fn run(
         };
         let senses = p.senses(&s, a);
         let st = p.step(&s, a, world);
+        let mut obs = p.null_observation();
         if let (true, Some(i)) = (senses, p.sensed_rock(a)) {
             let o = p.sample_observation(&st.state, a, world);
+            obs = o;
             let l = p.level(st.state.rover, i);
             let models: Vec<_> = (0..NUM_CLASSES).map(|k| *p.level_model(l, k)).collect();
             let label = ml_label(&models, &o);
@@ -392,6 +397,7 @@ pub fn run(
             out.senses += 1;
             out.sense_cells.push(st.state.rover);
         }
+        out.steps.push((a, obs));
         if st.state.rover != s.rover {
             out.cells.push(st.state.rover);
         }

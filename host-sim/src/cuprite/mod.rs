@@ -8,10 +8,15 @@
 //!   belief updates.
 //! * [`study`]: `shm-sim cuprite`, 100 seeded trials per planner, Table II, the path figure.
 //! * [`sweep`]: `shm-sim cuprite-sweep`, the study across sensor qualities.
+//! * [`hypotheses`]: `shm-sim hypotheses`, the study with investigation hypotheses above the
+//!   minerals (flat against hierarchical belief, Y against H objective); its figure in
+//!   [`hypotheses_figure`].
 //! * [`svg`]: the figures.
 
 pub mod baselines;
 pub mod data;
+pub mod hypotheses;
+pub mod hypotheses_figure;
 pub mod lda;
 pub mod study;
 pub mod svg;

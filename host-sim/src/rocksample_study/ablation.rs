@@ -40,6 +40,7 @@ use crate::cli::values::{
     unit_half_open, usize_in,
 };
 use crate::episode::{run_with, HOST_BELIEF, HOST_EDGES, HOST_NODES, HOST_TREE_PARTICLES};
+use crate::stats::holm;
 use shm_core::agent::Agent;
 use shm_core::belief::ParticleBelief;
 use shm_core::planner::{ContinueDescent, ContinuousBranching, ParticleDescent, ShmBranching};
@@ -264,21 +265,6 @@ fn cell<const D: usize>(
     });
     out.into_inner()
         .map_err(|_| "a worker thread panicked".to_string())
-}
-
-/// Holm's step-down adjustment of `p` (same order as given).
-pub fn holm(p: &[f64]) -> Vec<f64> {
-    let m = p.len();
-    let mut idx: Vec<usize> = (0..m).collect();
-    idx.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
-    let mut out = vec![0.0; m];
-    let mut running = 0.0f64;
-    for (rank, &i) in idx.iter().enumerate() {
-        let adj = ((m - rank) as f64 * p[i]).min(1.0);
-        running = running.max(adj);
-        out[i] = running;
-    }
-    out
 }
 
 /// The comparisons: (label, better-by-hypothesis column, other column).

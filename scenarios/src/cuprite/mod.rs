@@ -80,7 +80,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::grid::{apply_move, Cell, LayoutError, Move, MoveOutcome, RockLayout};
 use rand_core::RngCore;
-use shm_core::belief::FactoredProblem;
+use shm_core::belief::{FactoredProblem, HypothesisMap};
 use shm_core::codec::{self, BlobKind, ClassModelWire, CodecError};
 use shm_core::integrity::Seal;
 use shm_core::math::binary_entropy;
@@ -472,6 +472,11 @@ pub struct CupriteState {
     pub forced: bool,
     /// The rover reached the goal (terminal).
     pub done: bool,
+    /// P(h = [`ALTERED`] | the readings so far), in units of 1/[`HYPOTHESIS_ONE`], as the H
+    /// objective's planning surrogate carries it through a simulation (set from the belief's
+    /// posterior when the planner draws a state; meaningless, and 0, elsewhere). See
+    /// [`Objective::Hypotheses`].
+    pub hypothesis: u16,
 }
 
 impl ConstInit for CupriteState {
@@ -485,13 +490,15 @@ impl ConstInit for CupriteState {
         resolved: [0; NUM_ROCKS],
         forced: false,
         done: false,
+        hypothesis: 0,
     };
 }
 
 impl CupriteState {
     /// Largest postcard encoding of a state, in bytes (sizes checkpoint buffers:
-    /// [`shm_core::checkpoint::max_len`]). Cell 2 + t 1 + minerals ≤ 5 (varint) + one byte per rock + forced 1 + done 1.
-    pub const MAX_ENCODED_LEN: usize = 2 + 1 + 5 + NUM_ROCKS + 1 + 1;
+    /// [`shm_core::checkpoint::max_len`]). Cell 2 + t 1 + minerals ≤ 5 (varint) + one byte per
+    /// rock + forced 1 + done 1 + hypothesis ≤ 3 (varint).
+    pub const MAX_ENCODED_LEN: usize = 2 + 1 + 5 + NUM_ROCKS + 1 + 1 + 3;
 
     /// The mineral class of rock `i` (0 for an index out of range).
     pub fn mineral(&self, i: usize) -> usize {
@@ -525,15 +532,26 @@ pub struct CupriteRewards {
     pub detection: f32,
     /// Weight w of a non-chlorite rock's information relative to a chlorite rock's (0 ≤ w ≤ 1).
     pub other: f32,
+    /// What a sensing action pays: chlorite detection (Table II) or information about H.
+    pub objective: Objective,
+    /// R_H: reward per nat of expected entropy drop of P(h) ([`Objective::Hypotheses`]).
+    pub hypothesis: f32,
+    /// What a second reading of a rock earns on H ([`Objective::Hypotheses`]).
+    pub reread: Reread,
 }
 
 impl CupriteRewards {
-    /// The defaults: goal +10, step −0.1, detection +10, non-chlorite weight 0.25.
+    /// The defaults: goal +10, step −0.1, detection +10, non-chlorite weight 0.25, the
+    /// minerals objective (R_H = 50 per nat and first readings only when the hypotheses
+    /// objective is chosen: the best on a selection seed, see docs/cuprite.md, "Hypotheses").
     pub const DEFAULT: Self = Self {
         goal: 10.0,
         step: -0.1,
         detection: 10.0,
         other: 0.25,
+        objective: Objective::Minerals,
+        hypothesis: 50.0,
+        reread: Reread::First,
     };
 }
 
@@ -583,6 +601,8 @@ pub struct Cuprite {
     quality: [f32; NUM_LEVELS],
     /// κ(ℓ) in 1/[`RESOLVED`] steps, rounded: what [`Cuprite::resolve`] computes with.
     quality_steps: [u8; NUM_LEVELS],
+    /// The investigation hypotheses above the minerals ([`HYPOTHESIS_MAP`] unless replaced).
+    hypotheses: HypothesisMap<NUM_HYPOTHESES, NUM_CLASSES>,
 }
 
 impl Cuprite {
@@ -606,6 +626,7 @@ impl Cuprite {
         posterior: [[[0.0; NUM_CLASSES]; NUM_CLASSES]; NUM_LEVELS],
         quality: [0.0; NUM_LEVELS],
         quality_steps: [0; NUM_LEVELS],
+        hypotheses: HYPOTHESIS_MAP,
     };
 
     /// [`Cuprite::new`]`(&`[`CupriteModel::from_blob`]`(blob)?, layout_seed)` built in place,
@@ -934,7 +955,13 @@ impl Problem for Cuprite {
         self.layout.seal(s);
         s.u32(self.dim as u32);
         let r = &self.rewards;
-        s.f32s(&[r.goal, r.step, r.detection, r.other]);
+        s.f32s(&[r.goal, r.step, r.detection, r.other, r.hypothesis]);
+        s.u32(match r.objective {
+            Objective::Minerals => 0,
+            Objective::Hypotheses => 1,
+        });
+        s.u32(r.reread as u32);
+        self.hypotheses.seal(s);
         for level in &self.level_models {
             for g in level {
                 g.seal(s);
@@ -954,7 +981,7 @@ impl Problem for Cuprite {
     fn seal_state(&self, st: &CupriteState, s: &mut Seal) {
         s.u32(st.rover.word() | u32::from(st.t) << 16 | u32::from(st.forced) << 24);
         s.u32(st.minerals);
-        s.u32(u32::from(st.done));
+        s.u32(u32::from(st.done) | u32::from(st.hypothesis) << 16);
         s.bytes(&st.resolved);
     }
 
@@ -990,13 +1017,24 @@ impl Problem for Cuprite {
         let mut reward = self.rewards.step;
         if let Some(i) = self.sensed_rock(act) {
             let l = self.level(s.rover, i);
-            let w = if s.is_chlorite(i) {
-                1.0
-            } else {
-                self.rewards.other
-            };
             let (after, gain) = self.resolve(s.resolved[i], l);
-            reward += w * self.rewards.detection * gain;
+            match self.rewards.objective {
+                Objective::Minerals => {
+                    let w = if s.is_chlorite(i) {
+                        1.0
+                    } else {
+                        self.rewards.other
+                    };
+                    reward += w * self.rewards.detection * gain;
+                }
+                Objective::Hypotheses => {
+                    let open = self.rewards.reread.open(s.resolved[i]);
+                    let table = self.confusion(l);
+                    let (h_gain, b) = self.hypothesis_gain(s.hypothesis, s.mineral(i), table, open);
+                    reward += self.rewards.hypothesis * h_gain;
+                    next.hypothesis = b;
+                }
+            }
             next.resolved[i] = after;
         } else {
             next.rover = self.moved(s.rover, act);
@@ -1169,3 +1207,12 @@ impl Problem for Cuprite {
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests;
+
+mod hypotheses;
+#[cfg(test)]
+mod hypotheses_tests;
+pub use hypotheses::{
+    hypothesis_probability, label_given_hypothesis, quantise_hypothesis, Objective, Reread,
+    ALTERED, HYPOTHESIS_CONDITIONAL, HYPOTHESIS_MAP, HYPOTHESIS_NAMES, HYPOTHESIS_ONE,
+    HYPOTHESIS_PRIOR, NUM_HYPOTHESES,
+};

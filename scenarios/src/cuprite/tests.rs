@@ -5,7 +5,7 @@ use shm_core::rng::rng_from_seed;
 
 /// A synthetic model: five classes at distance 4 along the axes of a 3-d space, unit
 /// variance, η = 0.5, confusion decaying from 0.98 on the diagonal to uniform.
-fn synthetic_model() -> CupriteModel {
+pub(super) fn synthetic_model() -> CupriteModel {
     let pca =
         CupritePca::new(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], 3).unwrap();
     let means: [[f32; 3]; 5] = [
@@ -292,6 +292,7 @@ fn max_encoded_len_is_exact() {
         resolved: [u8::MAX; NUM_ROCKS],
         forced: true,
         done: true,
+        hypothesis: u16::MAX,
     };
     let mut buf = [0u8; 128];
     let n = postcard::to_slice(&s, &mut buf).unwrap().len();

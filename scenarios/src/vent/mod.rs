@@ -20,6 +20,8 @@
 use rand_core::RngCore;
 use serde::{Deserialize, Serialize};
 
+pub mod hypotheses;
+
 use shm_core::math::normal_cdf;
 use shm_core::problem::{Action, ConstInit, ObservationError, Problem, Step, MAX_INFERRED};
 use shm_core::rng::{bernoulli, standard_normal};

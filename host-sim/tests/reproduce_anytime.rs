@@ -1,0 +1,160 @@
+//! `results/anytime/` (`docs/frontier.md`, "Large budgets"): every committed run is what its
+//! own settings produce now (the first episodes of each re-run, returns compared exactly), and
+//! every paired table is what `shm-sim paired` computes from the committed runs.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod support;
+
+use serde_json::Value;
+use support::{read_json, root, shm_sim, tmp};
+
+/// Episodes re-run of a committed run: fewer for the dearer budgets.
+fn rerun_trials(sims: u64) -> usize {
+    match sims {
+        0..=8_000 => 4,
+        8_001..=50_000 => 2,
+        _ => 1,
+    }
+}
+
+/// The committed run files (`<name>-<sims>.json` and `rs1515-*.json`), sorted.
+fn run_files() -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(root().join("results/anytime"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json") && !n.starts_with("paired"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// The `rocksample-classic` flags that replay `row` (one summary of a committed file) for its
+/// first `k` episodes into `json`.
+fn replay_args(row: &Value, k: usize, json: &std::path::Path) -> Vec<String> {
+    let s = &row["settings"];
+    let instance = row["instance"].as_str().unwrap();
+    let mut args: Vec<String> = vec!["rocksample-classic".into()];
+    match instance {
+        "RS(7,8)" => args.extend(["--instance".into(), "7x8".into()]),
+        "RS(11,11)" => args.extend(["--instance".into(), "11x11".into()]),
+        "RS(15,15)" => args.extend(["--instance".into(), "15x15".into()]),
+        path => args.extend(["--instances".into(), path.into()]),
+    }
+    let flag = |name: &str, v: &Value| {
+        let text = match v {
+            Value::String(t) => t.clone(),
+            other => other.to_string(),
+        };
+        [format!("--{name}"), text]
+    };
+    for (name, key) in [
+        ("depth", "depth"),
+        ("particles", "particles"),
+        ("ucb-c", "ucb_c"),
+        ("rollout-random", "rollout_random"),
+        ("rollout-confidence", "rollout_confidence"),
+        ("tree-prior", "tree_prior"),
+        ("max-steps", "max_steps"),
+    ] {
+        args.extend(flag(name, &s[key]));
+    }
+    args.extend(flag("seed", &row["seed"]));
+    args.extend(flag("sims", &row["sims"]));
+    args.extend([
+        "--trials".into(),
+        k.to_string(),
+        "--threads".into(),
+        "1".into(),
+        "--json".into(),
+        json.display().to_string(),
+    ]);
+    args
+}
+
+fn returns(v: &Value) -> Vec<f64> {
+    v["returns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn every_committed_run_is_what_its_settings_produce() {
+    let files = run_files();
+    assert!(
+        files.len() >= 20,
+        "only {} runs in results/anytime",
+        files.len()
+    );
+    let out = tmp("anytime");
+    let mut stale = Vec::new();
+    for f in &files {
+        let rows = read_json(&root().join("results/anytime").join(f));
+        let rows = rows.as_array().unwrap();
+        assert_eq!(rows.len(), 1, "{f}: one budget per file");
+        let row = &rows[0];
+        let committed = returns(row);
+        assert_eq!(
+            committed.len() as u64,
+            row["trials"].as_u64().unwrap(),
+            "{f}"
+        );
+        if let Some(stem) = f.strip_suffix(".json").and_then(|s| s.rsplit_once('-')) {
+            if let Ok(sims) = stem.1.parse::<u64>() {
+                assert_eq!(row["sims"].as_u64(), Some(sims), "{f}: the name's budget");
+            }
+        }
+        let k = rerun_trials(row["sims"].as_u64().unwrap()).min(committed.len());
+        let json = out.join(f);
+        shm_sim(&replay_args(row, k, &json));
+        let again = returns(&read_json(&json)[0]);
+        if again != committed[..k] {
+            stale.push(format!(
+                "results/anytime/{f}: the first {k} returns are {again:?}, committed {:?}",
+                &committed[..k]
+            ));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(
+        stale.is_empty(),
+        "re-runs differ (regenerate with results/anytime/run.sh):\n{}",
+        stale.join("\n")
+    );
+}
+
+#[test]
+fn every_paired_table_is_what_paired_computes_from_the_committed_runs() {
+    let dir = root().join("results/anytime");
+    let mut tables: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("paired") && n.ends_with(".json"))
+        .collect();
+    tables.sort();
+    assert!(tables.len() >= 4, "only {} paired tables", tables.len());
+    let out = tmp("anytime-paired");
+    for t in &tables {
+        let committed = read_json(&dir.join(t));
+        let mut args: Vec<String> = vec![
+            "paired".into(),
+            "--base".into(),
+            committed["base"].as_str().unwrap().into(),
+        ];
+        for c in committed["comparisons"].as_array().unwrap() {
+            args.push(c["run"].as_str().unwrap().into());
+        }
+        let json = out.join(t);
+        args.extend(["--json".into(), json.display().to_string()]);
+        shm_sim(&args);
+        assert_eq!(
+            read_json(&json),
+            committed,
+            "results/anytime/{t} is not what `shm-sim paired` computes from the committed runs"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

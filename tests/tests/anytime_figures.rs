@@ -1,0 +1,199 @@
+//! The large-budget figures quoted in `docs/frontier.md` ("Large budgets"), `docs/results.md`
+//! and the README are those of the committed paired tables in `results/anytime/`, which
+//! `host-sim/tests/reproduce_anytime.rs` recomputes from the committed runs (and re-runs the
+//! first episodes of each).
+
+#![allow(clippy::expect_used, clippy::unwrap_used, clippy::panic)]
+
+use serde_json::Value;
+use shm_tests::{read_workspace_file as read, spaced};
+
+/// `s` with every run of whitespace one space (the docs wrap their lines).
+fn norm(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn json(rel: &str) -> Value {
+    serde_json::from_str(&read(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"))
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+fn mean_ci(v: &Value) -> String {
+    format!("{:.2} ± {:.2}", f(&v["mean"]), f(&v["ci95"]))
+}
+
+/// A paired difference as the tables print it (a minus sign, not a hyphen).
+fn diff(v: &Value, decimals: usize) -> String {
+    format!(
+        "{:+.*} ± {:.*}",
+        decimals,
+        f(&v["mean"]),
+        decimals,
+        f(&v["ci95"])
+    )
+    .replace('-', "−")
+}
+
+/// A p-value as `shm-sim paired` prints it.
+fn p(v: &Value) -> String {
+    let p = f(v);
+    if p < 1e-15 {
+        "< 1e-15".into()
+    } else if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+fn doc() -> String {
+    let d = read("docs/frontier.md");
+    let i = d
+        .find("## Large budgets")
+        .expect("the Large budgets section");
+    let j = d[i..].find("\n## ").map_or(d.len(), |k| i + k);
+    norm(&d[i..j])
+}
+
+#[test]
+fn the_budget_table_is_the_committed_paired_tables() {
+    let doc = doc();
+    let budget = json("results/anytime/paired-budget.json");
+    let mut rows = vec![(
+        budget["base_sims"].as_u64().unwrap(),
+        f(&budget["base_median_cpu_ms"]),
+        mean_ci(&budget["base_return"]),
+        "(baseline)".to_string(),
+        "—".to_string(),
+    )];
+    for c in budget["comparisons"].as_array().unwrap() {
+        rows.push((
+            c["sims"].as_u64().unwrap(),
+            f(&c["median_cpu_ms"]),
+            mean_ci(&c["discounted_return"]),
+            diff(&c["paired_difference"], 3),
+            p(&c["p_holm"]),
+        ));
+    }
+    rows.sort_by_key(|r| r.0);
+    assert_eq!(rows.len(), 7, "seven budgets");
+    for (i, (sims, ms, ret, d8, ph)) in rows.into_iter().enumerate() {
+        // Each budget but the smallest against the one before it.
+        let step = if i == 0 {
+            "—".to_string()
+        } else {
+            let v = json(&format!("results/anytime/paired-step-{sims}.json"));
+            diff(&v["comparisons"][0]["paired_difference"], 3)
+        };
+        let row = format!(
+            "| {} | {ms:.2} | {ret} | {d8} | {ph} | {step} |",
+            spaced(&sims.to_string())
+        );
+        assert!(
+            doc.contains(&norm(&row)),
+            "docs/frontier.md lacks the row {row}"
+        );
+    }
+}
+
+#[test]
+fn the_suspect_tables_are_the_committed_paired_tables() {
+    let doc = doc();
+    for n in [8000, 32000] {
+        let t = json(&format!("results/anytime/paired-{n}.json"));
+        let head = format!(
+            "baseline {} at {:.2} ms",
+            mean_ci(&t["base_return"]),
+            f(&t["base_median_cpu_ms"])
+        );
+        assert!(
+            doc.contains(&head),
+            "docs/frontier.md lacks `{head}` for {n}"
+        );
+        for c in t["comparisons"].as_array().unwrap() {
+            let label = c["label"].as_str().unwrap();
+            let flags = label.splitn(3, ' ').nth(2).unwrap();
+            let row = format!(
+                "| `{flags}` | {:.2} | {} | {} | {} | {} |",
+                f(&c["median_cpu_ms"]),
+                mean_ci(&c["discounted_return"]),
+                diff(&c["paired_difference"], 3),
+                p(&c["p"]),
+                p(&c["p_holm"])
+            );
+            assert!(
+                doc.contains(&norm(&row)),
+                "docs/frontier.md lacks the row {row}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_headlines_are_the_committed_paired_tables() {
+    let budget = json("results/anytime/paired-budget.json");
+    let at = |sims: u64| {
+        budget["comparisons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["sims"] == sims)
+            .unwrap_or_else(|| panic!("no comparison at {sims}"))
+            .clone()
+    };
+    let d128 = diff(&at(128_000)["paired_difference"], 2);
+    let d32 = diff(&at(32_000)["paired_difference"], 2);
+    let best = json("results/anytime/paired-best.json");
+    let best = diff(&best["comparisons"][0]["paired_difference"], 2);
+    let base8 = format!("{:.2}", f(&budget["base_return"]["mean"]));
+    let doc = doc();
+    let readme = norm(&read("README.md"));
+    let results = norm(&read("docs/results.md"));
+    for (page, text) in [
+        ("docs/frontier.md", &doc),
+        ("README.md", &readme),
+        ("docs/results.md", &results),
+    ] {
+        assert!(
+            text.contains(&d128),
+            "{page} lacks 128 000 − 8 000 = {d128}"
+        );
+        assert!(
+            text.contains(&best),
+            "{page} lacks the best configuration's {best}"
+        );
+        assert!(
+            text.contains(&base8),
+            "{page} lacks the 8 000 baseline's {base8}"
+        );
+    }
+    assert!(
+        doc.contains(&d32) && results.contains(&d32),
+        "32 000 − 8 000 = {d32}"
+    );
+}
+
+#[test]
+fn the_rs1515_figures_are_the_committed_runs() {
+    let doc = doc();
+    let paired = json("results/anytime/paired-rs1515.json");
+    let d = diff(&paired["comparisons"][0]["paired_difference"], 2);
+    assert!(
+        doc.contains(&d),
+        "docs/frontier.md lacks the prior's {d} on RS(15,15)"
+    );
+    for f in ["rs1515-despot-plain", "rs1515-despot-prior"] {
+        let run = json(&format!("results/anytime/{f}.json"));
+        let r = &run[0];
+        let cells = format!(
+            "| 50 000 | 50 | {} | {:.1} | {:.1} |",
+            mean_ci(&r["discounted_return"]),
+            self::f(&r["mean_steps"]),
+            self::f(&r["median_cpu_ms"])
+        );
+        assert!(doc.contains(&cells), "docs/frontier.md lacks {f}'s {cells}");
+    }
+}
