@@ -15,7 +15,9 @@ use crate::figure::{
     CAPTION_SIZE, LABEL_SIZE, TICK_SIZE,
 };
 use crate::stats::{mean_ci, median, MeanCi};
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor;
 use rayon::prelude::*;
 use shm_core::planner::{Budget, SearchConfig};
 use shm_core::problem::Problem;
@@ -689,8 +691,23 @@ const SERIES: [(&str, RGBColor, Marker); 4] = [
     ),
 ];
 
+/// Published returns of other planners, drawn on a problem's panel as labelled dashed lines:
+/// (problem, label, discounted return). RS(7,8): POMCP (Silver and Veness 2010), DESPOT at 1 s
+/// per step (Somani et al. 2013), the offline SARSOP policy (as reported there); RS(11,11):
+/// POMCP. `docs/rocksample-classic.md` cites them.
+pub const PUBLISHED: [(&str, &str, f64); 4] = [
+    ("RS(7,8)", "POMCP 20.71", 20.71),
+    ("RS(7,8)", "DESPOT (1 s) 20.93", 20.93),
+    ("RS(7,8)", "SARSOP 21.39", 21.39),
+    ("RS(11,11)", "POMCP 20.01", 20.01),
+];
+
+/// The colour of the published reference lines.
+const PUBLISHED_COLOR: RGBColor = RGBColor(0x55, 0x55, 0x55);
+
 /// One panel per problem: return (± 95 % CI) against median CPU ms per step, log-scaled, one
-/// line per planner through its budgets.
+/// line per planner through its budgets, and the problem's published returns ([`PUBLISHED`])
+/// as reference lines (the return axis always reaches them).
 pub fn svg(points: &[Point]) -> String {
     let mut problems: Vec<&str> = Vec::new();
     for p in points {
@@ -727,6 +744,13 @@ pub fn svg(points: &[Point]) -> String {
                 .iter()
                 .map(|p| p.discounted_return.mean + p.discounted_return.ci95)
                 .fold(f64::NEG_INFINITY, f64::max);
+            let anchors: Vec<(&str, f64)> = PUBLISHED
+                .iter()
+                .filter(|(problem, _, _)| problem == name)
+                .map(|&(_, label, v)| (label, v))
+                .collect();
+            let lo = anchors.iter().map(|a| a.1).fold(lo, f64::min);
+            let hi = anchors.iter().map(|a| a.1).fold(hi, f64::max);
             let (y0, y1) = padded(lo, hi);
             let mut c = ChartBuilder::on(area)
                 .caption(*name, font(CAPTION_SIZE))
@@ -744,6 +768,32 @@ pub fn svg(points: &[Point]) -> String {
                 .axis_desc_style(font(LABEL_SIZE))
                 .draw()
                 .map_err(err)?;
+            // The lowest label hangs below its line and the others stand on theirs, so that
+            // two close anchors (POMCP 20.71, DESPOT 20.93) do not print over each other.
+            let lowest = anchors.iter().map(|a| a.1).fold(f64::INFINITY, f64::min);
+            for &(label, v) in &anchors {
+                c.draw_series(std::iter::once(DashedPathElement::new(
+                    vec![(x0, v), (x1, v)],
+                    6,
+                    4,
+                    PUBLISHED_COLOR.stroke_width(1),
+                )))
+                .map_err(err)?;
+                let side = if v == lowest && anchors.len() > 1 {
+                    text_anchor::VPos::Top
+                } else {
+                    text_anchor::VPos::Bottom
+                };
+                let style = font(TICK_SIZE)
+                    .color(&PUBLISHED_COLOR)
+                    .pos(text_anchor::Pos::new(text_anchor::HPos::Left, side));
+                c.draw_series(std::iter::once(Text::new(
+                    label.to_string(),
+                    (x0 + 0.02 * (x1 - x0), v),
+                    style,
+                )))
+                .map_err(err)?;
+            }
             for &(planner, color, marker) in &SERIES {
                 let mut pts: Vec<(f64, f64, f64)> = here
                     .iter()
@@ -815,6 +865,16 @@ mod tests {
             .map(|t| t.text.clone())
             .collect();
         assert!(texts.iter().any(|t| t == "RS(7,8)"));
+        for (_, label, _) in PUBLISHED.iter().filter(|a| a.0 == "RS(7,8)") {
+            assert!(
+                texts.iter().any(|t| t == label),
+                "{label} missing: {texts:?}"
+            );
+        }
+        assert!(
+            !texts.iter().any(|t| t.starts_with("POMCP 20.01")),
+            "{texts:?}"
+        );
         assert!(!texts.iter().any(|t| t.contains("3.162")), "{texts:?}");
         assert_eq!(csv(&pts).lines().count(), 5);
     }

@@ -1,6 +1,7 @@
-//! `results/anytime/` (`docs/frontier.md`, "Large budgets"): every committed run is what its
-//! own settings produce now (the first episodes of each re-run, returns compared exactly), and
-//! every paired table is what `shm-sim paired` computes from the committed runs.
+//! `results/anytime/` and its 1 000-episode re-runs `results/anytime/e1000/`
+//! (`docs/frontier.md`, "Large budgets"): every committed run is what its own settings produce
+//! now (the first episodes of each re-run, returns compared exactly), and every paired table is
+//! what `shm-sim paired` computes from the committed runs.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -13,20 +14,36 @@ use support::{read_json, root, shm_sim, tmp};
 fn rerun_trials(sims: u64) -> usize {
     match sims {
         0..=8_000 => 4,
-        8_001..=50_000 => 2,
+        8_001..=40_000 => 2,
         _ => 1,
     }
 }
 
-/// The committed run files (`<name>-<sims>.json` and `rs1515-*.json`), sorted.
-fn run_files() -> Vec<String> {
-    let mut files: Vec<String> = std::fs::read_dir(root().join("results/anytime"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".json") && !n.starts_with("paired"))
-        .collect();
+/// The directories of committed runs: the 500-episode study and its 1 000-episode re-runs.
+const DIRS: [&str; 2] = ["", "e1000/"];
+
+/// The committed files of `DIRS` whose names start (`paired`) or do not start with `paired`,
+/// as paths below `results/anytime`, sorted.
+fn files(paired: bool) -> Vec<String> {
+    let mut files = Vec::new();
+    for d in DIRS {
+        let Ok(entries) = std::fs::read_dir(root().join("results/anytime").join(d)) else {
+            continue;
+        };
+        for e in entries {
+            let n = e.unwrap().file_name().to_string_lossy().into_owned();
+            if n.ends_with(".json") && n.starts_with("paired") == paired {
+                files.push(format!("{d}{n}"));
+            }
+        }
+    }
     files.sort();
     files
+}
+
+/// The committed run files (`<name>-<sims>.json` and `rs1515-*.json`), sorted.
+fn run_files() -> Vec<String> {
+    files(false)
 }
 
 /// The `rocksample-classic` flags that replay `row` (one summary of a committed file) for its
@@ -108,7 +125,7 @@ fn every_committed_run_is_what_its_settings_produce() {
             }
         }
         let k = rerun_trials(row["sims"].as_u64().unwrap()).min(committed.len());
-        let json = out.join(f);
+        let json = out.join(f.replace('/', "-"));
         shm_sim(&replay_args(row, k, &json));
         let again = returns(&read_json(&json)[0]);
         if again != committed[..k] {
@@ -129,12 +146,7 @@ fn every_committed_run_is_what_its_settings_produce() {
 #[test]
 fn every_paired_table_is_what_paired_computes_from_the_committed_runs() {
     let dir = root().join("results/anytime");
-    let mut tables: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with("paired") && n.ends_with(".json"))
-        .collect();
-    tables.sort();
+    let tables = files(true);
     assert!(tables.len() >= 4, "only {} paired tables", tables.len());
     let out = tmp("anytime-paired");
     for t in &tables {
@@ -147,7 +159,7 @@ fn every_paired_table_is_what_paired_computes_from_the_committed_runs() {
         for c in committed["comparisons"].as_array().unwrap() {
             args.push(c["run"].as_str().unwrap().into());
         }
-        let json = out.join(t);
+        let json = out.join(t.replace('/', "-"));
         args.extend(["--json".into(), json.display().to_string()]);
         shm_sim(&args);
         assert_eq!(

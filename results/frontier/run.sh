@@ -14,3 +14,5 @@ $sim frontier --problems rs78 --planners shm --sims 1000,4000,16000 --trials 200
 $sim frontier --problems rs1111,ext1515-50d --sims 1000,4000 --trials 100 --ext-trials 40 --out results/frontier/rs1111-ext
 $sim frontier --problems rs1111 --planners shm --sims 12000 --trials 100 --out results/frontier/rs1111-12k
 $sim frontier --problems rs1111 --planners shm --sims 1000,4000,12000 --trials 100 --tree-prior 0,0,16,x --out results/frontier/rs1111-prior
+# RS(11,11) with the prior near 20 ms per step, on 300 episodes (one thread; about 10 min).
+$sim frontier --problems rs1111 --planners shm --sims 12000,16000 --trials 300 --tree-prior 0,0,16,x --threads 1 --out results/frontier/rs1111-prior-300

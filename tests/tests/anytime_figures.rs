@@ -197,3 +197,66 @@ fn the_rs1515_figures_are_the_committed_runs() {
         assert!(doc.contains(&cells), "docs/frontier.md lacks {f}'s {cells}");
     }
 }
+
+/// RS(11,11) with the prior near 20 ms per step on 300 episodes, as `docs/frontier.md`'s table
+/// of them ("RS(11,11) and extended RockSample") prints each point
+/// (`results/frontier/rs1111-prior-300/frontier.json`, which `host-sim/tests/reproduce.rs`
+/// re-runs).
+#[test]
+fn the_rs1111_table_is_the_committed_points() {
+    let doc = norm(&read("docs/frontier.md"));
+    let dir = "rs1111-prior-300";
+    let points = json(&format!("results/frontier/{dir}/frontier.json"));
+    let points = points.as_array().unwrap();
+    assert_eq!(points.len(), 2, "12 000 and 16 000 simulations");
+    for pt in points {
+        let row = format!(
+            "| {} | `{dir}/` | {} | {} | {} | {:.2} |",
+            pt["problem"].as_str().unwrap(),
+            spaced(&pt["sims"].to_string()),
+            pt["trials"],
+            mean_ci(&pt["discounted_return"]),
+            f(&pt["median_cpu_ms"])
+        );
+        assert!(
+            doc.contains(&norm(&row)),
+            "docs/frontier.md lacks the row {row}"
+        );
+    }
+}
+
+/// The 1 000-episode figures (`results/anytime/e1000/paired-best.json`): both returns, their
+/// CPU times and the paired difference in the section, the difference in the README and
+/// `docs/results.md` too.
+#[test]
+fn the_1000_episode_figures_are_the_committed_paired_table() {
+    let doc = doc();
+    let t = json("results/anytime/e1000/paired-best.json");
+    let c = &t["comparisons"][0];
+    for want in [
+        format!(
+            "{} at {:.2} ms",
+            mean_ci(&t["base_return"]),
+            f(&t["base_median_cpu_ms"])
+        ),
+        format!(
+            "{} at {:.2} ms",
+            mean_ci(&c["discounted_return"]),
+            f(&c["median_cpu_ms"])
+        ),
+        format!("{} (p = {})", diff(&c["paired_difference"], 3), p(&c["p"])),
+    ] {
+        assert!(doc.contains(&want), "docs/frontier.md lacks `{want}`");
+    }
+    assert_eq!(
+        c["paired_difference"]["n"], 1000,
+        "paired on 1 000 episodes"
+    );
+    let d = diff(&c["paired_difference"], 2);
+    for page in ["README.md", "docs/results.md"] {
+        assert!(
+            norm(&read(page)).contains(&d),
+            "{page} lacks the 1 000-episode difference {d}"
+        );
+    }
+}
