@@ -148,6 +148,11 @@ pub struct ActionPrior {
     /// restricted to the preferred set); otherwise the others follow once every preferred
     /// action has been tried.
     pub exclusive: bool,
+    /// Progressive un-pruning of an exclusive prior: a node already visited this many times
+    /// tries the other legal actions too, so that a large budget can find what the preferred
+    /// set leaves out while a small one stays within it. `u32::MAX`: never (the set binds at
+    /// every visit count).
+    pub unprune_at: u32,
 }
 
 impl ActionPrior {
@@ -157,6 +162,7 @@ impl ActionPrior {
         visits: 0.0,
         value: 0.0,
         exclusive: false,
+        unprune_at: u32::MAX,
     };
 }
 

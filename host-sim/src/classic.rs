@@ -74,8 +74,9 @@ pub struct ClassicArgs {
     #[arg(long, default_value_t = shm_scenarios::rocksample::DEFAULT_ROLLOUT_CONFIDENCE, value_parser = clap::value_parser!(i8).range(0..=127))]
     pub rollout_confidence: i8,
     /// The tree's preferred actions (POMCP's "smart" knowledge, `TreePrior` in the scenario):
-    /// `visits,value,sure` or `visits,value,sure,x` (x: the tree tries only preferred
-    /// actions), for example `0,0,16,x`; `none` (the default) for the plain UCB1.
+    /// `visits,value,sure`, `visits,value,sure,x` (x: the tree tries only preferred actions)
+    /// or `visits,value,sure,xN` (only them at a node visited fewer than N times: progressive
+    /// un-pruning), for example `0,0,16,x`; `none` (the default) for the plain UCB1.
     #[arg(long, default_value = "none", value_parser = tree_prior)]
     pub tree_prior: PriorArg,
     /// Episode step limit.

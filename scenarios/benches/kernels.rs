@@ -56,6 +56,7 @@ fn planning_step_prior(c: &mut Criterion) {
         visits: 0.0,
         value: 0.0,
         exclusive: true,
+        unprune_at: u32::MAX,
         sure: 16,
     };
     assert!(q.set_tree_prior(Some(prior)));

@@ -158,6 +158,9 @@ pub struct TreePrior {
     pub value: f32,
     /// Only preferred actions are tried.
     pub exclusive: bool,
+    /// With `exclusive`, a node visited this many times tries the other actions too
+    /// ([`ActionPrior::unprune_at`]); `u32::MAX`: never.
+    pub unprune_at: u32,
     /// Evidence (1/8 nat) beyond which a rock counts as known.
     pub sure: i8,
 }
@@ -876,9 +879,19 @@ impl Problem for RockSample {
         match self.tree_prior {
             None => s.u32(0),
             Some(p) => {
-                s.u32(1 | u32::from(p.exclusive) << 1 | (p.sure as u8 as u32) << 8);
+                // The un-pruning count is sealed only when set, so that a prior without
+                // it seals as it did before the count existed.
+                let unpruned = p.unprune_at != u32::MAX;
+                s.u32(
+                    1 | u32::from(p.exclusive) << 1
+                        | u32::from(unpruned) << 2
+                        | (p.sure as u8 as u32) << 8,
+                );
                 s.f32(p.visits);
                 s.f32(p.value);
+                if unpruned {
+                    s.u32(p.unprune_at);
+                }
             }
         }
         for (e, l) in self.accuracy.eta.iter().zip(&self.accuracy.llr) {
@@ -1085,6 +1098,7 @@ impl Problem for RockSample {
                 visits: p.visits,
                 value: p.value,
                 exclusive: p.exclusive,
+                unprune_at: p.unprune_at,
             },
             None => ActionPrior::NONE,
         }
@@ -1447,6 +1461,7 @@ mod tests {
         visits: 0.0,
         value: 0.0,
         exclusive: true,
+        unprune_at: u32::MAX,
         sure: 16,
     };
 
@@ -1479,6 +1494,13 @@ mod tests {
         assert!(p.set_tree_prior(Some(PRIOR)));
         let a = p.action_prior(&p.initial_state(0));
         assert_eq!((a.visits, a.value, a.exclusive), (0.0, 0.0, true));
+        assert_eq!(a.unprune_at, u32::MAX);
+        let unpruned = TreePrior {
+            unprune_at: 4000,
+            ..PRIOR
+        };
+        assert!(p.set_tree_prior(Some(unpruned)));
+        assert_eq!(p.action_prior(&p.initial_state(0)).unprune_at, 4000);
         assert!(p.set_tree_prior(None));
         assert_eq!(p.action_prior(&p.initial_state(0)), ActionPrior::NONE);
     }

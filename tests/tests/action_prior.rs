@@ -1,5 +1,5 @@
 //! `Problem::action_prior` in the search: an exclusive prior keeps the tree to the preferred
-//! actions, pseudo-visits steer the descent but not the action chosen at the root, and no
+//! actions until its un-pruning visit count, pseudo-visits steer the descent but not the action chosen at the root, and no
 //! prior is the plain UCB1.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -99,6 +99,7 @@ fn no_prior_is_the_plain_ucb1() {
         visits: 50.0,
         value: 9.0,
         exclusive: true,
+        unprune_at: u32::MAX,
     };
     assert_eq!(decide(empty, 200), (a, root));
 }
@@ -110,10 +111,33 @@ fn an_exclusive_prior_keeps_the_tree_to_the_preferred_actions() {
         visits: 0.0,
         value: 0.0,
         exclusive: true,
+        unprune_at: u32::MAX,
     };
     let (a, root) = decide(prior, 200);
     assert_eq!(a, 1, "the better of the preferred actions");
     assert_eq!(root.iter().map(|r| r.0).collect::<Vec<_>>(), [1, 2]);
+}
+
+#[test]
+fn an_unpruned_prior_binds_below_its_visit_count_and_lets_a_large_budget_find_the_best() {
+    let prior = ActionPrior {
+        mask: 0b110,
+        visits: 0.0,
+        value: 0.0,
+        exclusive: true,
+        unprune_at: 100,
+    };
+    // 100 simulations: the root has fewer than 100 visits at each of them, so the set binds.
+    let (a, root) = decide(prior, 100);
+    assert_eq!(a, 1);
+    assert_eq!(root.iter().map(|r| r.0).collect::<Vec<_>>(), [1, 2]);
+    // 101: the last simulation finds the root at 100 visits and tries action 0, once.
+    let (_, root) = decide(prior, 101);
+    assert_eq!(root.iter().map(|r| r.0).collect::<Vec<_>>(), [0, 1, 2]);
+    assert_eq!(root[0].1, 1, "{root:?}");
+    // 400: the action outside the set, the best, is found and chosen.
+    let (a, root) = decide(prior, 400);
+    assert_eq!(a, 0, "{root:?}");
 }
 
 #[test]
@@ -126,6 +150,7 @@ fn pseudo_visits_steer_the_descent_but_not_the_choice() {
         visits: 1000.0,
         value: 5.0,
         exclusive: false,
+        unprune_at: u32::MAX,
     };
     let (a, root) = decide(prior, 200);
     assert_eq!(a, 0);

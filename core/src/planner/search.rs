@@ -380,7 +380,9 @@ where
     } else {
         0
     };
-    let candidates = if preferred != 0 && prior.exclusive {
+    // An exclusive prior binds until the node has `unprune_at` visits (progressive
+    // un-pruning); from then on every legal action is a candidate.
+    let candidates = if preferred != 0 && prior.exclusive && n.visits < prior.unprune_at {
         preferred
     } else {
         legal

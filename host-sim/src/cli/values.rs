@@ -112,6 +112,9 @@ impl std::fmt::Display for PriorArg {
                 write!(f, "{},{},{}", p.visits, p.value, p.sure)?;
                 if p.exclusive {
                     f.write_str(",x")?;
+                    if p.unprune_at != u32::MAX {
+                        write!(f, "{}", p.unprune_at)?;
+                    }
                 }
                 Ok(())
             }
@@ -119,18 +122,35 @@ impl std::fmt::Display for PriorArg {
     }
 }
 
-/// Parses `none`, `visits,value,sure` or `visits,value,sure,x`: pseudo-visits (finite, ≥ 0),
-/// their mean return (finite), the evidence in 1/8 nat beyond which a rock counts as known
-/// (0 to 127), and `x` to try only preferred actions.
+/// Parses `none`, `visits,value,sure`, `visits,value,sure,x` or `visits,value,sure,xN`:
+/// pseudo-visits (finite, ≥ 0), their mean return (finite), the evidence in 1/8 nat beyond
+/// which a rock counts as known (0 to 127), `x` to try only preferred actions, and `xN` to
+/// try only them at a node visited fewer than N times (progressive un-pruning; N from 1 to
+/// 4294967294).
 pub fn tree_prior(v: &str) -> Result<PriorArg, String> {
     if v == "none" {
         return Ok(PriorArg(None));
     }
     let parts: Vec<&str> = v.split(',').map(str::trim).collect();
-    let bad = || format!("'{v}': expected none, visits,value,sure or visits,value,sure,x");
-    if !(3..=4).contains(&parts.len()) || parts.get(3).is_some_and(|x| *x != "x") {
+    let bad = || {
+        format!(
+            "'{v}': expected none, visits,value,sure, visits,value,sure,x or visits,value,sure,xN"
+        )
+    };
+    if !(3..=4).contains(&parts.len()) || parts.get(3).is_some_and(|x| !x.starts_with('x')) {
         return Err(bad());
     }
+    let unprune_at = match parts.get(3).map(|x| &x[1..]) {
+        None | Some("") => u32::MAX,
+        Some(n) => match n.parse::<u32>() {
+            Ok(k) if n.bytes().all(|b| b.is_ascii_digit()) && (1..u32::MAX).contains(&k) => k,
+            _ => {
+                return Err(format!(
+                    "'{v}': the un-pruning count after x must be an integer from 1 to 4294967294"
+                ))
+            }
+        },
+    };
     let visits = real(parts[0])?;
     let value = real(parts[1])?;
     if visits < 0.0 || !(visits as f32).is_finite() || !(value as f32).is_finite() {
@@ -147,6 +167,7 @@ pub fn tree_prior(v: &str) -> Result<PriorArg, String> {
         visits: visits as f32,
         value: value as f32,
         exclusive: parts.len() == 4,
+        unprune_at,
         sure,
     })))
 }
@@ -207,7 +228,7 @@ mod tests {
     }
 
     #[test]
-    fn tree_prior_takes_its_two_forms_and_refuses_the_rest() {
+    fn tree_prior_takes_its_three_forms_and_refuses_the_rest() {
         assert_eq!(tree_prior("none"), Ok(PriorArg(None)));
         let p = tree_prior("0,0,16,x").unwrap();
         assert_eq!(p.to_string(), "0,0,16,x");
@@ -215,11 +236,21 @@ mod tests {
         let q = tree_prior("10, 2.5, 8").unwrap();
         assert_eq!(q.to_string(), "10,2.5,8");
         assert!(!q.0.unwrap().exclusive);
+        let u = tree_prior("0,0,16,x4000").unwrap();
+        assert_eq!(u.to_string(), "0,0,16,x4000");
+        assert_eq!(u.0.unwrap().unprune_at, 4000);
+        assert_eq!(p.0.unwrap().unprune_at, u32::MAX);
         for bad in [
             "",
             "x",
             "1,2",
             "1,2,3,y",
+            "0,0,16,x0",
+            "0,0,16,x-3",
+            "0,0,16,x+3",
+            "0,0,16,x4294967295",
+            "0,0,16,xy",
+            "0,0,16,x 5",
             "1,2,3,x,5",
             "-1,0,16",
             "0,0,-1",

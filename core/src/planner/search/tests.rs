@@ -390,6 +390,7 @@ fn ucb1_picks_the_edge_the_formula_ranks_first() {
                 visits: [0.0, 0.5, 3.0][case as usize % 3],
                 value: crate::rng::uniform01(&mut rng) * 8.0 - 2.0,
                 exclusive: false,
+                unprune_at: u32::MAX,
             };
         }
         let c = [0.0f32, 0.1, 1.0, 10.0][crate::rng::below(&mut rng, 4)];
@@ -479,8 +480,19 @@ fn new_actions_come_from_the_preferred_set_then_the_rollout_action() {
         visits: 1.0,
         value: 0.0,
         exclusive: true,
+        unprune_at: u32::MAX,
     };
     assert_eq!(widen(&p, 8).as_slice(), &[1]);
+    // Un-pruned at 3 visits: the node's fourth visit (3 before it) adds the first of the
+    // others (the rollout policy's action 0), the fifth the last legal one.
+    p.prior.unprune_at = 3;
+    assert_eq!(widen(&p, 3).as_slice(), &[1]);
+    assert_eq!(widen(&p, 4).as_slice(), &[1, 0]);
+    assert_eq!(widen(&p, 8).as_slice(), &[1, 0, 2]);
+    // At 0 the set never binds: the preferred action still comes first.
+    p.prior.unprune_at = 0;
+    assert_eq!(widen(&p, 8).as_slice(), &[1, 0, 2]);
+    p.prior.unprune_at = u32::MAX;
     // A prior with a non-finite value is no prior: every legal action is tried.
     p.prior.value = f32::NAN;
     assert_eq!(widen(&p, 8).len(), 3);
