@@ -19,8 +19,9 @@ fn rerun_trials(sims: u64) -> usize {
     }
 }
 
-/// The directories of committed runs: the 500-episode study and its 1 000-episode re-runs.
-const DIRS: [&str; 2] = ["", "e1000/"];
+/// The directories of committed runs: the 500-episode study, its 1 000-episode re-runs and the
+/// choice of the un-pruning count (seed 2).
+const DIRS: [&str; 3] = ["", "e1000/", "unprune-selection/"];
 
 /// The committed files of `DIRS` whose names start (`paired`) or do not start with `paired`,
 /// as paths below `results/anytime`, sorted.

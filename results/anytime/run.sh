@@ -4,7 +4,8 @@
 # 1000 belief particles, horizon 60, 50 % random rollout moves), on the same 500 episodes
 # (seed 1: trial i's rocks depend on the seed and i alone, so every run plays the same worlds),
 # at 8 000 simulations per step, and the four that might pay only at large budgets (the prior's
-# threshold, the UCB constant, the particles) at 32 000 too; the baseline at
+# threshold, the UCB constant, the particles, progressive un-pruning at 2 000 visits, the count
+# unprune-selection.sh chose on other episodes) at 32 000 too; the baseline at
 # 1 000 to 32 000 and at 128 000. Each (configuration, budget) is one file, `<name>-<sims>.json` and `.txt`; the
 # paired differences are `paired-<sims>.txt`/`.json` (each suspect against the baseline at
 # that budget), `paired-budget.txt`/`.json` (every budget against 8 000) and `paired-steps.txt`
@@ -33,6 +34,7 @@ configs=(
   "particles4096|8000 32000|--tree-prior 0,0,16,x --particles 4096"
   "depth90|8000|--tree-prior 0,0,16,x --depth 90"
   "random25|8000|--tree-prior 0,0,16,x --rollout-random 25"
+  "unprune2000|8000 32000|--tree-prior 0,0,16,x2000"
 )
 want=("$@")
 for c in "${configs[@]}"; do

@@ -179,13 +179,28 @@ fn the_headlines_are_the_committed_paired_tables() {
 #[test]
 fn the_rs1515_figures_are_the_committed_runs() {
     let doc = doc();
-    let paired = json("results/anytime/paired-rs1515.json");
-    let d = diff(&paired["comparisons"][0]["paired_difference"], 2);
-    assert!(
-        doc.contains(&d),
-        "docs/frontier.md lacks the prior's {d} on RS(15,15)"
-    );
-    for f in ["rs1515-despot-plain", "rs1515-despot-prior"] {
+    for (layout, table) in [
+        ("DESPOT's maps", "paired-rs1515"),
+        ("the seeded layout", "paired-rs1515-seeded"),
+    ] {
+        let paired = json(&format!("results/anytime/{table}.json"));
+        let c = &paired["comparisons"][0];
+        for d in [
+            diff(&c["paired_difference"], 2),
+            format!("p = {}", p(&c["p"])),
+        ] {
+            assert!(
+                doc.contains(&d),
+                "docs/frontier.md lacks the prior's {d} on RS(15,15), {layout}"
+            );
+        }
+    }
+    for f in [
+        "rs1515-despot-plain",
+        "rs1515-despot-prior",
+        "rs1515-seeded-plain",
+        "rs1515-seeded-prior",
+    ] {
         let run = json(&format!("results/anytime/{f}.json"));
         let r = &run[0];
         let cells = format!(
@@ -198,30 +213,35 @@ fn the_rs1515_figures_are_the_committed_runs() {
     }
 }
 
-/// RS(11,11) with the prior near 20 ms per step on 300 episodes, as `docs/frontier.md`'s table
-/// of them ("RS(11,11) and extended RockSample") prints each point
-/// (`results/frontier/rs1111-prior-300/frontier.json`, which `host-sim/tests/reproduce.rs`
-/// re-runs).
+/// The frontier's points past 8 000 simulations on 200 (RS(7,8)) and 100 or 300 (RS(11,11))
+/// episodes, as `docs/frontier.md`'s tables of them print each point
+/// (`results/frontier/<dir>/frontier.json`, which `host-sim/tests/reproduce.rs` re-runs).
 #[test]
-fn the_rs1111_table_is_the_committed_points() {
+fn the_large_budget_frontier_tables_are_the_committed_points() {
     let doc = norm(&read("docs/frontier.md"));
-    let dir = "rs1111-prior-300";
-    let points = json(&format!("results/frontier/{dir}/frontier.json"));
-    let points = points.as_array().unwrap();
-    assert_eq!(points.len(), 2, "12 000 and 16 000 simulations");
-    for pt in points {
-        let row = format!(
-            "| {} | `{dir}/` | {} | {} | {} | {:.2} |",
-            pt["problem"].as_str().unwrap(),
-            spaced(&pt["sims"].to_string()),
-            pt["trials"],
-            mean_ci(&pt["discounted_return"]),
-            f(&pt["median_cpu_ms"])
-        );
-        assert!(
-            doc.contains(&norm(&row)),
-            "docs/frontier.md lacks the row {row}"
-        );
+    for (dir, n) in [
+        ("rs1111-prior-300", 2),
+        ("rs78-large", 3),
+        ("rs1111-large", 2),
+        ("rs1111-128k", 1),
+    ] {
+        let points = json(&format!("results/frontier/{dir}/frontier.json"));
+        let points = points.as_array().unwrap();
+        assert_eq!(points.len(), n, "{dir}: points");
+        for pt in points {
+            let row = format!(
+                "| {} | `{dir}/` | {} | {} | {} | {:.2} |",
+                pt["problem"].as_str().unwrap(),
+                spaced(&pt["sims"].to_string()),
+                pt["trials"],
+                mean_ci(&pt["discounted_return"]),
+                f(&pt["median_cpu_ms"])
+            );
+            assert!(
+                doc.contains(&norm(&row)),
+                "docs/frontier.md lacks the row {row}"
+            );
+        }
     }
 }
 
