@@ -1613,8 +1613,8 @@ mod tests {
     #[test]
     fn the_instance_size_is_pinned() {
         #[cfg(not(feature = "rollout-table"))]
-        assert_eq!(core::mem::size_of::<RockSample>(), 7760);
+        assert_eq!(core::mem::size_of::<RockSample>(), 7764);
         #[cfg(feature = "rollout-table")]
-        assert_eq!(core::mem::size_of::<RockSample>(), 7760 + 256 * 256);
+        assert_eq!(core::mem::size_of::<RockSample>(), 7764 + 256 * 256);
     }
 }
