@@ -5,14 +5,18 @@
 # (seed 1: trial i's rocks depend on the seed and i alone, so every run plays the same worlds),
 # at 8 000 simulations per step, and the four that might pay only at large budgets (the prior's
 # threshold, the UCB constant, the particles, progressive un-pruning at 2 000 visits, the count
-# unprune-selection.sh chose on other episodes) at 32 000 too; the baseline at
-# 1 000 to 32 000 and at 128 000. Each (configuration, budget) is one file, `<name>-<sims>.json` and `.txt`; the
+# unprune-selection.sh chose on other episodes) at 32 000 too, and the threshold 24, the one that
+# moved the return, at 128 000; the baseline at 1 000 to 32 000 and at 128 000. Each (configuration, budget) is one file, `<name>-<sims>.json` and `.txt`; the
 # paired differences are `paired-<sims>.txt`/`.json` (each suspect against the baseline at
 # that budget), `paired-budget.txt`/`.json` (every budget against 8 000) and `paired-steps.txt`
 # with `paired-step-<sims>.json` (every budget against the one before it), `paired-best.txt`/`.json`
-# (the threshold 24 at 32 000 against the baseline at 8 000). Each run takes one
-# thread (CPU times are per step and thread); about 2 h 40 min of one core, of which the
-# 128 000-simulation run is 1 h 15 min: on the 2-core machine run two at once, for example
+# (the threshold 24 at 32 000 against the baseline at 8 000), `paired-best-128000.txt`/`.json`
+# (the same at 128 000) and `paired-sure24.txt`/`.json` (the threshold 24 at 32 000 and 128 000
+# against itself at 8 000: the budget alone). Each run takes one
+# thread (CPU times are per step and thread); about 3 h 30 min of one core, of which the
+# 128 000-simulation runs are 1 h 15 min (the baseline) and about 50 min (the threshold 24, which
+# took 26 min on two threads, --threads 2, whose results are those of one): on the 2-core
+# machine run two at once, for example
 # `bash results/anytime/run.sh base & bash results/anytime/run.sh sure24 sure32 pseudo ...`,
 # then `bash results/anytime/run.sh none` for the tables alone.
 # Usage: bash results/anytime/run.sh [NAME ...]  (only those configurations; then the tables)
@@ -26,7 +30,7 @@ base=(rocksample-classic --instance 7x8 --trials 500 --seed 1 --threads 1)
 configs=(
   "base|1000 2000 4000 8000 16000 32000 128000|--tree-prior 0,0,16,x"
   "sure20|8000|--tree-prior 0,0,20,x"
-  "sure24|8000 32000|--tree-prior 0,0,24,x"
+  "sure24|8000 32000 128000|--tree-prior 0,0,24,x"
   "sure32|8000 32000|--tree-prior 0,0,32,x"
   "pseudo|8000|--tree-prior 10,10,16"
   "ucb20|8000 32000|--tree-prior 0,0,16,x --ucb-c 20"
@@ -45,7 +49,7 @@ for c in "${configs[@]}"; do
     $sim "${base[@]}" --sims "$n" $flags --json "$out/$name-$n.json" > "$out/$name-$n.txt"
   done
 done
-for n in 8000 32000; do
+for n in 8000 32000 128000; do
   runs=()
   for c in "${configs[@]}"; do
     name="${c%%|*}"
@@ -62,6 +66,12 @@ $sim paired --base "$out/base-8000.json" "${runs[@]}" --json "$out/paired-budget
 # The best configuration at ≤ 50 ms per step against today's (the baseline at 8 000).
 $sim paired --base "$out/base-8000.json" "$out/sure24-32000.json" --json "$out/paired-best.json" \
   | tee "$out/paired-best.txt"
+# The threshold 24, the one suspect that moved the return, at 128 000 simulations: against
+# today's configuration at 8 000, and (the budget alone) against itself at 8 000.
+$sim paired --base "$out/base-8000.json" "$out/sure24-128000.json" --json "$out/paired-best-128000.json" \
+  | tee "$out/paired-best-128000.txt"
+$sim paired --base "$out/sure24-8000.json" "$out/sure24-32000.json" "$out/sure24-128000.json" \
+  --json "$out/paired-sure24.json" | tee "$out/paired-sure24.txt"
 # Each budget against the one before it (does any point fall below its predecessor?).
 prev=""
 : > "$out/paired-steps.txt"

@@ -102,7 +102,7 @@ fn the_budget_table_is_the_committed_paired_tables() {
 #[test]
 fn the_suspect_tables_are_the_committed_paired_tables() {
     let doc = doc();
-    for n in [8000, 32000] {
+    for n in [8000, 32000, 128000] {
         let t = json(&format!("results/anytime/paired-{n}.json"));
         let head = format!(
             "baseline {} at {:.2} ms",
@@ -174,6 +174,59 @@ fn the_headlines_are_the_committed_paired_tables() {
         doc.contains(&d32) && results.contains(&d32),
         "32 000 − 8 000 = {d32}"
     );
+}
+
+/// The threshold 24 at 128 000 simulations: against today's configuration at 8 000
+/// (`paired-best-128000`) and, the budget alone, against itself at 8 000 (`paired-sure24`).
+#[test]
+fn the_threshold_24_at_128000_figures_are_the_committed_paired_tables() {
+    let doc = doc();
+    let readme = norm(&read("README.md"));
+    let results = norm(&read("docs/results.md"));
+    let best = json("results/anytime/paired-best-128000.json");
+    let best = &best["comparisons"][0];
+    let (best3, best2) = (
+        diff(&best["paired_difference"], 3),
+        diff(&best["paired_difference"], 2),
+    );
+    let whole = norm(&read("docs/frontier.md"));
+    assert!(
+        whole.contains(&format!("{best3} (p = {}", p(&best["p"]))),
+        "docs/frontier.md's targets lack {best3}"
+    );
+    assert!(
+        doc.contains(&format!(
+            "(p = {}; `paired-best-128000.txt`)",
+            p(&best["p"])
+        )),
+        "docs/frontier.md lacks the p of paired-best-128000"
+    );
+    for (page, text) in [
+        ("docs/frontier.md", &doc),
+        ("README.md", &readme),
+        ("docs/results.md", &results),
+    ] {
+        assert!(text.contains(&best2), "{page} lacks {best2}");
+    }
+    let t = json("results/anytime/paired-sure24.json");
+    let head = format!(
+        "{} at {:.2} ms",
+        mean_ci(&t["base_return"]),
+        f(&t["base_median_cpu_ms"])
+    );
+    assert!(doc.contains(&head), "docs/frontier.md lacks `{head}`");
+    let rows = t["comparisons"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "paired-sure24: 32 000 and 128 000");
+    for c in rows {
+        let d = diff(&c["paired_difference"], 3);
+        assert!(doc.contains(&d), "docs/frontier.md lacks {d}");
+        let holm = format!("Holm's p {}", p(&c["p_holm"]));
+        assert!(doc.contains(&holm), "docs/frontier.md lacks {holm}");
+    }
+    let d128 = diff(&rows[1]["paired_difference"], 2);
+    for (page, text) in [("README.md", &readme), ("docs/results.md", &results)] {
+        assert!(text.contains(&d128), "{page} lacks {d128}");
+    }
 }
 
 #[test]
