@@ -6,8 +6,9 @@
 # at 8 000 simulations per step, and the four that might pay only at large budgets (the prior's
 # threshold, the UCB constant, the particles, progressive un-pruning at 2 000 visits, the count
 # unprune-selection.sh chose on other episodes) at 32 000 too, and the threshold 24, the one that
-# moved the return, at 128 000; the baseline at 1 000 to 32 000 and at 128 000. Each (configuration, budget) is one file, `<name>-<sims>.json` and `.txt`; the
-# paired differences are `paired-<sims>.txt`/`.json` (each suspect against the baseline at
+# moved the return, at 128 000; the baseline at 1 000 to 32 000 and at 128 000. Each
+# (configuration, budget) is one file, `<name>-<sims>.json` and `.txt`; the paired differences
+# are `paired-<sims>.txt`/`.json` (each suspect against the baseline at
 # that budget), `paired-budget.txt`/`.json` (every budget against 8 000) and `paired-steps.txt`
 # with `paired-step-<sims>.json` (every budget against the one before it), `paired-best.txt`/`.json`
 # (the threshold 24 at 32 000 against the baseline at 8 000), `paired-best-128000.txt`/`.json`
