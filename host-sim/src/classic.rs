@@ -21,7 +21,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use shm_core::planner::{Budget, SearchConfig};
 use shm_scenarios::grid::Cell;
-use shm_scenarios::rocksample::RockSample;
+use shm_scenarios::rocksample::{RockSample, ROLLOUT_LEAF_OFF};
 use std::path::PathBuf;
 
 /// The canonical instances.
@@ -73,6 +73,11 @@ pub struct ClassicArgs {
     /// or passes by a rock without checking it at distance 0 first.
     #[arg(long, default_value_t = shm_scenarios::rocksample::DEFAULT_ROLLOUT_CONFIDENCE, value_parser = clap::value_parser!(i8).range(0..=127))]
     pub rollout_confidence: i8,
+    /// A value estimate at the rollout's leaf: the rollout policy runs for at most this many
+    /// steps (0 to 254), then the discounted value of driving straight east to the exit stands
+    /// for the rest of the rollout. Off (the full rollout) unless given.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(0..=254))]
+    pub rollout_leaf: Option<u8>,
     /// The tree's preferred actions (POMCP's "smart" knowledge, `TreePrior` in the scenario):
     /// `visits,value,sure`, `visits,value,sure,x` (x: the tree tries only preferred actions)
     /// or `visits,value,sure,xN` (only them at a node visited fewer than N times: progressive
@@ -181,6 +186,10 @@ pub struct ClassicSettings {
     pub rollout_random: u8,
     /// The rollout's confidence threshold (`--rollout-confidence`).
     pub rollout_confidence: i8,
+    /// The rollout's leaf (`--rollout-leaf`); absent, as in every file written before the
+    /// option, for the full rollout.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rollout_leaf: Option<u8>,
     /// The tree's preferred actions (`--tree-prior`, as given).
     pub tree_prior: String,
     /// Episode step limit (`--max-steps`).
@@ -196,6 +205,7 @@ impl ClassicSettings {
             ucb_c: args.ucb_c,
             rollout_random: args.rollout_random,
             rollout_confidence: args.rollout_confidence,
+            rollout_leaf: args.rollout_leaf,
             tree_prior: args.tree_prior.to_string(),
             max_steps: args.max_steps,
         }
@@ -219,6 +229,12 @@ impl ClassicSettings {
         }
         if self.rollout_confidence != other.rollout_confidence {
             d.push(format!("--rollout-confidence {}", self.rollout_confidence));
+        }
+        if self.rollout_leaf != other.rollout_leaf {
+            d.push(match self.rollout_leaf {
+                Some(l) => format!("--rollout-leaf {l}"),
+                None => "(full rollout)".into(),
+            });
         }
         if self.tree_prior != other.tree_prior {
             d.push(format!("--tree-prior {}", self.tree_prior));
@@ -305,6 +321,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
     };
     problem.set_rollout_random(args.rollout_random);
     problem.set_rollout_confidence(args.rollout_confidence);
+    problem.set_rollout_leaf(args.rollout_leaf.unwrap_or(ROLLOUT_LEAF_OFF));
     problem.set_tree_prior(args.tree_prior.0);
     let name = match (&args.instances, args.instance) {
         (Some(p), _) => p.display().to_string(),
@@ -363,6 +380,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                             let bits = &map.bits;
                             p.set_rollout_random(args.rollout_random);
                             p.set_rollout_confidence(args.rollout_confidence);
+                            p.set_rollout_leaf(args.rollout_leaf.unwrap_or(ROLLOUT_LEAF_OFF));
                             p.set_tree_prior(args.tree_prior.0);
                             (p, p.initial_state(*bits))
                         }

@@ -305,6 +305,7 @@ mod tests {
             ucb_c: 10.0,
             rollout_random: 50,
             rollout_confidence: 0,
+            rollout_leaf: None,
             tree_prior: "0,0,16,x".into(),
             max_steps: 200,
         }

@@ -1,7 +1,8 @@
-//! `results/anytime/` and its 1 000-episode re-runs `results/anytime/e1000/`
-//! (`docs/frontier.md`, "Large budgets"): every committed run is what its own settings produce
-//! now (the first episodes of each re-run, returns compared exactly), and every paired table is
-//! what `shm-sim paired` computes from the committed runs.
+//! `results/anytime/`, its 1 000-episode re-runs `results/anytime/e1000/`, its selections
+//! on other episodes and its RS(11,11) runs (`docs/frontier.md`, "Large budgets"): every
+//! committed run is what its own settings produce now (the first episodes of each re-run,
+//! returns compared exactly), and every paired table is what `shm-sim paired` computes from
+//! the committed runs.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -19,9 +20,16 @@ fn rerun_trials(sims: u64) -> usize {
     }
 }
 
-/// The directories of committed runs: the 500-episode study, its 1 000-episode re-runs and the
-/// choice of the un-pruning count (seed 2).
-const DIRS: [&str; 3] = ["", "e1000/", "unprune-selection/"];
+/// The directories of committed runs: the 500-episode study, its 1 000-episode re-runs, the
+/// choices of the un-pruning count and of the rollout's leaf (seed 2), and the threshold 24
+/// on RS(11,11).
+const DIRS: [&str; 5] = [
+    "",
+    "e1000/",
+    "unprune-selection/",
+    "leaf-selection/",
+    "rs1111/",
+];
 
 /// The committed files of `DIRS` whose names start (`paired`) or do not start with `paired`,
 /// as paths below `results/anytime`, sorted.
@@ -77,6 +85,10 @@ fn replay_args(row: &Value, k: usize, json: &std::path::Path) -> Vec<String> {
     ] {
         args.extend(flag(name, &s[key]));
     }
+    // Absent from every run made before the option: the full rollout.
+    if let Some(l) = s.get("rollout_leaf").filter(|v| !v.is_null()) {
+        args.extend(flag("rollout-leaf", l));
+    }
     args.extend(flag("seed", &row["seed"]));
     args.extend(flag("sims", &row["sims"]));
     args.extend([
@@ -108,40 +120,65 @@ fn every_committed_run_is_what_its_settings_produce() {
         files.len()
     );
     let out = tmp("anytime");
-    let mut stale = Vec::new();
-    for f in &files {
-        let rows = read_json(&root().join("results/anytime").join(f));
-        let rows = rows.as_array().unwrap();
-        assert_eq!(rows.len(), 1, "{f}: one budget per file");
-        let row = &rows[0];
-        let committed = returns(row);
-        assert_eq!(
-            committed.len() as u64,
-            row["trials"].as_u64().unwrap(),
-            "{f}"
-        );
-        if let Some(stem) = f.strip_suffix(".json").and_then(|s| s.rsplit_once('-')) {
-            if let Ok(sims) = stem.1.parse::<u64>() {
-                assert_eq!(row["sims"].as_u64(), Some(sims), "{f}: the name's budget");
-            }
-        }
-        let k = rerun_trials(row["sims"].as_u64().unwrap()).min(committed.len());
-        let json = out.join(f.replace('/', "-"));
-        shm_sim(&replay_args(row, k, &json));
-        let again = returns(&read_json(&json)[0]);
-        if again != committed[..k] {
-            stale.push(format!(
-                "results/anytime/{f}: the first {k} returns are {again:?}, committed {:?}",
-                &committed[..k]
-            ));
-        }
-    }
+    // Two replays at a time (the machine's two cores; each replay takes one thread), in
+    // a fixed split of the sorted list, so a failure names the same files whatever the timing.
+    let stale: Vec<String> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..2)
+            .map(|w| {
+                let (files, out) = (&files, &out);
+                scope.spawn(move || {
+                    files
+                        .iter()
+                        .skip(w)
+                        .step_by(2)
+                        .filter_map(|f| replay_stale(f, out))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        let mut stale: Vec<String> = workers
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect();
+        stale.sort();
+        stale
+    });
     let _ = std::fs::remove_dir_all(&out);
     assert!(
         stale.is_empty(),
         "re-runs differ (regenerate with results/anytime/run.sh):\n{}",
         stale.join("\n")
     );
+}
+
+/// Re-runs the first episodes of the committed run `f` (below `results/anytime`) into `out`;
+/// `Some` with what differs when they are not the committed returns.
+fn replay_stale(f: &str, out: &std::path::Path) -> Option<String> {
+    let rows = read_json(&root().join("results/anytime").join(f));
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 1, "{f}: one budget per file");
+    let row = &rows[0];
+    let committed = returns(row);
+    assert_eq!(
+        committed.len() as u64,
+        row["trials"].as_u64().unwrap(),
+        "{f}"
+    );
+    if let Some(stem) = f.strip_suffix(".json").and_then(|s| s.rsplit_once('-')) {
+        if let Ok(sims) = stem.1.parse::<u64>() {
+            assert_eq!(row["sims"].as_u64(), Some(sims), "{f}: the name's budget");
+        }
+    }
+    let k = rerun_trials(row["sims"].as_u64().unwrap()).min(committed.len());
+    let json = out.join(f.replace('/', "-"));
+    shm_sim(&replay_args(row, k, &json));
+    let again = returns(&read_json(&json)[0]);
+    (again != committed[..k]).then(|| {
+        format!(
+            "results/anytime/{f}: the first {k} returns are {again:?}, committed {:?}",
+            &committed[..k]
+        )
+    })
 }
 
 #[test]

@@ -13,10 +13,13 @@
 # with `paired-step-<sims>.json` (every budget against the one before it), `paired-best.txt`/`.json`
 # (the threshold 24 at 32 000 against the baseline at 8 000), `paired-best-128000.txt`/`.json`
 # (the same at 128 000) and `paired-sure24.txt`/`.json` (the threshold 24 at 32 000 and 128 000
-# against itself at 8 000: the budget alone). Each run takes one
-# thread (CPU times are per step and thread); about 3 h 30 min of one core, of which the
-# 128 000-simulation runs are 1 h 15 min (the baseline) and about 50 min (the threshold 24, which
-# took 26 min on two threads, --threads 2, whose results are those of one): on the 2-core
+# against itself at 8 000: the budget alone), and `paired-leaf-<sims>.txt`/`.json` with
+# `paired-leaf-budget.txt`/`.json` (the rollout's leaf, leaf10, measured after the suspects, in
+# tables of its own: against the baseline, and at 32 000 against itself at 8 000; not run at
+# 128 000, as it gains nothing at 32 000). Each run takes one thread (CPU times are per step and
+# thread); about 3 h 50 min of one core, of which the 128 000-simulation runs are 1 h 15 min
+# (the baseline) and about 50 min (the threshold 24, which took 26 min on two threads,
+# --threads 2, whose results are those of one): on the 2-core
 # machine run two at once, for example
 # `bash results/anytime/run.sh base & bash results/anytime/run.sh sure24 sure32 pseudo ...`,
 # then `bash results/anytime/run.sh none` for the tables alone.
@@ -41,8 +44,14 @@ configs=(
   "random25|8000|--tree-prior 0,0,16,x --rollout-random 25"
   "unprune2000|8000 32000|--tree-prior 0,0,16,x2000"
 )
+# Measured after the suspects above, in tables of its own (so that the suspects' Holm
+# adjustments stay those of their family): the value estimate at the rollout's leaf, its
+# L = 10 chosen on seed 2 by leaf-selection.sh.
+late=(
+  "leaf10|8000 32000|--tree-prior 0,0,16,x --rollout-leaf 10"
+)
 want=("$@")
-for c in "${configs[@]}"; do
+for c in "${configs[@]}" "${late[@]}"; do
   IFS='|' read -r name budgets flags <<< "$c"
   if [ ${#want[@]} -gt 0 ] && ! printf '%s\n' "${want[@]}" | grep -qx "$name"; then continue; fi
   for n in $budgets; do
@@ -83,3 +92,10 @@ for n in 1000 2000 4000 8000 16000 32000 128000; do
   fi
   prev=$n
 done
+# The leaf against the baseline at each budget, and (the budget alone) against itself at 8 000.
+for n in 8000 32000; do
+  $sim paired --base "$out/base-$n.json" "$out/leaf10-$n.json" --json "$out/paired-leaf-$n.json" \
+    | tee "$out/paired-leaf-$n.txt"
+done
+$sim paired --base "$out/leaf10-8000.json" "$out/leaf10-32000.json" \
+  --json "$out/paired-leaf-budget.json" | tee "$out/paired-leaf-budget.txt"

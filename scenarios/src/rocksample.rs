@@ -36,6 +36,11 @@ use shm_core::problem::{
 };
 use shm_core::rng::{below, bernoulli};
 
+#[cfg(feature = "rollout-leaf")]
+mod leaf;
+#[cfg(feature = "rollout-leaf")]
+pub use leaf::ROLLOUT_LEAF_OFF;
+
 /// Observation of a non-check action.
 pub const NONE: u8 = 0;
 /// Check outcome: good.
@@ -144,6 +149,12 @@ pub struct RockSample {
     rollout_confidence: i8,
     /// The tree's preferred actions ([`Self::set_tree_prior`]); off unless set.
     tree_prior: Option<TreePrior>,
+    /// Steps of the rollout policy before the leaf's value estimate replaces the rest of the
+    /// rollout ([`Self::set_rollout_leaf`]); [`leaf::ROLLOUT_LEAF_OFF`] (the full rollout)
+    /// unless set. Behind the host's `rollout-leaf` feature, so the firmware's rollout is
+    /// the one it always ran.
+    #[cfg(feature = "rollout-leaf")]
+    rollout_leaf: u8,
 }
 
 /// RockSample's preferred actions for the tree ([`Problem::action_prior`]), after POMCP's:
@@ -428,6 +439,8 @@ impl RockSample {
         rollout_random: DEFAULT_ROLLOUT_RANDOM,
         rollout_confidence: DEFAULT_ROLLOUT_CONFIDENCE,
         tree_prior: None,
+        #[cfg(feature = "rollout-leaf")]
+        rollout_leaf: leaf::ROLLOUT_LEAF_OFF,
     };
 
     /// A validated instance on an n × n grid.
@@ -860,6 +873,75 @@ impl RockSample {
         mv
     }
 
+    /// The general rollout loop (any share of random moves), on one state in place: its
+    /// return, the steps it took and the state it ended in (which [`Self::rollout_to_leaf`]
+    /// values).
+    #[inline(always)]
+    fn policy_rollout<R: RngCore>(
+        &self,
+        s: &RsState,
+        steps: usize,
+        rng: &mut R,
+    ) -> (f32, u32, RsState) {
+        let mut st = *s;
+        let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
+        let cells = self.layout.cells();
+        for _ in 0..steps {
+            if st.exited {
+                break;
+            }
+            taken += 1;
+            let mut reward = 0.0f32;
+            let mv = if self.random_rollout_step(rng) {
+                Move::from_action(below(rng, 4) as u8)
+            } else {
+                let (target, here) = match self.nearest_open_rock(&st) {
+                    Some((i, 0)) => (None, st.evidence.get(i).map(|&e| (i, e))),
+                    Some((i, _)) => (cells.get(i).copied(), None),
+                    None => (None, None),
+                };
+                match here {
+                    Some((i, e)) if e > self.rollout_confidence => {
+                        // Sample the rock under the rover.
+                        if let Some(x) = st.evidence.get_mut(i) {
+                            *x = SAMPLED;
+                        }
+                        let (rocks, r) = sample_rock(st.rocks, i, 10.0);
+                        st.rocks = rocks;
+                        reward = r;
+                        None
+                    }
+                    Some((i, _)) => {
+                        // Check it, at distance 0: the outcome is the truth.
+                        let llr = self.check_evidence(st.rover, i);
+                        st.add_evidence(i, if st.is_good(i) { llr } else { -llr });
+                        None
+                    }
+                    None => Move::from_action(match target {
+                        Some(c) if c.x > st.rover.x => 2,
+                        Some(c) if c.x < st.rover.x => 3,
+                        Some(c) if c.y > st.rover.y => 0,
+                        Some(c) if c.y < st.rover.y => 1,
+                        _ => 2,
+                    }),
+                }
+            };
+            if let Some(m) = mv {
+                match apply_move(st.rover, m, self.size, self.size) {
+                    MoveOutcome::To(c) => st.rover = c,
+                    MoveOutcome::Exit => {
+                        st.exited = true;
+                        reward = 10.0;
+                    }
+                    MoveOutcome::Blocked => {}
+                }
+            }
+            g += disc * reward;
+            disc *= GAMMA;
+        }
+        (g, taken, st)
+    }
+
     fn check_rock(&self, a: Action) -> Option<usize> {
         let i = usize::from(a.checked_sub(CHECK_BASE)?);
         (i < self.num_rocks()).then_some(i)
@@ -876,6 +958,11 @@ impl Problem for RockSample {
         s.f32(self.half_efficiency);
         // The rollout's and the tree's settings steer every decision too.
         s.u32(u32::from(self.rollout_random) | (self.rollout_confidence as u8 as u32) << 8);
+        // Sealed only when set, so that every other configuration seals as it did before.
+        #[cfg(feature = "rollout-leaf")]
+        if self.rollout_leaf != leaf::ROLLOUT_LEAF_OFF {
+            s.u32(0x1eaf_0000 | u32::from(self.rollout_leaf));
+        }
         match self.tree_prior {
             None => s.u32(0),
             Some(p) => {
@@ -1132,67 +1219,16 @@ impl Problem for RockSample {
     /// draws and computes exactly what the default loop over [`Self::rollout_action`] and
     /// [`Self::step`] does (a test compares the two on random states).
     fn rollout<R: RngCore>(&self, s: &RsState, steps: usize, rng: &mut R) -> (f32, u32) {
+        #[cfg(feature = "rollout-leaf")]
+        if self.rollout_leaf != leaf::ROLLOUT_LEAF_OFF {
+            return self.rollout_to_leaf(s, steps, rng);
+        }
         if self.rollout_random == DEFAULT_ROLLOUT_RANDOM {
             if let Some(done) = self.rollout_half_random(s, steps, rng) {
                 return done;
             }
         }
-        let mut st = *s;
-        let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
-        let cells = self.layout.cells();
-        for _ in 0..steps {
-            if st.exited {
-                break;
-            }
-            taken += 1;
-            let mut reward = 0.0f32;
-            let mv = if self.random_rollout_step(rng) {
-                Move::from_action(below(rng, 4) as u8)
-            } else {
-                let (target, here) = match self.nearest_open_rock(&st) {
-                    Some((i, 0)) => (None, st.evidence.get(i).map(|&e| (i, e))),
-                    Some((i, _)) => (cells.get(i).copied(), None),
-                    None => (None, None),
-                };
-                match here {
-                    Some((i, e)) if e > self.rollout_confidence => {
-                        // Sample the rock under the rover.
-                        if let Some(x) = st.evidence.get_mut(i) {
-                            *x = SAMPLED;
-                        }
-                        let (rocks, r) = sample_rock(st.rocks, i, 10.0);
-                        st.rocks = rocks;
-                        reward = r;
-                        None
-                    }
-                    Some((i, _)) => {
-                        // Check it, at distance 0: the outcome is the truth.
-                        let llr = self.check_evidence(st.rover, i);
-                        st.add_evidence(i, if st.is_good(i) { llr } else { -llr });
-                        None
-                    }
-                    None => Move::from_action(match target {
-                        Some(c) if c.x > st.rover.x => 2,
-                        Some(c) if c.x < st.rover.x => 3,
-                        Some(c) if c.y > st.rover.y => 0,
-                        Some(c) if c.y < st.rover.y => 1,
-                        _ => 2,
-                    }),
-                }
-            };
-            if let Some(m) = mv {
-                match apply_move(st.rover, m, self.size, self.size) {
-                    MoveOutcome::To(c) => st.rover = c,
-                    MoveOutcome::Exit => {
-                        st.exited = true;
-                        reward = 10.0;
-                    }
-                    MoveOutcome::Blocked => {}
-                }
-            }
-            g += disc * reward;
-            disc *= GAMMA;
-        }
+        let (g, taken, _) = self.policy_rollout(s, steps, rng);
         (g, taken)
     }
 

@@ -333,3 +333,81 @@ fn the_1000_episode_figures_are_the_committed_paired_table() {
         );
     }
 }
+
+/// The threshold 24 on RS(11,11) near 20 ms per step (`results/anytime/rs1111/`), as
+/// `docs/frontier.md`'s RS(11,11) section and its targets table quote it.
+#[test]
+fn the_rs1111_threshold_figures_are_the_committed_paired_tables() {
+    let whole = norm(&read("docs/frontier.md"));
+    for n in [12_000, 16_000] {
+        let t = json(&format!("results/anytime/rs1111/paired-{n}.json"));
+        let c = &t["comparisons"][0];
+        let base = format!(
+            "{} at {:.2} ms",
+            mean_ci(&t["base_return"]),
+            f(&t["base_median_cpu_ms"])
+        );
+        let run = format!(
+            "{} at {:.2} ms",
+            mean_ci(&c["discounted_return"]),
+            f(&c["median_cpu_ms"])
+        );
+        let d = format!("{} (p = {})", diff(&c["paired_difference"], 3), p(&c["p"]));
+        for want in [&base, &run, &d] {
+            assert!(
+                whole.contains(want.as_str()),
+                "docs/frontier.md lacks {want} ({n})"
+            );
+        }
+        // The targets table: `22.26 ± 0.77 at 14.76 ms (12 000; paired ...`.
+        let cells = format!("{run} ({};", spaced(&n.to_string()));
+        assert!(
+            whole.contains(&cells),
+            "docs/frontier.md's targets lack {cells}"
+        );
+    }
+}
+
+/// The rollout's leaf (`--rollout-leaf`): its choice on seed 2 (`leaf-selection/paired`) and
+/// its paired tables on the study's episodes, as the "Large budgets" section quotes them.
+#[test]
+fn the_leaf_figures_are_the_committed_paired_tables() {
+    let doc = doc();
+    let sel = json("results/anytime/leaf-selection/paired.json");
+    let base = mean_ci(&sel["base_return"]);
+    assert!(
+        doc.contains(&base),
+        "docs/frontier.md lacks the selection's {base}"
+    );
+    let rows = sel["comparisons"].as_array().unwrap();
+    assert_eq!(rows.len(), 4, "L = 0, 10, 20 and 30");
+    for c in rows {
+        let d = diff(&c["paired_difference"], 3);
+        assert!(
+            doc.contains(&d),
+            "docs/frontier.md lacks the selection's {d}"
+        );
+    }
+    for t in [
+        "paired-leaf-8000",
+        "paired-leaf-32000",
+        "paired-leaf-budget",
+    ] {
+        let v = json(&format!("results/anytime/{t}.json"));
+        let c = &v["comparisons"][0];
+        let d = format!("**{}**", diff(&c["paired_difference"], 3));
+        let pv = format!("(p = {}; `{t}.txt`)", p(&c["p"]));
+        for want in [&d, &pv] {
+            assert!(
+                doc.contains(want.as_str()),
+                "docs/frontier.md lacks {t}'s {want}"
+            );
+        }
+        let run = format!(
+            "{} at {:.2} ms",
+            mean_ci(&c["discounted_return"]),
+            f(&c["median_cpu_ms"])
+        );
+        assert!(doc.contains(&run), "docs/frontier.md lacks {t}'s {run}");
+    }
+}
