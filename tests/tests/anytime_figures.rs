@@ -410,4 +410,11 @@ fn the_leaf_figures_are_the_committed_paired_tables() {
         );
         assert!(doc.contains(&run), "docs/frontier.md lacks {t}'s {run}");
     }
+    // The README's clause: the gain at 8 000 and the budget's none under the leaf.
+    let readme = norm(&read("README.md"));
+    for t in ["paired-leaf-8000", "paired-leaf-budget"] {
+        let v = json(&format!("results/anytime/{t}.json"));
+        let d = diff(&v["comparisons"][0]["paired_difference"], 2);
+        assert!(readme.contains(&d), "README.md lacks {t}'s {d}");
+    }
 }
