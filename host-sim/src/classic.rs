@@ -308,6 +308,15 @@ fn unreachable_invalid_map() -> ! {
     std::process::exit(1)
 }
 
+/// Gives `p` the rollout's and the tree's settings of `args` (the canonical instance and
+/// every replayed map alike; clap has checked their ranges, so every setter takes them).
+fn apply_settings(p: &mut RockSample, args: &ClassicArgs) {
+    p.set_rollout_random(args.rollout_random);
+    p.set_rollout_confidence(args.rollout_confidence);
+    p.set_rollout_leaf(args.rollout_leaf.unwrap_or(ROLLOUT_LEAF_OFF));
+    p.set_tree_prior(args.tree_prior.0);
+}
+
 /// Runs the command; prints the table and returns the summaries.
 pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
     let maps = match &args.instances {
@@ -319,10 +328,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
         Instance::Rs11x11 => RockSample::rs_11_11(),
         Instance::Rs15x15 => RockSample::rs_15_15(15),
     };
-    problem.set_rollout_random(args.rollout_random);
-    problem.set_rollout_confidence(args.rollout_confidence);
-    problem.set_rollout_leaf(args.rollout_leaf.unwrap_or(ROLLOUT_LEAF_OFF));
-    problem.set_tree_prior(args.tree_prior.0);
+    apply_settings(&mut problem, args);
     let name = match (&args.instances, args.instance) {
         (Some(p), _) => p.display().to_string(),
         (None, Instance::Rs7x8) => "RS(7,8)".into(),
@@ -378,10 +384,7 @@ pub fn run(args: &ClassicArgs) -> Result<Vec<ClassicSummary>, String> {
                                 unreachable_invalid_map()
                             };
                             let bits = &map.bits;
-                            p.set_rollout_random(args.rollout_random);
-                            p.set_rollout_confidence(args.rollout_confidence);
-                            p.set_rollout_leaf(args.rollout_leaf.unwrap_or(ROLLOUT_LEAF_OFF));
-                            p.set_tree_prior(args.tree_prior.0);
+                            apply_settings(&mut p, args);
                             (p, p.initial_state(*bits))
                         }
                         None => {

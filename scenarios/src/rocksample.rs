@@ -874,15 +874,15 @@ impl RockSample {
     }
 
     /// The general rollout loop (any share of random moves), on one state in place: its
-    /// return, the steps it took and the state it ended in (which [`Self::rollout_to_leaf`]
-    /// values).
+    /// return, the steps it took, and the discount after them with the state it ended in
+    /// (which [`Self::rollout_to_leaf`] values).
     #[inline(always)]
     fn policy_rollout<R: RngCore>(
         &self,
         s: &RsState,
         steps: usize,
         rng: &mut R,
-    ) -> (f32, u32, RsState) {
+    ) -> (f32, u32, f32, RsState) {
         let mut st = *s;
         let (mut g, mut disc, mut taken) = (0.0f32, 1.0f32, 0u32);
         let cells = self.layout.cells();
@@ -939,7 +939,7 @@ impl RockSample {
             g += disc * reward;
             disc *= GAMMA;
         }
-        (g, taken, st)
+        (g, taken, disc, st)
     }
 
     fn check_rock(&self, a: Action) -> Option<usize> {
@@ -1228,7 +1228,7 @@ impl Problem for RockSample {
                 return done;
             }
         }
-        let (g, taken, _) = self.policy_rollout(s, steps, rng);
+        let (g, taken, _, _) = self.policy_rollout(s, steps, rng);
         (g, taken)
     }
 

@@ -18,11 +18,9 @@ pub const ROLLOUT_LEAF_OFF: u8 = u8::MAX;
 impl RockSample {
     /// Sets the leaf: the rollout policy runs for at most `steps` steps (0 to 254; 0 values
     /// the leaf at once), then the straight-east exit value stands for the rest (module docs);
-    /// [`ROLLOUT_LEAF_OFF`] restores the full rollout. Returns whether `steps` was taken
-    /// (every value is).
-    pub fn set_rollout_leaf(&mut self, steps: u8) -> bool {
+    /// [`ROLLOUT_LEAF_OFF`] restores the full rollout.
+    pub fn set_rollout_leaf(&mut self, steps: u8) {
         self.rollout_leaf = steps;
-        true
     }
 
     /// The leaf's steps, [`ROLLOUT_LEAF_OFF`] when the rollout runs in full.
@@ -38,8 +36,8 @@ impl RockSample {
         steps: usize,
         rng: &mut R,
     ) -> (f32, u32) {
-        let (g, taken, st) = self.policy_rollout(s, steps.min(usize::from(self.rollout_leaf)), rng);
-        let disc = (0..taken).fold(1.0f32, |d, _| d * GAMMA);
+        let (g, taken, disc, st) =
+            self.policy_rollout(s, steps.min(usize::from(self.rollout_leaf)), rng);
         let rest = steps.saturating_sub(taken as usize);
         (g + disc * self.exit_value(&st, rest), taken)
     }
@@ -87,7 +85,7 @@ mod tests {
     #[test]
     fn a_leaf_of_zero_steps_is_the_exit_value_alone_and_draws_nothing() {
         let mut p = rs78();
-        assert!(p.set_rollout_leaf(0));
+        p.set_rollout_leaf(0);
         let mut r = rng_from_seed(5);
         let s = p.sample_initial(&mut r);
         let before = r.clone();
@@ -103,7 +101,7 @@ mod tests {
     fn a_leaf_beyond_the_depth_is_the_full_rollout_bit_for_bit() {
         let full = rs78();
         let mut leaf = rs78();
-        assert!(leaf.set_rollout_leaf(200));
+        leaf.set_rollout_leaf(200);
         let mut r = rng_from_seed(11);
         for k in 0..200 {
             let s = full.sample_initial(&mut r);
@@ -122,16 +120,17 @@ mod tests {
     #[test]
     fn a_short_leaf_runs_the_policy_then_adds_the_exit_value_from_where_it_stopped() {
         let mut p = rs78();
-        assert!(p.set_rollout_leaf(5));
+        p.set_rollout_leaf(5);
         let mut r = rng_from_seed(21);
         let mut exits_valued = 0;
         for k in 0..200 {
             let s = p.sample_initial(&mut r);
             let (g, taken) = p.rollout(&s, 60, &mut rng_from_seed(k));
-            let (g5, t5, st) = p.policy_rollout(&s, 5, &mut rng_from_seed(k));
+            let (g5, t5, d5, st) = p.policy_rollout(&s, 5, &mut rng_from_seed(k));
             assert_eq!(taken, t5);
             assert!(taken <= 5);
-            let tail = GAMMA.powi(taken as i32) * p.exit_value(&st, 60 - taken as usize);
+            assert!((d5 - GAMMA.powi(taken as i32)).abs() < 1e-6);
+            let tail = d5 * p.exit_value(&st, 60 - taken as usize);
             if tail > 0.0 {
                 exits_valued += 1;
             }
