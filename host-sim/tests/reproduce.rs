@@ -21,11 +21,9 @@
 //! the results are regenerated and committed.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support;
-
+use crate::support::{read_json, root, shm_sim, tmp};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use support::{read_json, root, shm_sim, tmp};
 
 /// `v` without the fields that are timings.
 fn strip(v: &Value, timing: &[&str]) -> Value {

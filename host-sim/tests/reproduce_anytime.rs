@@ -6,10 +6,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support;
-
+use crate::support::{read_json, root, shm_sim, tmp};
 use serde_json::Value;
-use support::{read_json, root, shm_sim, tmp};
 
 /// Episodes re-run of a committed run: fewer for the dearer budgets.
 fn rerun_trials(sims: u64) -> usize {

@@ -6,10 +6,8 @@
 //! committed JSON.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support;
-
+use crate::support::{read_json, root, shm_sim, tmp};
 use serde_json::Value;
-use support::{read_json, root, shm_sim, tmp};
 
 /// `v` without the fields that are measurements or the command line.
 fn strip(v: &mut Value) {

@@ -18,10 +18,8 @@
 //!   medians are measurements and are only checked to be there, one per variant and budget.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support;
-
+use crate::support::{read_json, root, shm_sim, tmp};
 use serde_json::Value;
-use support::{read_json, root, shm_sim, tmp};
 
 /// The value after `flag` in `words`.
 fn value<'a>(words: &'a [String], flag: &str) -> Option<&'a str> {
